@@ -1,0 +1,54 @@
+"""The `coachlab` console script: one thin subcommand per module in this folder.
+
+Each module exposes `register(subparsers)`, which adds its parser and sets
+`handler(args) -> int`. Handlers call library functions and return the exit code:
+0 on success, 2 on bad input (with a one-line reason on stderr, see `fail`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+COMMANDS = ("serve", "export", "report", "crowd", "cliff", "robot")
+
+
+class UsageError(Exception):
+    """Bad input from the command line or a file it names: exit 2, one line."""
+
+
+def fail(reason: str) -> int:
+    print(f"coachlab: error: {reason}", file=sys.stderr)
+    return 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="coachlab",
+        description="CoachLab: human-feedback RL studies after COACH (ICML 2017).",
+    )
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"server.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"server.cli.{name}":
+                raise
+            continue  # a command still being built
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except UsageError as exc:
+        return fail(str(exc))
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
