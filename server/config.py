@@ -1,0 +1,29 @@
+"""Settings from `COACHLAB_*` environment variables (or arguments), read once per app."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+DEFAULT_DATABASE_URL = "sqlite:///data/coachlab.db"
+
+
+class Settings(BaseSettings):
+    """Everything a deployment may change; defaults run a local study on SQLite."""
+
+    model_config = SettingsConfigDict(env_prefix="COACHLAB_", extra="ignore")
+
+    database_url: str = Field(DEFAULT_DATABASE_URL, description="Any SQLAlchemy URL; SQLite paths are relative to the working directory.")
+    admin_token: str | None = Field(None, description="Bearer token for /api/admin; `serve` makes and stores one when unset.")
+    protocol_file: Path | None = Field(None, description="A JSON protocol replacing the seed's dog study layout.")
+    active_minutes: float = Field(30.0, gt=0, description="A started, unfinished participant counts towards balance for this long.")
+    prolific_completion_url: str | None = Field(None, description="Where Prolific participants are sent at the end (your study's completion link).")
+    mturk_sandbox: bool = Field(False, description="Only informs the README-style hints on the page; turkSubmitTo decides the real target.")
+
+
+@lru_cache
+def get_settings() -> Settings:
+    return Settings()

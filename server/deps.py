@@ -1,0 +1,55 @@
+"""The only home of request dependencies: database session, participant and admin auth."""
+
+from __future__ import annotations
+
+import secrets
+from collections.abc import Iterator
+from typing import Annotated
+
+from fastapi import Depends, Request
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from sqlalchemy.orm import Session
+
+from server.errors import ADMIN_ONLY, BAD_TOKEN, OTHER_PARTICIPANT, Forbidden, Unauthorized
+from server.models import Participant
+from server.participants import find_by_token
+from study.protocol import Protocol
+
+bearer = HTTPBearer(auto_error=False)
+
+
+def get_session(request: Request) -> Iterator[Session]:
+    """One transaction per request: committed when the route returns, rolled back on error."""
+    with request.app.state.session_factory() as session, session.begin():
+        yield session
+
+
+def get_protocol(request: Request) -> Protocol:
+    return request.app.state.protocol
+
+
+def get_token(credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]) -> str | None:
+    return credentials.credentials if credentials is not None else None
+
+
+SessionDep = Annotated[Session, Depends(get_session)]
+ProtocolDep = Annotated[Protocol, Depends(get_protocol)]
+TokenDep = Annotated[str | None, Depends(get_token)]
+
+
+def get_participant(participant_id: str, session: SessionDep, token: TokenDep) -> Participant:
+    """The participant the path names, if the bearer token is theirs (401 unknown, 403 someone else's)."""
+    participant = find_by_token(session=session, token=token) if token else None
+    if participant is None:
+        raise Unauthorized(BAD_TOKEN)
+    if participant.id != participant_id:
+        raise Forbidden(OTHER_PARTICIPANT)
+    return participant
+
+
+def require_admin(request: Request, token: TokenDep) -> None:
+    if token is None or not secrets.compare_digest(token, request.app.state.admin_token):
+        raise Unauthorized(ADMIN_ONLY)
+
+
+ParticipantDep = Annotated[Participant, Depends(get_participant)]

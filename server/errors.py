@@ -1,0 +1,37 @@
+"""Domain errors the services raise; `main` turns each into `{"detail": ...}` JSON.
+
+The detail strings are part of the public API: clients and tests match on them.
+"""
+
+
+class StudyError(Exception):
+    status_code = 400
+
+    def __init__(self, detail: str):
+        super().__init__(detail)
+        self.detail = detail
+
+
+class Unauthorized(StudyError):
+    status_code = 401
+
+
+class Forbidden(StudyError):
+    status_code = 403
+
+
+class NotFound(StudyError):
+    status_code = 404
+
+
+class Conflict(StudyError):
+    status_code = 409
+
+
+ALREADY_PARTICIPATED = "already participated"
+OTHER_VALUE = "response already recorded with another value"
+NOT_CURRENT = "not the current trial"
+STUDY_DONE = "study already completed"
+BAD_TOKEN = "missing or invalid token"
+OTHER_PARTICIPANT = "token belongs to another participant"
+ADMIN_ONLY = "admin token required"

@@ -1,0 +1,62 @@
+"""The FastAPI app: `create_app(settings)` wires database, protocol and routes."""
+
+from __future__ import annotations
+
+import random
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse, RedirectResponse
+from fastapi.staticfiles import StaticFiles
+
+from server.admin_token import resolve_admin_token
+from server.config import Settings, get_settings
+from server.db import make_engine, make_session_factory
+from server.errors import StudyError
+from server.migrate import upgrade
+from server.routes import admin, health, participants, study
+from study.protocol import load_protocol
+
+STATIC = Path(__file__).resolve().parent.parent / "static"
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or get_settings()
+    protocol = load_protocol(settings.protocol_file)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        engine = make_engine(settings.database_url)
+        upgrade(engine)
+        app.state.session_factory = make_session_factory(engine)
+        yield
+        engine.dispose()
+
+    app = FastAPI(title="CoachLab", version="0.1.0", lifespan=lifespan,
+                  description="Crowd studies of human feedback after COACH (MacGlashan et al., ICML 2017).")
+    app.state.settings = settings
+    app.state.protocol = protocol
+    app.state.trials = {c: protocol.trials(c) for c in protocol.conditions}
+    app.state.admin_token, _ = resolve_admin_token(settings)
+    app.state.rng = random.Random()
+
+    @app.exception_handler(StudyError)
+    async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
+        return JSONResponse({"detail": exc.detail}, status_code=exc.status_code)
+
+    for module in (study, participants, admin, health):
+        app.include_router(module.router)
+
+    @app.get("/", include_in_schema=False)
+    def index(request: Request) -> RedirectResponse:
+        query = f"?{request.url.query}" if request.url.query else ""
+        return RedirectResponse(f"/study/{query}")
+
+    app.mount("/", StaticFiles(directory=STATIC, html=True), name="static")
+    return app
+
+
+def app_from_env() -> FastAPI:
+    """Factory for `uvicorn --factory server.main:app_from_env` (multi-worker serving)."""
+    return create_app(get_settings())

@@ -1,0 +1,105 @@
+"""Request and response bodies of the HTTP API (the public contract, see README)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from study.protocol import Cell, Layout
+
+Platform = Literal["mturk", "prolific", "direct"]
+Phase = Literal["tutorial", "training"]
+Id = Field(None, max_length=128)
+
+
+class Registration(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    platform: Platform
+    worker_id: str | None = Field(None, min_length=1, max_length=128)
+    assignment_id: str | None = Id
+    hit_id: str | None = Id
+    study_id: str | None = Id
+    session_id: str | None = Id
+
+    @model_validator(mode="after")
+    def _worker_for_platforms(self) -> Registration:
+        if self.platform != "direct" and not self.worker_id:
+            raise ValueError(f"worker_id is required for platform {self.platform}")
+        if self.platform == "mturk" and self.assignment_id == "ASSIGNMENT_ID_NOT_AVAILABLE":
+            raise ValueError("a Mechanical Turk preview cannot register: accept the HIT first")
+        return self
+
+
+class Registered(BaseModel):
+    participant_id: str
+    token: str
+    condition: str
+    prior_label: str
+
+
+class TrialOut(BaseModel):
+    phase: Phase
+    episode: int
+    step: int
+    state: Cell
+    action: str
+    next_state: Cell
+    enters_green: bool
+    reaches_goal: bool
+    index: int = Field(description="0-based position of this trial in the participant's sequence.")
+    total: int = Field(description="How many trials the participant answers in all.")
+
+
+class Done(BaseModel):
+    phase: Literal["done"] = "done"
+    completion_code: str
+
+
+class Answer(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    episode: int = Field(ge=0)
+    step: int = Field(ge=0)
+    value: float = Field(ge=-50, le=50, allow_inf_nan=False)
+    touched: bool = False
+    client_ms: float | None = Field(None, ge=0, allow_inf_nan=False)
+
+
+class Recorded(BaseModel):
+    episode: int
+    step: int
+    value: float
+    answered_at: str
+    remaining: int = Field(description="Trials still to answer after this one.")
+
+
+class StudyOut(BaseModel):
+    """What the page needs to render the study."""
+
+    layout: Layout
+    examples: dict[str, list[Cell]] = Field(description="Example behaviour name -> the cells it visits, start first.")
+    example_order: list[str]
+    slider_min: int
+    slider_max: int
+    slider_labels: dict[int, str]
+    final_episode: int
+    prolific_completion_url: str | None
+
+
+class ConditionSummary(BaseModel):
+    started: int
+    completed: int
+    active: int
+    abandoned: int
+
+
+class Summary(BaseModel):
+    conditions: dict[str, ConditionSummary]
+    responses: int
+
+
+class Health(BaseModel):
+    status: Literal["ok"] = "ok"
+    database: str
