@@ -1,0 +1,71 @@
+"""The seed's Figure 2: per condition a box plot with every response drawn over it.
+
+Uses matplotlib's object API with the Agg canvas (no pyplot, no global state,
+no display). Jitter comes from an injected Generator so the figure is
+reproducible; SVG output is made deterministic too (fixed hash salt, no date).
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+SLIDER_TICKS = {-50: "-50\nshock", -25: "-25\nscold", 0: "0\nnothing", 25: "+25\npraise", 50: "+50\ntreat"}
+COLOURS = {"improving": "#1b9e77", "steady": "#7570b3", "degrading": "#d95f02"}
+
+
+def feedback_figure(
+    values: Mapping[str, Sequence[float]],
+    *,
+    rng: np.random.Generator,
+    title: str = "Feedback on the first step of the final episode",
+    jitter: float = 0.12,
+) -> Figure:
+    """Box plots (quartiles, 1.5 IQR whiskers) in the order of `values`, points jittered in x."""
+    names = list(values)
+    data = [np.asarray(values[n], dtype=float) for n in names]
+    fig = Figure(figsize=(6.4, 4.8), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    positions = np.arange(1, len(names) + 1)
+    ax.axhline(0, color="#999", linewidth=0.8, zorder=0)
+    ax.boxplot(data, positions=positions, widths=0.5, showfliers=False,
+               medianprops={"color": "black", "linewidth": 1.5},
+               boxprops={"color": "#444"}, whiskerprops={"color": "#444"}, capprops={"color": "#444"})
+    for pos, name, x in zip(positions, names, data):
+        xs = pos + rng.uniform(-jitter, jitter, size=x.size)
+        ax.scatter(xs, x, s=18, alpha=0.7, color=COLOURS.get(name, "#555"),
+                   edgecolor="white", linewidth=0.4, zorder=3)
+    ax.set_xticks(positions, [f"{n}\n(n = {x.size})" for n, x in zip(names, data)])
+    ax.set_yticks(list(SLIDER_TICKS), list(SLIDER_TICKS.values()), fontsize=8)
+    ax.set_ylim(-55, 55)
+    ax.set_xlim(0.4, len(names) + 0.6)
+    ax.set_ylabel("Feedback")
+    ax.set_title(title)
+    ax.grid(axis="y", color="#eee")
+    return fig
+
+
+def figure_bytes(fig: Figure, fmt: str) -> bytes:
+    """PNG or SVG bytes; SVG without a date and with a fixed id salt."""
+    buffer = io.BytesIO()
+    with matplotlib.rc_context({"svg.hashsalt": "coachlab", "svg.fonttype": "none"}):
+        fig.savefig(buffer, format=fmt, dpi=150 if fmt == "png" else None,
+                    metadata={"Date": None} if fmt == "svg" else None)
+    return buffer.getvalue()
+
+
+def save_figure(fig: Figure, out_dir: str | Path, stem: str = "feedback_first_step") -> tuple[Path, Path]:
+    """Write `<stem>.png` and `<stem>.svg` into `out_dir`; return both paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    png, svg = out / f"{stem}.png", out / f"{stem}.svg"
+    png.write_bytes(figure_bytes(fig, "png"))
+    svg.write_bytes(figure_bytes(fig, "svg"))
+    return png, svg

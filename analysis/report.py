@@ -1,0 +1,240 @@
+"""The seed's analysis of the dog study as one object, and its three renderings.
+
+`build_report` runs every test on a `Sample`; `to_json`, `to_markdown` and
+`to_html` only format. The markdown ends with one sentence per finding in the
+seed's wording ("... slightly positive (Mean = 9.8, Median = 24, S.D. = 22.2;
+one-sided Wilcoxon signed-rank: Z = 1.71, p < .05)").
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from analysis.load import CONDITIONS, Sample
+from analysis.stats import (KruskalResult, MannWhitneyResult, WilcoxonResult, bonferroni,
+                            kruskal_wallis, mann_whitney, wilcoxon_signed_rank)
+
+DEFAULT_ALTERNATIVES = {"improving": "greater", "steady": "two-sided", "degrading": "less"}
+"""The seed's planned tests: one-sided where it predicted a sign, two-sided for steady."""
+PAIRS = (("improving", "steady"), ("improving", "degrading"), ("steady", "degrading"))
+
+
+@dataclass(frozen=True)
+class ConditionSummary:
+    name: str
+    n: int
+    mean: float
+    median: float
+    sd: float
+    """Sample standard deviation (n - 1); NaN for one participant."""
+    zeros: int
+    wilcoxon: WilcoxonResult
+
+
+@dataclass(frozen=True)
+class PairResult:
+    a: str
+    b: str
+    test: MannWhitneyResult
+    pvalue_bonferroni: float
+
+
+@dataclass(frozen=True)
+class Report:
+    sample: Sample
+    conditions: tuple[ConditionSummary, ...]
+    kruskal: KruskalResult
+    pairwise: tuple[PairResult, ...]
+
+
+def build_report(sample: Sample, alternatives: Mapping[str, str] | None = None) -> Report:
+    """Descriptives, a signed-rank test per condition, Kruskal-Wallis and the pairwise tests."""
+    alt = {**DEFAULT_ALTERNATIVES, **(alternatives or {})}
+    summaries = []
+    for name in CONDITIONS:
+        x = sample.values[name]
+        summaries.append(ConditionSummary(
+            name=name, n=int(x.size), mean=float(np.mean(x)), median=float(np.median(x)),
+            sd=float(np.std(x, ddof=1)) if x.size > 1 else math.nan,
+            zeros=int(np.sum(x == 0)), wilcoxon=wilcoxon_signed_rank(x, alt[name])))
+    kruskal = kruskal_wallis([sample.values[c] for c in CONDITIONS])
+    tests = [mann_whitney(sample.values[a], sample.values[b]) for a, b in PAIRS]
+    adjusted = bonferroni([t.pvalue for t in tests])
+    pairwise = tuple(PairResult(a, b, t, p) for (a, b), t, p in zip(PAIRS, tests, adjusted))
+    return Report(sample, tuple(summaries), kruskal, pairwise)
+
+
+def _num(value: float) -> float | None:
+    """JSON has no NaN: a not-computable number is null."""
+    return None if value is None or math.isnan(value) else float(value)
+
+
+def to_json(report: Report) -> dict[str, Any]:
+    """The documented shape (docs/analysis.md); extra keys are additive."""
+    m = report.sample.measure
+    conditions = {}
+    for c in report.conditions:
+        w = c.wilcoxon
+        conditions[c.name] = {
+            "n": c.n, "mean": _num(c.mean), "median": _num(c.median), "sd": _num(c.sd),
+            "zeros": c.zeros,
+            "wilcoxon": {"alternative": w.alternative, "statistic": _num(w.statistic),
+                         "z": _num(w.z), "pvalue": _num(w.pvalue), "n": w.n,
+                         "computable": w.computable, "method": w.method},
+        }
+    k = report.kruskal
+    return {
+        "measure": {"episode": m.episode, "step": m.step, "phase": m.phase},
+        "participants": {"status": report.sample.status, "excluded": report.sample.excluded,
+                         "n": sum(c.n for c in report.conditions)},
+        "conditions": conditions,
+        "kruskal_wallis": {"statistic": _num(k.statistic), "df": k.df, "pvalue": _num(k.pvalue),
+                           "computable": k.computable, "method": k.method},
+        "pairwise": [{"a": p.a, "b": p.b, "statistic": _num(p.test.statistic), "z": _num(p.test.z),
+                      "pvalue": _num(p.test.pvalue), "pvalue_bonferroni": _num(p.pvalue_bonferroni),
+                      "computable": p.test.computable} for p in report.pairwise],
+    }
+
+
+def _short(value: float, digits: int = 1) -> str:
+    """9.8, 24, -23.5: the seed's way of writing descriptives."""
+    if math.isnan(value):
+        return "NA"
+    text = f"{value:.{digits}f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
+
+
+def _fixed(value: float, digits: int = 2) -> str:
+    return "NA" if value is None or math.isnan(value) else f"{value:.{digits}f}"
+
+
+def _p_table(p: float) -> str:
+    if math.isnan(p):
+        return "NA"
+    return "< .001" if p < 0.001 else f"{p:.3f}".lstrip("0")
+
+
+def _p_text(p: float) -> str:
+    """The seed's thresholds: p < .001, < .01, < .05, else the value."""
+    if math.isnan(p):
+        return "p not computable"
+    for cut in (0.001, 0.01, 0.05):
+        if p < cut:
+            return f"p < {str(cut).lstrip('0')}"
+    return f"p = {p:.2f}".replace("0.", ".", 1)
+
+
+def _sign_word(c: ConditionSummary) -> str:
+    if c.mean > 0 and c.median > 0:
+        return "positive"
+    if c.mean < 0 and c.median < 0:
+        return "negative"
+    return "mixed in sign"
+
+
+def findings(report: Report) -> list[str]:
+    """One sentence per finding, in the seed's style."""
+    lines = []
+    for c in report.conditions:
+        w = c.wilcoxon
+        sided = "two-sided" if w.alternative == "two-sided" else "one-sided"
+        test = (f"{sided} Wilcoxon signed-rank: Z = {w.z:.2f}, {_p_text(w.pvalue)}" if w.computable
+                else f"Wilcoxon signed-rank not computable: {w.reason}")
+        lines.append(f"The feedback under the {c.name} condition is {_sign_word(c)} (Mean = {_short(c.mean)}, "
+                     f"Median = {_short(c.median)}, S.D. = {_short(c.sd)}; {test}).")
+    k = report.kruskal
+    if not k.computable:
+        lines.append(f"The Kruskal-Wallis test is not computable ({k.reason}).")
+    else:
+        effect = "a main effect" if k.pvalue < 0.05 else "no main effect"
+        lines.append(f"There was {effect} across the three conditions "
+                     f"(H({k.df}) = {k.statistic:.2f}, {_p_text(k.pvalue)}, Kruskal-Wallis test).")
+    differ = [p for p in report.pairwise if p.test.computable and p.pvalue_bonferroni < 0.05]
+    same = [p for p in report.pairwise if p not in differ]
+    parts = [f"{p.a} differed from {p.b} ({_p_text(p.pvalue_bonferroni)})" for p in differ]
+    parts += [f"{p.a} and {p.b} did not differ ({_p_text(p.pvalue_bonferroni)})" for p in same]
+    lines.append("Pairwise comparisons (Mann-Whitney, Bonferroni-corrected) indicated that "
+                 + "; ".join(parts) + ".")
+    return lines
+
+
+def _tables(report: Report) -> tuple[list[str], list[list[str]], list[str], list[list[str]], list[str], list[list[str]]]:
+    cond_head = ["Condition", "n", "Mean", "Median", "S.D.", "Zeros", "Alternative", "V", "Z", "p"]
+    cond_rows = [[c.name, str(c.n), _fixed(c.mean), _fixed(c.median), _fixed(c.sd), str(c.zeros),
+                  c.wilcoxon.alternative, _short(c.wilcoxon.statistic), _fixed(c.wilcoxon.z),
+                  _p_table(c.wilcoxon.pvalue)] for c in report.conditions]
+    k = report.kruskal
+    kw_head = ["H", "df", "p"]
+    kw_rows = [[_fixed(k.statistic), str(k.df), _p_table(k.pvalue)]]
+    pair_head = ["A", "B", "W", "Z", "p", "p (Bonferroni)"]
+    pair_rows = [[p.a, p.b, _short(p.test.statistic), _fixed(p.test.z), _p_table(p.test.pvalue),
+                  _p_table(p.pvalue_bonferroni)] for p in report.pairwise]
+    return cond_head, cond_rows, kw_head, kw_rows, pair_head, pair_rows
+
+
+def _title(report: Report) -> tuple[str, str]:
+    s = report.sample
+    m = s.measure
+    title = f"Feedback on {m.phase} episode {m.episode}, step {m.step}"
+    who = (f"{s.status} participants only ({s.excluded} others excluded)" if s.status
+           else "every participant with an answer (status unknown or ignored)")
+    n = sum(c.n for c in report.conditions)
+    return title, f"N = {n}: {who}."
+
+
+def to_markdown(report: Report) -> str:
+    """Tables a researcher can paste into a paper, then the findings."""
+    title, who = _title(report)
+    ch, cr, kh, kr, ph, pr = _tables(report)
+
+    def table(head: list[str], rows: list[list[str]]) -> str:
+        lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+        return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
+
+    return "\n\n".join([
+        f"# {title}", who,
+        "## Per condition (Wilcoxon signed-rank against 0)", table(ch, cr),
+        "## Across conditions (Kruskal-Wallis)", table(kh, kr),
+        "## Pairwise (Mann-Whitney, two-sided, Bonferroni over 3 pairs)", table(ph, pr),
+        "## Findings", "\n".join(f"- {line}" for line in findings(report)),
+    ]) + "\n"
+
+
+_CSS = """body{font-family:system-ui,sans-serif;max-width:60rem;margin:2rem auto;padding:0 1rem;color:#222}
+table{border-collapse:collapse;margin:0.5rem 0 1.5rem}th,td{border:1px solid #ccc;padding:0.3rem 0.6rem;text-align:right}
+th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}img{max-width:100%;height:auto}
+li{margin:0.3rem 0}.who{color:#555}"""
+
+
+def to_html(report: Report, figure_png: bytes | None = None) -> str:
+    """One self-contained page: the tables, the findings and the figure inline."""
+    title, who = _title(report)
+    ch, cr, kh, kr, ph, pr = _tables(report)
+    e = html.escape
+
+    def table(head: list[str], rows: list[list[str]]) -> str:
+        head_html = "".join(f"<th>{e(h)}</th>" for h in head)
+        body = "".join("<tr>" + "".join(f"<td>{e(v)}</td>" for v in r) + "</tr>" for r in rows)
+        return f"<table><thead><tr>{head_html}</tr></thead><tbody>{body}</tbody></table>"
+
+    figure = ""
+    if figure_png is not None:
+        data = base64.b64encode(figure_png).decode("ascii")
+        figure = (f'<figure><img alt="Box plots of the feedback per condition with every response" '
+                  f'src="data:image/png;base64,{data}"><figcaption>The feedback distribution for the '
+                  f'measured trial in each condition; dots are individual responses.</figcaption></figure>')
+    items = "".join(f"<li>{e(line)}</li>" for line in findings(report))
+    return (f'<!doctype html><html lang="en"><head><meta charset="utf-8">'
+            f'<meta name="viewport" content="width=device-width, initial-scale=1">'
+            f"<title>{e(title)}</title><style>{_CSS}</style></head><body>"
+            f"<h1>{e(title)}</h1><p class=\"who\">{e(who)}</p>{figure}"
+            f"<h2>Per condition (Wilcoxon signed-rank against 0)</h2>{table(ch, cr)}"
+            f"<h2>Across conditions (Kruskal-Wallis)</h2>{table(kh, kr)}"
+            f"<h2>Pairwise (Mann-Whitney, two-sided, Bonferroni over 3 pairs)</h2>{table(ph, pr)}"
+            f"<h2>Findings</h2><ul>{items}</ul></body></html>\n")
