@@ -1,0 +1,52 @@
+"""The seed's simplified TAMER, batched over runs: each feedback is credited to the last action.
+
+Two readings of its update, switchable with `reading`:
+- "text": the seed's words, Delta R_H(s,a) = alpha f (feedback accumulates);
+- "regression": R_H(s,a) += alpha (f - R_H(s,a)) on every step, f = 0 included, which is
+  what the authors' published code does (GDHumanRewardModel fed by TamerInfrequent).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from study.agents.qlearning import greedy_probs
+
+READINGS = ("text", "regression")
+
+
+class Tamer:
+    """R_H(s,a) = 0 to start; epsilon-greedy on R_H with epsilon 0.2; alpha 0.2 (the seed).
+
+    Epsilon-greedy as in BURLAP's EpsilonGreedy: epsilon/|A| to every action and the
+    remaining 1 - epsilon shared by the tied maxima.
+    """
+
+    def __init__(self, runs: int, n_states: int, n_actions: int, *, alpha: float = 0.2,
+                 epsilon: float = 0.2, reading: str = "text"):
+        if reading not in READINGS:
+            raise ValueError(f"unknown TAMER reading {reading!r}; known: {', '.join(READINGS)}")
+        self.alpha, self.epsilon, self.reading = alpha, epsilon, reading
+        self.r_h = np.zeros((runs, n_states, n_actions))
+
+    local_update = True
+    """An update changes the policy in the visited state only (lets trainers skip the rest)."""
+
+    def start_episode(self, runs: np.ndarray) -> None:
+        """Nothing to reset between episodes."""
+
+    def _eps_greedy(self, values: np.ndarray) -> np.ndarray:
+        return self.epsilon / values.shape[-1] + (1.0 - self.epsilon) * greedy_probs(values)
+
+    def probs(self, runs: np.ndarray, states: np.ndarray) -> np.ndarray:
+        return self._eps_greedy(self.r_h[runs, states])
+
+    def policy(self, runs: np.ndarray) -> np.ndarray:
+        return self._eps_greedy(self.r_h[runs])
+
+    def update(self, runs, s, a, f, s2=None, terminal=None) -> None:
+        """text: Delta R_H(s,a) = alpha f;  regression: Delta R_H(s,a) = alpha (f - R_H(s,a))."""
+        if self.reading == "text":
+            self.r_h[runs, s, a] += self.alpha * f
+        else:
+            self.r_h[runs, s, a] += self.alpha * (f - self.r_h[runs, s, a])

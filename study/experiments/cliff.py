@@ -1,0 +1,254 @@
+"""The seed's "Comparison of Update Rules": Q-learning, TAMER and COACH under three trainers.
+
+`run_cliff(settings)` trains every (strategy, agent) pair for `runs` independent runs of
+`episodes` episodes in the 8x5 cliff world and returns the steps each episode took.
+All runs of a pair advance together (arrays with a leading runs axis); a run that
+ends an episode starts its next one at once, so a batched step moves every run that
+still has episodes to play. Each pair draws from its own generator, spawned from
+`seed`, so the same seed gives the same steps whatever else is run beside it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from study.agents.coach import Coach
+from study.agents.qlearning import QLearning
+from study.agents.softmax import sample
+from study.agents.tamer import READINGS as TAMER_READINGS
+from study.agents.tamer import Tamer
+from study.envs.grid import ACTIONS, LAYOUTS, GridLayout
+from study.trainers.cliff import ACTION_READINGS, STRATEGIES, make_strategy
+
+AGENTS = ("q", "tamer", "coach", "coach-0.9")
+
+
+@dataclass(frozen=True)
+class CliffSettings:
+    """Everything that determines a cliff-world comparison; saved as settings.json beside it."""
+
+    runs: int = 99
+    """Independent runs per (strategy, agent) pair (the seed: 99)."""
+    episodes: int = 100
+    """Episodes per run (the seed's Figure 3 shows 100)."""
+    cap: int = 1000
+    """An episode that has not reached the goal after this many steps ends (the seed: 1000)."""
+    agents: tuple[str, ...] = AGENTS
+    """Learners: "q", "tamer" (default reading), "tamer-text", "tamer-regression", "coach" (lambda 0),
+    "coach-<lambda>" (e.g. "coach-0.9")."""
+    strategies: tuple[str, ...] = STRATEGIES
+    """Simulated trainers: "task", "action", "improvement"."""
+    seed: int = 0
+    """Root of all randomness; each pair gets a child generator spawned from it."""
+    layout: str = "cliff"
+    """Grid layout name (study.envs.grid.LAYOUTS)."""
+    tamer_reading: str = "text"
+    """TAMER update for agent "tamer": "text" (R_H += alpha f, the seed's words) or "regression"
+    (R_H += alpha (f - R_H) every step, the authors' code). See docs/cliff.md for the choice."""
+    action_reading: str = "text"
+    """Which moves action feedback calls optimal: "text" (shortest avoidance-free path) or
+    "code" (the authors' Manhattan rule with "up" from the start)."""
+    gamma: float = 0.99
+    """Discount of Q-learning and of the improvement trainer's policy evaluation."""
+    q_alpha: float = 0.2
+    """Q-learning learning rate."""
+    tamer_alpha: float = 0.2
+    """TAMER learning rate."""
+    tamer_epsilon: float = 0.2
+    """TAMER exploration: epsilon/4 to every action, the rest to the tied maxima."""
+    coach_alpha: float = 0.05
+    """COACH learning rate."""
+    coach_beta: float = 1.0
+    """COACH softmax inverse temperature."""
+
+    def __post_init__(self):
+        for name in self.agents:
+            parse_agent(name)
+        for name in self.strategies:
+            if name not in STRATEGIES:
+                raise ValueError(f"unknown strategy {name!r}; known: {', '.join(STRATEGIES)}")
+        if self.tamer_reading not in TAMER_READINGS:
+            raise ValueError(f"unknown TAMER reading {self.tamer_reading!r}")
+        if self.action_reading not in ACTION_READINGS:
+            raise ValueError(f"unknown action-feedback reading {self.action_reading!r}")
+        if self.layout not in LAYOUTS:
+            raise ValueError(f"unknown layout {self.layout!r}")
+        if min(self.runs, self.episodes, self.cap) < 1:
+            raise ValueError("runs, episodes and cap must be at least 1")
+
+
+def parse_agent(name: str) -> tuple[str, dict]:
+    """("q"|"tamer"|"coach", options) for an agent name such as "coach-0.9" or "tamer-regression"."""
+    kind, _, option = name.partition("-")
+    if kind == "q" and not option:
+        return "q", {}
+    if kind == "tamer" and (not option or option in TAMER_READINGS):
+        return "tamer", {"reading": option} if option else {}
+    if kind == "coach":
+        try:
+            lam = float(option) if option else 0.0
+        except ValueError:
+            lam = -1.0
+        if 0.0 <= lam <= 1.0:
+            return "coach", {"lam": lam}
+    raise ValueError(f"unknown agent {name!r}; use q, tamer, tamer-text, tamer-regression, coach or coach-<lambda>")
+
+
+def make_agent(name: str, settings: CliffSettings, n_states: int):
+    kind, opts = parse_agent(name)
+    shape = (settings.runs, n_states, len(ACTIONS))
+    if kind == "q":
+        return QLearning(*shape, alpha=settings.q_alpha, gamma=settings.gamma)
+    if kind == "tamer":
+        return Tamer(*shape, alpha=settings.tamer_alpha, epsilon=settings.tamer_epsilon,
+                     reading=opts.get("reading", settings.tamer_reading))
+    return Coach(*shape, alpha=settings.coach_alpha, lam=opts["lam"], beta=settings.coach_beta)
+
+
+def train(layout: GridLayout, agent, strategy, *, runs: int, episodes: int, cap: int,
+          rng: np.random.Generator, progress: Callable[[int], None] | None = None) -> np.ndarray:
+    """Steps of every (run, episode): all unfinished runs advance one step per loop."""
+    steps = np.zeros((runs, episodes), dtype=np.int64)
+    episode = np.zeros(runs, dtype=np.int64)
+    t = np.zeros(runs, dtype=np.int64)
+    start = layout.index(layout.start)
+    state = np.full(runs, start)
+    next_state, terminal = layout.next_state, layout.terminal
+    active = np.arange(runs)
+    agent.start_episode(active)
+    while active.size:
+        s = state[active]
+        a = sample(agent.probs(active, s), rng)
+        s2 = next_state[s, a]
+        done = terminal[s2]
+        f = strategy.feedback(active, s, a, s2)
+        agent.update(active, s, a, f, s2, done)
+        strategy.after_update(active, s)
+        t[active] += 1
+        ended = done | (t[active] >= cap)
+        state[active] = np.where(ended, start, s2)
+        if ended.any():
+            over = active[ended]
+            steps[over, episode[over]] = t[over]
+            episode[over] += 1
+            t[over] = 0
+            agent.start_episode(over)
+            active = active[episode[active] < episodes]
+            if progress is not None:
+                progress(len(over))
+    return steps
+
+
+@dataclass
+class CliffResult:
+    """Steps per (run, episode) for each "<strategy>/<agent>", and what the run cost."""
+
+    settings: CliffSettings
+    steps: dict[str, np.ndarray] = field(default_factory=dict)
+    elapsed_s: float = 0.0
+    solves: int = 0
+
+    @property
+    def steps_simulated(self) -> int:
+        return int(sum(int(s.sum()) for s in self.steps.values()))
+
+
+def run_cliff(settings: CliffSettings, progress: Callable[[int], None] | None = None) -> CliffResult:
+    """Train every (strategy, agent) pair of `settings`; `progress(n)` hears of finished episodes."""
+    layout = LAYOUTS[settings.layout]
+    result = CliffResult(settings)
+    began = time.perf_counter()
+    for strategy_name in settings.strategies:
+        for agent_name in settings.agents:
+            key = f"{strategy_name}/{agent_name}"
+            # a stable child stream per pair: the same seed gives the same steps in any selection
+            entropy = [settings.seed, STRATEGIES.index(strategy_name), *map(ord, agent_name)]
+            rng = np.random.default_rng(np.random.SeedSequence(entropy))
+            agent = make_agent(agent_name, settings, layout.n_states)
+            strategy = make_strategy(strategy_name, layout, agent, settings.runs, gamma=settings.gamma,
+                                     action_reading=settings.action_reading)
+            result.steps[key] = train(layout, agent, strategy, runs=settings.runs,
+                                      episodes=settings.episodes, cap=settings.cap, rng=rng, progress=progress)
+            result.solves += getattr(strategy, "solves", 0)
+    result.elapsed_s = time.perf_counter() - began
+    return result
+
+
+def summarize(result: CliffResult) -> dict:
+    """Per "<strategy>/<agent>": medians over runs and the shares of failing runs; plus cost."""
+    cap = result.settings.cap
+    out: dict = {}
+    for key, steps in result.steps.items():
+        out[key] = {
+            "median_first": float(np.median(steps[:, 0])),
+            "median_last": float(np.median(steps[:, -1])),
+            "median_last10": float(np.median(np.median(steps[:, -10:], axis=1))),
+            "never_improved_frac": float(np.mean((steps >= cap).all(axis=1))),
+            "fail_last_frac": float(np.mean(steps[:, -1] >= cap)),
+        }
+    out["elapsed_s"] = round(result.elapsed_s, 3)
+    out["steps_simulated"] = result.steps_simulated
+    return out
+
+
+def write_results(result: CliffResult, out: Path) -> dict[str, Path]:
+    """steps.csv, summary.json, settings.json and figure.png/.svg into `out`; returns their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {name: out / name for name in ("steps.csv", "summary.json", "settings.json", "figure.png", "figure.svg")}
+    with open(paths["steps.csv"], "w", newline="\n") as fh:
+        fh.write("strategy,agent,run,episode,steps\n")
+        for key, steps in result.steps.items():
+            strategy, agent = key.split("/")
+            for run, row in enumerate(steps):
+                fh.writelines(f"{strategy},{agent},{run},{ep},{n}\n" for ep, n in enumerate(row))
+    paths["summary.json"].write_text(json.dumps(summarize(result), indent=2) + "\n")
+    paths["settings.json"].write_text(json.dumps(dataclasses.asdict(result.settings), indent=2) + "\n")
+    plot_medians(result, paths["figure.png"], paths["figure.svg"])
+    return paths
+
+
+STYLE = {"q": ("tab:blue", "-"), "tamer": ("tab:red", "-"), "coach": ("goldenrod", "-")}
+LABEL = {"q": "Q-learning", "tamer": "TAMER", "coach": "COACH"}
+
+
+def plot_medians(result: CliffResult, *paths: Path) -> None:
+    """The seed's Figure 3: median steps to goal per episode, log y, one panel per strategy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s = result.settings
+    fig, axes = plt.subplots(1, len(s.strategies), figsize=(4.2 * len(s.strategies), 3.6),
+                             sharey=True, squeeze=False, layout="constrained")
+    episodes = np.arange(1, s.episodes + 1)
+    for ax, strategy in zip(axes[0], s.strategies):
+        for agent in s.agents:
+            kind, opts = parse_agent(agent)
+            color, line = STYLE[kind]
+            label = LABEL[kind]
+            if kind == "coach":
+                label += f" (λ={opts['lam']:g})"
+                if opts["lam"] > 0:
+                    color, line = "tab:green", "--"
+            if kind == "tamer":
+                label += f" ({opts.get('reading', s.tamer_reading)})"
+            ax.plot(episodes, np.median(result.steps[f"{strategy}/{agent}"], axis=0),
+                    color=color, linestyle=line, linewidth=1.6, label=label)
+        ax.set_yscale("log")
+        ax.set_title(f"{strategy.capitalize()} feedback")
+        ax.set_xlabel("episode")
+        ax.grid(True, which="both", alpha=0.25)
+        ax.set_xlim(1, s.episodes)
+    axes[0][0].set_ylabel(f"median steps to goal ({s.runs} runs)")
+    axes[0][-1].legend(loc="upper right", fontsize=8, framealpha=0.9)
+    for path in paths:
+        fig.savefig(path, dpi=130)
+    plt.close(fig)
