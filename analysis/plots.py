@@ -62,10 +62,14 @@ def figure_bytes(fig: Figure, fmt: str) -> bytes:
 
 
 def save_figure(fig: Figure, out_dir: str | Path, stem: str = "feedback_first_step") -> tuple[Path, Path]:
-    """Write `<stem>.png` and `<stem>.svg` into `out_dir`; return both paths."""
+    """Write `<stem>.png` and `<stem>.svg` into `out_dir`; return both paths.
+
+    SVG first: a PNG render at another dpi nudges constrained layout by a rounding
+    error, which would change the SVG's clip-path ids from run to run.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     png, svg = out / f"{stem}.png", out / f"{stem}.svg"
-    png.write_bytes(figure_bytes(fig, "png"))
     svg.write_bytes(figure_bytes(fig, "svg"))
+    png.write_bytes(figure_bytes(fig, "png"))
     return png, svg

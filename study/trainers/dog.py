@@ -51,15 +51,15 @@ class FeedbackModel:
     """Quality added for a move on a shortest green-free path."""
     goal_bonus: float = 2.0
     """Quality added for reaching the goal."""
-    task_weight: float = 9.0
+    task_weight: float = 8.0
     """Slider units per unit of quality."""
-    improvement_weight: float = 4.5
+    improvement_weight: float = 3.5
     """Slider units per unit of improvement over the believed policy (0 = policy-independent)."""
-    gain_sigma: float = 0.35
+    gain_sigma: float = 0.45
     """Per-person multiplicative gain, lognormal(0, gain_sigma)."""
-    bias_sd: float = 4.0
+    bias_sd: float = 6.0
     """Per-person additive bias."""
-    noise_sd: float = 10.0
+    noise_sd: float = 15.0
     """Per-answer noise before snapping and clipping."""
     zero_rate: float = 0.08
     """Mean per-person rate of leaving the slider at 0 (Beta-distributed across people)."""
