@@ -1,0 +1,41 @@
+"""`coachlab export`: write responses.csv and participants.csv from a study database."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from server.cli import UsageError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("export", help="export the study data as CSV",
+                              description="Write responses.csv (one row per answer) and participants.csv.")
+    p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    p.add_argument("--out", default="export", metavar="DIR", help="folder for the two files (default ./export; - prints responses.csv)")
+    p.set_defaults(handler=run)
+
+
+def run(args) -> int:
+    from server import export
+    from server.cli.serve import settings_from
+    from server.db import sqlite_path
+
+    settings = settings_from(args)
+    db = sqlite_path(settings.database_url)
+    if db is not None and not db.exists():
+        raise UsageError(f"no database at {db}")
+    try:
+        responses = export.response_rows(database_url=settings.database_url)
+        participants = export.participant_rows(database_url=settings.database_url)
+    except Exception as exc:
+        raise UsageError(f"cannot read {settings.database_url}: {str(exc).splitlines()[0]}") from None
+    if args.out == "-":
+        sys.stdout.write(export.to_csv(responses, export.RESPONSE_COLUMNS))
+        return 0
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "responses.csv").write_text(export.to_csv(responses, export.RESPONSE_COLUMNS))
+    (out / "participants.csv").write_text(export.to_csv(participants, export.PARTICIPANT_COLUMNS))
+    print(f"wrote {out / 'responses.csv'} ({len(responses)} responses) and {out / 'participants.csv'} ({len(participants)} participants)")
+    return 0

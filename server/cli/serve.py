@@ -1,0 +1,67 @@
+"""`coachlab serve`: run the study server (migrating the database first)."""
+
+from __future__ import annotations
+
+import os
+
+from server.cli import UsageError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("serve", help="run the study web server",
+                              description="Serve the dog study and its API. Settings also come from COACHLAB_* variables.")
+    p.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1; 0.0.0.0 in Docker)")
+    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    p.add_argument("--protocol", metavar="FILE", help="a JSON protocol instead of the seed's dog study")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (use PostgreSQL for more than a few)")
+    p.set_defaults(handler=run)
+
+
+def settings_from(args):
+    """Settings from COACHLAB_* variables, overridden by the flags given."""
+    from server.config import Settings
+
+    overrides = {"database_url": args.database_url, "protocol_file": getattr(args, "protocol", None)}
+    return Settings(**{k: v for k, v in overrides.items() if v is not None})
+
+
+def run(args) -> int:
+    import uvicorn
+
+    from server.admin_token import resolve_admin_token
+    from server.db import make_engine
+    from server.main import create_app
+    from server.migrate import upgrade
+    from study.protocol import ProtocolError, load_protocol
+
+    if args.workers < 1:
+        raise UsageError("--workers must be at least 1")
+    settings = settings_from(args)
+    try:
+        load_protocol(settings.protocol_file)
+    except ProtocolError as exc:
+        raise UsageError(str(exc)) from None
+    engine = make_engine(settings.database_url)
+    try:
+        upgrade(engine)
+    except Exception as exc:  # an unreachable server or unwritable file: say which, in one line
+        raise UsageError(f"cannot open database {settings.database_url}: {str(exc).splitlines()[0]}") from None
+    finally:
+        engine.dispose()
+    token, path = resolve_admin_token(settings)
+    host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
+    print(f"CoachLab study:    http://{host}:{args.port}/study/", flush=True)
+    print(f"Database:          {settings.database_url}", flush=True)
+    print(f"Admin token:       {token}" + (f"  (stored in {path})" if path else "  (from COACHLAB_ADMIN_TOKEN)"), flush=True)
+    print(f"Progress:          curl -H 'Authorization: Bearer {token}' http://{host}:{args.port}/api/admin/summary", flush=True)
+    if args.workers == 1:
+        uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
+    else:
+        os.environ["COACHLAB_DATABASE_URL"] = settings.database_url
+        os.environ["COACHLAB_ADMIN_TOKEN"] = token
+        if settings.protocol_file:
+            os.environ["COACHLAB_PROTOCOL_FILE"] = str(settings.protocol_file)
+        uvicorn.run("server.main:app_from_env", factory=True, host=args.host, port=args.port,
+                    workers=args.workers, log_level="info")
+    return 0

@@ -1,0 +1,33 @@
+// The study API, with retries: an answer is never lost to a flaky network.
+// Retrying a POST is safe: the server stores one answer per trial and says 200 to a repeat.
+
+export class ApiError extends Error {
+  constructor(status, detail) {
+    super(typeof detail === "string" ? detail : JSON.stringify(detail));
+    this.status = status;
+    this.detail = detail;
+  }
+}
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+export async function call(method, path, { body, token, onRetry } = {}) {
+  const headers = { Accept: "application/json" };
+  if (body !== undefined) headers["Content-Type"] = "application/json";
+  if (token) headers.Authorization = `Bearer ${token}`;
+  for (let attempt = 0; ; attempt++) {
+    let response;
+    try {
+      response = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+    } catch (err) {
+      response = null; // offline or server restarting: try again
+    }
+    if (response && response.status < 500) {
+      const data = await response.json().catch(() => ({}));
+      if (!response.ok) throw new ApiError(response.status, data.detail ?? response.statusText);
+      return { status: response.status, data };
+    }
+    onRetry?.(attempt);
+    await sleep(Math.min(500 * 2 ** attempt, 5000));
+  }
+}
