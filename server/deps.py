@@ -19,7 +19,8 @@ bearer = HTTPBearer(auto_error=False)
 
 
 def get_session(request: Request) -> Iterator[Session]:
-    """One transaction per request: committed when the route returns, rolled back on error."""
+    """One transaction per request, committed before the response is sent (scope="function"):
+    a client that got its 201 can rely on the answer being on disk."""
     with request.app.state.session_factory() as session, session.begin():
         yield session
 
@@ -32,7 +33,7 @@ def get_token(credentials: Annotated[HTTPAuthorizationCredentials | None, Depend
     return credentials.credentials if credentials is not None else None
 
 
-SessionDep = Annotated[Session, Depends(get_session)]
+SessionDep = Annotated[Session, Depends(get_session, scope="function")]
 ProtocolDep = Annotated[Protocol, Depends(get_protocol)]
 TokenDep = Annotated[str | None, Depends(get_token)]
 

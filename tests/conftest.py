@@ -1,0 +1,139 @@
+"""Shared fixtures: the two database backends, a real uvicorn server, and helpers.
+
+PostgreSQL tests run against the server on 127.0.0.1:5432 (database `test`, trust auth),
+each pytest worker in a database of its own. Where no server answers they skip with a
+reason, except in CI (`CI` set), where that is a failure. The same goes for Chromium.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import shutil
+import socket
+import threading
+import time
+from collections.abc import Iterator
+
+import httpx
+import pytest
+import uvicorn
+from sqlalchemy import create_engine, text
+
+from server.config import Settings
+from server.main import create_app
+
+PG_SERVER = "postgresql+psycopg://postgres@127.0.0.1:5432"
+ADMIN_TOKEN = "test-admin-token"
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync", "--no-first-run"]
+
+
+def unavailable(reason: str) -> None:
+    """Skip on a laptop that lacks a service; fail in CI, where nothing may skip."""
+    if os.environ.get("CI"):
+        pytest.fail(f"{reason} (CI is set, so this is an error)")
+    pytest.skip(reason)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def postgres_server() -> str:
+    try:
+        engine = create_engine(f"{PG_SERVER}/test", connect_args={"connect_timeout": 3})
+        with engine.connect() as conn:
+            conn.execute(text("SELECT 1"))
+        engine.dispose()
+    except Exception as exc:
+        unavailable(f"no PostgreSQL server answers on 127.0.0.1:5432 ({type(exc).__name__})")
+    return PG_SERVER
+
+
+def fresh_postgres_database(server: str) -> tuple[str, callable]:
+    name = f"coachlab_test_{secrets.token_hex(4)}"
+    admin = create_engine(f"{server}/test", isolation_level="AUTOCOMMIT")
+    with admin.connect() as conn:
+        conn.execute(text(f'CREATE DATABASE "{name}"'))
+
+    def drop() -> None:
+        with admin.connect() as conn:
+            conn.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+        admin.dispose()
+
+    return f"{server}/{name}", drop
+
+
+@pytest.fixture(scope="session", params=["sqlite", "postgresql"])
+def database_url(request, tmp_path_factory) -> Iterator[str]:
+    """A fresh, empty database of each backend (one per pytest worker)."""
+    if request.param == "sqlite":
+        yield f"sqlite:///{tmp_path_factory.mktemp('db') / 'study.db'}"
+        return
+    url, drop = fresh_postgres_database(request.getfixturevalue("postgres_server"))
+    yield url
+    drop()
+
+
+class LiveServer:
+    """create_app() under a real uvicorn on a free port, in a background thread."""
+
+    def __init__(self, settings: Settings):
+        self.settings = settings
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        config = uvicorn.Config(create_app(settings), host="127.0.0.1", port=self.port, log_level="warning")
+        self.server = uvicorn.Server(config)
+        self.thread = threading.Thread(target=self.server.run, daemon=True)
+
+    def __enter__(self) -> LiveServer:
+        self.thread.start()
+        deadline = time.monotonic() + 20
+        while not self.server.started:
+            if time.monotonic() > deadline or not self.thread.is_alive():
+                raise RuntimeError("uvicorn did not start")
+            time.sleep(0.02)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.server.should_exit = True
+        self.thread.join(timeout=10)
+
+
+@pytest.fixture(scope="session")
+def live_server(database_url) -> Iterator[LiveServer]:
+    with LiveServer(Settings(database_url=database_url, admin_token=ADMIN_TOKEN)) as server:
+        yield server
+
+
+def wipe(database_url: str) -> None:
+    engine = create_engine(database_url)
+    with engine.begin() as conn:
+        conn.execute(text("DELETE FROM responses"))
+        conn.execute(text("DELETE FROM participants"))
+    engine.dispose()
+
+
+@pytest.fixture
+def api(live_server) -> Iterator[httpx.Client]:
+    """An httpx client on an emptied study database (both backends)."""
+    wipe(live_server.settings.database_url)
+    with httpx.Client(base_url=live_server.url, timeout=30) as client:
+        yield client
+
+
+@pytest.fixture
+def admin() -> dict[str, str]:
+    return {"Authorization": f"Bearer {ADMIN_TOKEN}"}
+
+
+@pytest.fixture(scope="session")
+def chromium() -> str:
+    if not shutil.which(CHROMIUM):
+        unavailable(f"Chromium is not installed at {CHROMIUM} (apt-get install -y chromium)")
+    return CHROMIUM
