@@ -208,7 +208,7 @@ def to_markdown(report: Report) -> str:
 
 _CSS = """body{font-family:system-ui,sans-serif;max-width:60rem;margin:2rem auto;padding:0 1rem;color:#222}
 table{border-collapse:collapse;margin:0.5rem 0 1.5rem}th,td{border:1px solid #ccc;padding:0.3rem 0.6rem;text-align:right}
-th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}img{max-width:100%;height:auto}
+th{background:#f3f3f3}.t{text-align:left}img{max-width:100%;height:auto}
 li{margin:0.3rem 0}.who{color:#555}"""
 
 
@@ -218,9 +218,14 @@ def to_html(report: Report, figure_png: bytes | None = None) -> str:
     ch, cr, kh, kr, ph, pr = _tables(report)
     e = html.escape
 
-    def table(head: list[str], rows: list[list[str]]) -> str:
-        head_html = "".join(f"<th>{e(h)}</th>" for h in head)
-        body = "".join("<tr>" + "".join(f"<td>{e(v)}</td>" for v in r) + "</tr>" for r in rows)
+    def cell(tag: str, value: str, text: bool) -> str:
+        return f'<{tag} class="t">{e(value)}</{tag}>' if text else f"<{tag}>{e(value)}</{tag}>"
+
+    def table(head: list[str], rows: list[list[str]], text: tuple[str, ...] = ()) -> str:
+        """`text` names the columns of words (left-aligned); numbers align right."""
+        words = [h in text for h in head]
+        head_html = "".join(cell("th", h, t) for h, t in zip(head, words))
+        body = "".join("<tr>" + "".join(cell("td", v, t) for v, t in zip(r, words)) + "</tr>" for r in rows)
         return f"<table><thead><tr>{head_html}</tr></thead><tbody>{body}</tbody></table>"
 
     figure = ""
@@ -234,7 +239,7 @@ def to_html(report: Report, figure_png: bytes | None = None) -> str:
             f'<meta name="viewport" content="width=device-width, initial-scale=1">'
             f"<title>{e(title)}</title><style>{_CSS}</style></head><body>"
             f"<h1>{e(title)}</h1><p class=\"who\">{e(who)}</p>{figure}"
-            f"<h2>Per condition (Wilcoxon signed-rank against 0)</h2>{table(ch, cr)}"
+            f"<h2>Per condition (Wilcoxon signed-rank against 0)</h2>{table(ch, cr, ('Condition', 'Alternative'))}"
             f"<h2>Across conditions (Kruskal-Wallis)</h2>{table(kh, kr)}"
-            f"<h2>Pairwise (Mann-Whitney, two-sided, Bonferroni over 3 pairs)</h2>{table(ph, pr)}"
+            f"<h2>Pairwise (Mann-Whitney, two-sided, Bonferroni over 3 pairs)</h2>{table(ph, pr, ('A', 'B'))}"
             f"<h2>Findings</h2><ul>{items}</ul></body></html>\n")

@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
+from types import MappingProxyType
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -105,7 +107,8 @@ def moves_along(path: Sequence[Sequence[int]], layout: GridLayout) -> list[Move]
     return [Move(a, b, b in green, b == layout.goal) for a, b in zip(cells, cells[1:])]
 
 
-def task_values(layout: GridLayout) -> dict[Cell, float]:
+@lru_cache(maxsize=32)
+def task_values(layout: GridLayout) -> Mapping[Cell, float]:
     """V*(cell) = -(steps to the goal without entering green); a green cell is worth
     leaving it by its best neighbour."""
     dist = layout.safe_distances()
@@ -114,7 +117,7 @@ def task_values(layout: GridLayout) -> dict[Cell, float]:
         exits = [values[(cell[0] + dx, cell[1] + dy)] for dx, dy in ((0, 1), (0, -1), (1, 0), (-1, 0))
                  if (cell[0] + dx, cell[1] + dy) in values]
         values[cell] = (max(exits) - 1.0) if exits else -float(layout.width * layout.height)
-    return values
+    return MappingProxyType(values)
 
 
 def quality(move: Move, layout: GridLayout, model: FeedbackModel) -> float:

@@ -80,7 +80,7 @@ def test_html_is_self_contained_with_the_figure(seed_like):
     page = to_html(build_report(_sample(seed_like)), figure_png=b"\x89PNG fake")
     assert page.startswith("<!doctype html>")
     assert 'src="data:image/png;base64,iVBORyBmYWtl"' in page
-    assert "<td>improving</td><td>15</td>" in page
+    assert '<td class="t">improving</td><td>15</td>' in page
     assert "http" not in page.replace("http-equiv", "")  # nothing fetched from elsewhere
 
 
