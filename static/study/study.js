@@ -141,6 +141,7 @@ async function nextTrial() {
   showValue();
   await trialGrid.move(t.state, t.next_state);
   answer = { trial: t, shownAt: performance.now(), touched: false };
+  document.body.dataset.awaiting = "answer"; // a hook for tests and for styling
   slider.disabled = false;
   $("#submit").disabled = false;
   slider.focus({ preventScroll: true });
@@ -153,6 +154,7 @@ async function submitAnswer() {
                  client_ms: Math.round(performance.now() - shownAt) };
   slider.disabled = true;
   $("#submit").disabled = true;
+  delete document.body.dataset.awaiting;
   $("#trial-status").textContent = "Saving…";
   try {
     await call("POST", `/api/participants/${saved.participant_id}/responses`, {

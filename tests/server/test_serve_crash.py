@@ -1,0 +1,152 @@
+"""End to end: a real `coachlab serve` process, killed with SIGKILL mid-study.
+
+Participants register and answer concurrently; the server dies without warning; a new
+process on the same database must hold every answer it acknowledged, and each
+participant resumes at the first trial it has no stored answer for.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import httpx
+import pytest
+
+from tests.conftest import free_port, fresh_postgres_database
+from tests.factories import bearer
+
+COACHLAB = str(Path(sys.executable).with_name("coachlab"))
+PARTICIPANTS = 12
+KILL_AFTER_ACKS = 80
+
+
+def start_server(database_url: str, port: int, log: Path) -> subprocess.Popen:
+    env = {**os.environ, "COACHLAB_ADMIN_TOKEN": "crash-admin"}
+    proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", database_url],
+                            stdout=log.open("ab"), stderr=subprocess.STDOUT, env=env)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}/healthz", timeout=1).status_code == 200:
+                return proc
+        except httpx.TransportError:
+            time.sleep(0.1)
+    proc.kill()
+    raise RuntimeError(f"coachlab serve did not come up:\n{log.read_text()}")
+
+
+def value_for(participant_index: int, trial_index: int) -> float:
+    return float((participant_index * 7 + trial_index * 3) % 101 - 50)
+
+
+def exported(url: str) -> dict[str, list[dict]]:
+    text = httpx.get(f"{url}/api/admin/export/responses.csv", headers=bearer("crash-admin"), timeout=30).text
+    rows: dict[str, list[dict]] = {}
+    for row in csv.DictReader(io.StringIO(text)):
+        rows.setdefault(row["participant_id"], []).append(row)
+    return rows
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def crash_database(request, tmp_path):
+    if request.param == "sqlite":
+        yield f"sqlite:///{tmp_path / 'crash.db'}"
+        return
+    url, drop = fresh_postgres_database(request.getfixturevalue("postgres_server"))
+    yield url
+    drop()
+
+
+@pytest.mark.slow
+def test_sigkill_loses_no_acknowledged_answer(crash_database, tmp_path):
+    port = free_port()
+    url = f"http://127.0.0.1:{port}"
+    log = tmp_path / "serve.log"
+    proc = start_server(crash_database, port, log)
+    acked: dict[str, dict[tuple[int, int], float]] = {}
+    in_flight: dict[str, tuple[int, int, float]] = {}
+    lock = threading.Lock()
+    ack_count = 0
+
+    with httpx.Client(base_url=url, timeout=30) as client:
+        def join(i: int) -> dict:
+            return client.post("/api/participants", json={"platform": "prolific", "worker_id": f"PID{i}",
+                                                          "study_id": "S", "session_id": f"X{i}"}).json()
+
+        with ThreadPoolExecutor(PARTICIPANTS) as pool:
+            people = list(pool.map(join, range(PARTICIPANTS)))
+    assert len({p["participant_id"] for p in people}) == PARTICIPANTS
+
+    def train(i: int) -> None:
+        nonlocal ack_count
+        me = people[i]
+        pid, headers = me["participant_id"], bearer(me["token"])
+        acked[pid] = {}
+        with httpx.Client(base_url=url, timeout=10) as client:
+            try:
+                while True:
+                    trial = client.get(f"/api/participants/{pid}/trial", headers=headers).json()
+                    if trial["phase"] == "done":
+                        return
+                    key, value = (trial["episode"], trial["step"]), value_for(i, trial["index"])
+                    in_flight[pid] = (*key, value)
+                    response = client.post(f"/api/participants/{pid}/responses", headers=headers,
+                                           json={"episode": key[0], "step": key[1], "value": value})
+                    assert response.status_code == 201, response.text
+                    with lock:
+                        acked[pid][key] = value
+                        in_flight.pop(pid, None)
+                        ack_count += 1
+            except httpx.TransportError:
+                return  # the server died under us
+
+    threads = [threading.Thread(target=train, args=(i,)) for i in range(PARTICIPANTS)]
+    for t in threads:
+        t.start()
+    while ack_count < KILL_AFTER_ACKS:
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    for t in threads:
+        t.join()
+    total_acked = sum(len(a) for a in acked.values())
+    assert total_acked >= KILL_AFTER_ACKS
+
+    proc = start_server(crash_database, port, log)
+    try:
+        stored = exported(url)
+        with httpx.Client(base_url=url, timeout=30) as client:
+            for i, me in enumerate(people):
+                pid = me["participant_id"]
+                rows = {(int(r["episode"]), int(r["step"])): float(r["value"]) for r in stored.get(pid, [])}
+                for key, value in acked[pid].items():
+                    assert rows.get(key) == value, f"acknowledged answer {key} of {pid} lost"
+                extra = set(rows) - set(acked[pid])
+                assert extra <= ({in_flight[pid][:2]} if pid in in_flight else set())  # only the one in flight
+                trial = client.get(f"/api/participants/{pid}/trial", headers=bearer(me["token"])).json()
+                assert trial["index"] == len(rows), f"{pid} resumes at the wrong trial"
+                # a participant finishing after the restart: every answer lands once
+                while trial["phase"] != "done":
+                    value = value_for(i, trial["index"])
+                    r = client.post(f"/api/participants/{pid}/responses", headers=bearer(me["token"]),
+                                    json={"episode": trial["episode"], "step": trial["step"], "value": value})
+                    assert r.status_code == 201
+                    trial = client.get(f"/api/participants/{pid}/trial", headers=bearer(me["token"])).json()
+        final = exported(url)
+        for i, me in enumerate(people):
+            values = [float(r["value"]) for r in final[me["participant_id"]]]
+            assert values == [value_for(i, k) for k in range(len(values))]
+        summary = httpx.get(f"{url}/api/admin/summary", headers=bearer("crash-admin")).json()
+        assert sum(c["completed"] for c in summary["conditions"].values()) == PARTICIPANTS
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=15)
