@@ -11,7 +11,8 @@ COPY server ./server
 COPY study ./study
 COPY analysis ./analysis
 COPY static ./static
-RUN pip install --no-cache-dir .
+# editable, so the server finds static/ beside its code
+RUN pip install --no-cache-dir -e .
 
 USER coachlab
 VOLUME /data

@@ -1,0 +1,59 @@
+"""`coachlab serve` and `coachlab export` as a researcher runs them."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+from server.cli import main
+from server.config import Settings
+from tests.conftest import ADMIN_TOKEN, LiveServer
+from tests.factories import answer_all, register
+
+import httpx
+
+COACHLAB = str(Path(sys.executable).with_name("coachlab"))
+
+
+def test_export_writes_both_files(tmp_path, capsys):
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server, httpx.Client(base_url=server.url) as client:
+        me = register(client, "mturk", worker_id="W77")
+        answered = answer_all(client, me, value=lambda t: -7.5)
+    assert main(["export", "--database-url", url, "--out", str(tmp_path / "out")]) == 0
+    assert f"({len(answered)} responses)" in capsys.readouterr().out
+    responses = list(csv.DictReader((tmp_path / "out" / "responses.csv").open()))
+    participants = list(csv.DictReader((tmp_path / "out" / "participants.csv").open()))
+    assert len(responses) == len(answered) and {r["value"] for r in responses} == {"-7.5"}
+    assert participants[0]["status"] == "completed" and "W77" not in (tmp_path / "out" / "participants.csv").read_text()
+    assert responses[0].keys() >= {"participant_id", "platform", "condition", "prior_label", "phase", "episode", "step",
+                                   "state_x", "state_y", "action", "next_x", "next_y", "value", "touched", "shown_at",
+                                   "answered_at", "latency_ms"}
+
+
+def test_export_of_a_missing_database_is_exit_2(tmp_path):
+    run = subprocess.run([COACHLAB, "export", "--database-url", f"sqlite:///{tmp_path / 'nope.db'}"], capture_output=True, text=True)
+    assert run.returncode == 2
+    assert run.stderr.strip() == f"coachlab: error: no database at {tmp_path / 'nope.db'}"
+    assert not (tmp_path / "nope.db").exists()
+
+
+def test_serve_refuses_a_bad_protocol_in_one_line(tmp_path):
+    (tmp_path / "p.json").write_text('{"tutorial": ["down"]}')
+    run = subprocess.run([COACHLAB, "serve", "--protocol", str(tmp_path / "p.json"),
+                          "--database-url", f"sqlite:///{tmp_path / 's.db'}"], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2
+    assert run.stderr.count("\n") == 1 and "the tutorial leaves the grid" in run.stderr
+    assert not (tmp_path / "s.db").exists()
+
+
+def test_serve_makes_and_keeps_an_admin_token(tmp_path):
+    from server.admin_token import resolve_admin_token
+
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'study.db'}", admin_token=None)
+    token, path = resolve_admin_token(settings)
+    assert path == tmp_path / "study.db.admin-token" and len(token) >= 24
+    assert oct(path.stat().st_mode & 0o777) == "0o600"
+    assert resolve_admin_token(settings) == (token, path)
