@@ -31,8 +31,9 @@ def register(subparsers) -> None:
                    help="participants.csv: keep only participants with --status (with --csv)")
     p.add_argument("--format", choices=("md", "json", "html"), default="md", help="what to print (default md)")
     p.add_argument("--out", metavar="DIR", help="also write report.md/.json/.html and the figure (PNG, SVG) here")
-    p.add_argument("--episode", type=int, default=3, help="measured training episode (default 3, the final one)")
-    p.add_argument("--step", type=int, default=0, help="measured step within it (default 0)")
+    p.add_argument("--episode", type=int, default=3, metavar="N",
+                   help="measured training episode (default 3, the final one)")
+    p.add_argument("--step", type=int, default=0, metavar="K", help="measured step within it (default 0)")
     p.add_argument("--phase", default="training", help="measured phase (default training)")
     p.add_argument("--status", default="completed",
                    help="participant status to keep when status is known (default completed)")
