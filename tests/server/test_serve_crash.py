@@ -29,9 +29,10 @@ PARTICIPANTS = 12
 KILL_AFTER_ACKS = 80
 
 
-def start_server(database_url: str, port: int, log: Path) -> subprocess.Popen:
+def start_server(database_url: str, port: int, log: Path, workers: int = 1) -> subprocess.Popen:
     env = {**os.environ, "COACHLAB_ADMIN_TOKEN": "crash-admin"}
-    proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", database_url],
+    proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", database_url,
+                             "--workers", str(workers)],
                             stdout=log.open("ab"), stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
