@@ -60,8 +60,15 @@ def _alternatives(items: list[str]) -> dict[str, str]:
 def _sample_from_database(url: str, measure: Measure, keep_status: str | None):
     from sqlalchemy.exc import SQLAlchemyError
 
+    from server.db import sqlite_path
     from server.export import participant_rows, response_rows
 
+    try:
+        path = sqlite_path(url)
+    except (SQLAlchemyError, ValueError) as exc:
+        raise UsageError(f"cannot read the database {url}: {exc}") from None
+    if path is not None and not path.exists():  # reading must not create an empty database
+        raise UsageError(f"no database file at {path}")
     try:
         responses = response_rows(database_url=url)
         participants = participant_rows(database_url=url)
