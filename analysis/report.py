@@ -207,9 +207,9 @@ def to_markdown(report: Report) -> str:
 
 
 _CSS = """body{font-family:system-ui,sans-serif;max-width:60rem;margin:2rem auto;padding:0 1rem;color:#222}
-table{border-collapse:collapse;margin:0.5rem 0 1.5rem}th,td{border:1px solid #ccc;padding:0.3rem 0.6rem;text-align:right}
+table{border-collapse:collapse;margin:0.5rem 0 1.5rem}th,td{border:1px solid #ccc;padding:0.3rem 0.6rem;text-align:right;white-space:nowrap}
 th{background:#f3f3f3}.t{text-align:left}img{max-width:100%;height:auto}
-li{margin:0.3rem 0}.who{color:#555}"""
+li{margin:0.3rem 0}.who{color:#555}.scroll{overflow-x:auto}figure{margin:1rem 0}"""
 
 
 def to_html(report: Report, figure_png: bytes | None = None) -> str:
@@ -226,7 +226,7 @@ def to_html(report: Report, figure_png: bytes | None = None) -> str:
         words = [h in text for h in head]
         head_html = "".join(cell("th", h, t) for h, t in zip(head, words))
         body = "".join("<tr>" + "".join(cell("td", v, t) for v, t in zip(r, words)) + "</tr>" for r in rows)
-        return f"<table><thead><tr>{head_html}</tr></thead><tbody>{body}</tbody></table>"
+        return f'<div class="scroll"><table><thead><tr>{head_html}</tr></thead><tbody>{body}</tbody></table></div>'
 
     figure = ""
     if figure_png is not None:
