@@ -6,7 +6,9 @@ import argparse
 import sys
 
 from server.cli import UsageError
-from study.trainers.dog import TRAINERS
+
+TRAINERS = ("policy-dependent", "policy-independent")
+"""The feedback models of study.trainers.dog (named here so the parser loads no numpy)."""
 
 
 def register(subparsers) -> None:

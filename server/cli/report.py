@@ -7,13 +7,10 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from analysis.load import CONDITIONS, DataError, Measure, load_csv, measure_sample, participant_status
-from analysis.plots import feedback_figure, figure_bytes, save_figure
-from analysis.report import build_report, to_html, to_json, to_markdown
-from analysis.stats import ALTERNATIVES
 from server.cli import UsageError
+
+# numpy, scipy and matplotlib load inside the handler: building the parser (every
+# `coachlab` command does) stays fast.
 
 FIGURE_STEM = "feedback_first_step"
 
@@ -47,6 +44,9 @@ def register(subparsers) -> None:
 
 
 def _alternatives(items: list[str]) -> dict[str, str]:
+    from analysis.load import CONDITIONS
+    from analysis.stats import ALTERNATIVES
+
     chosen = {}
     for item in items:
         condition, _, alternative = item.partition("=")
@@ -60,6 +60,7 @@ def _alternatives(items: list[str]) -> dict[str, str]:
 def _sample_from_database(url: str, measure: Measure, keep_status: str | None):
     from sqlalchemy.exc import SQLAlchemyError
 
+    from analysis.load import measure_sample, participant_status
     from server.db import sqlite_path
     from server.export import participant_rows, response_rows
 
@@ -83,6 +84,12 @@ def _sample_from_database(url: str, measure: Measure, keep_status: str | None):
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from analysis.load import DataError, Measure, load_csv
+    from analysis.plots import feedback_figure, figure_bytes, save_figure
+    from analysis.report import build_report, to_html, to_json, to_markdown
+
     alternatives = _alternatives(args.alternative)
     measure = Measure(episode=args.episode, step=args.step, phase=args.phase)
     keep_status = None if args.all_participants else args.status

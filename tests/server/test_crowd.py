@@ -111,3 +111,55 @@ def test_crowd_on_a_dead_url_exits_2(capsys):
     sock.close()  # nothing listens here now
     assert main(["crowd", "--url", f"http://127.0.0.1:{port}", "--participants", "1", "--no-progress"]) == 2
     assert capsys.readouterr().err.startswith(f"coachlab: error: cannot reach http://127.0.0.1:{port}")
+
+
+@pytest.mark.slow
+def test_serve_crowd_export_report_chain(tmp_path):
+    """The researcher's commands, each its own process: serve, crowd, export, report."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    coachlab = str(Path(sys.executable).with_name("coachlab"))
+    sock = socket.socket()
+    sock.bind(("127.0.0.1", 0))
+    port = sock.getsockname()[1]
+    sock.close()
+    db = f"sqlite:///{tmp_path / 'study.db'}"
+    env = {**os.environ, "COACHLAB_ADMIN_TOKEN": ADMIN}
+    serve = subprocess.Popen([coachlab, "serve", "--port", str(port), "--database-url", db], env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        url = f"http://127.0.0.1:{port}"
+        for _ in range(100):
+            try:
+                if httpx.get(f"{url}/healthz").status_code == 200:
+                    break
+            except httpx.TransportError:
+                time.sleep(0.1)
+        crowd = subprocess.run([coachlab, "crowd", "--url", url, "--participants", "9", "--concurrency", "3"],
+                               capture_output=True, text=True, env=env)
+        assert crowd.returncode == 0, crowd.stderr
+        assert crowd.stdout.startswith("completed 9/9 participants (improving 3, steady 3, degrading 3)")
+    finally:
+        serve.terminate()
+        serve.wait(timeout=10)
+    export = subprocess.run([coachlab, "export", "--database-url", db, "--out", str(tmp_path / "export")],
+                            capture_output=True, text=True)
+    assert export.returncode == 0, export.stderr
+    out = tmp_path / "report"
+    report = subprocess.run([coachlab, "report", "--csv", str(tmp_path / "export" / "responses.csv"),
+                             "--participants", str(tmp_path / "export" / "participants.csv"), "--out", str(out)],
+                            capture_output=True, text=True)
+    assert report.returncode == 0, report.stderr
+    assert "N = 9: completed participants only" in report.stdout
+    assert "| improving | 3 |" in report.stdout and "## Findings" in report.stdout
+    assert (out / "feedback_first_step.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_command_offers_every_feedback_model():
+    from server.cli import crowd as crowd_command
+    from study.trainers.dog import TRAINERS
+
+    assert crowd_command.TRAINERS == TRAINERS
