@@ -164,18 +164,34 @@ def findings(report: Report) -> list[str]:
     return lines
 
 
-def _tables(report: Report) -> tuple[list[str], list[list[str]], list[str], list[list[str]], list[str], list[list[str]]]:
-    cond_head = ["Condition", "n", "Mean", "Median", "S.D.", "Zeros", "Alternative", "V", "Z", "p"]
-    cond_rows = [[c.name, str(c.n), _fixed(c.mean), _fixed(c.median), _fixed(c.sd), str(c.zeros),
-                  c.wilcoxon.alternative, _short(c.wilcoxon.statistic), _fixed(c.wilcoxon.z),
-                  _p_table(c.wilcoxon.pvalue)] for c in report.conditions]
+@dataclass(frozen=True)
+class Table:
+    """One titled table of formatted cells; `words` are the columns of text, not numbers."""
+
+    title: str
+    head: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    words: tuple[str, ...] = ()
+
+
+def tables(report: Report) -> tuple[Table, ...]:
+    """The three tables both renderings print: per condition, across, pairwise."""
     k = report.kruskal
-    kw_head = ["H", "df", "p"]
-    kw_rows = [[_fixed(k.statistic), str(k.df), _p_table(k.pvalue)]]
-    pair_head = ["A", "B", "W", "Z", "p", "p (Bonferroni)"]
-    pair_rows = [[p.a, p.b, _short(p.test.statistic), _fixed(p.test.z), _p_table(p.test.pvalue),
-                  _p_table(p.pvalue_bonferroni)] for p in report.pairwise]
-    return cond_head, cond_rows, kw_head, kw_rows, pair_head, pair_rows
+    return (
+        Table("Per condition (Wilcoxon signed-rank against 0)",
+              ("Condition", "n", "Mean", "Median", "S.D.", "Zeros", "Alternative", "V", "Z", "p"),
+              tuple((c.name, str(c.n), _fixed(c.mean), _fixed(c.median), _fixed(c.sd), str(c.zeros),
+                     c.wilcoxon.alternative, _short(c.wilcoxon.statistic), _fixed(c.wilcoxon.z),
+                     _p_table(c.wilcoxon.pvalue)) for c in report.conditions),
+              words=("Condition", "Alternative")),
+        Table("Across conditions (Kruskal-Wallis)", ("H", "df", "p"),
+              ((_fixed(k.statistic), str(k.df), _p_table(k.pvalue)),)),
+        Table(f"Pairwise (Mann-Whitney, two-sided, Bonferroni over {len(report.pairwise)} pairs)",
+              ("A", "B", "W", "Z", "p", "p (Bonferroni)"),
+              tuple((p.a, p.b, _short(p.test.statistic), _fixed(p.test.z), _p_table(p.test.pvalue),
+                     _p_table(p.pvalue_bonferroni)) for p in report.pairwise),
+              words=("A", "B")),
+    )
 
 
 def _title(report: Report) -> tuple[str, str]:
@@ -191,19 +207,12 @@ def _title(report: Report) -> tuple[str, str]:
 def to_markdown(report: Report) -> str:
     """Tables a researcher can paste into a paper, then the findings."""
     title, who = _title(report)
-    ch, cr, kh, kr, ph, pr = _tables(report)
-
-    def table(head: list[str], rows: list[list[str]]) -> str:
-        lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
-        return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
-
-    return "\n\n".join([
-        f"# {title}", who,
-        "## Per condition (Wilcoxon signed-rank against 0)", table(ch, cr),
-        "## Across conditions (Kruskal-Wallis)", table(kh, kr),
-        "## Pairwise (Mann-Whitney, two-sided, Bonferroni over 3 pairs)", table(ph, pr),
-        "## Findings", "\n".join(f"- {line}" for line in findings(report)),
-    ]) + "\n"
+    parts = [f"# {title}", who]
+    for t in tables(report):
+        lines = ["| " + " | ".join(t.head) + " |", "|" + "|".join("---" for _ in t.head) + "|"]
+        parts += [f"## {t.title}", "\n".join(lines + ["| " + " | ".join(r) + " |" for r in t.rows])]
+    parts += ["## Findings", "\n".join(f"- {line}" for line in findings(report))]
+    return "\n\n".join(parts) + "\n"
 
 
 _CSS = """body{font-family:system-ui,sans-serif;max-width:60rem;margin:2rem auto;padding:0 1rem;color:#222}
@@ -212,22 +221,21 @@ th{background:#f3f3f3}.t{text-align:left}img{max-width:100%;height:auto}
 li{margin:0.3rem 0}.who{color:#555}.scroll{overflow-x:auto}figure{margin:1rem 0}"""
 
 
+def _html_table(t: Table) -> str:
+    def cell(tag: str, value: str, word: bool) -> str:
+        return f'<{tag} class="t">{html.escape(value)}</{tag}>' if word else f"<{tag}>{html.escape(value)}</{tag}>"
+
+    words = [h in t.words for h in t.head]
+    head = "".join(cell("th", h, w) for h, w in zip(t.head, words))
+    body = "".join("<tr>" + "".join(cell("td", v, w) for v, w in zip(r, words)) + "</tr>" for r in t.rows)
+    return (f"<h2>{html.escape(t.title)}</h2><div class=\"scroll\"><table><thead><tr>{head}</tr></thead>"
+            f"<tbody>{body}</tbody></table></div>")
+
+
 def to_html(report: Report, figure_png: bytes | None = None) -> str:
     """One self-contained page: the tables, the findings and the figure inline."""
     title, who = _title(report)
-    ch, cr, kh, kr, ph, pr = _tables(report)
     e = html.escape
-
-    def cell(tag: str, value: str, text: bool) -> str:
-        return f'<{tag} class="t">{e(value)}</{tag}>' if text else f"<{tag}>{e(value)}</{tag}>"
-
-    def table(head: list[str], rows: list[list[str]], text: tuple[str, ...] = ()) -> str:
-        """`text` names the columns of words (left-aligned); numbers align right."""
-        words = [h in text for h in head]
-        head_html = "".join(cell("th", h, t) for h, t in zip(head, words))
-        body = "".join("<tr>" + "".join(cell("td", v, t) for v, t in zip(r, words)) + "</tr>" for r in rows)
-        return f'<div class="scroll"><table><thead><tr>{head_html}</tr></thead><tbody>{body}</tbody></table></div>'
-
     figure = ""
     if figure_png is not None:
         data = base64.b64encode(figure_png).decode("ascii")
@@ -238,8 +246,6 @@ def to_html(report: Report, figure_png: bytes | None = None) -> str:
     return (f'<!doctype html><html lang="en"><head><meta charset="utf-8">'
             f'<meta name="viewport" content="width=device-width, initial-scale=1">'
             f"<title>{e(title)}</title><style>{_CSS}</style></head><body>"
-            f"<h1>{e(title)}</h1><p class=\"who\">{e(who)}</p>{figure}"
-            f"<h2>Per condition (Wilcoxon signed-rank against 0)</h2>{table(ch, cr, ('Condition', 'Alternative'))}"
-            f"<h2>Across conditions (Kruskal-Wallis)</h2>{table(kh, kr)}"
-            f"<h2>Pairwise (Mann-Whitney, two-sided, Bonferroni over 3 pairs)</h2>{table(ph, pr, ('A', 'B'))}"
-            f"<h2>Findings</h2><ul>{items}</ul></body></html>\n")
+            f'<h1>{e(title)}</h1><p class="who">{e(who)}</p>{figure}'
+            + "".join(_html_table(t) for t in tables(report))
+            + f"<h2>Findings</h2><ul>{items}</ul></body></html>\n")
