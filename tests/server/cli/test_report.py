@@ -124,3 +124,11 @@ def test_missing_database_file_exits_2_and_creates_nothing(tmp_path, capsys):
     assert not missing.parent.exists()
     assert main(["report", "--database-url", "not a url"]) == 2
     assert capsys.readouterr().err.startswith("coachlab: error: cannot read the database not a url: ")
+
+
+def test_condition_of_zeros_is_reported_not_computable(tmp_path, capsys):
+    csv_path = _write(tmp_path / "responses.csv", values={**VALUES, "steady": [0, 0, 0]})
+    assert main(["report", "--csv", str(csv_path), "--format", "json"]) == 0
+    steady = json.loads(capsys.readouterr().out)["conditions"]["steady"]
+    assert steady["zeros"] == 3 and steady["wilcoxon"]["computable"] is False
+    assert steady["wilcoxon"]["pvalue"] is None and steady["wilcoxon"]["z"] is None
