@@ -58,6 +58,7 @@ def _export(url: str) -> list[dict]:
     return list(csv.DictReader(io.StringIO(reply.text)))
 
 
+@pytest.mark.slow
 def test_crowd_answers_as_the_model_and_report_reads_the_database(server, tmp_path, capsys):
     url, database_url = server
     result = run_crowd(url, 6, trainer="policy-dependent", concurrency=1, seed=11)
