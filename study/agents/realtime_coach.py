@@ -1,0 +1,161 @@
+"""Real-time COACH (the seed's Algorithm 1) on the robot's camera features.
+
+Policy: pi(a|s) = softmax_a(h_a(s)),  h_a(s) = W_a . x(s) + tanh(theta_a).
+Every step t, after a_t ~ pi(s_t) runs and the feedback that arrived during it is summed
+into f_{t+1} (reward aggregation), for every trace lambda' in {0.95, 0.9999}:
+
+    e_lambda' <- lambda' e_lambda' + g(s_{t-d}, a_{t-d})          (d = 6 steps = 0.198 s)
+    params    <- params + alpha f_{t+1} e_lambda                   (lambda picked by f)
+
+with lambda = 0.9999 when the step's feedback contains a +4 and 0.95 otherwise. The
+gradient g is, by default, the seed's variant "in which action preference values are
+directly modified (along its gradient)": g = grad h_{a}(s) (row a of W gets x, theta_a
+gets 1 - tanh^2). update="policy_gradient" uses Algorithm 1's literal
+grad pi / pi = grad log pi instead. Gradients are taken at the current parameters.
+
+Trace kind (a choice the text leaves open): Algorithm 1 writes an accumulating trace,
+which with lambda = 0.9999 grows to thousands of times a gradient within two minutes at
+30 Hz, so one +4 would swamp everything. The authors' robot code used a replacing
+trace ("FullReplace": the visited state's entries are set to the new gradient and the
+other actions' entries for that state's features are cleared). Default "replacing"
+generalises that to features in [0, 1]: e <- lambda e (1 - x) + g (binary x gives the
+authors' rule; the always-on bias is replaced outright). trace="accumulating" is the
+literal algorithm. The learning rate alpha = 0.05 was picked on the simulated trainers
+(0.1 in the authors' code, whose binary tiles light up fewer features than ours).
+"""
+
+from __future__ import annotations
+
+import json
+from collections import deque
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from study.agents.softmax import sample, softmax
+
+__all__ = ["RealtimeCoachConfig", "RealtimeCoach", "LinearModel"]
+
+
+class LinearModel:
+    """h_a(x) = W_a . x + tanh(theta_a): the seed's representation, shared with TAMER."""
+
+    def __init__(self, n_actions: int, n_features: int, rng: np.random.Generator, bias_init: float):
+        self.W = np.zeros((n_actions, n_features))
+        self.theta = rng.uniform(-bias_init, bias_init, n_actions)  # authors: U(-0.03, 0.03)
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        return self.W @ x + np.tanh(self.theta)
+
+    def bias_grad(self) -> np.ndarray:
+        return 1.0 - np.tanh(self.theta) ** 2
+
+
+@dataclass(frozen=True)
+class RealtimeCoachConfig:
+    """Parameters of Real-time COACH (defaults: the seed's robot settings)."""
+
+    alpha: float = 0.05
+    """Learning rate."""
+    delay: int = 6
+    """Feedback credited to the decision this many steps earlier (6 x 33 ms = 0.198 s)."""
+    lambdas: tuple[float, float] = (0.95, 0.9999)
+    """Trace decays: the first for +1/-1, the second for +4."""
+    long_trace_at: float = 4.0
+    """A feedback of at least this size in a step selects the second (long) trace."""
+    update: str = "preference"
+    """"preference" (the seed's robot variant) or "policy_gradient" (grad log pi)."""
+    trace: str = "replacing"
+    """"replacing" (the authors' robot code) or "accumulating" (Algorithm 1 literally)."""
+    bias_init: float = 0.03
+    """theta_a starts uniform in [-bias_init, bias_init]."""
+    greedy: bool = False
+    """Act greedily instead of sampling from pi (the seed samples; greedy is for evaluation)."""
+
+
+class RealtimeCoach:
+    """Real-time COACH; see the module docstring for the update."""
+
+    kind = "coach"
+
+    def __init__(self, n_features: int, n_actions: int = 5, config: RealtimeCoachConfig = RealtimeCoachConfig(),
+                 rng: np.random.Generator | None = None):
+        if config.update not in ("preference", "policy_gradient"):
+            raise ValueError(f"unknown update {config.update!r}")
+        if config.trace not in ("replacing", "accumulating"):
+            raise ValueError(f"unknown trace {config.trace!r}")
+        self.config = config
+        self.rng = rng if rng is not None else np.random.default_rng()
+        self.model = LinearModel(n_actions, n_features, self.rng, config.bias_init)
+        n_l = len(config.lambdas)
+        self.eW = np.zeros((n_l, n_actions, n_features))
+        self.etheta = np.zeros((n_l, n_actions))
+        self.history: deque = deque(maxlen=config.delay + 1)
+
+    # ------------------------------------------------------------------ acting
+    def probs(self, x: np.ndarray) -> np.ndarray:
+        return softmax(self.model.values(x))
+
+    def act(self, x: np.ndarray, greedy: bool | None = None) -> int:
+        """Choose a_t for features x (sampled from pi, or its argmax) and remember (x, a)."""
+        greedy = self.config.greedy if greedy is None else greedy
+        p = self.probs(x)
+        a = int(np.argmax(p)) if greedy else int(sample(p, self.rng))
+        self.history.append((np.asarray(x, dtype=float), a))
+        return a
+
+    # ---------------------------------------------------------------- learning
+    def gradient(self, x: np.ndarray, a: int) -> tuple[np.ndarray, np.ndarray]:
+        """g(s, a) for W and theta: grad h_a (preference) or grad log pi(a|s) (policy_gradient)."""
+        n_actions = self.model.W.shape[0]
+        coef = np.zeros(n_actions)
+        coef[a] = 1.0
+        if self.config.update == "policy_gradient":
+            coef -= self.probs(x)
+        return coef[:, None] * x[None, :], coef * self.model.bias_grad()
+
+    def select_trace(self, values) -> int:
+        """Index of the trace the step's feedback asks for: long if any single value >= long_trace_at."""
+        return 1 if any(v >= self.config.long_trace_at for v in values) else 0
+
+    def learn(self, feedback=(), now: float | None = None) -> None:
+        """One step of Algorithm 1 after a_t ran; `feedback` = values (or (time, value)) that arrived in it."""
+        values = [v[1] if isinstance(v, tuple) else v for v in feedback]
+        if len(self.history) <= self.config.delay:
+            return  # no decision d steps back yet
+        x, a = self.history[0]
+        gW, gth = self.gradient(x, a)
+        lam = np.asarray(self.config.lambdas)[:, None, None]
+        if self.config.trace == "replacing":
+            self.eW *= lam * (1.0 - x)[None, None, :]
+            self.etheta[:] = 0.0
+        else:
+            self.eW *= lam
+            self.etheta *= lam[:, :, 0]
+        self.eW += gW[None]
+        self.etheta += gth[None]
+        f = float(sum(values))
+        if f != 0.0:
+            k = self.select_trace(values)
+            self.model.W += self.config.alpha * f * self.eW[k]
+            self.model.theta += self.config.alpha * f * self.etheta[k]
+
+    def reset_traces(self) -> None:
+        """Pause / continue: forget the traces and the delay queue (the authors did so per episode)."""
+        self.eW[:] = 0.0
+        self.etheta[:] = 0.0
+        self.history.clear()
+
+    # --------------------------------------------------------------- saving
+    def save(self, path) -> None:
+        """One .npz: W, theta and the config as JSON."""
+        np.savez(path, W=self.model.W, theta=self.model.theta,
+                 meta=np.array(json.dumps({"kind": self.kind, "config": asdict(self.config)})))
+
+    @classmethod
+    def from_arrays(cls, W, theta, config: dict, rng=None) -> "RealtimeCoach":
+        cfg = RealtimeCoachConfig(**{**config, "lambdas": tuple(config["lambdas"])})
+        agent = cls(W.shape[1], W.shape[0], cfg, rng)
+        agent.model.W[:] = W
+        agent.model.theta[:] = theta
+        return agent

@@ -1,0 +1,125 @@
+"""TAMER for the robot: delay-weighted aggregate reward (Knox's thesis), the seed's baseline.
+
+A linear model of the trainer's reward, R(s, a) = W_a . x(s) + tanh(theta_a) (the same
+representation as COACH), and the greedy action argmax_a R(s, a) (ties broken at random).
+Credit: a feedback h given at time t credits each past step i, shown over [ts_i, te_i],
+
+    c_i = |[t - te_i, t - ts_i]  intersected with  [0.2, 0.8]| / 0.6
+
+(uniform delay density over 0.2..0.8 s), and step i's label is sum_feedback c_i h.
+epsilon_p = 0: step i is final once no future feedback can still credit it, i.e. at
+te_i + 0.8 s; then, if it received any credit, one gradient step towards its label:
+
+    err = label_i - R(s_i, a_i);  W_a += alpha err x_i;  theta_a += alpha err (1 - tanh^2 theta_a)
+
+c_min = 1: Knox's early extrapolated updates of steps still inside their window need
+more than all of the credit mass to be used up, so they never happen and are not coded.
+Steps that received no credit are not training samples (as in Knox's and the authors'
+code: a zero label is never fitted). alpha = 0.05 (the model sees ~10-20 active features
+in [0, 1], so alpha |x|^2 stays well below 1).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from study.agents.realtime_coach import LinearModel
+
+__all__ = ["RealtimeTamerConfig", "RealtimeTamer", "credit"]
+
+
+def credit(t_feedback: float, ts: float, te: float, low: float = 0.2, high: float = 0.8) -> float:
+    """Share of the uniform [low, high] delay density that points step [ts, te] out to feedback at t."""
+    a, b = t_feedback - te, t_feedback - ts
+    return max(0.0, min(b, high) - max(a, low)) / (high - low)
+
+
+@dataclass(frozen=True)
+class RealtimeTamerConfig:
+    """Parameters of TAMER (the seed: uniform credit over 0.2..0.8 s, eps_p = 0, c_min = 1)."""
+
+    alpha: float = 0.05
+    """Gradient-descent step size of the reward model."""
+    delay_low: float = 0.2
+    """Shortest assumed feedback delay, s."""
+    delay_high: float = 0.8
+    """Longest assumed feedback delay, s."""
+    bias_init: float = 0.03
+    """theta_a starts uniform in [-bias_init, bias_init] (as for COACH)."""
+
+
+class RealtimeTamer:
+    """TAMER with delay-weighted aggregate credit; see the module docstring."""
+
+    kind = "tamer"
+
+    def __init__(self, n_features: int, n_actions: int = 5, config: RealtimeTamerConfig = RealtimeTamerConfig(),
+                 rng: np.random.Generator | None = None):
+        self.config = config
+        self.rng = rng if rng is not None else np.random.default_rng()
+        self.model = LinearModel(n_actions, n_features, self.rng, config.bias_init)
+        self.pending: list[list] = []  # [x, a, ts, te, label, credited]
+        self.clock = 0.0               # start time of the step being shown
+        self._x = None
+        self._a = None
+        self.updates = 0
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        return self.model.values(x)
+
+    def act(self, x: np.ndarray, greedy: bool | None = None) -> int:
+        """argmax_a R(x, a), ties at random; TAMER is always greedy."""
+        r = self.values(x)
+        best = np.flatnonzero(r >= r.max() - 1e-12)
+        a = int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
+        self._x, self._a = np.asarray(x, dtype=float), a
+        return a
+
+    def learn(self, feedback=(), now: float | None = None) -> None:
+        """Close the step just shown (it ran until `now`), credit feedback [(time, value)], fit final steps."""
+        now = self.clock + 0.033 if now is None else float(now)
+        if self._x is not None:
+            self.pending.append([self._x, self._a, self.clock, now, 0.0, 0.0])
+            self._x = None
+        self.clock = now
+        lo, hi = self.config.delay_low, self.config.delay_high
+        for item in feedback:
+            t, h = item if isinstance(item, tuple) else (now, item)
+            for step in self.pending:
+                c = credit(t, step[2], step[3], lo, hi)
+                if c > 0.0:
+                    step[4] += c * h
+                    step[5] += c
+        while self.pending and now - self.pending[0][3] >= hi:
+            x, a, _, _, label, credited = self.pending.pop(0)
+            if credited > 0.0:
+                self.fit(x, a, label)
+
+    def fit(self, x: np.ndarray, a: int, label: float) -> None:
+        """One gradient-descent step of R(x, a) towards label."""
+        err = label - self.values(x)[a]
+        self.model.W[a] += self.config.alpha * err * x
+        self.model.theta[a] += self.config.alpha * err * self.model.bias_grad()[a]
+        self.updates += 1
+
+    def reset_traces(self) -> None:
+        """Pause / continue: steps still waiting keep their credit and are fitted now."""
+        for x, a, _, _, label, credited in self.pending:
+            if credited > 0.0:
+                self.fit(x, a, label)
+        self.pending.clear()
+        self._x = None
+
+    def save(self, path) -> None:
+        np.savez(path, W=self.model.W, theta=self.model.theta,
+                 meta=np.array(json.dumps({"kind": self.kind, "config": asdict(self.config)})))
+
+    @classmethod
+    def from_arrays(cls, W, theta, config: dict, rng=None) -> "RealtimeTamer":
+        agent = cls(W.shape[1], W.shape[0], RealtimeTamerConfig(**config), rng)
+        agent.model.W[:] = W
+        agent.model.theta[:] = theta
+        return agent

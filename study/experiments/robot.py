@@ -1,0 +1,176 @@
+"""The robot case study: train a learner with a scripted trainer, then score it.
+
+`train(behavior, algorithm, seconds, seed)` runs the behaviour's curriculum
+(study.trainers.robot.CURRICULA) in simulated time: every 33 ms decision the agent
+acts, physics and camera advance, the trainer watches the ground truth and its
+presses land after a reaction delay; the agent learns from what landed in the step.
+Then `evaluate` (study.experiments.robot_eval) scores the greedy policy on fresh
+placements. Everything is seeded from one integer.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from study.agents.realtime_coach import RealtimeCoach, RealtimeCoachConfig
+from study.agents.realtime_tamer import RealtimeTamer, RealtimeTamerConfig
+from study.envs.turtlebot import TurtleBotEnv
+from study.experiments import robot_scenes as scenes
+from study.features import N_FEATURES
+from study.trainers.robot import BEHAVIORS, CURRICULA, TARGETS, Trainer, TrainerConfig, target_none
+
+__all__ = ["ALGORITHMS", "RunSettings", "TrainResult", "make_agent", "load_agent", "train", "run"]
+
+ALGORITHMS = ("coach", "tamer")
+THRESHOLD = 0.5  # success share at or above which a behaviour counts as learned
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """One training run."""
+
+    behavior: str = "follow"
+    """One of push-pull, hide, follow, alternate, cylinder."""
+    algorithm: str = "coach"
+    """coach or tamer."""
+    seconds: float = 120.0
+    """Simulated training time, s (the seed: under two minutes per behaviour)."""
+    seed: int = 0
+    """Seeds the scene, the agent, the trainer and the evaluation."""
+    eval_episodes: int = 8
+    """Greedy evaluation episodes on fresh placements."""
+    curve_every: float = 10.0
+    """Width of a learning-curve bin, s."""
+
+
+@dataclass
+class TrainResult:
+    settings: RunSettings
+    agent: object
+    feedback: dict
+    curve: list = field(default_factory=list)
+    trail: list = field(default_factory=list)
+
+
+def make_agent(algorithm: str, rng: np.random.Generator, **config):
+    if algorithm == "coach":
+        return RealtimeCoach(N_FEATURES, 5, RealtimeCoachConfig(**config), rng)
+    if algorithm == "tamer":
+        return RealtimeTamer(N_FEATURES, 5, RealtimeTamerConfig(**config), rng)
+    raise ValueError(f"unknown algorithm {algorithm!r}; known: {', '.join(ALGORITHMS)}")
+
+
+def load_agent(path):
+    """A saved RealtimeCoach or RealtimeTamer from its .npz."""
+    with np.load(path) as data:
+        meta = json.loads(str(data["meta"]))
+        cls = RealtimeCoach if meta["kind"] == "coach" else RealtimeTamer
+        return cls.from_arrays(data["W"], data["theta"], meta["config"])
+
+
+def _setup_bout(env, phase, rng) -> None:
+    """What the trainer does by hand between bouts: move the robot if stuck, lay out the objects."""
+    scenes.carry_robot_if_stuck(env, rng)
+    near = rng.random() < phase.near_starts
+    if phase.objects in ("ball", "both"):
+        if phase.objects == "ball":
+            env.remove_cylinder()
+        dist = (0.35, 0.55) if near else (0.9, 2.0)
+        scenes.place_in_view(env, rng, "ball", dist, bearing=0.45)
+    if phase.objects in ("cylinder", "both"):
+        if phase.objects == "cylinder":
+            env.remove_ball()
+        dist = (0.45, 0.6) if near else (0.9, 2.0)
+        scenes.place_in_view(env, rng, "cylinder", dist, bearing=0.45)
+    if phase.objects == "lure":
+        env.remove_ball()
+        scenes.place_in_view(env, rng, "cylinder", (1.4, 2.4), bearing=1.2)
+        env.place_ball(*scenes.lure_point(env))
+
+
+def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
+          trainer_config: TrainerConfig = TrainerConfig(), record_trail: bool = False) -> TrainResult:
+    """Train an agent on the behaviour's curriculum for settings.seconds of simulated time."""
+    if settings.behavior not in BEHAVIORS:
+        raise ValueError(f"unknown behavior {settings.behavior!r}; known: {', '.join(BEHAVIORS)}")
+    seeds = np.random.SeedSequence(settings.seed).spawn(3)
+    rng_scene, rng_agent, rng_trainer = (np.random.default_rng(s) for s in seeds)
+    agent = agent if agent is not None else make_agent(settings.algorithm, rng_agent)
+    env = env if env is not None else TurtleBotEnv()
+    env.reset(seed=int(rng_scene.integers(2**31)))
+    trainer = Trainer(trainer_config, rng_trainer)
+    phases = CURRICULA[settings.behavior]
+    total = sum(p.seconds for p in phases)
+    curve, trail = [], []
+    bin_right = bin_n = 0
+    bin_end = settings.curve_every
+    t = 0.0
+    for phase in phases:
+        phase_end = t + settings.seconds * phase.seconds / total
+        target = TARGETS[phase.target] if phase.target != "none" else target_none
+        while t < phase_end - 1e-9:
+            _setup_bout(env, phase, rng_scene)
+            agent.reset_traces()
+            trainer.pause()
+            bout_end = min(phase_end, t + phase.bout)
+            arrived_at = None
+            next_lure = t + 0.5
+            while t < bout_end - 1e-9:
+                x = env.features()
+                gt = env.ground_truth()
+                a = agent.act(x)
+                right = trainer.watch(gt, a, t, env.dt, target)
+                if target is not target_none and (TARGETS[phase.target](gt)[0]):
+                    bin_right += right
+                    bin_n += 1
+                env.simulate(a)
+                env._observe()
+                t += env.dt
+                if phase.objects == "lure":
+                    if arrived_at is None and t >= next_lure:
+                        next_lure = t + 0.5
+                        env.place_ball(*scenes.lure_point(env))
+                    if arrived_at is None and env.ground_truth()["cylinder"]["distance"] < 0.75:
+                        arrived_at = t
+                        trainer.react(t, 4.0)
+                    if arrived_at is not None and t > arrived_at + 0.9:
+                        agent.learn(trainer.due(t), t)
+                        break
+                agent.learn(trainer.due(t), t)
+                if record_trail:
+                    trail.append(tuple(env.robot.position))
+                if t >= bin_end:
+                    curve.append({"t": round(bin_end, 3), "right": bin_right / bin_n if bin_n else None,
+                                  "feedback": sum(trainer.counts.values())})
+                    bin_end += settings.curve_every
+                    bin_right = bin_n = 0
+    agent.reset_traces()
+    feedback = {"+1": trainer.counts.get(1.0, 0), "+4": trainer.counts.get(4.0, 0), "-1": trainer.counts.get(-1.0, 0)}
+    return TrainResult(settings, agent, feedback, curve, trail)
+
+
+def run(settings: RunSettings, out: Path | None = None) -> dict:
+    """Train, evaluate, and (with `out`) save the agent, the result JSON and a trajectory plot."""
+    from study.experiments import robot_eval
+
+    t0 = time.perf_counter()
+    result = train(settings)
+    score = robot_eval.evaluate(result.agent, settings.behavior, settings.eval_episodes, seed=settings.seed + 10_000)
+    report = {"behavior": settings.behavior, "algorithm": settings.algorithm, "seed": settings.seed,
+              "success": score["success"], "learned": score["success"] >= THRESHOLD,
+              "feedback": result.feedback, "sim_seconds": settings.seconds,
+              "wall_seconds": round(time.perf_counter() - t0, 3),
+              "episodes": score["episodes"], "curve": result.curve, "settings": asdict(settings)}
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        result.agent.save(out / "agent.npz")
+        (out / "result.json").write_text(json.dumps(report, indent=2))
+        robot_eval.plot_trajectory(result.agent, settings.behavior, out / "trajectory.png", seed=settings.seed + 20_000)
+    return report

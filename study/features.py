@@ -1,0 +1,90 @@
+"""The seed's camera features, one function per stage (Robotics Case Study):
+
+    colour channels -> 8x8 sum pooling -> T_i(x) = min(x / phi_i, 1) for three phi_i -> 2x8 max pool, stride 1
+
+* Colour channels: how ball-pink and how cylinder-orange each pixel is, 1 at the target
+  colour falling to 0 at `COLOUR_RADIUS` RGB units away (the authors' driver also scores
+  colour distance and zeroes weak responses; this is the same idea without OpenCV).
+* Sum pooling to an 8x8 grid, divided by each cell's pixel count, so a cell reads as the
+  fraction of it covered by the colour (80x60 does not split evenly into 8 rows, so
+  cells are 10 x 7-8 pixels; dividing by area keeps every cell on the same 0..1 scale).
+* Three saturating units per cell. phi (near, middle, far) = (1.0, 0.25, 0.02) of a cell:
+  the far unit fires on any sighting (~1.5 px), the middle one saturates once the object
+  fills a quarter of a cell (the 20 cm ball at about 2.5 m), the near one only when the
+  object fills whole cells (the ball within about 1 m, and then across more columns the
+  closer it is). The authors' robot used the same near/middle/far layering with ramps
+  of (0.10-0.15, 0.01-0.03, 0.0015-0.003) for the ball; our ball and camera differ, so
+  phi was set from our own geometry (see docs/robot.md).
+* Max pooling with a window 2 columns wide and all 8 rows tall, stride 1: 7 outputs per
+  map. We read "2x8" as width x height: it discards height (the image row mostly says
+  distance, which the units already encode) but keeps left-right position, which
+  turning towards or away from an object needs. `ROW_WISE` pooling is the other reading.
+
+Output: 2 colours x 3 units x 7 windows = 42 numbers in [0, 1], colour-major.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["BALL_RGB", "CYLINDER_RGB", "COLOUR_RADIUS", "PHI", "GRID", "N_FEATURES",
+           "colour_channels", "sum_pool", "threshold_units", "max_pool", "features"]
+
+BALL_RGB = (255, 60, 170)
+CYLINDER_RGB = (255, 130, 0)
+COLOUR_RADIUS = 90.0
+PHI = (1.0, 0.25, 0.02)
+GRID = 8
+POOL = 2
+N_FEATURES = 2 * len(PHI) * (GRID - POOL + 1)
+
+
+def colour_channels(image: np.ndarray, targets=(BALL_RGB, CYLINDER_RGB), radius: float = COLOUR_RADIUS) -> np.ndarray:
+    """(H, W, 3) uint8 -> (C, H, W) float in [0, 1]: 1 - distance to the target colour / radius, clipped."""
+    img = image.astype(np.float32)
+    out = np.empty((len(targets),) + image.shape[:2], dtype=np.float32)
+    for k, target in enumerate(targets):
+        diff = img - np.asarray(target, dtype=np.float32)
+        dist = np.sqrt(np.einsum("hwc,hwc->hw", diff, diff))
+        out[k] = np.clip(1.0 - dist / radius, 0.0, 1.0)
+    return out
+
+
+def _edges(n: int, grid: int) -> np.ndarray:
+    return (np.arange(grid) * n) // grid
+
+
+def sum_pool(channels: np.ndarray, grid: int = GRID) -> np.ndarray:
+    """(C, H, W) -> (C, grid, grid): sum over each cell divided by the cell's pixel count."""
+    _, h, w = channels.shape
+    re, ce = _edges(h, grid), _edges(w, grid)
+    sums = np.add.reduceat(np.add.reduceat(channels, re, axis=1), ce, axis=2)
+    area = np.diff(np.append(re, h))[:, None] * np.diff(np.append(ce, w))[None, :]
+    return sums / area
+
+
+def threshold_units(cells: np.ndarray, phi=PHI) -> np.ndarray:
+    """(C, G, G) -> (C, len(phi), G, G): T_i(x) = min(x / phi_i, 1)."""
+    phi = np.asarray(phi, dtype=np.float32).reshape(1, -1, 1, 1)
+    return np.minimum(cells[:, None] / phi, 1.0)
+
+
+def max_pool(units: np.ndarray, width: int = POOL, row_wise: bool = False) -> np.ndarray:
+    """(..., G, G) -> (..., G - width + 1): max over windows `width` columns wide, all rows tall.
+
+    row_wise=True reads the window the other way (all columns wide, `width` rows tall).
+    """
+    if row_wise:
+        units = np.swapaxes(units, -1, -2)
+    cols = units.max(axis=-2)  # all rows of each column
+    n = cols.shape[-1] - width + 1
+    out = cols[..., :n]
+    for k in range(1, width):
+        out = np.maximum(out, cols[..., k:k + n])
+    return out
+
+
+def features(image: np.ndarray, phi=PHI, row_wise: bool = False) -> np.ndarray:
+    """The whole pipeline: (H, W, 3) uint8 image -> flat float32 vector of N_FEATURES."""
+    pooled = max_pool(threshold_units(sum_pool(colour_channels(image)), phi), row_wise=row_wise)
+    return pooled.reshape(-1).astype(np.float32)

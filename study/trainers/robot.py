@@ -1,0 +1,210 @@
+"""Scripted robot trainers: a simulated person with a clicker, one per behaviour of the seed.
+
+The trainer watches the ground truth (where the ball and cylinder really are), judges
+what the robot is doing and presses +1 / -1 (and +4) the way the seed's trainer did:
+- it reacts late: each press lands 0.2..0.8 s (uniform) after the moment it judged;
+- it judges only part of the time (about 4 looks per second) and never presses faster
+  than every 0.15 s;
+- what it judges is the robot's visible motion: the most frequent action of the last
+  12 decisions (0.4 s), since a 30 Hz sampled policy is seen as a blend, not per step;
+- diminishing returns: the chance of a +1 for a right action falls as the robot's
+  recent behaviour in that situation (a running share of right actions over about 3 s
+  of it, kept per situation, i.e. per right answer) gets right, which restricts the
+  trainer's focus to what still needs tuning; -1 for clearly wrong actions stays
+  frequent; actions that are neither are left alone;
+- training comes in short bouts: between bouts the trainer pauses the robot, moves the
+  ball (and the robot, if it has wandered into a wall) and continues.
+A curriculum per behaviour lists its phases: the scene, the bouts, the target.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter, deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from study.envs.turtlebot import BACKWARD, FORWARD, NOTHING, ROTATE_CCW, ROTATE_CW
+
+__all__ = ["TrainerConfig", "Trainer", "Phase", "CURRICULA", "BEHAVIORS", "TARGETS",
+           "target_follow", "target_push_pull", "target_hide", "target_approach_turn"]
+
+BEHAVIORS = ("push-pull", "hide", "follow", "alternate", "cylinder")
+ALL = {FORWARD, BACKWARD, ROTATE_CW, ROTATE_CCW, NOTHING}
+CENTRED = 0.20   # rad: an object this close to the heading counts as dead ahead
+NEAR_BALL = 0.6  # m, centre to centre
+FAR_BALL = 0.9
+
+
+def _toward(bearing: float) -> int:
+    return ROTATE_CCW if bearing > 0 else ROTATE_CW
+
+
+def _away(bearing: float) -> int:
+    return ROTATE_CW if bearing > 0 else ROTATE_CCW
+
+
+def _approach(obj: dict) -> tuple[set, set]:
+    """Turn towards an object off to the side, drive at it when it is ahead."""
+    b = obj["bearing"]
+    if abs(b) > CENTRED:  # driving on would miss it, as would standing still
+        return {_toward(b)}, {_away(b), BACKWARD, NOTHING} | ({FORWARD} if abs(b) > 1.5 * CENTRED else set())
+    return {FORWARD}, {BACKWARD, NOTHING}
+
+
+def target_follow(gt: dict) -> tuple[set, set]:
+    """Ball following: go to the ball, stop at it."""
+    ball = gt["ball"]
+    if ball is None:
+        return set(), set()
+    if ball["distance"] < 0.45 and abs(ball["bearing"]) < 0.5:
+        return {NOTHING}, {BACKWARD} | ({FORWARD} if ball["distance"] < 0.36 else set())
+    return _approach(ball)
+
+
+def target_push_pull(gt: dict) -> tuple[set, set]:
+    """Push-pull: go to the ball when it is far, back away when it is near."""
+    ball = gt["ball"]
+    if ball is None:
+        return set(), set()
+    if ball["distance"] < NEAR_BALL:
+        return {BACKWARD}, {FORWARD}
+    if ball["distance"] > FAR_BALL or abs(ball["bearing"]) > CENTRED:
+        return _approach(ball)
+    return set(), set()  # the band in between: anything goes
+
+
+def target_hide(gt: dict) -> tuple[set, set]:
+    """Hide: back away from the ball when near, turn away from it when far, then stay hidden."""
+    ball = gt["ball"]
+    if ball is None:
+        return set(), set()
+    if ball["distance"] < 0.7:
+        return {BACKWARD}, {FORWARD}
+    if ball["visible"]:
+        return {_away(ball["bearing"])}, {FORWARD, _toward(ball["bearing"])}
+    return {NOTHING}, {_toward(ball["bearing"])}
+
+
+def target_approach_turn(gt: dict) -> tuple[set, set]:
+    """Alternate's part: approach whichever object is present, turn away (ccw) once near; search ccw."""
+    obj = gt["ball"] or gt["cylinder"]
+    if obj is None:
+        return set(), set()
+    near = NEAR_BALL if gt["ball"] else 0.65
+    if obj["distance"] < near:
+        return {ROTATE_CCW}, {FORWARD, BACKWARD}
+    if not obj["visible"]:
+        return {ROTATE_CCW}, {BACKWARD, FORWARD}
+    return _approach(obj)
+
+
+def target_none(gt: dict) -> tuple[set, set]:
+    return set(), set()
+
+
+TARGETS = {"push-pull": target_push_pull, "hide": target_hide, "follow": target_follow,
+           "alternate": target_approach_turn, "cylinder": target_follow}
+
+
+@dataclass(frozen=True)
+class TrainerConfig:
+    """How the simulated person gives feedback."""
+
+    delay: tuple[float, float] = (0.2, 0.8)
+    """Reaction delay range, s (uniform)."""
+    looks_per_second: float = 4.0
+    """How often the trainer judges what the robot does."""
+    min_gap: float = 0.15
+    """Fastest the trainer presses, s."""
+    p_negative: float = 0.8
+    """Chance a clearly wrong action seen gets a -1."""
+    p_positive_floor: float = 0.15
+    """Chance of a +1 for a right action once the behaviour is right (diminishing returns)."""
+    perf_horizon: float = 3.0
+    """Seconds of behaviour behind the trainer's sense of how good the robot already is."""
+    window: int = 12
+    """Decisions (0.4 s) blended into what the trainer sees the robot doing."""
+
+
+class Trainer:
+    """A scripted person: `watch` each decision, `due` returns presses that have landed."""
+
+    def __init__(self, config: TrainerConfig = TrainerConfig(), rng: np.random.Generator | None = None):
+        self.config = config
+        self.rng = rng if rng is not None else np.random.default_rng()
+        self.queue: list[tuple[float, float]] = []
+        self.recent: deque = deque(maxlen=config.window)
+        self.perf: dict = {}
+        self.last_press = -math.inf
+        self.counts = Counter()
+
+    def press(self, t: float, value: float) -> None:
+        """Schedule a press landing at time t (already includes the reaction delay)."""
+        t = max(t, self.last_press + self.config.min_gap)
+        self.last_press = t
+        self.queue.append((t, value))
+        self.queue.sort()
+
+    def react(self, t_event: float, value: float) -> None:
+        """Press `value` one reaction delay after an event seen at t_event."""
+        self.press(t_event + self.rng.uniform(*self.config.delay), value)
+
+    def watch(self, gt: dict, action: int, t_start: float, dt: float, target) -> bool:
+        """Judge the decision that just started at t_start; returns whether it was right."""
+        cfg = self.config
+        self.recent.append(action)
+        good, bad = target(gt)
+        right = action in good
+        key = frozenset(good)
+        perf = self.perf.get(key, 0.0)
+        if good:
+            perf = self.perf[key] = perf + dt / cfg.perf_horizon * (float(right) - perf)
+        if self.rng.random() >= cfg.looks_per_second * dt:
+            return right
+        seen = Counter(self.recent).most_common(1)[0][0]
+        if seen in good:
+            if self.rng.random() < max(cfg.p_positive_floor, 1.0 - perf):
+                self.react(t_start, 1.0)
+        elif seen in bad and self.rng.random() < cfg.p_negative:
+            self.react(t_start, -1.0)
+        return right
+
+    def due(self, now: float) -> list[tuple[float, float]]:
+        """Presses with time <= now, removed from the queue and counted."""
+        out = [p for p in self.queue if p[0] <= now]
+        if out:
+            self.queue = self.queue[len(out):]
+            for _, v in out:
+                self.counts[v] += 1
+        return out
+
+    def pause(self) -> None:
+        """Between bouts: presses still in flight reach a paused robot and are dropped."""
+        self.queue.clear()
+        self.recent.clear()
+
+
+@dataclass(frozen=True)
+class Phase:
+    """A stretch of training: which objects are out, how long, bouts of what length, the target."""
+
+    objects: str          # "ball", "cylinder", "both" or "lure"
+    seconds: float        # share of the training time (fractions are scaled to --seconds)
+    bout: float           # seconds per bout (the scene is rearranged between bouts)
+    target: str           # key of TARGETS, or "none"
+    near_starts: float = 0.0  # share of bouts that start with the object close
+
+
+CURRICULA: dict[str, tuple[Phase, ...]] = {
+    "push-pull": (Phase("ball", 1.0, 12.0, "push-pull", near_starts=0.4),),
+    "hide": (Phase("ball", 1.0, 10.0, "hide", near_starts=0.4),),
+    "follow": (Phase("ball", 1.0, 8.0, "follow"),),
+    # compositional: ball alone, then the cylinder alone; tested with both present
+    "alternate": (Phase("ball", 0.5, 12.0, "alternate", near_starts=0.3),
+                  Phase("cylinder", 0.5, 12.0, "alternate", near_starts=0.3)),
+    # lure training: ball following first, then the ball leads the robot to the cylinder (+4 on arrival)
+    "cylinder": (Phase("ball", 0.55, 12.0, "follow"),
+                 Phase("lure", 0.45, 18.0, "none")),
+}
