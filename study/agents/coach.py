@@ -26,6 +26,7 @@ class Coach:
         """With lambda 0 an update changes the policy in the visited state only."""
 
     def start_episode(self, runs: np.ndarray) -> None:
+        """Clear the trace (with lambda 0 it is never stored: it is the step's gradient)."""
         self.trace[runs] = 0.0
 
     def probs(self, runs: np.ndarray, states: np.ndarray) -> np.ndarray:
@@ -37,6 +38,9 @@ class Coach:
     def update(self, runs, s, a, f, s2=None, terminal=None) -> None:
         """e = lambda e + grad log pi(s,a);  theta += alpha f e."""
         grad = grad_log_softmax(self.theta[runs, s], a, self.beta)
+        if self.lam == 0.0:  # then e is this step's gradient alone, nonzero in row s only
+            self.theta[runs, s] += self.alpha * f[:, None] * grad
+            return
         e = self.lam * self.trace[runs]
         e[np.arange(len(runs)), s] += grad
         self.trace[runs] = e

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from study.agents.qlearning import greedy_probs
+from study.agents.qlearning import epsilon_greedy_probs
 
 READINGS = ("text", "regression")
 
@@ -35,14 +35,11 @@ class Tamer:
     def start_episode(self, runs: np.ndarray) -> None:
         """Nothing to reset between episodes."""
 
-    def _eps_greedy(self, values: np.ndarray) -> np.ndarray:
-        return self.epsilon / values.shape[-1] + (1.0 - self.epsilon) * greedy_probs(values)
-
     def probs(self, runs: np.ndarray, states: np.ndarray) -> np.ndarray:
-        return self._eps_greedy(self.r_h[runs, states])
+        return epsilon_greedy_probs(self.r_h[runs, states], self.epsilon)
 
     def policy(self, runs: np.ndarray) -> np.ndarray:
-        return self._eps_greedy(self.r_h[runs])
+        return epsilon_greedy_probs(self.r_h[runs], self.epsilon)
 
     def update(self, runs, s, a, f, s2=None, terminal=None) -> None:
         """text: Delta R_H(s,a) = alpha f;  regression: Delta R_H(s,a) = alpha (f - R_H(s,a))."""

@@ -12,9 +12,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import multiprocessing
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from queue import Empty
 from typing import Callable
 
 import numpy as np
@@ -55,10 +59,15 @@ class CliffSettings:
     action_reading: str = "text"
     """Which moves action feedback calls optimal: "text" (shortest avoidance-free path) or
     "code" (the authors' Manhattan rule with "up" from the start)."""
+    plus_reward: bool = False
+    """If true, Q-learning and COACH get feedback + task reward under action and improvement
+    feedback, as the authors' HumanFeedbackEnvironment delivers it (TAMER gets feedback alone)."""
     gamma: float = 0.99
     """Discount of Q-learning and of the improvement trainer's policy evaluation."""
     q_alpha: float = 0.2
     """Q-learning learning rate."""
+    q_epsilon: float = 0.0
+    """Q-learning exploration: 0 is the seed's greedy rule; 0.1 is BURLAP's default epsilon-greedy."""
     tamer_alpha: float = 0.2
     """TAMER learning rate."""
     tamer_epsilon: float = 0.2
@@ -105,7 +114,7 @@ def make_agent(name: str, settings: CliffSettings, n_states: int):
     kind, opts = parse_agent(name)
     shape = (settings.runs, n_states, len(ACTIONS))
     if kind == "q":
-        return QLearning(*shape, alpha=settings.q_alpha, gamma=settings.gamma)
+        return QLearning(*shape, alpha=settings.q_alpha, gamma=settings.gamma, epsilon=settings.q_epsilon)
     if kind == "tamer":
         return Tamer(*shape, alpha=settings.tamer_alpha, epsilon=settings.tamer_epsilon,
                      reading=opts.get("reading", settings.tamer_reading))
@@ -114,35 +123,42 @@ def make_agent(name: str, settings: CliffSettings, n_states: int):
 
 def train(layout: GridLayout, agent, strategy, *, runs: int, episodes: int, cap: int,
           rng: np.random.Generator, progress: Callable[[int], None] | None = None) -> np.ndarray:
-    """Steps of every (run, episode): all unfinished runs advance one step per loop."""
+    """Steps of every (run, episode): all unfinished runs advance one step per loop.
+
+    `active`, `s` and `t` list only the runs still playing (their index, state and steps
+    into the episode); they shrink when a run has played all its episodes.
+    """
     steps = np.zeros((runs, episodes), dtype=np.int64)
     episode = np.zeros(runs, dtype=np.int64)
-    t = np.zeros(runs, dtype=np.int64)
     start = layout.index(layout.start)
-    state = np.full(runs, start)
     next_state, terminal = layout.next_state, layout.terminal
     active = np.arange(runs)
+    s = np.full(runs, start)
+    t = np.zeros(runs, dtype=np.int64)
     agent.start_episode(active)
     while active.size:
-        s = state[active]
         a = sample(agent.probs(active, s), rng)
         s2 = next_state[s, a]
         done = terminal[s2]
         f = strategy.feedback(active, s, a, s2)
         agent.update(active, s, a, f, s2, done)
         strategy.after_update(active, s)
-        t[active] += 1
-        ended = done | (t[active] >= cap)
-        state[active] = np.where(ended, start, s2)
-        if ended.any():
-            over = active[ended]
-            steps[over, episode[over]] = t[over]
-            episode[over] += 1
-            t[over] = 0
-            agent.start_episode(over)
-            active = active[episode[active] < episodes]
-            if progress is not None:
-                progress(len(over))
+        t += 1
+        ended = done | (t >= cap)
+        if not ended.any():
+            s = s2
+            continue
+        over = active[ended]
+        steps[over, episode[over]] = t[ended]
+        episode[over] += 1
+        agent.start_episode(over)
+        s = np.where(ended, start, s2)
+        t[ended] = 0
+        playing = episode[active] < episodes
+        if not playing.all():
+            active, s, t = active[playing], s[playing], t[playing]
+        if progress is not None:
+            progress(len(over))
     return steps
 
 
@@ -160,25 +176,86 @@ class CliffResult:
         return int(sum(int(s.sum()) for s in self.steps.values()))
 
 
-def run_cliff(settings: CliffSettings, progress: Callable[[int], None] | None = None) -> CliffResult:
-    """Train every (strategy, agent) pair of `settings`; `progress(n)` hears of finished episodes."""
+def run_pair(settings: CliffSettings, strategy_name: str, agent_name: str,
+             progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, int]:
+    """(steps of shape (runs, episodes), policy evaluations solved) of one (strategy, agent) pair."""
     layout = LAYOUTS[settings.layout]
+    # a stable child stream per pair: the same seed gives the same steps in any selection
+    entropy = [settings.seed, STRATEGIES.index(strategy_name), *map(ord, agent_name)]
+    rng = np.random.default_rng(np.random.SeedSequence(entropy))
+    agent = make_agent(agent_name, settings, layout.n_states)
+    plus = settings.plus_reward and parse_agent(agent_name)[0] in ("q", "coach")
+    strategy = make_strategy(strategy_name, layout, agent, settings.runs, gamma=settings.gamma,
+                             action_reading=settings.action_reading, plus_reward=plus)
+    steps = train(layout, agent, strategy, runs=settings.runs, episodes=settings.episodes,
+                  cap=settings.cap, rng=rng, progress=progress)
+    return steps, getattr(strategy, "solves", 0)
+
+
+_progress_queue = None
+
+
+def _init_worker(queue) -> None:
+    global _progress_queue
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    _progress_queue = queue
+
+
+def _pair_in_worker(settings: CliffSettings, strategy_name: str, agent_name: str):
+    pending = [0]
+
+    def report(n: int) -> None:  # batch the messages: one per `runs` finished episodes
+        pending[0] += n
+        if pending[0] >= settings.runs:
+            _progress_queue.put(pending[0])
+            pending[0] = 0
+
+    out = run_pair(settings, strategy_name, agent_name, report)
+    _progress_queue.put(pending[0])
+    return out
+
+
+def run_cliff(settings: CliffSettings, progress: Callable[[int], None] | None = None,
+              workers: int = 1) -> CliffResult:
+    """Train every (strategy, agent) pair of `settings`; `progress(n)` hears of finished episodes.
+
+    With workers > 1 the pairs run in that many processes (each pair's result depends only
+    on the settings, so the steps are the same either way).
+    """
     result = CliffResult(settings)
+    pairs = [(st, ag) for st in settings.strategies for ag in settings.agents]
     began = time.perf_counter()
-    for strategy_name in settings.strategies:
-        for agent_name in settings.agents:
-            key = f"{strategy_name}/{agent_name}"
-            # a stable child stream per pair: the same seed gives the same steps in any selection
-            entropy = [settings.seed, STRATEGIES.index(strategy_name), *map(ord, agent_name)]
-            rng = np.random.default_rng(np.random.SeedSequence(entropy))
-            agent = make_agent(agent_name, settings, layout.n_states)
-            strategy = make_strategy(strategy_name, layout, agent, settings.runs, gamma=settings.gamma,
-                                     action_reading=settings.action_reading)
-            result.steps[key] = train(layout, agent, strategy, runs=settings.runs,
-                                      episodes=settings.episodes, cap=settings.cap, rng=rng, progress=progress)
-            result.solves += getattr(strategy, "solves", 0)
+    if workers <= 1 or len(pairs) == 1:
+        for st, ag in pairs:
+            result.steps[f"{st}/{ag}"], solves = run_pair(settings, st, ag, progress)
+            result.solves += solves
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        queue = ctx.Queue()
+        # the costliest strategies first, so the processes finish together
+        order = sorted(pairs, key=lambda p: ("improvement", "action", "task").index(p[0]))
+        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(queue,)) as pool:
+            futures = {pool.submit(_pair_in_worker, settings, st, ag): (st, ag) for st, ag in order}
+            while not all(f.done() for f in futures):
+                _drain(queue, progress, timeout=0.2)
+            _drain(queue, progress, timeout=0.0)
+            outcomes = {pair: f.result() for f, pair in futures.items()}
+        for st, ag in pairs:
+            result.steps[f"{st}/{ag}"], solves = outcomes[(st, ag)]
+            result.solves += solves
     result.elapsed_s = time.perf_counter() - began
     return result
+
+
+def _drain(queue, progress, timeout: float) -> None:
+    try:
+        n = queue.get(timeout=timeout) if timeout else queue.get_nowait()
+        while True:
+            if progress is not None:
+                progress(n)
+            n = queue.get_nowait()
+    except Empty:
+        pass
 
 
 def summarize(result: CliffResult) -> dict:

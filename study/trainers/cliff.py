@@ -74,84 +74,169 @@ class ActionFeedback:
         """Policy-independent: nothing to track."""
 
 
-def transition_tensor(layout: GridLayout) -> np.ndarray:
-    """(states, actions, states) one-hot T(s'|s,a) of the deterministic grid."""
-    n_s, n_a = layout.next_state.shape
-    onehot = np.zeros((n_s, n_a, n_s))
-    onehot[np.arange(n_s)[:, None], np.arange(n_a)[None, :], layout.next_state] = 1.0
-    return onehot
+class PolicyEvaluator:
+    """Exact Q^pi and V^pi on the task rewards for batches of policies (n, states, actions).
 
-
-def evaluate_policy(pi: np.ndarray, layout: GridLayout, gamma: float,
-                    onehot: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Exact Q^pi and V^pi on the task rewards for a batch of policies pi (n, states, actions).
-
-    V^pi = (I - gamma P_pi)^-1 r_pi, the goal absorbing with value 0; then
-    Q^pi(s,a) = R(s,a) + gamma V^pi(s'). One batched linear solve; gamma < 1 keeps it regular.
-    Returns (Q of shape (n, states, actions), V of shape (n, states)).
+    V^pi = (I - gamma P_pi)^-1 r_pi with the goal absorbing at value 0, then
+    Q^pi(s,a) = R(s,a) + gamma V^pi(s'): one batched linear solve (gamma < 1 keeps
+    I - gamma P_pi regular). P_pi is scattered straight from pi: in the deterministic
+    grid, (s, a) moves all of pi(s,a) to the single cell s'(s,a).
     """
-    n, n_s, n_a = pi.shape
-    ns, term = layout.next_state, layout.terminal
-    reward = layout.state_reward[ns]  # (states, actions): reward for entering s'
-    onehot = transition_tensor(layout) if onehot is None else onehot
-    p = np.matmul(pi.transpose(1, 0, 2), onehot).transpose(1, 0, 2)  # (n, s, s')
-    p[:, term, :] = 0.0
-    r_pi = (pi * reward).sum(axis=-1)
-    r_pi[:, term] = 0.0
-    v = np.linalg.solve(np.eye(n_s) - gamma * p, r_pi[..., None])[..., 0]
-    q = reward + gamma * v[:, ns]
-    q[:, term, :] = 0.0
-    return q, v
+
+    def __init__(self, layout: GridLayout, gamma: float):
+        self.gamma = gamma
+        self.n_states, self.n_actions = layout.next_state.shape
+        self.next_state = layout.next_state
+        self.live = (~layout.terminal).astype(float)  # goal rows of P and r_pi stay 0
+        self.reward = layout.state_reward[layout.next_state]  # (states, actions): reward for entering s'
+        # flat position of P[s, s'(s,a)] for each action; distinct across s for a fixed a
+        self.flat = np.arange(self.n_states)[:, None] * self.n_states + layout.next_state
+        self.diagonal = np.arange(self.n_states) * (self.n_states + 1)
+
+    def system(self, pi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(I - gamma P_pi of shape (n, states, states), r_pi of shape (n, states))."""
+        n, n_s = pi.shape[0], self.n_states
+        weight = pi * (-self.gamma * self.live)[:, None]  # -gamma pi(s,a), 0 in the goal row
+        a_flat = np.zeros((n, n_s * n_s))
+        for a in range(self.n_actions):
+            a_flat[:, self.flat[:, a]] += weight[:, :, a]
+        a_flat[:, self.diagonal] += 1.0
+        return a_flat.reshape(n, n_s, n_s), self.expected_reward(pi)
+
+    def expected_reward(self, pi: np.ndarray) -> np.ndarray:
+        """r_pi(s) = sum_a pi(s,a) R(s,a), 0 at the goal."""
+        return (pi * self.reward).sum(axis=-1) * self.live
+
+    def action_values(self, v: np.ndarray) -> np.ndarray:
+        """Q(s,a) = R(s,a) + gamma V(s'(s,a)), 0 at the goal."""
+        return (self.reward + self.gamma * v[:, self.next_state]) * self.live[:, None]
+
+    def __call__(self, pi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(Q of shape (n, states, actions), V of shape (n, states)) of each policy in pi."""
+        matrix, r_pi = self.system(pi)
+        v = np.linalg.solve(matrix, r_pi[..., None])[..., 0]
+        return self.action_values(v), v
+
+
+def evaluate_policy(pi: np.ndarray, layout: GridLayout, gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact (Q^pi, V^pi) of a batch of policies; see `PolicyEvaluator`."""
+    return PolicyEvaluator(layout, gamma)(pi)
 
 
 class ImprovementFeedback:
-    """Feedback A^pi(s,a) = Q^pi(s,a) - V^pi(s) for the learner's policy at that moment.
+    """Feedback A^pi(s,a) = Q^pi(s,a) - V^pi(s) = R(s,a) + gamma V^pi(s') - V^pi(s) for the
+    learner's policy at that moment, with V^pi exact (to rounding) for every run.
 
-    The advantage table of every run is cached and re-solved only for runs whose policy
-    actually changed in the last update (Q-learning and TAMER change theirs rarely).
+    Each run keeps V^pi and M = (I - gamma P_pi)^-1, and both are brought up to date only
+    when the run's policy changed in the last update:
+    - an update that can only move the visited state's row of pi (`agent.local_update`:
+      Q-learning, TAMER, COACH with lambda 0) is a rank-one change of I - gamma P_pi, so M
+      and V^pi follow exactly by the Sherman-Morrison identity in O(S^2);
+    - otherwise (COACH with a trace, which moves many rows at once) V^pi is solved afresh
+      by one batched linear solve for the runs that changed.
+    M is rebuilt by a direct inverse after `refresh` rank-one corrections so rounding
+    cannot pile up.
     """
 
-    def __init__(self, layout: GridLayout, agent, n_runs: int, gamma: float = 0.99):
-        self.layout, self.agent, self.gamma = layout, agent, gamma
-        self.onehot = transition_tensor(layout)
+    def __init__(self, layout: GridLayout, agent, n_runs: int, gamma: float = 0.99, *, refresh: int = 64):
+        self.agent, self.refresh = agent, refresh
+        self.evaluate = ev = PolicyEvaluator(layout, gamma)
         self.pi = agent.policy(np.arange(n_runs))
-        self.advantage = self._advantage(self.pi)
-        self.solves = n_runs
+        self.v = np.empty((n_runs, ev.n_states))
+        self.solves = 0
+        if agent.local_update:
+            self.inverse = np.empty((n_runs, ev.n_states, ev.n_states))
+            self._scratch = np.empty_like(self.inverse)
+            self.corrections = np.zeros(n_runs, dtype=np.int64)
+            self._rebuild(np.arange(n_runs))
+        else:
+            self._solve(np.arange(n_runs))
 
-    def _advantage(self, pi: np.ndarray) -> np.ndarray:
-        q, v = evaluate_policy(pi, self.layout, self.gamma, self.onehot)
-        return q - v[..., None]
+    def _rebuild(self, runs: np.ndarray) -> None:
+        """Fresh M and V^pi by a direct inverse."""
+        matrix, r_pi = self.evaluate.system(self.pi[runs])
+        self.inverse[runs] = m = np.linalg.inv(matrix)
+        self.v[runs] = np.einsum("nst,nt->ns", m, r_pi)
+        self.corrections[runs] = 0
+        self.solves += len(runs)
+
+    def _solve(self, runs: np.ndarray) -> None:
+        """Fresh V^pi by a direct batched solve."""
+        _, self.v[runs] = self.evaluate(self.pi[runs])
+        self.solves += len(runs)
 
     def feedback(self, runs, s, a, s2) -> np.ndarray:
-        return self.advantage[runs, s, a]
+        ev = self.evaluate
+        return ev.reward[s, a] + ev.gamma * self.v[runs, s2] * ev.live[s2] - self.v[runs, s]
 
     def after_update(self, runs, s) -> None:
-        if self.agent.local_update:  # only the visited state's action probabilities can move
-            rows = self.agent.probs(runs, s)
-            changed = (rows != self.pi[runs, s]).any(axis=-1)
-            if not changed.any():
-                return
-            moved = runs[changed]
-            self.pi[moved, s[changed]] = rows[changed]
-            new = self.pi[moved]
+        if self.agent.local_update:
+            self._rank_one(runs, s)
+            return
+        self.pi[runs] = self.agent.policy(runs)  # a trace moves many rows: solve afresh
+        self._solve(runs)
+
+    def _rank_one(self, runs, s) -> None:
+        """Only pi(s, .) moved: A' = A + e_s c^T with c the change of row s of I - gamma P_pi."""
+        rows = self.agent.probs(runs, s)
+        changed = (rows != self.pi[runs, s]).any(axis=-1)
+        if not changed.any():
+            return
+        moved, ms, rows = runs[changed], s[changed], rows[changed]
+        ev, k = self.evaluate, np.arange(len(moved))
+        delta = rows - self.pi[moved, ms]
+        self.pi[moved, ms] = rows
+        m, v = self.inverse, self.v[moved]
+        u = m[moved, :, ms]  # M e_s
+        c_m = np.zeros_like(u)  # c^T M, c having one entry per action
+        c_v = np.zeros(len(moved))  # c . V
+        for a in range(ev.n_actions):
+            c_a = -ev.gamma * delta[:, a]
+            c_m += c_a[:, None] * m[moved, ev.next_state[ms, a], :]
+            c_v += c_a * v[k, ev.next_state[ms, a]]
+        d = 1.0 + c_m[k, ms]  # 1 + c^T M e_s
+        d_r = (delta * ev.reward[ms]).sum(axis=-1)  # change of r_pi(s)
+        self.v[moved] = v + u * ((d_r - c_v) / d)[:, None]  # V' = V + M e_s (dr - c.V) / d
+        c_m /= d[:, None]
+        if 2 * len(moved) >= len(self.inverse):  # most runs moved: update all in place, others by 0
+            u_all, w_all = np.zeros(self.v.shape), np.zeros(self.v.shape)
+            u_all[moved], w_all[moved] = u, c_m
+            np.multiply(u_all[:, :, None], w_all[:, None, :], out=self._scratch)
+            self.inverse -= self._scratch  # M' = M - M e_s c^T M / d
         else:
-            new = self.agent.policy(runs)
-            changed = (new != self.pi[runs]).any(axis=(1, 2))
-            if not changed.any():
-                return
-            moved, new = runs[changed], new[changed]
-            self.pi[moved] = new
-        self.advantage[moved] = self._advantage(new)
-        self.solves += len(moved)
+            self.inverse[moved] = m[moved] - u[:, :, None] * c_m[:, None, :]
+        self.corrections[moved] += 1
+        stale = moved[self.corrections[moved] >= self.refresh]
+        if len(stale):
+            self._rebuild(stale)
+
+
+class PlusTaskReward:
+    """Feedback plus the task reward, the signal the authors' HumanFeedbackEnvironment hands
+    to learners that read the environment's reward (their Q-learning and COACH set-up)."""
+
+    def __init__(self, inner, layout: GridLayout):
+        self.inner, self.reward = inner, layout.state_reward
+
+    def feedback(self, runs, s, a, s2) -> np.ndarray:
+        return self.inner.feedback(runs, s, a, s2) + self.reward[s2]
+
+    def after_update(self, runs, s) -> None:
+        self.inner.after_update(runs, s)
 
 
 def make_strategy(name: str, layout: GridLayout, agent, n_runs: int, *, gamma: float = 0.99,
-                  action_reading: str = "text"):
-    """The named feedback strategy, bound to `agent` where it needs to watch its policy."""
+                  action_reading: str = "text", plus_reward: bool = False):
+    """The named feedback strategy, bound to `agent` where it needs to watch its policy.
+
+    plus_reward adds the task reward to action and improvement feedback (see PlusTaskReward).
+    """
     if name == "task":
         return TaskFeedback(layout)
     if name == "action":
-        return ActionFeedback(layout, action_reading)
-    if name == "improvement":
-        return ImprovementFeedback(layout, agent, n_runs, gamma)
-    raise ValueError(f"unknown feedback strategy {name!r}; known: {', '.join(STRATEGIES)}")
+        strategy = ActionFeedback(layout, action_reading)
+    elif name == "improvement":
+        strategy = ImprovementFeedback(layout, agent, n_runs, gamma)
+    else:
+        raise ValueError(f"unknown feedback strategy {name!r}; known: {', '.join(STRATEGIES)}")
+    return PlusTaskReward(strategy, layout) if plus_reward else strategy

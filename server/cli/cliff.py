@@ -1,0 +1,85 @@
+"""`coachlab cliff`: the seed's update-rule comparison (Figure 3) in the cliff world.
+
+Writes steps.csv, summary.json, settings.json and figure.png/.svg into --out and prints
+the summary table (markdown or JSON) on stdout; a progress bar runs on stderr.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+
+from server.cli import UsageError
+from study.experiments.cliff import AGENTS, CliffSettings, run_cliff, summarize, write_results
+from study.trainers.cliff import ACTION_READINGS, STRATEGIES
+
+COLUMNS = ("median_first", "median_last", "median_last10", "never_improved_frac", "fail_last_frac")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("cliff", help="Q-learning, TAMER and COACH under three simulated trainers (the seed's Figure 3)",
+                              description=__doc__)
+    p.add_argument("--runs", type=int, default=99, help="independent runs per pair (default 99)")
+    p.add_argument("--episodes", type=int, default=100, help="episodes per run (default 100)")
+    p.add_argument("--cap", type=int, default=1000, help="steps after which an episode ends (default 1000)")
+    p.add_argument("--agents", default=",".join(AGENTS),
+                   help="comma list of q, tamer, tamer-text, tamer-regression, coach, coach-<lambda> (default %(default)s)")
+    p.add_argument("--strategies", default=",".join(STRATEGIES), help="comma list of task, action, improvement")
+    p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    p.add_argument("--out", default="results/cliff", help="output folder (default results/cliff)")
+    p.add_argument("--format", choices=("md", "json"), default="md", help="summary on stdout (default md)")
+    p.add_argument("--tamer-reading", choices=("text", "regression"), default="text",
+                   help="update of agent 'tamer': text R_H += a f, regression R_H += a (f - R_H) (default text)")
+    p.add_argument("--action-reading", choices=ACTION_READINGS, default="text",
+                   help="optimal moves for action feedback: text (shortest safe path) or code (authors' rule)")
+    p.add_argument("--q-epsilon", type=float, default=0.0,
+                   help="Q-learning epsilon-greedy exploration; 0 = the seed's greedy rule (default 0)")
+    p.add_argument("--plus-reward", action="store_true",
+                   help="Q-learning and COACH also receive the task reward with action/improvement feedback, "
+                        "as in the authors' HumanFeedbackEnvironment")
+    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
+                   help="processes to spread the pairs over (default: up to 2); results do not depend on it")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(handler=run)
+
+
+def _names(text: str) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    if not names:
+        raise UsageError("empty list")
+    return names
+
+
+def settings_from_args(args) -> CliffSettings:
+    try:
+        return CliffSettings(runs=args.runs, episodes=args.episodes, cap=args.cap, agents=_names(args.agents),
+                             strategies=_names(args.strategies), seed=args.seed, tamer_reading=args.tamer_reading,
+                             action_reading=args.action_reading, q_epsilon=args.q_epsilon,
+                             plus_reward=args.plus_reward)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def markdown_table(summary: dict) -> str:
+    lines = ["| strategy/agent | " + " | ".join(COLUMNS) + " |", "|---" * (len(COLUMNS) + 1) + "|"]
+    for key, row in summary.items():
+        if isinstance(row, dict):
+            cells = [f"{row[c]:g}" if c.startswith("median") else f"{row[c]:.2f}" for c in COLUMNS]
+            lines.append(f"| {key} | " + " | ".join(cells) + " |")
+    lines.append(f"\n{summary['steps_simulated']:,} steps simulated in {summary['elapsed_s']:.1f} s")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from tqdm import tqdm
+
+    settings = settings_from_args(args)
+    total = settings.runs * settings.episodes * len(settings.agents) * len(settings.strategies)
+    with tqdm(total=total, unit="ep", file=sys.stderr, disable=args.no_progress, desc="cliff") as bar:
+        result = run_cliff(settings, progress=bar.update, workers=max(1, args.workers))
+    write_results(result, Path(args.out))
+    summary = summarize(result)
+    print(json.dumps(summary, indent=2) if args.format == "json" else markdown_table(summary))
+    return 0
