@@ -15,7 +15,7 @@ from server.cli import UsageError
 from study.experiments.cliff import AGENTS, CliffSettings, run_cliff, summarize, write_results
 from study.trainers.cliff import ACTION_READINGS, STRATEGIES
 
-COLUMNS = ("median_first", "median_last", "median_last10", "never_improved_frac", "fail_last_frac")
+COLUMNS = ("median_first", "median_last", "median_last10", "mean_last10", "never_improved_frac", "fail_last_frac")
 
 
 def register(subparsers) -> None:
@@ -30,8 +30,9 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
     p.add_argument("--out", default="results/cliff", help="output folder (default results/cliff)")
     p.add_argument("--format", choices=("md", "json"), default="md", help="summary on stdout (default md)")
-    p.add_argument("--tamer-reading", choices=("text", "regression"), default="text",
-                   help="update of agent 'tamer': text R_H += a f, regression R_H += a (f - R_H) (default text)")
+    p.add_argument("--tamer-reading", choices=("regression", "text"), default="regression",
+                   help="update of agent 'tamer': regression R_H += a (f - R_H) (the authors' code, default), "
+                        "text R_H += a f (the seed's words)")
     p.add_argument("--action-reading", choices=ACTION_READINGS, default="text",
                    help="optimal moves for action feedback: text (shortest safe path) or code (authors' rule)")
     p.add_argument("--q-epsilon", type=float, default=0.0,
@@ -66,7 +67,7 @@ def markdown_table(summary: dict) -> str:
     lines = ["| strategy/agent | " + " | ".join(COLUMNS) + " |", "|---" * (len(COLUMNS) + 1) + "|"]
     for key, row in summary.items():
         if isinstance(row, dict):
-            cells = [f"{row[c]:g}" if c.startswith("median") else f"{row[c]:.2f}" for c in COLUMNS]
+            cells = [f"{row[c]:.2f}" if c.endswith("frac") else f"{row[c]:.4g}" for c in COLUMNS]
             lines.append(f"| {key} | " + " | ".join(cells) + " |")
     lines.append(f"\n{summary['steps_simulated']:,} steps simulated in {summary['elapsed_s']:.1f} s")
     return "\n".join(lines)

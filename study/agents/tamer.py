@@ -4,6 +4,9 @@ Two readings of its update, switchable with `reading`:
 - "text": the seed's words, Delta R_H(s,a) = alpha f (feedback accumulates);
 - "regression": R_H(s,a) += alpha (f - R_H(s,a)) on every step, f = 0 included, which is
   what the authors' published code does (GDHumanRewardModel fed by TamerInfrequent).
+"regression" is the default: in the cliff world its share of runs that never improve under
+improvement feedback (22-30% per seed, seeds 0-5) matches the seed's 29%; "text" gives 11-19%
+(docs/cliff.md).
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ class Tamer:
     """
 
     def __init__(self, runs: int, n_states: int, n_actions: int, *, alpha: float = 0.2,
-                 epsilon: float = 0.2, reading: str = "text"):
+                 epsilon: float = 0.2, reading: str = "regression"):
         if reading not in READINGS:
             raise ValueError(f"unknown TAMER reading {reading!r}; known: {', '.join(READINGS)}")
         self.alpha, self.epsilon, self.reading = alpha, epsilon, reading

@@ -53,9 +53,10 @@ class CliffSettings:
     """Root of all randomness; each pair gets a child generator spawned from it."""
     layout: str = "cliff"
     """Grid layout name (study.envs.grid.LAYOUTS)."""
-    tamer_reading: str = "text"
-    """TAMER update for agent "tamer": "text" (R_H += alpha f, the seed's words) or "regression"
-    (R_H += alpha (f - R_H) every step, the authors' code). See docs/cliff.md for the choice."""
+    tamer_reading: str = "regression"
+    """TAMER update for agent "tamer": "regression" (R_H += alpha (f - R_H) every step, the authors' code;
+    the default, because its share of never-improving runs under improvement feedback matches the
+    seed's 29%) or "text" (R_H += alpha f, the seed's words)."""
     action_reading: str = "text"
     """Which moves action feedback calls optimal: "text" (shortest avoidance-free path) or
     "code" (the authors' Manhattan rule with "up" from the start)."""
@@ -259,7 +260,11 @@ def _drain(queue, progress, timeout: float) -> None:
 
 
 def summarize(result: CliffResult) -> dict:
-    """Per "<strategy>/<agent>": medians over runs and the shares of failing runs; plus cost."""
+    """Per "<strategy>/<agent>": medians over runs and the shares of failing runs; plus cost.
+
+    median_last10 is the median over runs of each run's median over its last 10 episodes;
+    mean_last10 (all runs, last 10 episodes) is added because a median hides failing runs.
+    """
     cap = result.settings.cap
     out: dict = {}
     for key, steps in result.steps.items():
@@ -267,6 +272,7 @@ def summarize(result: CliffResult) -> dict:
             "median_first": float(np.median(steps[:, 0])),
             "median_last": float(np.median(steps[:, -1])),
             "median_last10": float(np.median(np.median(steps[:, -10:], axis=1))),
+            "mean_last10": float(np.mean(steps[:, -10:])),
             "never_improved_frac": float(np.mean((steps >= cap).all(axis=1))),
             "fail_last_frac": float(np.mean(steps[:, -1] >= cap)),
         }

@@ -1,0 +1,148 @@
+"""The simulated trainers: task, action (both readings) and improvement feedback."""
+
+import numpy as np
+import pytest
+
+from study.agents.coach import Coach
+from study.agents.qlearning import QLearning
+from study.agents.tamer import Tamer
+from study.envs.grid import ACTIONS, LAYOUTS
+from study.trainers.cliff import (ActionFeedback, ImprovementFeedback, PlusTaskReward, TaskFeedback,
+                                  evaluate_policy, make_strategy, optimal_moves)
+
+L = LAYOUTS["cliff"]
+UP, DOWN, LEFT, RIGHT = range(4)
+
+
+def feedback(strategy, cell, action):
+    s = np.array([L.index(cell)])
+    a = np.array([action])
+    return float(strategy.feedback(np.array([0]), s, a, L.next_state[s, a])[0])
+
+
+def test_task_feedback_is_the_task_reward():
+    task = TaskFeedback(L)
+    assert feedback(task, (6, 0), RIGHT) == 5.0
+    assert feedback(task, (0, 0), RIGHT) == -1.0
+    assert feedback(task, (0, 0), UP) == 0.0
+    assert feedback(task, (2, 1), DOWN) == -1.0
+
+
+def test_action_feedback_text_reading():
+    act = ActionFeedback(L, "text")
+    assert feedback(act, (0, 0), UP) == 1.0  # the only safe shortest move from the start
+    assert feedback(act, (0, 0), RIGHT) == -1.0  # into the cliff
+    assert feedback(act, (0, 0), LEFT) == 0.0  # a wall bump
+    assert feedback(act, (0, 1), RIGHT) == 1.0
+    assert feedback(act, (0, 1), DOWN) == 0.0  # back to the start is not on a shortest path
+    assert feedback(act, (3, 2), DOWN) == 1.0 and feedback(act, (3, 2), RIGHT) == 1.0
+    assert feedback(act, (7, 1), DOWN) == 5.0  # the goal
+    assert feedback(act, (3, 0), UP) == 1.0  # leaving the cliff the short way
+
+
+def test_action_feedback_code_reading_rewards_manhattan_progress():
+    act = ActionFeedback(L, "code")
+    assert feedback(act, (0, 0), UP) == 1.0  # the special case: "up" from the start
+    assert feedback(act, (0, 1), DOWN) == 1.0  # nearer by Manhattan distance: the positive cycle
+    assert feedback(act, (0, 1), RIGHT) == 1.0
+    assert feedback(act, (3, 2), LEFT) == 0.0
+    assert feedback(act, (0, 0), RIGHT) == -1.0
+
+
+def test_every_cell_has_an_optimal_move_in_the_text_reading():
+    best = optimal_moves(L, "text")
+    live = [i for i in range(L.n_states) if not L.terminal[i]]
+    assert best[live].any(axis=1).all()
+    # following any optimal move from the start reaches the goal in the BFS distance, 9
+    cell, path = L.start, [L.start]
+    while cell != L.goal:
+        cell = L.step(cell, int(np.flatnonzero(best[L.index(cell)])[0]))
+        path.append(cell)
+    assert L.is_shortest_safe_path(path) and len(path) - 1 == 9
+    with pytest.raises(ValueError):
+        optimal_moves(L, "vibes")
+
+
+def independent_evaluation(pi, gamma=0.99, sweeps=4000):
+    """Bellman expectation backups in plain Python over the layout's cells (no matrices)."""
+    reward = {c: (5.0 if c == L.goal else -1.0 if c in L.avoid else 0.0) for c in L.cells()}
+    v = {c: 0.0 for c in L.cells()}
+    for _ in range(sweeps):
+        new = {}
+        for c in L.cells():
+            if c == L.goal:
+                new[c] = 0.0
+                continue
+            total = 0.0
+            for a, name in enumerate(ACTIONS):
+                n = L.step(c, name)
+                total += pi[L.index(c), a] * (reward[n] + gamma * v[n])
+            new[c] = total
+        v = new
+    q = {(c, a): reward[L.step(c, name)] + gamma * v[L.step(c, name)] for c in L.cells()
+         for a, name in enumerate(ACTIONS) if c != L.goal}
+    return v, q
+
+
+def test_policy_evaluation_matches_independent_iteration():
+    rng = np.random.default_rng(4)
+    pis = rng.dirichlet(np.ones(4), size=(2, L.n_states))
+    q, v = evaluate_policy(pis, L, 0.99)
+    for i in range(2):
+        v_ref, q_ref = independent_evaluation(pis[i])
+        for c in L.cells():
+            assert v[i, L.index(c)] == pytest.approx(v_ref[c], abs=1e-9)
+            if c != L.goal:
+                for a in range(4):
+                    assert q[i, L.index(c), a] == pytest.approx(q_ref[(c, a)], abs=1e-9)
+
+
+def test_advantage_of_the_optimal_policy_is_never_positive():
+    pi = np.zeros((1, L.n_states, 4))
+    best = optimal_moves(L, "text")
+    pi[0] = best / best.sum(axis=1, keepdims=True).clip(min=1)
+    pi[0, L.index(L.goal)] = 0.25
+    q, v = evaluate_policy(pi, L, 0.99)
+    adv = q - v[..., None]
+    live = ~L.terminal
+    assert (adv[0, live] <= 1e-12).all()
+    assert v[0, L.index(L.start)] == pytest.approx(5 * 0.99 ** 8)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: QLearning(5, 40, 4), lambda: Tamer(5, 40, 4), lambda: Coach(5, 40, 4), lambda: Coach(5, 40, 4, lam=0.9),
+])
+def test_improvement_feedback_follows_the_changing_policy_exactly(make):
+    """After hundreds of updates (Sherman-Morrison or fresh solves) A equals a fresh evaluation."""
+    rng = np.random.default_rng(7)
+    agent = make()
+    imp = ImprovementFeedback(L, agent, 5, refresh=1000)  # no refresh: rounding must stay small anyway
+    runs, s = np.arange(5), np.full(5, L.index(L.start))
+    agent.start_episode(runs)
+    for _ in range(400):
+        a = rng.integers(0, 4, size=5)
+        s2 = L.next_state[s, a]
+        f = imp.feedback(runs, s, a, s2)
+        q, v = evaluate_policy(agent.policy(runs), L, 0.99)
+        np.testing.assert_allclose(f, q[runs, s, a] - v[runs, s], atol=1e-9)
+        agent.update(runs, s, a, f, s2, L.terminal[s2])
+        imp.after_update(runs, s)
+        s = np.where(L.terminal[s2], L.index(L.start), s2)
+
+
+def test_improvement_feedback_for_a_uniform_policy_by_hand():
+    """From the start, a wall bump keeps the agent put: A = (gamma - 1) V(start)."""
+    coach = Coach(1, 40, 4)
+    imp = ImprovementFeedback(L, coach, 1)
+    q, v = evaluate_policy(np.full((1, 40, 4), 0.25), L, 0.99)
+    assert feedback(imp, (0, 0), LEFT) == pytest.approx(-0.01 * v[0, L.index((0, 0))])
+    assert feedback(imp, (0, 0), RIGHT) == pytest.approx(-1 + 0.99 * v[0, L.index((1, 0))] - v[0, 0])
+
+
+def test_plus_reward_adds_the_task_reward():
+    plus = make_strategy("action", L, None, 1, plus_reward=True)
+    assert isinstance(plus, PlusTaskReward)
+    assert feedback(plus, (7, 1), DOWN) == 10.0 and feedback(plus, (0, 0), RIGHT) == -2.0
+    assert feedback(plus, (0, 0), UP) == 1.0
+    with pytest.raises(ValueError):
+        make_strategy("demonstration", L, None, 1)
