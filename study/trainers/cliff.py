@@ -111,10 +111,14 @@ class PolicyEvaluator:
         """Q(s,a) = R(s,a) + gamma V(s'(s,a)), 0 at the goal."""
         return (self.reward + self.gamma * v[:, self.next_state]) * self.live[:, None]
 
+    def values(self, pi: np.ndarray) -> np.ndarray:
+        """V^pi of shape (n, states) of each policy in pi."""
+        matrix, r_pi = self.system(pi)
+        return np.linalg.solve(matrix, r_pi[..., None])[..., 0]
+
     def __call__(self, pi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(Q of shape (n, states, actions), V of shape (n, states)) of each policy in pi."""
-        matrix, r_pi = self.system(pi)
-        v = np.linalg.solve(matrix, r_pi[..., None])[..., 0]
+        v = self.values(pi)
         return self.action_values(v), v
 
 
@@ -162,7 +166,7 @@ class ImprovementFeedback:
 
     def _solve(self, runs: np.ndarray) -> None:
         """Fresh V^pi by a direct batched solve."""
-        _, self.v[runs] = self.evaluate(self.pi[runs])
+        self.v[runs] = self.evaluate.values(self.pi[runs])
         self.solves += len(runs)
 
     def feedback(self, runs, s, a, s2) -> np.ndarray:
@@ -188,12 +192,10 @@ class ImprovementFeedback:
         self.pi[moved, ms] = rows
         m, v = self.inverse, self.v[moved]
         u = m[moved, :, ms]  # M e_s
-        c_m = np.zeros_like(u)  # c^T M, c having one entry per action
-        c_v = np.zeros(len(moved))  # c . V
-        for a in range(ev.n_actions):
-            c_a = -ev.gamma * delta[:, a]
-            c_m += c_a[:, None] * m[moved, ev.next_state[ms, a], :]
-            c_v += c_a * v[k, ev.next_state[ms, a]]
+        nxt = ev.next_state[ms]  # (k, actions): c = -gamma delta(a) at column s'(s,a), summed
+        c = -ev.gamma * delta
+        c_m = np.einsum("ka,kat->kt", c, m[moved[:, None], nxt])  # c^T M
+        c_v = (c * v[k[:, None], nxt]).sum(axis=-1)  # c . V
         d = 1.0 + c_m[k, ms]  # 1 + c^T M e_s
         d_r = (delta * ev.reward[ms]).sum(axis=-1)  # change of r_pi(s)
         self.v[moved] = v + u * ((d_r - c_v) / d)[:, None]  # V' = V + M e_s (dr - c.V) / d
