@@ -13,15 +13,18 @@ directly modified (along its gradient)": g = grad h_{a}(s) (row a of W gets x, t
 gets 1 - tanh^2). update="policy_gradient" uses Algorithm 1's literal
 grad pi / pi = grad log pi instead. Gradients are taken at the current parameters.
 
-Trace kind (a choice the text leaves open): Algorithm 1 writes an accumulating trace,
-which with lambda = 0.9999 grows to thousands of times a gradient within two minutes at
-30 Hz, so one +4 would swamp everything. The authors' robot code used a replacing
-trace ("FullReplace": the visited state's entries are set to the new gradient and the
-other actions' entries for that state's features are cleared). Default "replacing"
-generalises that to features in [0, 1]: e <- lambda e (1 - x) + g (binary x gives the
-authors' rule; the always-on bias is replaced outright). trace="accumulating" is the
-literal algorithm. The learning rate alpha = 0.05 was picked on the simulated trainers
-(0.1 in the authors' code, whose binary tiles light up fewer features than ours).
+Trace kind: Algorithm 1 writes an accumulating trace (the default). The authors' robot
+code used a replacing trace ("FullReplace": the visited state's entries are set to the
+new gradient and the other actions' entries for that state's features are cleared);
+trace="replacing" generalises that to features in [0, 1] as e <- lambda e (1 - x) + g
+(binary x gives the authors' rule; the always-on bias is replaced outright). With a
+policy sampled at 30 Hz and feedback 0.2-0.8 s late, the replacing trace credits only
+the decision d steps back, which is rarely the one the trainer saw, and it learned
+nothing on our trainers; the accumulating trace spreads the credit over the 0.2-0.9 s
+window where the trainer's decision lies. The price: the 0.9999 trace sums a whole
+bout (the traces are cleared at each pause), so a +4 moves the preferences a lot.
+alpha = 0.03 was picked on the simulated trainers (0.015-0.1 tried; the authors used
+0.1 with a replacing trace over binary tiles).
 """
 
 from __future__ import annotations
@@ -55,7 +58,7 @@ class LinearModel:
 class RealtimeCoachConfig:
     """Parameters of Real-time COACH (defaults: the seed's robot settings)."""
 
-    alpha: float = 0.05
+    alpha: float = 0.03
     """Learning rate."""
     delay: int = 6
     """Feedback credited to the decision this many steps earlier (6 x 33 ms = 0.198 s)."""
@@ -65,8 +68,8 @@ class RealtimeCoachConfig:
     """A feedback of at least this size in a step selects the second (long) trace."""
     update: str = "preference"
     """"preference" (the seed's robot variant) or "policy_gradient" (grad log pi)."""
-    trace: str = "replacing"
-    """"replacing" (the authors' robot code) or "accumulating" (Algorithm 1 literally)."""
+    trace: str = "accumulating"
+    """"accumulating" (Algorithm 1 literally) or "replacing" (the authors' robot code)."""
     bias_init: float = 0.03
     """theta_a starts uniform in [-bias_init, bias_init]."""
     greedy: bool = False

@@ -45,12 +45,15 @@ def _away(bearing: float) -> int:
     return ROTATE_CW if bearing > 0 else ROTATE_CCW
 
 
+def _only(action: int) -> tuple[set, set]:
+    """One right action; everything else is wrong (the trainer says so when it sees it)."""
+    return {action}, ALL - {action}
+
+
 def _approach(obj: dict) -> tuple[set, set]:
     """Turn towards an object off to the side, drive at it when it is ahead."""
     b = obj["bearing"]
-    if abs(b) > CENTRED:  # driving on would miss it, as would standing still
-        return {_toward(b)}, {_away(b), BACKWARD, NOTHING} | ({FORWARD} if abs(b) > 1.5 * CENTRED else set())
-    return {FORWARD}, {BACKWARD, NOTHING}
+    return _only(_toward(b)) if abs(b) > CENTRED else _only(FORWARD)
 
 
 def target_follow(gt: dict) -> tuple[set, set]:
@@ -59,7 +62,7 @@ def target_follow(gt: dict) -> tuple[set, set]:
     if ball is None:
         return set(), set()
     if ball["distance"] < 0.45 and abs(ball["bearing"]) < 0.5:
-        return {NOTHING}, {BACKWARD} | ({FORWARD} if ball["distance"] < 0.36 else set())
+        return {NOTHING}, {BACKWARD, ROTATE_CW, ROTATE_CCW} | ({FORWARD} if ball["distance"] < 0.36 else set())
     return _approach(ball)
 
 
@@ -69,7 +72,7 @@ def target_push_pull(gt: dict) -> tuple[set, set]:
     if ball is None:
         return set(), set()
     if ball["distance"] < NEAR_BALL:
-        return {BACKWARD}, {FORWARD}
+        return _only(BACKWARD)
     if ball["distance"] > FAR_BALL or abs(ball["bearing"]) > CENTRED:
         return _approach(ball)
     return set(), set()  # the band in between: anything goes
@@ -81,10 +84,10 @@ def target_hide(gt: dict) -> tuple[set, set]:
     if ball is None:
         return set(), set()
     if ball["distance"] < 0.7:
-        return {BACKWARD}, {FORWARD}
+        return _only(BACKWARD)
     if ball["visible"]:
-        return {_away(ball["bearing"])}, {FORWARD, _toward(ball["bearing"])}
-    return {NOTHING}, {_toward(ball["bearing"])}
+        return _only(_away(ball["bearing"]))
+    return {NOTHING}, {FORWARD, _toward(ball["bearing"])}
 
 
 def target_approach_turn(gt: dict) -> tuple[set, set]:
@@ -93,10 +96,8 @@ def target_approach_turn(gt: dict) -> tuple[set, set]:
     if obj is None:
         return set(), set()
     near = NEAR_BALL if gt["ball"] else 0.65
-    if obj["distance"] < near:
-        return {ROTATE_CCW}, {FORWARD, BACKWARD}
-    if not obj["visible"]:
-        return {ROTATE_CCW}, {BACKWARD, FORWARD}
+    if obj["distance"] < near or not obj["visible"]:
+        return _only(ROTATE_CCW)
     return _approach(obj)
 
 
@@ -124,6 +125,8 @@ class TrainerConfig:
     """Chance of a +1 for a right action once the behaviour is right (diminishing returns)."""
     perf_horizon: float = 3.0
     """Seconds of behaviour behind the trainer's sense of how good the robot already is."""
+    clear_share: float = 0.0
+    """The trainer judges only when one action makes up at least this share of the window."""
     window: int = 12
     """Decisions (0.4 s) blended into what the trainer sees the robot doing."""
 
@@ -163,7 +166,9 @@ class Trainer:
             perf = self.perf[key] = perf + dt / cfg.perf_horizon * (float(right) - perf)
         if self.rng.random() >= cfg.looks_per_second * dt:
             return right
-        seen = Counter(self.recent).most_common(1)[0][0]
+        seen, n = Counter(self.recent).most_common(1)[0]
+        if n < cfg.clear_share * len(self.recent):
+            return right  # no clear motion to judge: the robot is dithering
         if seen in good:
             if self.rng.random() < max(cfg.p_positive_floor, 1.0 - perf):
                 self.react(t_start, 1.0)

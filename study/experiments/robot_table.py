@@ -1,0 +1,77 @@
+"""The case-study table: every behaviour x algorithm x seed, plus the unlearning scenario.
+
+Runs are independent, so they are spread over worker processes. The markdown output
+is what docs/robot.md quotes.
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from study.experiments.robot import ALGORITHMS, THRESHOLD, RunSettings, run
+from study.experiments.robot_unlearning import unlearning
+from study.trainers.robot import BEHAVIORS
+
+__all__ = ["table", "format_table"]
+
+
+def _train_one(args) -> dict:
+    behavior, algorithm, seed, seconds = args
+    r = run(RunSettings(behavior=behavior, algorithm=algorithm, seed=seed, seconds=seconds))
+    return {k: r[k] for k in ("behavior", "algorithm", "seed", "success", "learned", "feedback", "wall_seconds")}
+
+
+def _unlearn_one(args) -> dict:
+    algorithm, seed = args
+    return unlearning(algorithm, seed)
+
+
+def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2,
+          behaviors=BEHAVIORS, algorithms=ALGORITHMS) -> dict:
+    """All runs; returns {"runs": [...], "unlearning": [...], "summary": {...}, "wall_seconds"}."""
+    t0 = time.perf_counter()
+    jobs = [(b, a, s, seconds) for b in behaviors for a in algorithms for s in range(seeds)]
+    ujobs = [(a, s) for a in algorithms for s in range(seeds)]
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        runs = list(pool.map(_train_one, jobs))
+        unl = list(pool.map(_unlearn_one, ujobs))
+    summary = {}
+    for b in behaviors:
+        for a in algorithms:
+            rs = [r for r in runs if r["behavior"] == b and r["algorithm"] == a]
+            summary[f"{b}/{a}"] = {"mean_success": float(np.mean([r["success"] for r in rs])),
+                                   "learned": sum(r["learned"] for r in rs), "runs": len(rs)}
+    for a in algorithms:
+        us = [u for u in unl if u["algorithm"] == a]
+        summary[f"unlearning/{a}"] = {"stayed_before": sum(u["before"] == "nothing" for u in us),
+                                      "unlearned": sum(u["unlearned"] for u in us), "runs": len(us)}
+    return {"runs": runs, "unlearning": unl, "summary": summary, "seeds": seeds, "seconds": seconds,
+            "threshold": THRESHOLD, "wall_seconds": round(time.perf_counter() - t0, 1)}
+
+
+def format_table(result: dict) -> str:
+    """Markdown: mean success and runs learned per behaviour and algorithm, then unlearning."""
+    s = result["summary"]
+    algs = sorted({k.split("/")[1] for k in s})
+    lines = [f"{result['seeds']} seeds, {result['seconds']:g} simulated s of training each; "
+             f"learned = success >= {result['threshold']:g}.", "",
+             "| behaviour | " + " | ".join(f"{a}: mean success | {a}: runs learned" for a in algs) + " |",
+             "|---|" + "---|---|" * len(algs)]
+    for b in BEHAVIORS:
+        if f"{b}/{algs[0]}" not in s:
+            continue
+        cells = []
+        for a in algs:
+            c = s[f"{b}/{a}"]
+            cells += [f"{c['mean_success']:.2f}", f"{c['learned']}/{c['runs']}"]
+        lines.append(f"| {b} | " + " | ".join(cells) + " |")
+    lines += ["", "| unlearning | stayed before the single +1 | moved after it (unlearned) |", "|---|---|---|"]
+    for a in algs:
+        c = s.get(f"unlearning/{a}")
+        if c:
+            lines.append(f"| {a} | {c['stayed_before']}/{c['runs']} | {c['unlearned']}/{c['runs']} |")
+    lines += ["", f"wall time {result['wall_seconds']} s"]
+    return "\n".join(lines)

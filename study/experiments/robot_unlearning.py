@@ -1,0 +1,99 @@
+"""The seed's unlearning scenario: does one small reward for staying make the robot move?
+
+1. Ball alone in view: the trainer rewards staying (do nothing) with bursts of rapid
+   presses (a large aggregated signal) and punishes moving; 20 s in 2.5 s bouts, the
+   robot put back at its spot before each bout.
+2. Cylinder alone in view: bursts of +1 for driving forward, -1 otherwise; 20 s, same bouts.
+3. Both in view, robot at its spot: `before` is the greedy action. The robot runs on;
+   at the first moment the trainer sees it staying it gives one single +1. One second
+   later (past TAMER's 0.8 s credit window) `after` is the greedy action at the spot.
+The seed: TAMER then moves forward (the +1 was less than its model expected for
+staying), COACH keeps staying (any positive feedback strengthens the rewarded action).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from study.envs.turtlebot import ACTIONS, FORWARD, NOTHING, TurtleBotEnv
+from study.experiments.robot import make_agent
+from study.trainers.robot import ALL, Trainer, TrainerConfig, _only
+
+__all__ = ["unlearning", "ROBOT", "BALL", "CYLINDER"]
+
+ROBOT = (-1.2, 0.0, 0.0)
+BALL = (-0.45, 0.25)       # 0.8 m ahead, a little to the left
+CYLINDER = (0.35, -0.45)   # 1.6 m ahead, a little to the right
+
+
+def _stay_target(gt):
+    return {NOTHING}, ALL - {NOTHING}
+
+
+def _forward_target(gt):
+    return _only(FORWARD)
+
+
+def _bout(env, agent, trainer, target, seconds, t, burst: int) -> float:
+    env.place_robot(*ROBOT)
+    agent.reset_traces()
+    trainer.pause()
+    for _ in range(int(round(seconds / env.dt))):
+        a = agent.act(env.features())
+        before = len(trainer.queue)
+        trainer.watch(env.ground_truth(), a, t, env.dt, target)
+        if burst > 1 and len(trainer.queue) > before and trainer.queue[-1][1] > 0:
+            for _ in range(burst - 1):  # rapid presses right after the first
+                trainer.press(trainer.last_press, 1.0)
+        env.simulate(a)
+        env._observe()
+        t += env.dt
+        agent.learn(trainer.due(t), t)
+    return t
+
+
+def _greedy_at_spot(env, agent) -> int:
+    env.place_robot(*ROBOT)
+    return int(agent.act(env.features(), greedy=True))
+
+
+def unlearning(algorithm: str = "tamer", seed: int = 0, phase_seconds: float = 20.0, burst: int = 5) -> dict:
+    """Run the scenario; returns {"algorithm", "seed", "before", "after", "unlearned", "feedback"}."""
+    seeds = np.random.SeedSequence(seed).spawn(2)
+    agent = make_agent(algorithm, np.random.default_rng(seeds[0]))
+    trainer = Trainer(TrainerConfig(), np.random.default_rng(seeds[1]))
+    env = TurtleBotEnv()
+    env.reset(seed=seed, options={"robot": ROBOT, "ball": BALL, "cylinder": None})
+    t = 0.0
+    for _ in range(int(phase_seconds / 2.5)):
+        t = _bout(env, agent, trainer, _stay_target, 2.5, t, burst)
+    env.remove_ball()
+    env.place_cylinder(*CYLINDER)
+    for _ in range(int(phase_seconds / 2.5)):
+        t = _bout(env, agent, trainer, _forward_target, 2.5, t, burst)
+    env.place_ball(*BALL)
+    agent.reset_traces()
+    trainer.pause()
+    before = _greedy_at_spot(env, agent)
+    given, end = False, None
+    for _ in range(int(round(6.0 / env.dt))):
+        a = agent.act(env.features())
+        trainer.recent.append(a)
+        if not given and a == NOTHING:
+            trainer.react(t, 1.0)  # the single reward for staying
+            given = True
+        env.simulate(a)
+        env._observe()
+        t += env.dt
+        landed = trainer.due(t)
+        agent.learn(landed, t)
+        if landed and end is None:
+            end = t + 1.0
+        if end is not None and t >= end:
+            break
+        env.place_robot(*ROBOT)  # keep the view the same while waiting
+    after = _greedy_at_spot(env, agent)
+    counts = trainer.counts
+    return {"algorithm": algorithm, "seed": seed, "before": ACTIONS[before], "after": ACTIONS[after],
+            "unlearned": before == NOTHING and after != NOTHING, "single_reward_given": given,
+            "feedback": {"+1": counts.get(1.0, 0), "-1": counts.get(-1.0, 0)}}
