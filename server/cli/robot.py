@@ -1,0 +1,120 @@
+"""`coachlab robot train|unlearning|bench|table`: the simulated TurtleBot case study.
+
+Thin wrappers over study.experiments.robot*; all figures are simulated seconds of a
+seeded run, so the same command prints the same numbers (wall_seconds aside).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from server.cli import UsageError
+
+BEHAVIORS = ("push-pull", "hide", "follow", "alternate", "cylinder")
+ALGORITHMS = ("coach", "tamer")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("robot", help="train and score the simulated TurtleBot (the seed's case study)")
+    sub = p.add_subparsers(dest="robot_command", required=True, metavar="ACTION")
+
+    t = sub.add_parser("train", help="train one behaviour with a scripted trainer, then score the greedy policy")
+    t.add_argument("--behavior", required=True, choices=BEHAVIORS)
+    t.add_argument("--algorithm", required=True, choices=ALGORITHMS)
+    t.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds (default 120)")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--episodes", type=int, default=8, help="greedy evaluation episodes (default 8)")
+    t.add_argument("--format", choices=("md", "json"), default="md")
+    t.add_argument("--out", type=Path, help="folder for agent.npz, result.json and trajectory.png")
+    t.set_defaults(handler=run_train)
+
+    u = sub.add_parser("unlearning", help="the seed's unlearning scenario (one +1 for staying)")
+    u.add_argument("--algorithm", required=True, choices=ALGORITHMS)
+    u.add_argument("--seed", type=int, default=0)
+    u.add_argument("--format", choices=("md", "json"), default="md")
+    u.set_defaults(handler=run_unlearning)
+
+    b = sub.add_parser("bench", help="milliseconds per decision step, stage by stage")
+    b.add_argument("--steps", type=int, default=3000)
+    b.add_argument("--format", choices=("md", "json"), default="md")
+    b.set_defaults(handler=run_bench)
+
+    tb = sub.add_parser("table", help="every behaviour x algorithm x seed, and the unlearning scenario")
+    tb.add_argument("--seeds", type=int, default=10)
+    tb.add_argument("--seconds", type=float, default=120.0)
+    tb.add_argument("--workers", type=int, default=2)
+    tb.add_argument("--format", choices=("md", "json"), default="md")
+    tb.set_defaults(handler=run_table)
+
+
+def _positive(value: float, name: str) -> None:
+    if not value > 0:
+        raise UsageError(f"--{name} must be positive, not {value}")
+
+
+def run_train(args) -> int:
+    from study.experiments.robot import RunSettings, run
+
+    _positive(args.seconds, "seconds")
+    _positive(args.episodes, "episodes")
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out} exists and is not a folder")
+    r = run(RunSettings(behavior=args.behavior, algorithm=args.algorithm, seconds=args.seconds,
+                        seed=args.seed, eval_episodes=args.episodes), out=args.out)
+    if args.format == "json":
+        print(json.dumps(r))
+        return 0
+    fb = r["feedback"]
+    print(f"# robot train: {r['behavior']} with {r['algorithm']} (seed {r['seed']})\n")
+    print(f"- simulated training: {r['sim_seconds']:g} s; wall time {r['wall_seconds']:.2f} s")
+    print(f"- feedback given: +1 x{fb['+1']}, +4 x{fb['+4']}, -1 x{fb['-1']}")
+    ok = sum(r["episodes"])
+    print(f"- success: {r['success']:.2f} ({ok}/{len(r['episodes'])} greedy evaluation episodes); "
+          f"learned: {'yes' if r['learned'] else 'no'}")
+    print("\nLearning curve (share of decisions the trainer counted right; presses so far):\n")
+    print("| t (s) | right | presses |\n|---|---|---|")
+    for c in r["curve"]:
+        right = "-" if c["right"] is None else f"{c['right']:.2f}"
+        print(f"| {c['t']:g} | {right} | {c['feedback']} |")
+    if args.out is not None:
+        print(f"\nSaved {args.out / 'agent.npz'}, {args.out / 'result.json'}, {args.out / 'trajectory.png'}")
+    return 0
+
+
+def run_unlearning(args) -> int:
+    from study.experiments.robot_unlearning import unlearning
+
+    r = unlearning(args.algorithm, args.seed)
+    out = {k: r[k] for k in ("algorithm", "before", "after", "unlearned")} | {"seed": r["seed"], "feedback": r["feedback"]}
+    if args.format == "json":
+        print(json.dumps(out))
+    else:
+        print(f"{r['algorithm']}: with both objects in view the robot chose {r['before']!r}; after one +1 for "
+              f"staying it chooses {r['after']!r} -> {'unlearned' if r['unlearned'] else 'kept its behaviour'}")
+    return 0
+
+
+def run_bench(args) -> int:
+    from study.experiments.robot_bench import bench
+
+    _positive(args.steps, "steps")
+    r = bench(steps=args.steps)
+    if args.format == "json":
+        print(json.dumps(r))
+    else:
+        print("| stage | ms per step (median) |\n|---|---|")
+        for k, v in r["ms_per_step"].items():
+            print(f"| {k} | {v:.4f} |")
+        print(f"\nrealtime factor: {r['realtime_factor']:g}x (33 ms of simulated time per decision)")
+    return 0
+
+
+def run_table(args) -> int:
+    from study.experiments.robot_table import format_table, table
+
+    _positive(args.seeds, "seeds")
+    _positive(args.seconds, "seconds")
+    r = table(seeds=args.seeds, seconds=args.seconds, workers=args.workers)
+    print(json.dumps(r) if args.format == "json" else format_table(r))
+    return 0
