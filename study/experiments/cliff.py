@@ -90,6 +90,10 @@ class CliffSettings:
             raise ValueError(f"unknown action-feedback reading {self.action_reading!r}")
         if self.layout not in LAYOUTS:
             raise ValueError(f"unknown layout {self.layout!r}")
+        if len(set(self.agents)) < len(self.agents) or len(set(self.strategies)) < len(self.strategies):
+            raise ValueError("agents and strategies must not repeat")
+        if not 0.0 <= self.q_epsilon <= 1.0:
+            raise ValueError("q_epsilon must lie in [0, 1]")
         if min(self.runs, self.episodes, self.cap) < 1:
             raise ValueError("runs, episodes and cap must be at least 1")
 

@@ -49,6 +49,7 @@ def test_small_run_shows_the_seeds_q_learning_contrast(small_run):
     assert summary["elapsed_s"] > 0
 
 
+@pytest.mark.slow  # spawns two worker processes
 def test_same_seed_same_bytes_and_workers_do_not_matter(tmp_path):
     settings = CliffSettings(runs=4, episodes=10, cap=200, agents=("q", "coach-0.9"), strategies=("task", "improvement"))
     a, b = run_cliff(settings), run_cliff(settings, workers=2)
@@ -81,7 +82,8 @@ def test_agent_names():
             parse_agent(bad)
 
 
-@pytest.mark.parametrize("argv", [["--agents", "q,sarsa"], ["--strategies", "demo"], ["--runs", "0"], ["--agents", ","]])
+@pytest.mark.parametrize("argv", [["--agents", "q,sarsa"], ["--strategies", "demo"], ["--runs", "0"], ["--agents", ","],
+                                  ["--agents", "q,q"], ["--q-epsilon", "2"]])
 def test_bad_input_exits_2_with_one_line(argv, tmp_path, capsys):
     assert main(["cliff", *argv, "--out", str(tmp_path), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
