@@ -41,6 +41,15 @@ class GridLayout:
     goal: Cell
     avoid: tuple[Cell, ...]
 
+    def __post_init__(self):
+        # cells may arrive as lists (from JSON): store them as hashable (x, y) int tuples
+        for name in ("start", "goal"):
+            object.__setattr__(self, name, tuple(int(v) for v in getattr(self, name)))
+        object.__setattr__(self, "avoid", tuple(tuple(int(v) for v in c) for c in self.avoid))
+        for cell in (self.start, self.goal, *self.avoid):
+            if not self.in_bounds(cell):
+                raise ValueError(f"cell {cell} lies outside the {self.width}x{self.height} grid")
+
     # -- geometry -------------------------------------------------------------
     def in_bounds(self, cell: Cell) -> bool:
         x, y = cell

@@ -68,6 +68,11 @@ def test_get_layout_and_custom_layouts():
     assert get_layout(custom) is custom and custom.safe_distances()[(0, 0)] == 2
     with pytest.raises(ValueError, match="unknown grid layout"):
         get_layout("maze")
+    from_json = GridLayout("json", 6, 3, start=[1, 0], goal=[5, 0], avoid=[[2, 0], [3, 0], [4, 0]])
+    assert from_json.start == (1, 0) and from_json.avoid == DOG.avoid
+    assert from_json.safe_distances() == DOG.safe_distances()
+    with pytest.raises(ValueError, match="outside"):
+        GridLayout("bad", 2, 2, start=(0, 0), goal=(2, 0), avoid=())
 
 
 @pytest.mark.parametrize("env_id", ["coachlab/CliffWorld-v0", "coachlab/DogWorld-v0"])
