@@ -13,7 +13,7 @@ directly modified (along its gradient)": g = grad h_{a}(s) (row a of W gets x, t
 gets 1 - tanh^2). update="policy_gradient" uses Algorithm 1's literal
 grad pi / pi = grad log pi instead. Gradients are taken at the current parameters.
 
-Trace kind: Algorithm 1 writes an accumulating trace (the default). The authors' robot
+Trace kind: Algorithm 1 writes an accumulating trace. The authors' robot
 code used a replacing trace ("FullReplace": the visited state's entries are set to the
 new gradient and the other actions' entries for that state's features are cleared);
 trace="replacing" generalises that to features in [0, 1] as e <- lambda e (1 - x) + g
@@ -21,10 +21,13 @@ trace="replacing" generalises that to features in [0, 1] as e <- lambda e (1 - x
 policy sampled at 30 Hz and feedback 0.2-0.8 s late, the replacing trace credits only
 the decision d steps back, which is rarely the one the trainer saw, and it learned
 nothing on our trainers; the accumulating trace spreads the credit over the 0.2-0.9 s
-window where the trainer's decision lies. The price: the 0.9999 trace sums a whole
-bout (the traces are cleared at each pause), so a +4 moves the preferences a lot.
-alpha = 0.03 was picked on the simulated trainers (0.015-0.1 tried; the authors used
-0.1 with a replacing trace over binary tiles).
+window where the trainer's decision lies. But an accumulating 0.9999 trace sums a whole
+bout (hundreds of gradients; traces are cleared at each pause), so one +4 swamped
+every preference with the last bout's most frequent action. Default trace="mixed":
+accumulating for the 0.95 trace (credit over the reaction-delay window), replacing for
+the 0.9999 trace (per feature, the actions last taken while it was active, each at
+most once: "reinforce a long history of behaviours" without the blow-up).
+alpha = 0.1, the authors' value, was also the best of 0.015-0.2 on our follow trainer.
 """
 
 from __future__ import annotations
@@ -58,8 +61,8 @@ class LinearModel:
 class RealtimeCoachConfig:
     """Parameters of Real-time COACH (defaults: the seed's robot settings)."""
 
-    alpha: float = 0.03
-    """Learning rate."""
+    alpha: float = 0.1
+    """Learning rate (the authors' robot code's 0.1)."""
     delay: int = 6
     """Feedback credited to the decision this many steps earlier (6 x 33 ms = 0.198 s)."""
     lambdas: tuple[float, float] = (0.95, 0.9999)
@@ -68,8 +71,9 @@ class RealtimeCoachConfig:
     """A feedback of at least this size in a step selects the second (long) trace."""
     update: str = "preference"
     """"preference" (the seed's robot variant) or "policy_gradient" (grad log pi)."""
-    trace: str = "accumulating"
-    """"accumulating" (Algorithm 1 literally) or "replacing" (the authors' robot code)."""
+    trace: str = "mixed"
+    """"accumulating" (Algorithm 1 literally), "replacing" (the authors' robot code) or
+    "mixed": accumulating for the short trace, replacing for the long one (see above)."""
     bias_init: float = 0.03
     """theta_a starts uniform in [-bias_init, bias_init]."""
     greedy: bool = False
@@ -85,7 +89,7 @@ class RealtimeCoach:
                  rng: np.random.Generator | None = None):
         if config.update not in ("preference", "policy_gradient"):
             raise ValueError(f"unknown update {config.update!r}")
-        if config.trace not in ("replacing", "accumulating"):
+        if config.trace not in ("replacing", "accumulating", "mixed"):
             raise ValueError(f"unknown trace {config.trace!r}")
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
@@ -117,6 +121,9 @@ class RealtimeCoach:
             coef -= self.probs(x)
         return coef[:, None] * x[None, :], coef * self.model.bias_grad()
 
+    def _replacing(self, k: int) -> bool:
+        return self.config.trace == "replacing" or (self.config.trace == "mixed" and k > 0)
+
     def select_trace(self, values) -> int:
         """Index of the trace the step's feedback asks for: long if any single value >= long_trace_at."""
         return 1 if any(v >= self.config.long_trace_at for v in values) else 0
@@ -128,13 +135,13 @@ class RealtimeCoach:
             return  # no decision d steps back yet
         x, a = self.history[0]
         gW, gth = self.gradient(x, a)
-        lam = np.asarray(self.config.lambdas)[:, None, None]
-        if self.config.trace == "replacing":
-            self.eW *= lam * (1.0 - x)[None, None, :]
-            self.etheta[:] = 0.0
-        else:
-            self.eW *= lam
-            self.etheta *= lam[:, :, 0]
+        for k, lam in enumerate(self.config.lambdas):
+            if self._replacing(k):
+                self.eW[k] *= lam * (1.0 - x)[None, :]
+                self.etheta[k] = 0.0
+            else:
+                self.eW[k] *= lam
+                self.etheta[k] *= lam
         self.eW += gW[None]
         self.etheta += gth[None]
         f = float(sum(values))

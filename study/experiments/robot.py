@@ -136,7 +136,7 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
                     if arrived_at is None and t >= next_lure:
                         next_lure = t + 0.5
                         env.place_ball(*scenes.lure_point(env))
-                    if arrived_at is None and env.ground_truth()["cylinder"]["distance"] < 0.75:
+                    if arrived_at is None and env.ground_truth()["cylinder"]["distance"] < 0.9:
                         arrived_at = t
                         trainer.react(t, 4.0)
                     if arrived_at is not None and t > arrived_at + 0.9:

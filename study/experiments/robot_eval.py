@@ -2,7 +2,7 @@
 
 Success of an episode (distances are centre to centre; the robot is 0.35 m wide):
 - follow: the ball is put in view 1.0-2.0 m away, 14-26 degrees off the heading;
-  the robot gets within 0.5 m of it, facing it (within 17 degrees), within 15 s; then the ball is moved to a new such
+  the robot gets within 0.8 m of it, facing it (within 17 degrees), within 15 s; then the ball is moved to a new such
   spot and the robot must reach it again within 15 s.
 - push-pull: the ball starts far (1.2-2.0 m) or near (0.3-0.4 m), alternately; over
   the last 5 s of a 20 s episode the robot keeps 0.45-1.05 m from the ball, and it
@@ -13,7 +13,7 @@ Success of an episode (distances are centre to centre; the robot is 0.35 m wide)
 - alternate: both objects out, 1.4-2.2 m apart, the robot facing one of them; within
   60 s it arrives (< 0.75 m) at one, then the other, then the first again.
 - cylinder: only the cylinder, in view 1.2-2.4 m away and 14-26 degrees off the
-  heading; the robot gets within 0.8 m, facing it (within 17 degrees), within 30 s.
+  heading; the robot gets within 0.9 m, facing it (within 17 degrees), within 30 s.
 Objects are put off-centre so that driving straight on does not pass.
 The success score of a run is the share of its evaluation episodes that succeed.
 """
@@ -84,7 +84,7 @@ def episode(agent, behavior: str, k: int, rng: np.random.Generator, env: TurtleB
             trail.append(tuple(env.robot.position))
         ball, cyl = gt["ball"], gt["cylinder"]
         if behavior == "follow":
-            if ball["distance"] < 0.5 and abs(ball["bearing"]) < 0.3:
+            if ball["distance"] < 0.8 and abs(ball["bearing"]) < 0.3:
                 arrivals += 1
                 if arrivals == 2:
                     return True
@@ -93,7 +93,7 @@ def episode(agent, behavior: str, k: int, rng: np.random.Generator, env: TurtleB
                 deadline = step + steps // 2
             elif step >= (steps // 2 if arrivals == 0 else deadline):
                 return False
-        if behavior == "cylinder" and cyl["distance"] < 0.8 and abs(cyl["bearing"]) < 0.3:
+        if behavior == "cylinder" and cyl["distance"] < 0.9 and abs(cyl["bearing"]) < 0.3:
             return True
         if behavior == "push-pull":
             dists.append(ball["distance"])

@@ -57,12 +57,12 @@ def _approach(obj: dict) -> tuple[set, set]:
 
 
 def target_follow(gt: dict) -> tuple[set, set]:
-    """Ball following: go to the ball, stop at it."""
+    """Ball following: go to the ball; at the ball, pushing it on or waiting are both fine."""
     ball = gt["ball"]
     if ball is None:
         return set(), set()
     if ball["distance"] < 0.45 and abs(ball["bearing"]) < 0.5:
-        return {NOTHING}, {BACKWARD, ROTATE_CW, ROTATE_CCW} | ({FORWARD} if ball["distance"] < 0.36 else set())
+        return {FORWARD, NOTHING}, {BACKWARD}
     return _approach(ball)
 
 
@@ -123,6 +123,8 @@ class TrainerConfig:
     """Chance a clearly wrong action seen gets a -1."""
     p_positive_floor: float = 0.15
     """Chance of a +1 for a right action once the behaviour is right (diminishing returns)."""
+    improvement_below: float = 0.0
+    """A right action in a situation still done right less than this share of the time gets two presses."""
     perf_horizon: float = 3.0
     """Seconds of behaviour behind the trainer's sense of how good the robot already is."""
     clear_share: float = 0.0
@@ -172,6 +174,8 @@ class Trainer:
         if seen in good:
             if self.rng.random() < max(cfg.p_positive_floor, 1.0 - perf):
                 self.react(t_start, 1.0)
+                if perf < cfg.improvement_below:  # differential feedback: a new right thing gets two
+                    self.press(self.last_press, 1.0)
         elif seen in bad and self.rng.random() < cfg.p_negative:
             self.react(t_start, -1.0)
         return right
@@ -209,7 +213,8 @@ CURRICULA: dict[str, tuple[Phase, ...]] = {
     # compositional: ball alone, then the cylinder alone; tested with both present
     "alternate": (Phase("ball", 0.5, 12.0, "alternate", near_starts=0.3),
                   Phase("cylinder", 0.5, 12.0, "alternate", near_starts=0.3)),
-    # lure training: ball following first, then the ball leads the robot to the cylinder (+4 on arrival)
+    # lure training: ball following first, then the ball leads the robot to the cylinder
+    # (still rewarding following the lure) and +4 on arrival
     "cylinder": (Phase("ball", 0.55, 12.0, "follow"),
-                 Phase("lure", 0.45, 18.0, "none")),
+                 Phase("lure", 0.45, 15.0, "follow")),
 }
