@@ -2,7 +2,8 @@
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 \
-    COACHLAB_DATABASE_URL=sqlite:////data/coachlab.db
+    COACHLAB_DATABASE_URL=sqlite:////data/coachlab.db \
+    COACHLAB_DATA_DIR=/data
 
 RUN useradd --create-home --uid 1000 coachlab && mkdir /data && chown coachlab /data
 WORKDIR /app

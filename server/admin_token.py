@@ -1,7 +1,8 @@
 """The researchers' bearer token: from COACHLAB_ADMIN_TOKEN, or made once and kept on disk.
 
-The file sits beside a SQLite database (`<name>.admin-token`), or in `./data/` for a
-server database, readable by its owner only, so every restart and worker agrees.
+The file sits beside a SQLite database (`<name>.admin-token`), or in `data_dir` for a
+server database (`./data/`, `/data` in Docker), readable by its owner only, so every
+restart and worker agrees.
 """
 
 from __future__ import annotations
@@ -14,16 +15,16 @@ from server.config import Settings
 from server.db import sqlite_path
 
 
-def token_file(database_url: str) -> Path:
-    db = sqlite_path(database_url)
-    return db.with_name(db.name + ".admin-token") if db is not None else Path("data") / "admin-token"
+def token_file(settings: Settings) -> Path:
+    db = sqlite_path(settings.database_url)
+    return db.with_name(db.name + ".admin-token") if db is not None else settings.data_dir / "admin-token"
 
 
 def resolve_admin_token(settings: Settings) -> tuple[str, Path | None]:
     """The token, and the file it lives in (None when it came from the environment)."""
     if settings.admin_token:
         return settings.admin_token, None
-    path = token_file(settings.database_url)
+    path = token_file(settings)
     if not path.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)

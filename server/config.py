@@ -9,6 +9,7 @@ from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 DEFAULT_DATABASE_URL = "sqlite:///data/coachlab.db"
+MTURK_SUBMIT_HOSTS = ("https://www.mturk.com", "https://workersandbox.mturk.com")
 
 
 class Settings(BaseSettings):
@@ -21,7 +22,7 @@ class Settings(BaseSettings):
     protocol_file: Path | None = Field(None, description="A JSON protocol replacing the seed's dog study layout.")
     active_minutes: float = Field(30.0, gt=0, description="A started, unfinished participant counts towards balance for this long.")
     prolific_completion_url: str | None = Field(None, description="Where Prolific participants are sent at the end (your study's completion link).")
-    mturk_sandbox: bool = Field(False, description="Only informs the README-style hints on the page; turkSubmitTo decides the real target.")
+    data_dir: Path = Field(Path("data"), description="Where the generated admin token is kept for a non-SQLite database.")
 
 
 @lru_cache

@@ -3,6 +3,7 @@
 SQLite gets WAL, foreign keys, a busy timeout and `BEGIN IMMEDIATE` transactions: every
 request that reads then writes (registration, answering a trial) takes the write lock
 up front, so two workers never interleave and nothing fails on a lock upgrade.
+Read-only work (exports, health) uses `read_only(engine)`, a plain deferred BEGIN.
 PostgreSQL uses its own locks (see `lock_assignment`).
 """
 
@@ -78,13 +79,24 @@ def make_engine(database_url: str) -> Engine:
 
     @event.listens_for(engine, "begin")
     def _on_begin(connection):
-        connection.exec_driver_sql("BEGIN IMMEDIATE")
+        connection.exec_driver_sql("BEGIN" if connection.get_execution_options().get("coachlab_read_only") else "BEGIN IMMEDIATE")
 
     return engine
 
 
 def make_session_factory(engine: Engine) -> sessionmaker[Session]:
     return sessionmaker(bind=engine, expire_on_commit=False)
+
+
+def read_only(engine: Engine) -> Engine:
+    """The same pool, but transactions that take no write lock (SQLite's deferred BEGIN)."""
+    return engine.execution_options(coachlab_read_only=True)
+
+
+def ping(session: Session) -> str:
+    """Round-trip to the database; the backend's name."""
+    session.execute(text("SELECT 1"))
+    return session.get_bind().dialect.name
 
 
 def lock_assignment(session: Session) -> None:

@@ -1,7 +1,8 @@
-"""The only home of request dependencies: database session, participant and admin auth."""
+"""The only home of request dependencies: sessions, settings, protocol, participant and admin auth."""
 
 from __future__ import annotations
 
+import random
 import secrets
 from collections.abc import Iterator
 from typing import Annotated
@@ -10,10 +11,11 @@ from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
+from server.config import Settings
 from server.errors import ADMIN_ONLY, BAD_TOKEN, OTHER_PARTICIPANT, Forbidden, Unauthorized
 from server.models import Participant
 from server.participants import find_by_token
-from study.protocol import Protocol
+from study.protocol import Protocol, Trial
 
 bearer = HTTPBearer(auto_error=False)
 
@@ -25,8 +27,27 @@ def get_session(request: Request) -> Iterator[Session]:
         yield session
 
 
+def get_read_session(request: Request) -> Iterator[Session]:
+    """A transaction that takes no write lock: exports and health checks."""
+    with request.app.state.read_session_factory() as session, session.begin():
+        yield session
+
+
+def get_settings(request: Request) -> Settings:
+    return request.app.state.settings
+
+
 def get_protocol(request: Request) -> Protocol:
     return request.app.state.protocol
+
+
+def get_trials(request: Request) -> dict[str, list[Trial]]:
+    """Each condition's trials, computed once per app."""
+    return request.app.state.trials
+
+
+def get_rng(request: Request) -> random.Random:
+    return request.app.state.rng
 
 
 def get_token(credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]) -> str | None:
@@ -34,7 +55,11 @@ def get_token(credentials: Annotated[HTTPAuthorizationCredentials | None, Depend
 
 
 SessionDep = Annotated[Session, Depends(get_session, scope="function")]
+ReadSessionDep = Annotated[Session, Depends(get_read_session, scope="function")]
+SettingsDep = Annotated[Settings, Depends(get_settings)]
 ProtocolDep = Annotated[Protocol, Depends(get_protocol)]
+TrialsDep = Annotated[dict[str, list[Trial]], Depends(get_trials)]
+RngDep = Annotated[random.Random, Depends(get_rng)]
 TokenDep = Annotated[str | None, Depends(get_token)]
 
 
@@ -49,7 +74,7 @@ def get_participant(participant_id: str, session: SessionDep, token: TokenDep) -
 
 
 def require_admin(request: Request, token: TokenDep) -> None:
-    if token is None or not secrets.compare_digest(token, request.app.state.admin_token):
+    if token is None or not secrets.compare_digest(token.encode(), request.app.state.admin_token.encode()):
         raise Unauthorized(ADMIN_ONLY)
 
 

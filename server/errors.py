@@ -20,8 +20,8 @@ class Forbidden(StudyError):
     status_code = 403
 
 
-class NotFound(StudyError):
-    status_code = 404
+class Invalid(StudyError):
+    status_code = 422
 
 
 class Conflict(StudyError):
@@ -35,3 +35,13 @@ STUDY_DONE = "study already completed"
 BAD_TOKEN = "missing or invalid token"
 OTHER_PARTICIPANT = "token belongs to another participant"
 ADMIN_ONLY = "admin token required"
+WEAK_TOKEN = "a new participant's token must be 32 to 128 URL-safe characters"
+
+
+def documented(*errors: tuple[int, str]) -> dict:
+    """OpenAPI `responses=` entries listing the stable details a route can answer with."""
+    out: dict[int, dict] = {}
+    for status, detail in errors:
+        entry = out.setdefault(status, {"description": "", "content": {"application/json": {"example": {"detail": detail}}}})
+        entry["description"] = " | ".join(filter(None, [entry["description"], f'"{detail}"']))
+    return out

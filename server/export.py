@@ -15,7 +15,7 @@ from datetime import datetime
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from server.db import make_engine, make_session_factory
+from server.db import make_engine, make_session_factory, read_only
 from server.models import Participant, Response, StudyMeta
 
 RESPONSE_COLUMNS = [
@@ -70,7 +70,7 @@ def participant_rows_from(session: Session) -> list[dict]:
 def _read(database_url: str, reader) -> list[dict]:
     engine = make_engine(database_url)
     try:
-        with make_session_factory(engine)() as session, session.begin():
+        with make_session_factory(read_only(engine))() as session, session.begin():
             return reader(session)
     finally:
         engine.dispose()

@@ -13,7 +13,7 @@ from fastapi.staticfiles import StaticFiles
 
 from server.admin_token import resolve_admin_token
 from server.config import Settings, get_settings
-from server.db import make_engine, make_session_factory
+from server.db import make_engine, make_session_factory, read_only
 from server.errors import StudyError
 from server.migrate import upgrade
 from server.routes import admin, health, participants, study
@@ -31,6 +31,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         engine = make_engine(settings.database_url)
         upgrade(engine)
         app.state.session_factory = make_session_factory(engine)
+        app.state.read_session_factory = make_session_factory(read_only(engine))
         yield
         engine.dispose()
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import random
+import re
 import secrets
 from datetime import timedelta
 
@@ -11,7 +12,7 @@ from sqlalchemy import func, or_, select
 from sqlalchemy.orm import Session
 
 from server.db import lock_assignment, utcnow
-from server.errors import ALREADY_PARTICIPATED, Conflict
+from server.errors import ALREADY_PARTICIPATED, OTHER_PARTICIPANT, WEAK_TOKEN, Conflict, Forbidden, Invalid
 from server.models import Participant, Response
 from server.schemas import Registration
 from study.protocol import Protocol
@@ -19,15 +20,23 @@ from study.protocol import Protocol
 CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"  # no 0/O, 1/I: codes get typed by hand
 
 
+TOKEN_RE = re.compile(r"[A-Za-z0-9_-]{32,128}")
+
+
 def hash_token(token: str) -> str:
     return hashlib.sha256(token.encode()).hexdigest()
 
 
+def _counting(active_minutes: float):
+    """Who holds a place in the balance: completed, or started within the active window."""
+    cutoff = utcnow() - timedelta(minutes=active_minutes)
+    return or_(Participant.status == "completed", (Participant.status == "active") & (Participant.started_at >= cutoff))
+
+
 def balance_counts(*, session: Session, protocol: Protocol, active_minutes: float) -> dict[str, int]:
     """Completed plus recently started participants per condition (the balance target)."""
-    cutoff = utcnow() - timedelta(minutes=active_minutes)
-    counting = or_(Participant.status == "completed", (Participant.status == "active") & (Participant.started_at >= cutoff))
-    rows = session.execute(select(Participant.condition, func.count()).where(counting).group_by(Participant.condition))
+    rows = session.execute(select(Participant.condition, func.count()).where(_counting(active_minutes))
+                           .group_by(Participant.condition))
     counts = dict.fromkeys(protocol.conditions, 0)
     counts.update({c: n for c, n in rows if c in counts})
     return counts
@@ -35,22 +44,28 @@ def balance_counts(*, session: Session, protocol: Protocol, active_minutes: floa
 
 def register(*, session: Session, body: Registration, token: str | None, protocol: Protocol,
              active_minutes: float, rng: random.Random) -> tuple[Participant, str, bool]:
-    """A new participant (token, created=True), or the same one again when its token comes along.
+    """A new participant (created=True), or the one this token already belongs to.
 
-    The assignment lock is taken before looking for the worker, so two registrations of
-    one worker (or sixty of many) are decided one after the other.
+    The page makes its token itself and stores it before the first request, so a
+    registration whose answer was lost can be retried and lands on the same row.
+    The assignment lock comes first: registrations are decided one after the other.
     """
     lock_assignment(session)
+    mine = find_by_token(session=session, token=token) if token else None
+    if mine is not None and (mine.platform, mine.worker_id) == (body.platform, body.worker_id):
+        return mine, token, False
     if body.worker_id is not None:
         existing = session.scalar(select(Participant).where(Participant.platform == body.platform, Participant.worker_id == body.worker_id))
         if existing is not None:
-            if token is not None and secrets.compare_digest(hash_token(token), existing.token_hash):
-                return existing, token, False
             raise Conflict(ALREADY_PARTICIPATED)
+    if mine is not None:
+        raise Forbidden(OTHER_PARTICIPANT)
+    if token is not None and not TOKEN_RE.fullmatch(token):
+        raise Invalid(WEAK_TOKEN)
     counts = balance_counts(session=session, protocol=protocol, active_minutes=active_minutes)
     fewest = min(counts.values())
     condition = rng.choice(sorted(c for c, n in counts.items() if n == fewest))
-    token = secrets.token_urlsafe(32)
+    token = token or secrets.token_urlsafe(32)
     participant = Participant(
         id=secrets.token_hex(8),
         token_hash=hash_token(token),
@@ -77,17 +92,17 @@ def find_by_token(*, session: Session, token: str) -> Participant | None:
 
 
 def summary(*, session: Session, protocol: Protocol, active_minutes: float) -> dict:
-    """Per condition: started, completed, active (started recently) and abandoned (the rest);
+    """Per condition: started, completed, active (holding a place) and abandoned (the rest);
     and the number of responses stored."""
-    cutoff = utcnow() - timedelta(minutes=active_minutes)
+    holding = _counting(active_minutes)
+    rows = session.execute(select(
+        Participant.condition,
+        func.count(),
+        func.count().filter(Participant.status == "completed"),
+        func.count().filter(holding & (Participant.status != "completed")),
+    ).group_by(Participant.condition))
     out = {c: {"started": 0, "completed": 0, "active": 0, "abandoned": 0} for c in protocol.conditions}
-    for participant in session.scalars(select(Participant)):
-        row = out.setdefault(participant.condition, {"started": 0, "completed": 0, "active": 0, "abandoned": 0})
-        row["started"] += 1
-        if participant.status == "completed":
-            row["completed"] += 1
-        elif participant.started_at >= cutoff:
-            row["active"] += 1
-        else:
-            row["abandoned"] += 1
+    for condition, started, completed, active in rows:
+        out[condition] = {"started": started, "completed": completed, "active": active,
+                          "abandoned": started - completed - active}
     return {"conditions": out, "responses": session.scalar(select(func.count()).select_from(Response))}

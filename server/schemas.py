@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from study.protocol import Cell, Layout
+from study.protocol import SLIDER_LABELS, SLIDER_MAX, SLIDER_MIN, Cell, Layout
 
 Platform = Literal["mturk", "prolific", "direct"]
 Phase = Literal["tutorial", "training"]
-Id = Field(None, max_length=128)
+PlatformId = Annotated[str | None, Field(max_length=128)]
 
 
 class Registration(BaseModel):
@@ -18,10 +18,10 @@ class Registration(BaseModel):
 
     platform: Platform
     worker_id: str | None = Field(None, min_length=1, max_length=128)
-    assignment_id: str | None = Id
-    hit_id: str | None = Id
-    study_id: str | None = Id
-    session_id: str | None = Id
+    assignment_id: PlatformId = None
+    hit_id: PlatformId = None
+    study_id: PlatformId = None
+    session_id: PlatformId = None
 
     @model_validator(mode="after")
     def _worker_for_platforms(self) -> Registration:
@@ -55,14 +55,17 @@ class TrialOut(BaseModel):
 class Done(BaseModel):
     phase: Literal["done"] = "done"
     completion_code: str
+    redirect_url: str | None = Field(None, description="Prolific participants only: the study's completion link.")
 
 
 class Answer(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    """Strict: "10" or true is not a number; the slider sends numbers."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     episode: int = Field(ge=0)
     step: int = Field(ge=0)
-    value: float = Field(ge=-50, le=50, allow_inf_nan=False)
+    value: float = Field(ge=SLIDER_MIN, le=SLIDER_MAX, allow_inf_nan=False)
     touched: bool = False
     client_ms: float | None = Field(None, ge=0, allow_inf_nan=False)
 
@@ -81,11 +84,10 @@ class StudyOut(BaseModel):
     layout: Layout
     examples: dict[str, list[Cell]] = Field(description="Example behaviour name -> the cells it visits, start first.")
     example_order: list[str]
-    slider_min: int
-    slider_max: int
-    slider_labels: dict[int, str]
+    slider_min: int = SLIDER_MIN
+    slider_max: int = SLIDER_MAX
+    slider_labels: dict[int, str] = SLIDER_LABELS
     final_episode: int
-    prolific_completion_url: str | None
 
 
 class ConditionSummary(BaseModel):

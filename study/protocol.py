@@ -39,6 +39,15 @@ class Layout(BaseModel):
     goal: Cell = (5, 0)
     green: list[Cell] = [(2, 0), (3, 0), (4, 0)]
 
+    @model_validator(mode="after")
+    def _cells(self) -> Layout:
+        self.grid  # bounds are checked by GridLayout
+        if self.start == self.goal:
+            raise ValueError("start and goal are the same cell")
+        if self.start in self.green or self.goal in self.green:
+            raise ValueError("the start and the goal cannot be green")
+        return self
+
     @cached_property
     def grid(self) -> GridLayout:
         return GridLayout(name="protocol", width=self.width, height=self.height, start=self.start, goal=self.goal, avoid=tuple(self.green))
@@ -66,6 +75,9 @@ class Trial(BaseModel):
     reaches_goal: bool
 
 
+# The seed's slider: responses coded -50..50, "do nothing" at 0. Fixed for every protocol,
+# so every study's data are on the same scale.
+SLIDER_MIN, SLIDER_MAX = -50, 50
 SLIDER_LABELS = {-50: "mild electric shock", -25: "scold", 0: "do nothing", 25: "praise", 50: "treat"}
 
 
@@ -87,10 +99,6 @@ class Protocol(BaseModel):
         "steady": Condition(prior_label="alright", episodes=["alright"] * 3),
         "degrading": Condition(prior_label="good", episodes=["good", "good", "alright"]),
     }
-    slider_min: int = -50
-    slider_max: int = 50
-    slider_labels: dict[int, str] = SLIDER_LABELS
-
     @model_validator(mode="after")
     def _runnable(self) -> Protocol:
         for name, actions in self.behaviours.items():

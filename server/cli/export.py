@@ -35,7 +35,7 @@ def run(args) -> int:
         return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "responses.csv").write_text(export.to_csv(responses, export.RESPONSE_COLUMNS))
-    (out / "participants.csv").write_text(export.to_csv(participants, export.PARTICIPANT_COLUMNS))
+    (out / "responses.csv").write_text(export.to_csv(responses, export.RESPONSE_COLUMNS), encoding="utf-8")
+    (out / "participants.csv").write_text(export.to_csv(participants, export.PARTICIPANT_COLUMNS), encoding="utf-8")
     print(f"wrote {out / 'responses.csv'} ({len(responses)} responses) and {out / 'participants.csv'} ({len(participants)} participants)")
     return 0

@@ -49,7 +49,10 @@ def run(args) -> int:
         raise UsageError(f"cannot open database {settings.database_url}: {str(exc).splitlines()[0]}") from None
     finally:
         engine.dispose()
-    token, path = resolve_admin_token(settings)
+    try:
+        token, path = resolve_admin_token(settings)
+    except OSError as exc:
+        raise UsageError(f"cannot keep the admin token in {exc.filename}: {exc.strerror} (set COACHLAB_ADMIN_TOKEN or COACHLAB_DATA_DIR)") from None
     host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
     print(f"CoachLab study:    http://{host}:{args.port}/study/", flush=True)
     print(f"Database:          {settings.database_url}", flush=True)

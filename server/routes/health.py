@@ -1,16 +1,15 @@
 """Liveness for load balancers and the Docker healthcheck."""
 
 from fastapi import APIRouter
-from sqlalchemy import text
 
-from server.deps import SessionDep
+from server.db import ping
+from server.deps import ReadSessionDep
 from server.schemas import Health
 
 router = APIRouter(tags=["health"])
 
 
 @router.get("/healthz", response_model=Health)
-def healthz(session: SessionDep) -> Health:
+def healthz(session: ReadSessionDep) -> Health:
     """OK when the database answers."""
-    session.execute(text("SELECT 1"))
-    return Health(database=session.get_bind().dialect.name)
+    return Health(database=ping(session))

@@ -1,6 +1,6 @@
 """What the participant's page reads before registering: the protocol to render."""
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter
 
 from server.deps import ProtocolDep
 from server.schemas import StudyOut
@@ -9,15 +9,11 @@ router = APIRouter(prefix="/api/study", tags=["study"])
 
 
 @router.get("", response_model=StudyOut)
-def get_study(protocol: ProtocolDep, request: Request) -> StudyOut:
+def get_study(protocol: ProtocolDep) -> StudyOut:
     """The grid, the example behaviours and the slider the page renders."""
     return StudyOut(
         layout=protocol.layout,
         examples={name: protocol.path(name) for name in protocol.examples},
         example_order=protocol.examples,
-        slider_min=protocol.slider_min,
-        slider_max=protocol.slider_max,
-        slider_labels=protocol.slider_labels,
         final_episode=protocol.final_episode,
-        prolific_completion_url=request.app.state.settings.prolific_completion_url,
     )

@@ -12,13 +12,16 @@ const DOG_SVG = `
   <ellipse cx="32" cy="29" rx="3.5" ry="2.6" fill="#1b1b1b"/>
 </svg>`;
 
-export const MOVE_MS = 650;
+const REDUCED = window.matchMedia("(prefers-reduced-motion: reduce)").matches;
+export const MOVE_MS = REDUCED ? 150 : 650;
 
 export class Grid {
-  constructor(container, layout) {
+  constructor(container, layout, label) {
     this.layout = layout;
     this.root = document.createElement("div");
     this.root.className = "grid";
+    this.root.setAttribute("role", "img");
+    this.root.setAttribute("aria-label", label);
     this.root.style.setProperty("--cols", layout.width);
     this.root.style.setProperty("--rows", layout.height);
     const green = new Set(layout.green.map(([x, y]) => `${x},${y}`));

@@ -1,21 +1,24 @@
 // The participant's page: consent -> instructions -> examples -> practice -> prior -> training -> debrief.
-// The server decides which trial comes next; this page only remembers its token and
-// which introductory screen it was on, so a reload lands exactly where the participant was.
+// The server decides which trial comes next; the page keeps only its token and which
+// introductory screen it was on, so a reload lands exactly where the participant was.
 
 import { ApiError, call } from "./api.js";
 import { Grid } from "./grid.js";
+import { storage } from "./storage.js";
 
 const $ = (sel) => document.querySelector(sel);
 const PRE_TRIAL = ["instructions", "examples", "tutorial-intro"];
-const ANCHORS = [[-50, "mild electric shock"], [-25, "scold"], [0, "do nothing"], [25, "praise"], [50, "treat"]];
+const MTURK_HOSTS = ["https://www.mturk.com", "https://workersandbox.mturk.com"];
+const MOVE_WORDS = { up: "up", down: "down", left: "left", right: "right" };
 
 let study;          // GET /api/study
 let ctx;            // platform ids from the URL
-let saved = null;   // {participant_id, token, condition, prior_label, screen, priorShown}
+let store;          // this participant's saved state: {participant_id, token, prior_label, screen, priorShown}
 let trialGrid;
 let shownEpisode = null;
+let busy = false;   // one screen change at a time (double clicks, held keys)
 
-// ---------- platform and local state ----------
+// ---------- platform and identity ----------
 function platformFromUrl() {
   const q = new URLSearchParams(location.search);
   if (q.has("assignmentId") || q.has("workerId") || q.has("turkSubmitTo")) {
@@ -32,29 +35,23 @@ function platformFromUrl() {
   return { platform: "direct", worker_id: null, preview: false };
 }
 
-const storageKey = () => `coachlab:${ctx.platform}:${ctx.worker_id ?? "direct"}`;
-const load = () => JSON.parse(localStorage.getItem(storageKey()) || "null");
-function save(patch) {
-  saved = { ...saved, ...patch };
-  localStorage.setItem(storageKey(), JSON.stringify(saved));
+function newToken() {
+  // made here and saved before the first request, so a lost answer to it can be retried
+  const bytes = crypto.getRandomValues(new Uint8Array(32));
+  return btoa(String.fromCharCode(...bytes)).replace(/\+/g, "-").replace(/\//g, "_").replace(/=+$/, "");
 }
 
-// ---------- screens ----------
+// ---------- screens and errors ----------
 function show(name) {
   document.querySelectorAll(".screen").forEach((s) => { s.hidden = s.id !== `screen-${name}`; });
   document.body.dataset.screen = name;
   window.scrollTo(0, 0);
+  $(`#screen-${name} h2`)?.focus({ preventScroll: true });
 }
 
-function goTo(name) {
-  if (PRE_TRIAL.includes(name)) save({ screen: name });
-  if (name === "examples") playExamples();
-  if (name === "trial") {
-    if (saved.screen === "prior") save({ priorShown: true });
-    save({ screen: "trial" });
-    return nextTrial();
-  }
-  show(name);
+function showError(message) {
+  $("#error-text").textContent = message;
+  $("#error-banner").hidden = false;
 }
 
 function blocked(title, text) {
@@ -63,22 +60,52 @@ function blocked(title, text) {
   show("blocked");
 }
 
+/** Run a screen change; any failure ends in a visible message, never a silent stall. */
+async function guarded(action) {
+  if (busy) return;
+  busy = true;
+  try {
+    await action();
+  } catch (err) {
+    if (err instanceof ApiError && err.status === 401) {
+      store.clear();
+      showError("This session is no longer valid. Reload the page to start again.");
+    } else {
+      showError(`Something went wrong: ${err.message}. Your answers so far are saved.`);
+    }
+  } finally {
+    busy = false;
+  }
+}
+
+async function goTo(name) {
+  if (PRE_TRIAL.includes(name)) store.save({ screen: name });
+  if (name === "examples") playExamples();
+  if (name === "trial") {
+    if (store.get().screen === "prior") store.save({ priorShown: true });
+    store.save({ screen: "trial" });
+    return nextTrial();
+  }
+  show(name);
+}
+
 // ---------- registration ----------
 async function register() {
   const body = { platform: ctx.platform };
   for (const k of ["worker_id", "assignment_id", "hit_id", "study_id", "session_id"]) if (ctx[k]) body[k] = ctx[k];
-  $("#consent").disabled = true;
+  if (!store.get().token) store.save({ token: newToken() });
   try {
-    const { data } = await call("POST", "/api/participants", { body, token: saved?.token });
-    save({ ...data, screen: saved?.screen ?? "instructions" });
-    return PRE_TRIAL.includes(saved.screen) ? goTo(saved.screen) : nextTrial();
+    const { data } = await call("POST", "/api/participants", { body, token: store.get().token });
+    store.save({ ...data, screen: store.get().screen ?? "instructions" });
   } catch (err) {
-    $("#consent").disabled = false;
-    if (err instanceof ApiError && err.status === 409) return blocked("You have already taken part",
-      "Each person can take part in this study once. Thank you for your interest!");
-    $("#consent-error").textContent = `Could not start: ${err.message}`;
-    $("#consent-error").hidden = false;
+    if (err instanceof ApiError && err.status === 409) {
+      store.clear();
+      return blocked("You have already taken part", "Each person can take part in this study once. Thank you for your interest!");
+    }
+    throw err;
   }
+  const { screen } = store.get();
+  return PRE_TRIAL.includes(screen) ? goTo(screen) : nextTrial();
 }
 
 // ---------- examples ----------
@@ -88,9 +115,12 @@ function playExamples() {
   for (const name of study.example_order) {
     const figure = document.createElement("figure");
     figure.className = "example";
-    figure.innerHTML = `<figcaption>A <strong>${name}</strong> dog</figcaption><div class="grid-slot"></div>`;
+    const caption = document.createElement("figcaption");
+    caption.append(/^[aeiou]/i.test(name) ? "An " : "A ", Object.assign(document.createElement("strong"), { textContent: name }), " dog");
+    const slot = Object.assign(document.createElement("div"), { className: "grid-slot" });
+    figure.append(caption, slot);
     box.append(figure);
-    new Grid(figure.querySelector(".grid-slot"), study.layout).walk(study.examples[name]);
+    new Grid(slot, study.layout, `An example of a ${name} dog walking to the goal`).walk(study.examples[name]);
   }
 }
 
@@ -100,10 +130,16 @@ let answer = null; // {trial, shownAt, touched}
 
 function sliderValue() { return Math.round(Number(slider.value) * 10) / 10; }
 
+function nearestLabel(v) {
+  const anchors = Object.entries(study.slider_labels).map(([k, text]) => [Number(k), text]);
+  return anchors.reduce((best, a) => (Math.abs(a[0] - v) < Math.abs(best[0] - v) ? a : best))[1];
+}
+
 function showValue() {
   const v = sliderValue();
-  const [, label] = ANCHORS.reduce((best, a) => (Math.abs(a[0] - v) < Math.abs(best[0] - v) ? a : best));
-  $("#slider-value").textContent = `${v > 0 ? "+" : ""}${v} · ${label}`;
+  const text = `${v > 0 ? "+" : ""}${v} · ${nearestLabel(v)}`;
+  $("#slider-value").textContent = text;
+  slider.setAttribute("aria-valuetext", text);
 }
 
 function setSlider(v) {
@@ -112,26 +148,28 @@ function setSlider(v) {
   showValue();
 }
 
-function progressText(t) {
-  if (t.phase === "tutorial") return `Practice · move ${t.step + 1}`;
-  return `Walk ${t.episode} of ${study.final_episode} · move ${t.step + 1}`;
+function describe(t) {
+  const where = t.reaches_goal ? ", reaching the goal" : t.enters_green ? ", onto a green square" : "";
+  return `The dog moved ${MOVE_WORDS[t.action]}${where}.`;
 }
 
 async function nextTrial() {
-  const { data: t } = await call("GET", `/api/participants/${saved.participant_id}/trial`, { token: saved.token });
-  if (t.phase === "done") return finish(t.completion_code);
-  if (t.phase === "training" && !saved.priorShown) {
-    save({ screen: "prior" });
-    $("#prior-label").textContent = saved.prior_label;
+  const { data: t } = await call("GET", `/api/participants/${store.get().participant_id}/trial`, { token: store.get().token });
+  if (t.phase === "done") return finish(t);
+  if (t.phase === "training" && !store.get().priorShown) {
+    store.save({ screen: "prior" });
+    $("#prior-label").textContent = store.get().prior_label;
     return show("prior");
   }
   show("trial");
   $("#progress").hidden = false;
   $("#progress").textContent = `${t.index + 1} / ${t.total}`;
-  $("#trial-title").textContent = progressText(t);
+  $("#trial-title").textContent = t.phase === "tutorial" ? `Practice · move ${t.step + 1}`
+    : `Walk ${t.episode} of ${study.final_episode} · move ${t.step + 1}`;
+  $("#trial-title").focus({ preventScroll: true });
   $("#trial-status").textContent = t.phase === "tutorial" ? "Practice: try the slider." : "";
   if (t.episode !== shownEpisode) {
-    trialGrid = new Grid(document.querySelector('[data-grid="trial"]'), study.layout);
+    trialGrid = new Grid(document.querySelector('[data-grid="trial"]'), study.layout, "The dog on the grid");
     shownEpisode = t.episode;
   }
   answer = null;
@@ -140,8 +178,9 @@ async function nextTrial() {
   slider.value = "0";
   showValue();
   await trialGrid.move(t.state, t.next_state);
+  $("#move-text").textContent = describe(t);
   answer = { trial: t, shownAt: performance.now(), touched: false };
-  document.body.dataset.awaiting = "answer"; // a hook for tests and for styling
+  document.body.dataset.awaiting = "answer"; // a hook for tests and styling
   slider.disabled = false;
   $("#submit").disabled = false;
   slider.focus({ preventScroll: true });
@@ -152,37 +191,45 @@ async function submitAnswer() {
   const { trial, shownAt, touched } = answer;
   const body = { episode: trial.episode, step: trial.step, value: sliderValue(), touched,
                  client_ms: Math.round(performance.now() - shownAt) };
+  answer = null;
   slider.disabled = true;
   $("#submit").disabled = true;
   delete document.body.dataset.awaiting;
   $("#trial-status").textContent = "Saving…";
   try {
-    await call("POST", `/api/participants/${saved.participant_id}/responses`, {
-      body, token: saved.token,
+    await call("POST", `/api/participants/${store.get().participant_id}/responses`, {
+      body, token: store.get().token,
       onRetry: () => { $("#trial-status").textContent = "Connection problem: retrying, your answer is kept…"; },
     });
   } catch (err) {
-    if (!(err instanceof ApiError && err.status === 409)) throw err; // 409: already answered elsewhere; resync
+    if (!(err instanceof ApiError && err.status === 409)) throw err; // 409: answered already (another tab); resync
   }
   return nextTrial();
 }
 
 // ---------- the end ----------
-function finish(code) {
-  save({ screen: "done" });
+function mturkSubmitUrl() {
+  const target = (ctx.turkSubmitTo || "").replace(/\/$/, "");
+  return MTURK_HOSTS.includes(target) ? `${target}/mturk/externalSubmit` : null;
+}
+
+function finish(done) {
+  store.save({ screen: "done" });
   $("#progress").hidden = true;
-  $("#completion-code").textContent = code;
+  $("#completion-code").textContent = done.completion_code;
   show("done");
-  if (ctx.platform === "mturk" && ctx.turkSubmitTo) {
+  const action = ctx.platform === "mturk" ? mturkSubmitUrl() : null;
+  if (action) {
     const form = $("#mturk-form");
-    form.action = `${ctx.turkSubmitTo.replace(/\/$/, "")}/mturk/externalSubmit`;
+    form.action = action;
     form.assignmentId.value = ctx.assignment_id;
-    form.completion_code.value = code;
+    form.completion_code.value = done.completion_code;
     form.hidden = false;
-  } else if (ctx.platform === "prolific" && study.prolific_completion_url) {
-    $("#prolific-link").href = study.prolific_completion_url;
+    setTimeout(() => form.requestSubmit(), 3000);
+  } else if (done.redirect_url) {
+    $("#prolific-link").href = done.redirect_url;
     $("#prolific-note").hidden = false;
-    setTimeout(() => location.assign(study.prolific_completion_url), 3000);
+    setTimeout(() => location.assign(done.redirect_url), 3000);
   }
 }
 
@@ -192,15 +239,19 @@ function buildTicks() {
   $("#ticks").replaceChildren(...Object.entries(study.slider_labels).map(([v, text]) => {
     const li = document.createElement("li");
     li.style.left = `${((Number(v) - study.slider_min) / span) * 100}%`;
-    li.innerHTML = `<span class="tick-value">${Number(v) > 0 ? "+" : ""}${v}</span><span class="tick-text">${text}</span>`;
+    const value = Object.assign(document.createElement("span"), { className: "tick-value", textContent: `${Number(v) > 0 ? "+" : ""}${v}` });
+    li.append(value, Object.assign(document.createElement("span"), { className: "tick-text", textContent: text }));
     return li;
   }));
+  slider.min = study.slider_min;
+  slider.max = study.slider_max;
 }
 
 function wire() {
-  document.querySelectorAll("[data-next]").forEach((b) => b.addEventListener("click", () => goTo(b.dataset.next)));
-  $("#consent").addEventListener("click", register);
+  document.querySelectorAll("[data-next]").forEach((b) => b.addEventListener("click", () => guarded(() => goTo(b.dataset.next))));
+  $("#consent").addEventListener("click", () => guarded(register));
   $("#replay").addEventListener("click", playExamples);
+  $("#error-reload").addEventListener("click", () => location.reload());
   slider.addEventListener("input", () => { if (answer) answer.touched = true; showValue(); });
   slider.addEventListener("keydown", (e) => {
     const steps = { ArrowLeft: -1, ArrowDown: -1, ArrowRight: 1, ArrowUp: 1, PageDown: -10, PageUp: 10 };
@@ -208,11 +259,11 @@ function wire() {
     else if (e.key === "Home") { e.preventDefault(); setSlider(study.slider_min); }
     else if (e.key === "End") { e.preventDefault(); setSlider(study.slider_max); }
   });
-  $("#answer").addEventListener("submit", (e) => { e.preventDefault(); submitAnswer(); });
+  $("#answer").addEventListener("submit", (e) => { e.preventDefault(); guarded(submitAnswer); });
   document.addEventListener("keydown", (e) => {
-    if (e.key === "Enter" && document.body.dataset.screen === "trial" && e.target !== $("#submit")) {
+    if (e.key === "Enter" && !e.repeat && document.body.dataset.screen === "trial" && e.target !== $("#submit")) {
       e.preventDefault();
-      submitAnswer();
+      guarded(submitAnswer);
     }
   });
 }
@@ -220,26 +271,24 @@ function wire() {
 async function main() {
   study = (await call("GET", "/api/study")).data;
   ctx = platformFromUrl();
+  store = storage(`coachlab:${ctx.platform}:${ctx.worker_id ?? "direct"}`);
+  if (!store.persistent) $("#storage-warning").hidden = false;
   buildTicks();
   wire();
-  new Grid(document.querySelector('[data-grid="instructions"]'), study.layout);
-  if (ctx.preview) {
+  $("#walks").textContent = String(study.final_episode);
+  new Grid(document.querySelector('[data-grid="instructions"]'), study.layout,
+           "The grid: the dog starts left of the green squares; the yellow goal is on the right");
+  if (ctx.preview) {  // show the task, register nobody
     $("#preview-banner").hidden = false;
-    $("#consent").disabled = true;
-    $("#consent").textContent = "Accept the HIT to start";
-    return show("consent");
+    $("#instructions-next").disabled = true;
+    $("#instructions-next").textContent = "Accept the HIT to start";
+    return show("instructions");
   }
-  saved = load();
-  if (!saved) return show("consent");
-  if (saved.screen === "done" || saved.screen === "trial" || saved.screen === "prior") {
-    if (ctx.platform !== "direct") await register(); // confirms the token; resumes with 200
-    else await nextTrial().catch((err) => {
-      if (err instanceof ApiError && err.status === 401) { localStorage.removeItem(storageKey()); saved = null; show("consent"); }
-      else throw err;
-    });
-    return;
-  }
-  goTo(saved.screen);
+  const { screen, participant_id } = store.get();
+  if (!participant_id) return show("consent");
+  if (ctx.platform !== "direct") return guarded(register); // confirms the token (200) and resumes
+  if (PRE_TRIAL.includes(screen)) return guarded(() => goTo(screen));
+  return guarded(nextTrial);
 }
 
-main().catch((err) => blocked("Something went wrong", `Please reload the page. (${err.message})`));
+main().catch((err) => showError(`The study could not load: ${err.message}. Please reload the page.`));

@@ -186,3 +186,101 @@ def test_sixty_simultaneous_registrations_balance_exactly(api, admin, live_serve
     assert {c: conditions.count(c) for c in CONDITIONS} == {"improving": 20, "steady": 20, "degrading": 20}
     summary = api.get("/api/admin/summary", headers=admin).json()["conditions"]
     assert {c: s["started"] for c, s in summary.items()} == {"improving": 20, "steady": 20, "degrading": 20}
+
+
+def test_answers_need_the_token(api):
+    me = register(api)
+    url = f"/api/participants/{me['participant_id']}/responses"
+    assert api.post(url, json={"episode": 0, "step": 0, "value": 1}).json() == {"detail": "missing or invalid token"}
+    assert api.post(url, json={"episode": 0, "step": 0, "value": 1}, headers=bearer("x" * 40)).status_code == 401
+
+
+@pytest.mark.parametrize("value", ['"10"', "true", '" 5 "', "[1]"])
+def test_values_are_numbers_not_things_that_look_like_them(api, admin, value):
+    me = register(api)
+    response = api.post(f"/api/participants/{me['participant_id']}/responses", headers={**bearer(me["token"]), "Content-Type": "application/json"},
+                        content=f'{{"episode": 0, "step": 0, "value": {value}}}')
+    assert response.status_code == 422
+    assert export(api, admin, "responses") == []
+
+
+def test_a_burst_of_identical_posts_stores_one_answer(api, admin, live_server):
+    me = register(api)
+    trial = current_trial(api, me)
+
+    def post(_):
+        with httpx.Client(base_url=live_server.url, timeout=60) as client:
+            return answer(client, me, trial, 33.0).status_code
+
+    with ThreadPoolExecutor(max_workers=12) as pool:
+        codes = list(pool.map(post, range(12)))
+    assert sorted(codes) == [200] * 11 + [201]
+    assert [r["value"] for r in export(api, admin, "responses")] == ["33.0"]
+
+
+def test_one_worker_registering_from_many_tabs_gets_one_place(api, live_server):
+    def join(_):
+        with httpx.Client(base_url=live_server.url, timeout=60) as client:
+            r = client.post("/api/participants", json={"platform": "mturk", "worker_id": "SAME", "assignment_id": "A"})
+            return r.status_code, r.json().get("detail")
+
+    with ThreadPoolExecutor(max_workers=10) as pool:
+        results = list(pool.map(join, range(10)))
+    assert sorted(results, key=str) == [(201, None)] + [(409, "already participated")] * 9
+
+
+def test_a_page_made_token_makes_registration_retry_safe(api):
+    token = "T" * 43
+    body = {"platform": "prolific", "worker_id": "PP9", "study_id": "S", "session_id": "X"}
+    first = api.post("/api/participants", json=body, headers=bearer(token))
+    assert first.status_code == 201 and first.json()["token"] == token
+    retry = api.post("/api/participants", json=body, headers=bearer(token))  # the first answer was lost
+    assert (retry.status_code, retry.json()) == (200, first.json())
+    direct = api.post("/api/participants", json={"platform": "direct"}, headers=bearer("D" * 43))
+    assert api.post("/api/participants", json={"platform": "direct"}, headers=bearer("D" * 43)).json() == direct.json()
+    weak = api.post("/api/participants", json={"platform": "direct"}, headers=bearer("short"))
+    assert (weak.status_code, weak.json()) == (422, {"detail": "a new participant's token must be 32 to 128 URL-safe characters"})
+    stolen = api.post("/api/participants", json={"platform": "direct"}, headers=bearer(token))
+    assert (stolen.status_code, stolen.json()) == (403, {"detail": "token belongs to another participant"})
+
+
+def test_after_the_last_trial(api):
+    me = register(api)
+    answered = answer_all(api, me)
+    last, value = answered[-1]
+    assert answer(api, me, last, value).status_code == 200  # a late retry of the last answer
+    first, first_value = answered[0]
+    assert answer(api, me, first, first_value).status_code == 200  # or of any earlier one
+    late = api.post(f"/api/participants/{me['participant_id']}/responses", headers=bearer(me["token"]),
+                    json={"episode": 9, "step": 0, "value": 1})
+    assert (late.status_code, late.json()) == (409, {"detail": "study already completed"})
+
+
+def test_abandoned_participants_give_up_their_place(api, admin, live_server):
+    first = [register(api) for _ in range(3)]  # one in each condition
+    assert sorted(p["condition"] for p in first) == sorted(CONDITIONS)
+    stale = [p for p in first if p["condition"] != "steady"]
+    engine = create_engine(live_server.settings.database_url)
+    with engine.begin() as conn:
+        for p in stale:
+            conn.execute(text("UPDATE participants SET started_at = started_at - INTERVAL '31 minutes' WHERE id = :id")
+                         if engine.dialect.name == "postgresql" else
+                         text("UPDATE participants SET started_at = datetime(started_at, '-31 minutes') WHERE id = :id"),
+                         {"id": p["participant_id"]})
+    engine.dispose()
+    # steady holds its place; improving and degrading are empty again, so they fill first
+    assert sorted(register(api)["condition"] for _ in range(2)) == ["degrading", "improving"]
+
+
+def test_admin_token_comparison_survives_any_header(api):
+    response = api.get("/api/admin/summary", headers={"Authorization": "Bearer ünïcode".encode()})
+    assert response.status_code == 401
+
+
+def test_openapi_documents_the_contract(api):
+    spec = api.get("/openapi.json").json()
+    post = spec["paths"]["/api/participants/{participant_id}/responses"]["post"]["responses"]
+    assert set(post) >= {"200", "201", "401", "403", "409", "422"}
+    assert "not the current trial" in post["409"]["description"]
+    csv_route = spec["paths"]["/api/admin/export/responses.csv"]["get"]["responses"]
+    assert "text/csv" in csv_route["200"]["content"]

@@ -77,6 +77,7 @@ def test_sigkill_loses_no_acknowledged_answer(crash_database, tmp_path):
     in_flight: dict[str, tuple[int, int, float]] = {}
     lock = threading.Lock()
     ack_count = 0
+    failures: list[str] = []  # assertions in threads would vanish: collect them instead
 
     with httpx.Client(base_url=url, timeout=30) as client:
         def join(i: int) -> dict:
@@ -102,7 +103,9 @@ def test_sigkill_loses_no_acknowledged_answer(crash_database, tmp_path):
                     in_flight[pid] = (*key, value)
                     response = client.post(f"/api/participants/{pid}/responses", headers=headers,
                                            json={"episode": key[0], "step": key[1], "value": value})
-                    assert response.status_code == 201, response.text
+                    if response.status_code != 201:
+                        failures.append(f"{pid}: {response.status_code} {response.text}")
+                        return
                     with lock:
                         acked[pid][key] = value
                         in_flight.pop(pid, None)
@@ -113,8 +116,11 @@ def test_sigkill_loses_no_acknowledged_answer(crash_database, tmp_path):
     threads = [threading.Thread(target=train, args=(i,)) for i in range(PARTICIPANTS)]
     for t in threads:
         t.start()
-    while ack_count < KILL_AFTER_ACKS:
+    deadline = time.monotonic() + 60
+    while ack_count < KILL_AFTER_ACKS and time.monotonic() < deadline and any(t.is_alive() for t in threads):
         time.sleep(0.005)
+    assert not failures, failures
+    assert ack_count >= KILL_AFTER_ACKS, "the crowd never got far enough to kill the server mid-study"
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     for t in threads:
@@ -133,8 +139,15 @@ def test_sigkill_loses_no_acknowledged_answer(crash_database, tmp_path):
                     assert rows.get(key) == value, f"acknowledged answer {key} of {pid} lost"
                 extra = set(rows) - set(acked[pid])
                 assert extra <= ({in_flight[pid][:2]} if pid in in_flight else set())  # only the one in flight
+                if pid in in_flight:  # the page resends an unacknowledged answer: stored once either way
+                    episode, step, value = in_flight[pid]
+                    again = client.post(f"/api/participants/{pid}/responses", headers=bearer(me["token"]),
+                                        json={"episode": episode, "step": step, "value": value})
+                    assert again.status_code == (200 if (episode, step) in rows else 201)
+                    rows[(episode, step)] = value
                 trial = client.get(f"/api/participants/{pid}/trial", headers=bearer(me["token"])).json()
-                assert trial["index"] == len(rows), f"{pid} resumes at the wrong trial"
+                if trial["phase"] != "done":
+                    assert trial["index"] == len(rows), f"{pid} resumes at the wrong trial"
                 # a participant finishing after the restart: every answer lands once
                 while trial["phase"] != "done":
                     value = value_for(i, trial["index"])

@@ -35,19 +35,59 @@ def browser(chromium):
 
 
 @pytest.fixture
-def page(browser):
-    context = browser.new_context(viewport={"width": 1100, "height": 900})
-    page = context.new_page()
-    errors: list[str] = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    yield page
-    context.close()
+def new_page(browser):
+    """Pages in fresh browser contexts; any uncaught page error fails the test."""
+    contexts, errors = [], []
+
+    def make(**options):
+        # reduced motion (a real setting people use) shortens each move's animation to 150 ms
+        context = browser.new_context(**{"viewport": {"width": 1100, "height": 900}, "reduced_motion": "reduce", **options})
+        contexts.append(context)
+        page = context.new_page()
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        return page
+
+    yield make
+    for context in contexts:
+        context.close()
     assert errors == [], errors
 
 
-def responses_csv(site) -> list[dict]:
-    text = httpx.get(f"{site.url}/api/admin/export/responses.csv", headers=bearer(ADMIN_TOKEN)).text
-    return list(csv.DictReader(io.StringIO(text)))
+@pytest.fixture
+def page(new_page):
+    return new_page()
+
+
+@pytest.fixture
+def animated_page(new_page):
+    return new_page(reduced_motion="no-preference")
+
+
+def exported(site, name: str, participant_id: str | None = None) -> list[dict]:
+    text = httpx.get(f"{site.url}/api/admin/export/{name}.csv", headers=bearer(ADMIN_TOKEN)).text
+    return [r for r in csv.DictReader(io.StringIO(text)) if participant_id in (None, r["participant_id"])]
+
+
+def saved_participant(page, key: str = "coachlab:direct:direct") -> str:
+    return page.evaluate(f"JSON.parse(localStorage.getItem('{key}')).participant_id")
+
+
+def start(page) -> None:
+    """From consent to the first practice trial."""
+    page.click("#consent")
+    page.click("#screen-instructions [data-next]")
+    page.click("#screen-examples [data-next]")
+    page.click("#screen-tutorial-intro [data-next]")
+
+
+def answer_everything(page, move=lambda page: None) -> None:
+    while (turn := wait_for_turn(page)) != "done":
+        if turn == "prior":
+            page.click("#screen-prior [data-next]")
+            page.wait_for_function("document.body.dataset.screen === 'trial'")
+            continue
+        move(page)
+        page.keyboard.press("Enter")
 
 
 def wait_for_turn(page) -> str:
@@ -71,7 +111,8 @@ def shot(page, name: str) -> None:
     page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
 
 
-def test_a_participant_completes_the_study_through_the_page(site, page):
+def test_a_participant_completes_the_study_through_the_page(site, animated_page):
+    page = animated_page
     page.goto(f"{site.url}/study/")
     shot(page, "consent")
     page.click("#consent")
@@ -124,56 +165,103 @@ def test_a_participant_completes_the_study_through_the_page(site, page):
     assert reloaded
     shot(page, "done")
     code = page.inner_text("#completion-code")
-    rows = responses_csv(site)
+    rows = exported(site, "responses", saved_participant(page))
     assert [float(r["value"]) for r in rows] == expected
     assert rows[1]["touched"] == "0" and rows[3]["touched"] == "1"
     assert all(float(r["latency_ms"]) > 0 for r in rows)
-    participant = httpx.get(f"{site.url}/api/admin/export/participants.csv", headers=bearer(ADMIN_TOKEN)).text
-    assert code in participant and "completed" in participant
+    (participant,) = exported(site, "participants", saved_participant(page))
+    assert (participant["completion_code"], participant["status"]) == (code, "completed")
     page.reload()  # the debrief stays put
     page.wait_for_selector("#screen-done:not([hidden])")
     assert page.inner_text("#completion-code") == code
 
 
-def test_mturk_preview_registers_nobody(site, page):
+def test_mturk_preview_shows_the_task_and_registers_nobody(site, page):
     before = httpx.get(f"{site.url}/api/admin/summary", headers=bearer(ADMIN_TOKEN)).json()
     page.goto(f"{site.url}/?assignmentId=ASSIGNMENT_ID_NOT_AVAILABLE&hitId=H1")
     page.wait_for_selector("#preview-banner:not([hidden])")
-    assert page.is_disabled("#consent")
+    assert page.is_visible("#screen-instructions") and page.is_disabled("#instructions-next")
+    shot(page, "preview")
     after = httpx.get(f"{site.url}/api/admin/summary", headers=bearer(ADMIN_TOKEN)).json()
     assert after == before
 
 
-def test_mturk_worker_gets_the_submit_form_and_cannot_return(site, browser):
+def test_mturk_worker_submits_the_hit_and_cannot_return(site, new_page):
     query = "workerId=WK9&assignmentId=AS9&hitId=H9&turkSubmitTo=https%3A%2F%2Fworkersandbox.mturk.com"
-    context = browser.new_context(viewport={"width": 390, "height": 844})  # a phone
-    page = context.new_page()
+    page = new_page(viewport={"width": 390, "height": 844}, has_touch=True, is_mobile=True)  # a phone
+    submitted: list[str] = []
+
+    def mturk(route):
+        submitted.append(route.request.post_data)
+        route.fulfill(status=200, body="<p>HIT submitted</p>", content_type="text/html")
+
+    page.route("https://workersandbox.mturk.com/**", mturk)
+    lost = []
+
+    def lose_first_answer(route):  # the server commits the registration, the answer never arrives
+        if not lost:
+            lost.append(route.fetch().status)
+            route.abort("connectionreset")
+        else:
+            route.continue_()
+
+    page.route("**/api/participants", lose_first_answer)
     page.goto(f"{site.url}/study/?{query}")
-    page.click("#consent")
-    page.click("#screen-instructions [data-next]")
-    page.click("#screen-examples [data-next]")
-    page.click("#screen-tutorial-intro [data-next]")
-    while (turn := wait_for_turn(page)) != "done":
-        if turn == "prior":
-            page.click("#screen-prior [data-next]")
-            page.wait_for_function("document.body.dataset.screen === 'trial'")
-            continue
-        page.keyboard.press("ArrowUp")
+    start(page)
+    assert lost == [201]  # ...and the retry resumed the same participant instead of a 409
+
+    def tap(page):
+        box = page.locator("#slider").bounding_box()
+        page.touchscreen.tap(box["x"] + box["width"] * 0.9, box["y"] + box["height"] / 2)
         if page.inner_text("#trial-title").startswith("Walk 2"):
             shot(page, "trial-phone")
-        page.keyboard.press("Enter")
-    form = page.locator("#mturk-form")
-    assert form.is_visible()
-    assert form.get_attribute("action") == "https://workersandbox.mturk.com/mturk/externalSubmit"
-    assert page.input_value("#mturk-form input[name=assignmentId]") == "AS9"
-    assert page.input_value("#mturk-form input[name=completion_code]") == page.inner_text("#completion-code")
+
+    answer_everything(page, tap)
+    code = page.inner_text("#completion-code")
     shot(page, "done-phone")
-    context.close()
+    page.wait_for_url("https://workersandbox.mturk.com/mturk/externalSubmit")
+    assert submitted == [f"assignmentId=AS9&completion_code={code}"]
+    (row,) = [p for p in exported(site, "participants") if p["assignment_id"] == "AS9"]
+    rows = exported(site, "responses", row["participant_id"])
+    assert row["status"] == "completed" and len(rows) == int(row["n_responses"])
+    assert all(float(r["value"]) > 30 and r["touched"] == "1" for r in rows)
     # the same worker in a fresh browser is told they already took part
-    other = browser.new_context()
-    page = other.new_page()
-    page.goto(f"{site.url}/study/?{query}")
+    again = new_page()
+    again.goto(f"{site.url}/study/?{query}")
+    again.click("#consent")
+    again.wait_for_selector("#screen-blocked:not([hidden])")
+    assert "already taken part" in again.inner_text("#blocked-title")
+
+
+def test_a_foreign_submit_target_gets_no_form(site, page):
+    page.goto(f"{site.url}/study/?workerId=WK10&assignmentId=AS10&hitId=H&turkSubmitTo=javascript%3Aalert(1)%2F%2F")
+    start(page)
+    answer_everything(page)
+    assert page.is_hidden("#mturk-form") and page.inner_text("#completion-code")
+
+
+def test_prolific_participants_return_to_prolific(tmp_path, new_page):
+    url = "https://app.prolific.com/submissions/complete?cc=CL4B"
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'p.db'}", admin_token=ADMIN_TOKEN, prolific_completion_url=url)
+    with LiveServer(settings) as server:
+        assert url not in httpx.get(f"{server.url}/api/study").text  # not given away before the end
+        page = new_page()
+        page.route("https://app.prolific.com/**", lambda route: route.fulfill(status=200, body="ok"))
+        page.goto(f"{server.url}/study/?PROLIFIC_PID=PP1&STUDY_ID=S1&SESSION_ID=X1")
+        start(page)
+        page.reload()  # resumes mid-practice
+        answer_everything(page)
+        page.wait_for_url(url)
+
+
+def test_reload_on_every_introductory_screen_stays_there(site, page):
+    page.goto(f"{site.url}/study/")
     page.click("#consent")
-    page.wait_for_selector("#screen-blocked:not([hidden])")
-    assert "already taken part" in page.inner_text("#blocked-title")
-    other.close()
+    for screen, button in (("instructions", "#screen-instructions [data-next]"),
+                           ("examples", "#screen-examples [data-next]"),
+                           ("tutorial-intro", None)):
+        page.wait_for_selector(f"#screen-{screen}:not([hidden])")
+        page.reload()
+        page.wait_for_selector(f"#screen-{screen}:not([hidden])")
+        if button:
+            page.click(button)
