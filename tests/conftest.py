@@ -69,15 +69,26 @@ def fresh_postgres_database(server: str) -> tuple[str, callable]:
     return f"{server}/{name}", drop
 
 
-@pytest.fixture(scope="session", params=["sqlite", "postgresql"])
-def database_url(request, tmp_path_factory) -> Iterator[str]:
-    """A fresh, empty database of each backend (one per pytest worker)."""
+def empty_database(request, folder) -> Iterator[str]:
+    """A new, empty database of the backend `request.param` names."""
     if request.param == "sqlite":
-        yield f"sqlite:///{tmp_path_factory.mktemp('db') / 'study.db'}"
+        yield f"sqlite:///{folder / 'study.db'}"
         return
     url, drop = fresh_postgres_database(request.getfixturevalue("postgres_server"))
     yield url
     drop()
+
+
+@pytest.fixture(scope="session", params=["sqlite", "postgresql"])
+def database_url(request, tmp_path_factory) -> Iterator[str]:
+    """One database of each backend for the whole session (one per pytest worker)."""
+    yield from empty_database(request, tmp_path_factory.mktemp("db"))
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def fresh_database_url(request, tmp_path) -> Iterator[str]:
+    """A database of each backend for this test alone."""
+    yield from empty_database(request, tmp_path)
 
 
 class LiveServer:

@@ -21,7 +21,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from tests.conftest import free_port, fresh_postgres_database
+from tests.conftest import free_port
 from tests.factories import bearer
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
@@ -57,22 +57,12 @@ def exported(url: str) -> dict[str, list[dict]]:
     return rows
 
 
-@pytest.fixture(params=["sqlite", "postgresql"])
-def crash_database(request, tmp_path):
-    if request.param == "sqlite":
-        yield f"sqlite:///{tmp_path / 'crash.db'}"
-        return
-    url, drop = fresh_postgres_database(request.getfixturevalue("postgres_server"))
-    yield url
-    drop()
-
-
 @pytest.mark.slow
-def test_sigkill_loses_no_acknowledged_answer(crash_database, tmp_path):
+def test_sigkill_loses_no_acknowledged_answer(fresh_database_url, tmp_path):
     port = free_port()
     url = f"http://127.0.0.1:{port}"
     log = tmp_path / "serve.log"
-    proc = start_server(crash_database, port, log)
+    proc = start_server(fresh_database_url, port, log)
     acked: dict[str, dict[tuple[int, int], float]] = {}
     in_flight: dict[str, tuple[int, int, float]] = {}
     lock = threading.Lock()
@@ -128,7 +118,7 @@ def test_sigkill_loses_no_acknowledged_answer(crash_database, tmp_path):
     total_acked = sum(len(a) for a in acked.values())
     assert total_acked >= KILL_AFTER_ACKS
 
-    proc = start_server(crash_database, port, log)
+    proc = start_server(fresh_database_url, port, log)
     try:
         stored = exported(url)
         with httpx.Client(base_url=url, timeout=30) as client:
