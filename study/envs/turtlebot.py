@@ -79,7 +79,14 @@ class TurtleBotEnv(gym.Env):
         self.robot = pymunk.Body(6.0, pymunk.moment_for_circle(6.0, 0, self.ROBOT_RADIUS))
         robot_shape = pymunk.Circle(self.robot, self.ROBOT_RADIUS)
         robot_shape.friction = 0.3
-        space.add(self.robot, robot_shape)
+        # velocity control through force-limited joints to a kinematic "control" body (pymunk's
+        # top-down tank recipe): the base tracks the commanded twist, but walls and the cylinder win
+        self.control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        pivot = pymunk.PivotJoint(self.control, self.robot, (0, 0), (0, 0))
+        pivot.max_bias, pivot.max_force = 0.0, 400.0
+        gear = pymunk.GearJoint(self.control, self.robot, 0.0, 1.0)
+        gear.error_bias, gear.max_bias, gear.max_force = 0.0, 0.0, 60.0
+        space.add(self.robot, robot_shape, self.control, pivot, gear)
         self.ball = pymunk.Body(0.3, pymunk.moment_for_circle(0.3, 0, self.BALL_RADIUS))
         self.ball_shape = pymunk.Circle(self.ball, self.BALL_RADIUS)
         self.ball_shape.friction = 0.3
@@ -132,8 +139,8 @@ class TurtleBotEnv(gym.Env):
         robot, ball = self.robot, self.ball
         for _ in range(self.substeps):
             a = robot.angle
-            robot.velocity = (v * math.cos(a), v * math.sin(a))
-            robot.angular_velocity = w
+            self.control.velocity = (v * math.cos(a), v * math.sin(a))
+            self.control.angular_velocity = w
             self.space.step(h)
             if self.ball_present:  # rolling friction: a pushed ball stops within ~0.1 s
                 bv = ball.velocity

@@ -1,0 +1,18 @@
+"""Benchmark: milliseconds per robot decision step, stage by stage, and the realtime factor.
+
+Run: .venv/bin/python tests/bench/bench_robot.py   (the machine's 2 cores are shared, so
+figures taken while other work runs are pessimistic).
+"""
+
+import json
+import time
+
+from study.experiments.robot import RunSettings, run
+from study.experiments.robot_bench import bench
+
+if __name__ == "__main__":
+    for algorithm in ("coach", "tamer"):
+        print(algorithm, json.dumps(bench(steps=5000, algorithm=algorithm)))
+    t0 = time.perf_counter()
+    r = run(RunSettings(behavior="follow", algorithm="coach", seconds=120.0, seed=0))
+    print(f"train 120 simulated s + score 8 episodes (follow, coach): {time.perf_counter() - t0:.2f} s wall")

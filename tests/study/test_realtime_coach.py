@@ -1,0 +1,94 @@
+"""Real-time COACH (Algorithm 1) on hand-computed steps."""
+
+import numpy as np
+import pytest
+
+from study.agents.realtime_coach import RealtimeCoach, RealtimeCoachConfig
+
+
+def agent(**kw):
+    cfg = RealtimeCoachConfig(**{"alpha": 0.5, "delay": 1, "bias_init": 0.0, **kw})
+    return RealtimeCoach(2, 3, cfg, np.random.default_rng(0))
+
+
+X0, X1 = np.array([1.0, 0.5]), np.array([0.0, 1.0])
+
+
+def test_uniform_policy_at_start_and_preference_is_linear_plus_tanh_bias():
+    a = agent()
+    np.testing.assert_allclose(a.probs(X0), [1 / 3] * 3)
+    a.model.W[1] = [2.0, 0.0]
+    a.model.theta[1] = 0.5
+    np.testing.assert_allclose(a.model.values(X0), [0.0, 2.0 + np.tanh(0.5), 0.0])
+
+
+def test_feedback_is_credited_d_steps_back_along_the_preference_gradient():
+    a = agent()
+    a.history.append((X0, 2))
+    a.learn([1.0])                      # nothing d = 1 steps back yet: no change
+    assert not a.model.W.any()
+    a.history.append((X1, 0))
+    a.learn([1.0])                      # credits (X0, a=2): W[2] += alpha f x0, theta[2] += alpha f sech^2(0)
+    np.testing.assert_allclose(a.model.W, [[0, 0], [0, 0], [0.5, 0.25]])
+    np.testing.assert_allclose(a.model.theta, [0, 0, 0.5])
+
+
+def test_reward_aggregation_sums_the_step_feedback():
+    a = agent()
+    a.history.extend([(X0, 2), (X1, 0)])
+    a.learn([1.0, 1.0, -1.0])           # f = +1
+    np.testing.assert_allclose(a.model.W[2], [0.5, 0.25])
+
+
+def test_policy_gradient_option_is_grad_log_pi():
+    a = agent(update="policy_gradient")
+    a.history.extend([(X0, 2), (X1, 0)])
+    a.learn([1.0])
+    # grad log pi(a=2) = (onehot - pi) x, pi uniform: +2/3 for a = 2, -1/3 for the others
+    np.testing.assert_allclose(a.model.W, 0.5 * np.outer([-1 / 3, -1 / 3, 2 / 3], X0))
+    np.testing.assert_allclose(a.model.theta, 0.5 * np.array([-1 / 3, -1 / 3, 2 / 3]))
+
+
+def test_traces_decay_and_the_feedback_value_picks_the_trace():
+    a = agent(trace="accumulating", lambdas=(0.5, 0.9))
+    a.history.extend([(X0, 2), (X1, 0)])
+    a.learn([])                          # traces: e = g(X0, 2), no feedback
+    a.history.append((X1, 1))
+    W0 = a.model.W.copy()
+    a.learn([4.0])                       # +4 -> long trace: e = 0.9 g(X0, 2) + g(X1, 0)
+    expect = np.zeros((3, 2))
+    expect[2] = 0.9 * X0
+    expect[0] = X1
+    np.testing.assert_allclose(a.model.W - W0, 0.5 * 4.0 * expect)
+    assert a.select_trace([1.0, -1.0]) == 0 and a.select_trace([1.0, 4.0]) == 1
+
+
+def test_replacing_trace_clears_other_actions_on_active_features():
+    a = agent(trace="replacing", lambdas=(0.5, 0.5))
+    a.history.extend([(np.array([1.0, 0.0]), 2), (X1, 0)])
+    a.learn([])
+    a.history.append((X1, 1))
+    a.learn([])                          # second credited step: (X1, a=0)
+    # feature 0 untouched by X1: a=2's entry decays; feature 1 now belongs to a=0 only
+    np.testing.assert_allclose(a.eW[0], [[0, 1], [0, 0], [0.5, 0]])
+
+
+def test_acting_samples_from_pi_and_greedy_takes_the_argmax():
+    a = agent()
+    a.model.W[1] = [3.0, 0.0]
+    picks = [a.act(X0) for _ in range(400)]
+    share = np.mean(np.asarray(picks) == 1)
+    assert share == pytest.approx(a.probs(X0)[1], abs=0.06)
+    assert {a.act(X0, greedy=True) for _ in range(10)} == {1}
+
+
+def test_save_and_load_round_trip(tmp_path):
+    from study.experiments.robot import load_agent
+
+    a = agent()
+    a.model.W[:] = np.arange(6).reshape(3, 2)
+    a.save(tmp_path / "coach.npz")
+    b = load_agent(tmp_path / "coach.npz")
+    np.testing.assert_allclose(b.model.W, a.model.W)
+    np.testing.assert_allclose(b.model.theta, a.model.theta)
+    assert b.config == a.config

@@ -1,0 +1,65 @@
+"""The scripted robot trainer: late, partial, diminishing, and right about the scene."""
+
+import numpy as np
+
+from study.envs.turtlebot import BACKWARD, FORWARD, NOTHING, ROTATE_CCW, ROTATE_CW
+from study.trainers.robot import (Trainer, TrainerConfig, target_approach_turn, target_follow, target_hide,
+                                  target_push_pull)
+
+
+def gt(distance, bearing, visible=True, obj="ball"):
+    o = {"distance": distance, "bearing": bearing, "visible": visible, "pos": (0, 0)}
+    return {"ball": o if obj == "ball" else None, "cylinder": o if obj == "cylinder" else None}
+
+
+def test_targets_follow_the_seed_behaviours():
+    assert target_follow(gt(1.5, 0.0))[0] == {FORWARD}
+    assert target_follow(gt(1.5, 0.4))[0] == {ROTATE_CCW}      # ball to the left: turn towards it
+    assert target_follow(gt(1.5, -0.4))[0] == {ROTATE_CW}
+    assert target_push_pull(gt(1.5, 0.0))[0] == {FORWARD}      # far: go to it
+    assert target_push_pull(gt(0.4, 0.0))[0] == {BACKWARD}     # near: back away
+    assert target_hide(gt(0.5, 0.0))[0] == {BACKWARD}
+    assert target_hide(gt(1.5, 0.3))[0] == {ROTATE_CW}         # far: turn away from it
+    assert target_hide(gt(1.5, 0.3, visible=False))[0] == {NOTHING}
+    assert target_approach_turn(gt(0.5, 0.0, obj="cylinder"))[0] == {ROTATE_CCW}
+    assert target_approach_turn(gt(1.5, 0.0, obj="cylinder"))[0] == {FORWARD}
+
+
+def run(trainer, action, seconds=60.0, target=target_follow, scene=None):
+    scene = scene or gt(1.5, 0.0)
+    t, dt = 0.0, 0.033
+    for _ in range(int(seconds / dt)):
+        trainer.watch(scene, action, t, dt, target)
+        t += dt
+    return trainer.due(t + 1.0)
+
+
+def test_presses_are_late_partial_and_signed_by_the_action():
+    tr = Trainer(TrainerConfig(), np.random.default_rng(0))
+    presses = run(tr, FORWARD)
+    assert presses and all(v == 1.0 for _, v in presses)
+    assert len(presses) < 60 * 4                               # far fewer than one per decision
+    times = np.array([t for t, _ in presses])
+    assert np.diff(times).min() >= 0.15 - 1e-9                 # human press rate
+    tr2 = Trainer(TrainerConfig(), np.random.default_rng(0))
+    assert all(v == -1.0 for _, v in run(tr2, BACKWARD))
+
+
+def test_reaction_delay_is_within_02_to_08_s():
+    tr = Trainer(TrainerConfig(), np.random.default_rng(1))
+    for k in range(200):
+        tr.react(float(k), 1.0)
+    delays = np.array([t for t, _ in tr.queue]) - np.arange(200)
+    assert delays.min() >= 0.2 and delays.max() <= 0.8 and delays.std() > 0.1
+
+
+def test_diminishing_returns_fewer_rewards_once_the_behaviour_is_right():
+    tr = Trainer(TrainerConfig(), np.random.default_rng(2))
+    early = run(tr, FORWARD, seconds=5.0)
+    late = run(tr, FORWARD, seconds=30.0)
+    assert len(early) / 5.0 > 2 * len(late) / 30.0
+
+
+def test_neutral_actions_get_nothing():
+    tr = Trainer(TrainerConfig(), np.random.default_rng(3))
+    assert run(tr, FORWARD, target=target_push_pull, scene=gt(0.75, 0.0)) == []  # the in-between band

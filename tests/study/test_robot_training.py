@@ -1,0 +1,44 @@
+"""Short real training runs with the scripted trainer: the learners pick up ball following."""
+
+import numpy as np
+import pytest
+
+from study.envs.turtlebot import FORWARD, ROTATE_CCW, ROTATE_CW, TurtleBotEnv
+from study.experiments.robot import RunSettings, train
+from study.experiments.robot_unlearning import unlearning
+
+SCENES = [((1.5, 0.0), FORWARD), ((1.2 * np.cos(0.4), 1.2 * np.sin(0.4)), ROTATE_CCW),
+          ((1.2 * np.cos(0.4), -1.2 * np.sin(0.4)), ROTATE_CW)]
+
+
+def greedy_choices(agent):
+    env = TurtleBotEnv()
+    out = []
+    for ball, _ in SCENES:
+        env.reset(seed=0, options={"robot": (0.0, 0.0, 0.0), "ball": ball, "cylinder": None})
+        out.append(agent.act(env.features(), greedy=True))
+    return out
+
+
+@pytest.mark.parametrize("algorithm,seeds", [("coach", (0, 2)), ("tamer", (1,))])
+def test_two_minutes_of_follow_training_teach_approach_and_turning(algorithm, seeds):
+    right = 0
+    for seed in seeds:
+        r = train(RunSettings(behavior="follow", algorithm=algorithm, seed=seed))
+        assert r.feedback["+1"] > 10 and r.feedback["-1"] > 10
+        right += sum(c == want for c, (_, want) in zip(greedy_choices(r.agent), SCENES))
+    # untrained, the greedy choice is one fixed action: at most 1 of 3 scenes right
+    assert right >= 2 * len(seeds) + 1
+
+
+def test_curriculum_runs_each_behaviour_and_logs_a_curve():
+    for behavior in ("push-pull", "hide", "alternate", "cylinder"):
+        r = train(RunSettings(behavior=behavior, algorithm="coach", seconds=12.0, seed=1, curve_every=4.0))
+        assert [c["t"] for c in r.curve] == [4.0, 8.0, 12.0]
+        assert sum(r.feedback.values()) > 0
+
+
+def test_unlearning_coach_keeps_staying_after_a_single_reward():
+    r = unlearning("coach", seed=0)
+    assert r["single_reward_given"]
+    assert r["before"] == "nothing" and r["after"] == "nothing" and not r["unlearned"]
