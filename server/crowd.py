@@ -19,8 +19,7 @@ import httpx
 import numpy as np
 
 from study.envs.grid import GridLayout
-from study.trainers.dog import (Belief, FeedbackModel, Move, draw_person, intended_feedback,
-                                model_for, prior_belief, respond)
+from study.trainers.dog import FeedbackModel, Participant, model_for
 
 RETRIES = 3
 """Attempts per request on a network error; answers are safe to resend (the server stores one)."""
@@ -96,9 +95,7 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
     me = reply.json()
     base = f"/api/participants/{me['participant_id']}"
     headers = {"Authorization": f"Bearer {me['token']}"}
-    person = draw_person(rng, model)
-    example = view.examples.get(me["prior_label"])
-    belief = prior_belief(example, view.layout, model) if example else Belief()
+    person = Participant(rng, view.examples.get(me["prior_label"]) or (), view.layout, model)
     answered = 0
     while True:
         reply = await _request(client, "GET", f"{base}/trial", headers=headers)
@@ -107,16 +104,13 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
         trial = reply.json()
         if trial["phase"] == "done":
             return Outcome(me["condition"], answered, True)
-        move = Move.from_trial(trial)
-        answer = respond(rng, intended_feedback(move, belief, view.layout, model), person, model)
+        answer = person.answer(trial)
         body = {"episode": trial["episode"], "step": trial["step"], "value": answer.value,
                 "touched": answer.touched, "client_ms": round(answer.client_ms, 1)}
         reply = await _request(client, "POST", f"{base}/responses", json=body, headers=headers)
         if reply.status_code not in (200, 201):
             return Outcome(me["condition"], answered, False, f"answer: HTTP {reply.status_code} {reply.text[:200]}")
         answered += 1
-        if trial["phase"] == "training":
-            belief = belief.remember(move, view.layout, model)
 
 
 async def run_crowd_async(url: str, participants: int, *, trainer: str = "policy-dependent",

@@ -20,7 +20,8 @@ plus a bonus for an optimal move and for reaching the goal):
 Both add human-like noise: a gain and a bias per person, noise per answer, a
 per-person rate of untouched sliders (0, "do nothing"), occasional lapses,
 snapping to the labelled points for some people, and whole-number answers.
-Everything is a pure function of its inputs and an injected Generator.
+Everything is a function of its inputs and an injected Generator; `Participant` holds
+the one piece of state, the belief, for a person answering trial after trial.
 """
 
 from __future__ import annotations
@@ -212,6 +213,31 @@ def respond(rng: np.random.Generator, intended: float, person: Person, model: Fe
     return Answer(value + 0.0, True, client_ms)
 
 
+class Participant:
+    """One simulated person part-way through the study: traits drawn once, and a belief
+    about the dog that each training move updates.
+
+    The one place that turns a trial into an answer, shared by `simulate_participant`
+    and the HTTP crowd (server/crowd.py), so both give the same answers for the same
+    Generator. Tutorial moves (phase "tutorial") are judged by the same model but teach
+    nothing about the dog, so they leave the belief alone.
+    """
+
+    def __init__(self, rng: np.random.Generator, example: Sequence[Sequence[int]],
+                 layout: GridLayout, model: FeedbackModel):
+        self.rng, self.layout, self.model = rng, layout, model
+        self.person = draw_person(rng, model)
+        self.belief = prior_belief(example, layout, model)
+
+    def answer(self, trial: Mapping[str, Any]) -> Answer:
+        move = Move.from_trial(trial)
+        answer = respond(self.rng, intended_feedback(move, self.belief, self.layout, self.model),
+                         self.person, self.model)
+        if trial.get("phase", "training") == "training":
+            self.belief = self.belief.remember(move, self.layout, self.model)
+        return answer
+
+
 def simulate_participant(
     rng: np.random.Generator,
     trials: Iterable[Mapping[str, Any]],
@@ -219,17 +245,6 @@ def simulate_participant(
     layout: GridLayout,
     model: FeedbackModel,
 ) -> list[Answer]:
-    """Answers to every trial in order; training moves update the belief after each answer.
-
-    Tutorial moves (phase "tutorial") are judged by the same model but teach nothing
-    about the dog, so they leave the belief alone.
-    """
-    person = draw_person(rng, model)
-    belief = prior_belief(example, layout, model)
-    answers = []
-    for trial in trials:
-        move = Move.from_trial(trial)
-        answers.append(respond(rng, intended_feedback(move, belief, layout, model), person, model))
-        if trial.get("phase", "training") == "training":
-            belief = belief.remember(move, layout, model)
-    return answers
+    """Answers to every trial in order, without a server (see `Participant`)."""
+    participant = Participant(rng, example, layout, model)
+    return [participant.answer(trial) for trial in trials]
