@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 from server.cli import UsageError
-from study.experiments.cliff import AGENTS, CliffSettings, run_cliff, summarize, write_results
+from study.experiments.cliff import AGENTS, CliffSettings, run_cliff
+from study.experiments.cliff_output import summarize, write_results
 from study.trainers.cliff import ACTION_READINGS, STRATEGIES
 
 COLUMNS = ("median_first", "median_last", "median_last10", "mean_last10", "never_improved_frac", "fail_last_frac")
