@@ -146,3 +146,35 @@ def test_plus_reward_adds_the_task_reward():
     assert feedback(plus, (0, 0), UP) == 1.0
     with pytest.raises(ValueError):
         make_strategy("demonstration", L, None, 1)
+
+
+def test_improvement_feedback_in_a_two_cell_world_by_hand():
+    """Start (0,0), goal (1,0): only "right" leaves, the other three moves bump a wall.
+
+    Uniform policy: V = 1/4 * 5 + 3/4 * 0.99 V, so V = 1.25 / (1 - 0.7425);
+    A(right) = 5 - V, A(bump) = 0.99 V - V. After COACH (lambda 0) learns from
+    f = A(right), pi(right) = e^{0.75 x} / (e^{0.75 x} + 3 e^{-0.25 x}) with
+    x = 0.05 A(right), and V = 5 pi(right) / (1 - 0.99 (1 - pi(right))).
+    """
+    from study.envs.grid import GridLayout
+
+    tiny = GridLayout("tiny", 2, 1, start=(0, 0), goal=(1, 0), avoid=())
+    coach = Coach(1, 2, 4)
+    imp = ImprovementFeedback(tiny, coach, 1)
+    runs, s = np.array([0]), np.array([0])
+    v = 1.25 / (1 - 0.7425)
+
+    def advantage(action):
+        a = np.array([action])
+        return float(imp.feedback(runs, s, a, tiny.next_state[s, a])[0])
+
+    assert advantage(RIGHT) == pytest.approx(5 - v, rel=1e-12)
+    assert advantage(LEFT) == pytest.approx(-0.01 * v, rel=1e-12)
+    f = advantage(RIGHT)
+    coach.update(runs, s, np.array([RIGHT]), np.array([f]))
+    imp.after_update(runs, s)
+    x = 0.05 * f
+    p = np.exp(0.75 * x) / (np.exp(0.75 * x) + 3 * np.exp(-0.25 * x))
+    v2 = 5 * p / (1 - 0.99 * (1 - p))
+    assert advantage(RIGHT) == pytest.approx(5 - v2, rel=1e-12)
+    assert advantage(UP) == pytest.approx(-0.01 * v2, rel=1e-12)
