@@ -14,6 +14,7 @@ from pathlib import Path
 from server.cli import UsageError
 from study.experiments.cliff import AGENTS, CliffSettings, run_cliff
 from study.experiments.cliff_output import summarize, write_results
+from study.agents.tamer import READINGS as TAMER_READINGS
 from study.trainers.cliff import ACTION_READINGS, STRATEGIES
 
 COLUMNS = ("median_first", "median_last", "median_last10", "mean_last10", "never_improved_frac", "fail_last_frac")
@@ -22,19 +23,19 @@ COLUMNS = ("median_first", "median_last", "median_last10", "mean_last10", "never
 def register(subparsers) -> None:
     p = subparsers.add_parser("cliff", help="Q-learning, TAMER and COACH under three simulated trainers (the seed's Figure 3)",
                               description=__doc__)
-    p.add_argument("--runs", type=int, default=99, help="independent runs per pair (default 99)")
-    p.add_argument("--episodes", type=int, default=100, help="episodes per run (default 100)")
-    p.add_argument("--cap", type=int, default=1000, help="steps after which an episode ends (default 1000)")
+    p.add_argument("--runs", type=int, default=CliffSettings.runs, help="independent runs per pair (default %(default)s)")
+    p.add_argument("--episodes", type=int, default=CliffSettings.episodes, help="episodes per run (default %(default)s)")
+    p.add_argument("--cap", type=int, default=CliffSettings.cap, help="steps after which an episode ends (default %(default)s)")
     p.add_argument("--agents", default=",".join(AGENTS),
                    help="comma list of q, tamer, tamer-text, tamer-regression, coach, coach-<lambda> (default %(default)s)")
     p.add_argument("--strategies", default=",".join(STRATEGIES), help="comma list of task, action, improvement")
-    p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    p.add_argument("--seed", type=int, default=CliffSettings.seed, help="root seed (default %(default)s)")
     p.add_argument("--out", default="results/cliff", help="output folder (default results/cliff)")
     p.add_argument("--format", choices=("md", "json"), default="md", help="summary on stdout (default md)")
-    p.add_argument("--tamer-reading", choices=("regression", "text"), default="regression",
+    p.add_argument("--tamer-reading", choices=TAMER_READINGS, default=CliffSettings.tamer_reading,
                    help="update of agent 'tamer': regression R_H += a (f - R_H) (the authors' code, default), "
                         "text R_H += a f (the seed's words)")
-    p.add_argument("--action-reading", choices=ACTION_READINGS, default="text",
+    p.add_argument("--action-reading", choices=ACTION_READINGS, default=CliffSettings.action_reading,
                    help="optimal moves for action feedback: text (shortest safe path) or code (authors' rule)")
     p.add_argument("--q-epsilon", type=float, default=0.0,
                    help="Q-learning epsilon-greedy exploration; 0 = the seed's greedy rule (default 0)")
