@@ -226,6 +226,11 @@ class PlusTaskReward:
     def after_update(self, runs, s) -> None:
         self.inner.after_update(runs, s)
 
+    @property
+    def solves(self) -> int:
+        """The inner strategy's count of exact policy evaluations (0 if it needs none)."""
+        return getattr(self.inner, "solves", 0)
+
 
 def make_strategy(name: str, layout: GridLayout, agent, n_runs: int, *, gamma: float = 0.99,
                   action_reading: str = "text", plus_reward: bool = False):

@@ -178,3 +178,10 @@ def test_improvement_feedback_in_a_two_cell_world_by_hand():
     v2 = 5 * p / (1 - 0.99 * (1 - p))
     assert advantage(RIGHT) == pytest.approx(5 - v2, rel=1e-12)
     assert advantage(UP) == pytest.approx(-0.01 * v2, rel=1e-12)
+
+
+def test_plus_reward_keeps_the_count_of_policy_evaluations():
+    coach = Coach(2, 40, 4)
+    plus = make_strategy("improvement", L, coach, 2, plus_reward=True)
+    assert plus.solves == 2  # one exact evaluation per run to start
+    assert make_strategy("action", L, None, 1, plus_reward=True).solves == 0
