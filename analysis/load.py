@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -47,7 +47,6 @@ class Sample:
     """The participant status kept (e.g. "completed"); None when status was unknown or ignored."""
     excluded: int = 0
     """Participants with an answer for the trial who were dropped by the status filter."""
-    notes: tuple[str, ...] = field(default=())
 
 
 def read_csv(path: str | Path) -> list[dict[str, str]]:
