@@ -11,7 +11,6 @@ still has episodes to play. Each pair draws from its own generator, spawned from
 from __future__ import annotations
 
 import multiprocessing
-import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -198,8 +197,8 @@ _progress_queue = None
 
 
 def _init_worker(queue) -> None:
+    """Hand the worker the queue its progress goes back on."""
     global _progress_queue
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     _progress_queue = queue
 
 
