@@ -1,28 +1,13 @@
-"""Tabular Q-learning, batched over independent runs (the seed's reward-maximising baseline).
-
-All tables carry a leading runs axis; every method takes `runs`, the integer indices of
-the runs it acts on, so one call advances all still-running runs at once.
-"""
+"""Tabular Q-learning, batched over independent runs (the seed's reward-maximising baseline)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-
-def greedy_probs(values: np.ndarray) -> np.ndarray:
-    """Uniform over the maxima of the last axis: argmax with ties broken at random."""
-    best = values == values.max(axis=-1, keepdims=True)
-    return best / best.sum(axis=-1, keepdims=True)
+from study.agents.greedy import EpsilonGreedyTable
 
 
-def epsilon_greedy_probs(values: np.ndarray, epsilon: float) -> np.ndarray:
-    """epsilon/|A| to every action, the remaining 1 - epsilon shared by the tied maxima."""
-    if epsilon == 0.0:
-        return greedy_probs(values)
-    return epsilon / values.shape[-1] + (1.0 - epsilon) * greedy_probs(values)
-
-
-class QLearning:
+class QLearning(EpsilonGreedyTable):
     """Q(s,a) = 0 to start; greedy with random tie-breaking; alpha 0.2, gamma 0.99 (the seed).
 
     `epsilon` > 0 makes it epsilon-greedy instead; 0.1 is the default learning policy of
@@ -32,22 +17,13 @@ class QLearning:
 
     def __init__(self, runs: int, n_states: int, n_actions: int, *, alpha: float = 0.2, gamma: float = 0.99,
                  epsilon: float = 0.0):
-        self.alpha, self.gamma, self.epsilon = alpha, gamma, epsilon
-        self.q = np.zeros((runs, n_states, n_actions))
+        super().__init__(runs, n_states, n_actions, epsilon)
+        self.alpha, self.gamma = alpha, gamma
 
-    local_update = True
-    """An update changes the policy in the visited state only (lets trainers skip the rest)."""
-
-    def start_episode(self, runs: np.ndarray) -> None:
-        """Nothing to reset between episodes."""
-
-    def probs(self, runs: np.ndarray, states: np.ndarray) -> np.ndarray:
-        """(n, actions) action probabilities of each run in its state."""
-        return epsilon_greedy_probs(self.q[runs, states], self.epsilon)
-
-    def policy(self, runs: np.ndarray) -> np.ndarray:
-        """(n, states, actions) the whole current policy of each run."""
-        return epsilon_greedy_probs(self.q[runs], self.epsilon)
+    @property
+    def q(self) -> np.ndarray:
+        """Q(s,a) of every run, shape (runs, states, actions)."""
+        return self.table
 
     def update(self, runs, s, a, f, s2, terminal) -> None:
         """Delta Q(s,a) = alpha [f + gamma max_a' Q(s',a') - Q(s,a)]  (seed, Eq. 3).

@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from study.agents.qlearning import epsilon_greedy_probs
+from study.agents.greedy import EpsilonGreedyTable
 
 READINGS = ("text", "regression")
 
 
-class Tamer:
+class Tamer(EpsilonGreedyTable):
     """R_H(s,a) = 0 to start; epsilon-greedy on R_H with epsilon 0.2; alpha 0.2 (the seed).
 
     Epsilon-greedy as in BURLAP's EpsilonGreedy: epsilon/|A| to every action and the
@@ -29,20 +29,13 @@ class Tamer:
                  epsilon: float = 0.2, reading: str = "regression"):
         if reading not in READINGS:
             raise ValueError(f"unknown TAMER reading {reading!r}; known: {', '.join(READINGS)}")
-        self.alpha, self.epsilon, self.reading = alpha, epsilon, reading
-        self.r_h = np.zeros((runs, n_states, n_actions))
+        super().__init__(runs, n_states, n_actions, epsilon)
+        self.alpha, self.reading = alpha, reading
 
-    local_update = True
-    """An update changes the policy in the visited state only (lets trainers skip the rest)."""
-
-    def start_episode(self, runs: np.ndarray) -> None:
-        """Nothing to reset between episodes."""
-
-    def probs(self, runs: np.ndarray, states: np.ndarray) -> np.ndarray:
-        return epsilon_greedy_probs(self.r_h[runs, states], self.epsilon)
-
-    def policy(self, runs: np.ndarray) -> np.ndarray:
-        return epsilon_greedy_probs(self.r_h[runs], self.epsilon)
+    @property
+    def r_h(self) -> np.ndarray:
+        """R_H(s,a), the predicted human reward, of every run: shape (runs, states, actions)."""
+        return self.table
 
     def update(self, runs, s, a, f, s2=None, terminal=None) -> None:
         """text: Delta R_H(s,a) = alpha f;  regression: Delta R_H(s,a) = alpha (f - R_H(s,a))."""

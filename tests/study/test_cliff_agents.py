@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from study.agents.coach import Coach
-from study.agents.qlearning import QLearning, epsilon_greedy_probs, greedy_probs
+from study.agents.greedy import epsilon_greedy_probs, greedy_probs
+from study.agents.qlearning import QLearning
 from study.agents.softmax import grad_log_softmax, grad_log_softmax_linear, sample, softmax
 from study.agents.tamer import Tamer
 
