@@ -102,7 +102,9 @@ def test_crowd_command_prints_counts_and_rate(server, capsys):
                  "--concurrency", "3", "--no-progress"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0] == "completed 3/3 participants (improving 1, steady 1, degrading 1) [policy-independent]"
-    assert out[1].startswith("69 responses in ") and "responses/s at concurrency 3" in out[1]
+    protocol = Protocol()
+    responses = sum(len(protocol.trials(c)) for c in protocol.conditions)  # one participant per condition
+    assert out[1].startswith(f"{responses} responses in ") and "responses/s at concurrency 3" in out[1]
 
 
 def test_crowd_on_a_dead_url_exits_2(capsys):
