@@ -27,6 +27,8 @@ PAIRS = (("improving", "steady"), ("improving", "degrading"), ("steady", "degrad
 
 @dataclass(frozen=True)
 class ConditionSummary:
+    """Descriptives and the signed-rank test of one condition's measure."""
+
     name: str
     n: int
     mean: float
@@ -39,6 +41,8 @@ class ConditionSummary:
 
 @dataclass(frozen=True)
 class PairResult:
+    """The Mann-Whitney test of one pair of conditions, with its Bonferroni-adjusted p."""
+
     a: str
     b: str
     test: MannWhitneyResult
@@ -47,6 +51,8 @@ class PairResult:
 
 @dataclass(frozen=True)
 class Report:
+    """Every number of the seed's analysis; the renderings only format it."""
+
     sample: Sample
     conditions: tuple[ConditionSummary, ...]
     kruskal: KruskalResult

@@ -41,6 +41,8 @@ class Outcome:
 
 @dataclass(frozen=True)
 class CrowdResult:
+    """What `coachlab crowd` prints: who completed, and the load the server took."""
+
     participants: int
     completed: int
     responses: int

@@ -112,6 +112,7 @@ def parse_agent(name: str) -> tuple[str, dict]:
 
 
 def make_agent(name: str, settings: CliffSettings, n_states: int):
+    """A fresh learner for all `settings.runs` runs, with the settings' parameters."""
     kind, opts = parse_agent(name)
     shape = (settings.runs, n_states, len(ACTIONS))
     if kind == "q":

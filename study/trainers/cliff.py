@@ -170,10 +170,12 @@ class ImprovementFeedback:
         self.solves += len(runs)
 
     def feedback(self, runs, s, a, s2) -> np.ndarray:
+        """A^pi(s,a) with the V^pi of the policy that chose a (the learner has not yet learnt from it)."""
         ev = self.evaluate
         return ev.reward[s, a] + ev.gamma * self.v[runs, s2] * ev.live[s2] - self.v[runs, s]
 
     def after_update(self, runs, s) -> None:
+        """Bring V^pi up to date with the policy the learner's update just produced."""
         if self.agent.local_update:
             self._rank_one(runs, s)
             return

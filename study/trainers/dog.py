@@ -178,6 +178,8 @@ class Person:
 
 
 def draw_person(rng: np.random.Generator, model: FeedbackModel) -> Person:
+    """One participant's traits. The zero rate is Beta with mean `model.zero_rate` and
+    concentration 8, so some people leave the slider alone often and most rarely."""
     concentration = 8.0
     a = max(model.zero_rate * concentration, 1e-6)
     b = max((1.0 - model.zero_rate) * concentration, 1e-6)
