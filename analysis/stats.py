@@ -69,6 +69,11 @@ class MannWhitneyResult:
     computable: bool = True
     reason: str = ""
 
+    @property
+    def n(self) -> int:
+        """Both groups together, as `n` of the other results."""
+        return self.n_a + self.n_b
+
 
 def _as_array(values: Sequence[float]) -> np.ndarray:
     arr = np.asarray(values, dtype=float)

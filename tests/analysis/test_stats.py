@@ -147,6 +147,7 @@ def test_mann_whitney_and_bonferroni_match_r(name):
     results = [mann_whitney(SETS[name][e["a"]], SETS[name][e["b"]]) for e in expected]
     for result, e in zip(results, expected):
         assert result.statistic == e["W"]
+        assert result.n == result.n_a + result.n_b == len(SETS[name][e["a"]]) + len(SETS[name][e["b"]])
         assert _close(result.z, e["z"])
         assert _close(result.pvalue, e["p"])
     adjusted = bonferroni([r.pvalue for r in results])
