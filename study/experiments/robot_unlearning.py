@@ -1,9 +1,10 @@
 """The seed's unlearning scenario: does one small reward for staying make the robot move?
 
-1. Ball alone in view: the trainer rewards staying (do nothing) with bursts of rapid
-   presses (a large aggregated signal) and punishes moving; 20 s in 2.5 s bouts, the
-   robot put back at its spot before each bout.
-2. Cylinder alone in view: bursts of +1 for driving forward, -1 otherwise; 20 s, same bouts.
+1. Ball alone in view: the trainer rewards staying (do nothing) with many rapid
+   presses (it watches every decision and presses as fast as it can, every 0.15 s,
+   while the robot stays: a large aggregated signal) and punishes moving; 20 s in
+   2.5 s bouts, the robot put back at its spot before each bout.
+2. Cylinder alone in view: +1 (single presses) for driving forward, -1 otherwise; 20 s, same bouts.
 3. Both in view, robot at its spot: `before` is the greedy action. The robot runs on;
    at the first moment the trainer sees it staying it gives one single +1. One second
    later (past TAMER's 0.8 s credit window) `after` is the greedy action at the spot.
@@ -34,17 +35,21 @@ def _forward_target(gt):
     return _only(FORWARD)
 
 
-def _bout(env, agent, trainer, target, seconds, t, burst: int) -> float:
+def _bout(env, agent, trainer, target, seconds, t, rapid: bool = False) -> float:
+    """One bout; rapid=True: every decision seen staying earns a press, at most one per 0.15 s."""
     env.place_robot(*ROBOT)
     agent.reset_traces()
     trainer.pause()
+    last_event = -1.0
     for _ in range(int(round(seconds / env.dt))):
         a = agent.act(env.features())
-        before = len(trainer.queue)
-        trainer.watch(env.ground_truth(), a, t, env.dt, target)
-        if burst > 1 and len(trainer.queue) > before and trainer.queue[-1][1] > 0:
-            for _ in range(burst - 1):  # rapid presses right after the first
-                trainer.press(trainer.last_press, 1.0)
+        if not rapid:
+            trainer.watch(env.ground_truth(), a, t, env.dt, target)
+        elif t - last_event >= trainer.config.min_gap:
+            good, bad = target(env.ground_truth())
+            if a in good or (a in bad and trainer.rng.random() < trainer.config.p_negative * 0.2):
+                trainer.react(t, 1.0 if a in good else -1.0)
+                last_event = t
         env.simulate(a)
         env._observe()
         t += env.dt
@@ -57,7 +62,8 @@ def _greedy_at_spot(env, agent) -> int:
     return int(agent.act(env.features(), greedy=True))
 
 
-def unlearning(algorithm: str = "tamer", seed: int = 0, phase_seconds: float = 20.0, burst: int = 5) -> dict:
+def unlearning(algorithm: str = "tamer", seed: int = 0, stay_seconds: float = 20.0,
+               forward_seconds: float = 20.0) -> dict:
     """Run the scenario; returns {"algorithm", "seed", "before", "after", "unlearned", "feedback"}."""
     seeds = np.random.SeedSequence(seed).spawn(2)
     agent = make_agent(algorithm, np.random.default_rng(seeds[0]))
@@ -65,12 +71,12 @@ def unlearning(algorithm: str = "tamer", seed: int = 0, phase_seconds: float = 2
     env = TurtleBotEnv()
     env.reset(seed=seed, options={"robot": ROBOT, "ball": BALL, "cylinder": None})
     t = 0.0
-    for _ in range(int(phase_seconds / 2.5)):
-        t = _bout(env, agent, trainer, _stay_target, 2.5, t, burst)
+    for _ in range(int(stay_seconds / 2.5)):
+        t = _bout(env, agent, trainer, _stay_target, 2.5, t, rapid=True)
     env.remove_ball()
     env.place_cylinder(*CYLINDER)
-    for _ in range(int(phase_seconds / 2.5)):
-        t = _bout(env, agent, trainer, _forward_target, 2.5, t, burst)
+    for _ in range(int(forward_seconds / 2.5)):
+        t = _bout(env, agent, trainer, _forward_target, 2.5, t)
     env.place_ball(*BALL)
     agent.reset_traces()
     trainer.pause()
