@@ -12,10 +12,11 @@ import sys
 from pathlib import Path
 
 from server.cli import UsageError
-from study.experiments.cliff import AGENTS, CliffSettings, run_cliff
-from study.experiments.cliff_output import summarize, write_results
-from study.agents.tamer import READINGS as TAMER_READINGS
-from study.trainers.cliff import ACTION_READINGS, STRATEGIES
+
+# numpy, gymnasium and the experiment load inside the handler, so that building the
+# parser (every `coachlab` command does) stays fast. Options left out take the
+# defaults of study.experiments.cliff.CliffSettings, which also validates the names;
+# the defaults quoted in the help are checked against it in the tests.
 
 COLUMNS = ("median_first", "median_last", "median_last10", "mean_last10", "never_improved_frac", "fail_last_frac")
 
@@ -23,23 +24,22 @@ COLUMNS = ("median_first", "median_last", "median_last10", "mean_last10", "never
 def register(subparsers) -> None:
     p = subparsers.add_parser("cliff", help="Q-learning, TAMER and COACH under three simulated trainers (the seed's Figure 3)",
                               description=__doc__)
-    p.add_argument("--runs", type=int, default=CliffSettings.runs, help="independent runs per pair (default %(default)s)")
-    p.add_argument("--episodes", type=int, default=CliffSettings.episodes, help="episodes per run (default %(default)s)")
-    p.add_argument("--cap", type=int, default=CliffSettings.cap, help="steps after which an episode ends (default %(default)s)")
-    p.add_argument("--agents", default=",".join(AGENTS),
-                   help="comma list of q, tamer, tamer-text, tamer-regression, coach, coach-<lambda> (default %(default)s)")
-    p.add_argument("--strategies", default=",".join(STRATEGIES), help="comma list of task, action, improvement")
-    p.add_argument("--seed", type=int, default=CliffSettings.seed, help="root seed (default %(default)s)")
+    p.add_argument("--runs", type=int, help="independent runs per pair (default 99)")
+    p.add_argument("--episodes", type=int, help="episodes per run (default 100)")
+    p.add_argument("--cap", type=int, help="steps after which an episode ends (default 1000)")
+    p.add_argument("--agents", help="comma list of q, tamer, tamer-text, tamer-regression, coach, coach-<lambda> "
+                                    "(default q,tamer,coach,coach-0.9)")
+    p.add_argument("--strategies", help="comma list of task, action, improvement (default all three)")
+    p.add_argument("--seed", type=int, help="root seed (default 0)")
     p.add_argument("--out", default="results/cliff", help="output folder (default results/cliff)")
     p.add_argument("--format", choices=("md", "json"), default="md", help="summary on stdout (default md)")
-    p.add_argument("--tamer-reading", choices=TAMER_READINGS, default=CliffSettings.tamer_reading,
-                   help="update of agent 'tamer': regression R_H += a (f - R_H) (the authors' code, default), "
-                        "text R_H += a f (the seed's words)")
-    p.add_argument("--action-reading", choices=ACTION_READINGS, default=CliffSettings.action_reading,
-                   help="optimal moves for action feedback: text (shortest safe path) or code (authors' rule)")
-    p.add_argument("--q-epsilon", type=float, default=0.0,
+    p.add_argument("--tamer-reading", help="update of agent 'tamer': regression R_H += a (f - R_H) (the authors' "
+                                           "code, default), text R_H += a f (the seed's words)")
+    p.add_argument("--action-reading", help="optimal moves for action feedback: text (shortest safe path, "
+                                            "default) or code (authors' rule)")
+    p.add_argument("--q-epsilon", type=float,
                    help="Q-learning epsilon-greedy exploration; 0 = the seed's greedy rule (default 0)")
-    p.add_argument("--plus-reward", action="store_true",
+    p.add_argument("--plus-reward", action="store_true", default=None,
                    help="Q-learning and COACH also receive the task reward with action/improvement feedback, "
                         "as in the authors' HumanFeedbackEnvironment")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
@@ -55,12 +55,17 @@ def _names(text: str) -> tuple[str, ...]:
     return names
 
 
-def settings_from_args(args) -> CliffSettings:
+def settings_from_args(args):
+    """The CliffSettings the options ask for; an option not given keeps the settings' default."""
+    from study.experiments.cliff import CliffSettings
+
+    given = {"runs": args.runs, "episodes": args.episodes, "cap": args.cap, "seed": args.seed,
+             "agents": None if args.agents is None else _names(args.agents),
+             "strategies": None if args.strategies is None else _names(args.strategies),
+             "tamer_reading": args.tamer_reading, "action_reading": args.action_reading,
+             "q_epsilon": args.q_epsilon, "plus_reward": args.plus_reward}
     try:
-        return CliffSettings(runs=args.runs, episodes=args.episodes, cap=args.cap, agents=_names(args.agents),
-                             strategies=_names(args.strategies), seed=args.seed, tamer_reading=args.tamer_reading,
-                             action_reading=args.action_reading, q_epsilon=args.q_epsilon,
-                             plus_reward=args.plus_reward)
+        return CliffSettings(**{k: v for k, v in given.items() if v is not None})
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 
@@ -77,6 +82,9 @@ def markdown_table(summary: dict) -> str:
 
 def run(args) -> int:
     from tqdm import tqdm
+
+    from study.experiments.cliff import run_cliff
+    from study.experiments.cliff_output import summarize, write_results
 
     settings = settings_from_args(args)
     total = settings.runs * settings.episodes * len(settings.agents) * len(settings.strategies)

@@ -81,9 +81,10 @@ class CliffSettings:
             if name not in STRATEGIES:
                 raise ValueError(f"unknown strategy {name!r}; known: {', '.join(STRATEGIES)}")
         if self.tamer_reading not in TAMER_READINGS:
-            raise ValueError(f"unknown TAMER reading {self.tamer_reading!r}")
+            raise ValueError(f"unknown TAMER reading {self.tamer_reading!r}; known: {', '.join(TAMER_READINGS)}")
         if self.action_reading not in ACTION_READINGS:
-            raise ValueError(f"unknown action-feedback reading {self.action_reading!r}")
+            raise ValueError(f"unknown action-feedback reading {self.action_reading!r}; "
+                             f"known: {', '.join(ACTION_READINGS)}")
         if self.layout not in LAYOUTS:
             raise ValueError(f"unknown layout {self.layout!r}")
         if len(set(self.agents)) < len(self.agents) or len(set(self.strategies)) < len(self.strategies):

@@ -97,3 +97,43 @@ def test_markdown_summary_on_stdout(tmp_path, capsys):
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert out.startswith("| strategy/agent |") and "| task/q |" in out and "steps simulated" in out
+
+
+def test_options_left_out_keep_the_settings_defaults_quoted_in_the_help():
+    import argparse
+
+    from server.cli import build_parser
+    from server.cli.cliff import settings_from_args
+
+    args = build_parser().parse_args(["cliff"])
+    assert settings_from_args(args) == CliffSettings()
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    helps = {a.dest: a.help for a in sub.choices["cliff"]._actions}
+    d = CliffSettings()
+    for dest, default in [("runs", d.runs), ("episodes", d.episodes), ("cap", d.cap), ("seed", d.seed),
+                          ("agents", ",".join(d.agents)), ("q_epsilon", f"{d.q_epsilon:g}")]:
+        assert f"(default {default})" in helps[dest]
+    assert f"{d.tamer_reading} R_H += a (f - R_H) (the authors' code, default)" in helps["tamer_reading"]
+    assert f"{d.action_reading} (shortest safe path, default)" in helps["action_reading"]
+    assert len(d.strategies) == 3 and "(default all three)" in helps["strategies"]
+    given = build_parser().parse_args(["cliff", "--runs", "3", "--tamer-reading", "text", "--plus-reward"])
+    assert settings_from_args(given) == CliffSettings(runs=3, tamer_reading="text", plus_reward=True)
+
+
+@pytest.mark.parametrize("argv, reason", [
+    (["--tamer-reading", "both"], "unknown TAMER reading 'both'; known: text, regression"),
+    (["--action-reading", "vibes"], "unknown action-feedback reading 'vibes'; known: text, code"),
+])
+def test_unknown_readings_exit_2_naming_the_known_ones(argv, reason, tmp_path, capsys):
+    assert main(["cliff", *argv, "--out", str(tmp_path), "--no-progress"]) == 2
+    assert capsys.readouterr().err == f"coachlab: error: {reason}\n"
+
+
+def test_building_the_parser_loads_no_numpy():
+    import subprocess
+    import sys
+
+    code = ("import argparse, sys; import server.cli.cliff as c; "
+            "c.register(argparse.ArgumentParser().add_subparsers()); print('numpy' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"
