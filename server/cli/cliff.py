@@ -33,10 +33,12 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, help="root seed (default 0)")
     p.add_argument("--out", default="results/cliff", help="output folder (default results/cliff)")
     p.add_argument("--format", choices=("md", "json"), default="md", help="summary on stdout (default md)")
-    p.add_argument("--tamer-reading", metavar="READING", help="update of agent 'tamer': regression R_H += a (f - R_H) (the authors' "
-                                           "code, default), text R_H += a f (the seed's words)")
-    p.add_argument("--action-reading", metavar="READING", help="optimal moves for action feedback: text (shortest safe path, "
-                                            "default) or code (authors' rule)")
+    p.add_argument("--tamer-reading", metavar="READING",
+                   help="update of agent 'tamer': regression R_H += a (f - R_H) (the authors' code, default), "
+                        "text R_H += a f (the seed's words)")
+    p.add_argument("--action-reading", metavar="READING",
+                   help="optimal moves for action feedback: text (shortest safe path, default) "
+                        "or code (authors' rule)")
     p.add_argument("--q-epsilon", type=float,
                    help="Q-learning epsilon-greedy exploration; 0 = the seed's greedy rule (default 0)")
     p.add_argument("--plus-reward", action="store_true", default=None,
