@@ -19,7 +19,7 @@ import httpx
 import numpy as np
 
 from study.envs.grid import GridLayout
-from study.trainers.dog import FeedbackModel, Participant, model_for
+from study.trainers.dog import FeedbackModel, SimulatedParticipant, model_for
 
 RETRIES = 3
 """Attempts per request on a network error; answers are safe to resend (the server stores one)."""
@@ -97,7 +97,7 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
     me = reply.json()
     base = f"/api/participants/{me['participant_id']}"
     headers = {"Authorization": f"Bearer {me['token']}"}
-    person = Participant(rng, view.examples.get(me["prior_label"]) or (), view.layout, model)
+    person = SimulatedParticipant(rng, view.examples.get(me["prior_label"]) or (), view.layout, model)
     answered = 0
     while True:
         reply = await _request(client, "GET", f"{base}/trial", headers=headers)

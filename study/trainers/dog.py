@@ -20,7 +20,7 @@ plus a bonus for an optimal move and for reaching the goal):
 Both add human-like noise: a gain and a bias per person, noise per answer, a
 per-person rate of untouched sliders (0, "do nothing"), occasional lapses,
 snapping to the labelled points for some people, and whole-number answers.
-Everything is a function of its inputs and an injected Generator; `Participant` holds
+Everything is a function of its inputs and an injected Generator; `SimulatedParticipant` holds
 the one piece of state, the belief, for a person answering trial after trial.
 """
 
@@ -215,7 +215,7 @@ def respond(rng: np.random.Generator, intended: float, person: Person, model: Fe
     return Answer(value + 0.0, True, client_ms)
 
 
-class Participant:
+class SimulatedParticipant:
     """One simulated person part-way through the study: traits drawn once, and a belief
     about the dog that each training move updates.
 
@@ -247,6 +247,6 @@ def simulate_participant(
     layout: GridLayout,
     model: FeedbackModel,
 ) -> list[Answer]:
-    """Answers to every trial in order, without a server (see `Participant`)."""
-    participant = Participant(rng, example, layout, model)
+    """Answers to every trial in order, without a server (see `SimulatedParticipant`)."""
+    participant = SimulatedParticipant(rng, example, layout, model)
     return [participant.answer(trial) for trial in trials]
