@@ -6,8 +6,12 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from server.cli import UsageError
+
+if TYPE_CHECKING:  # the real import waits for the handler (see below)
+    from analysis.load import Measure, Sample
 
 # numpy, scipy and matplotlib load inside the handler: building the parser (every
 # `coachlab` command does) stays fast.
@@ -57,7 +61,7 @@ def _alternatives(items: list[str]) -> dict[str, str]:
     return chosen
 
 
-def _sample_from_database(url: str, measure: Measure, keep_status: str | None):
+def _sample_from_database(url: str, measure: Measure, keep_status: str | None) -> Sample:
     from sqlalchemy.exc import SQLAlchemyError
 
     from analysis.load import measure_sample, participant_status
