@@ -11,45 +11,28 @@ import csv
 import io
 import json
 import socket
-import threading
 import time
 
 import httpx
 import numpy as np
 import pytest
-import uvicorn
 
 from server.cli import main
 from server.config import Settings
 from server.crowd import run_crowd
-from server.main import create_app
 from study.protocol import Protocol
 from study.trainers.dog import model_for, simulate_participant
+from tests.conftest import LiveServer
 
 ADMIN = "secret"
 
 
 @pytest.fixture
 def server(tmp_path):
-    """Base URL and database URL of a live server; stopped after the test."""
+    """Base URL and database URL of a live server on a fresh SQLite file; stopped after the test."""
     database_url = f"sqlite:///{tmp_path / 'crowd.db'}"
-    app = create_app(Settings(database_url=database_url, admin_token=ADMIN))
-    sock = socket.socket()
-    sock.bind(("127.0.0.1", 0))
-    port = sock.getsockname()[1]
-    config = uvicorn.Config(app, log_level="warning", lifespan="on")
-    live = uvicorn.Server(config)
-    thread = threading.Thread(target=live.run, kwargs={"sockets": [sock]}, daemon=True)
-    thread.start()
-    for _ in range(200):
-        if live.started:
-            break
-        time.sleep(0.05)
-    assert live.started, "uvicorn did not start"
-    yield f"http://127.0.0.1:{port}", database_url
-    live.should_exit = True
-    thread.join(timeout=10)
-    sock.close()
+    with LiveServer(Settings(database_url=database_url, admin_token=ADMIN)) as live:
+        yield live.url, database_url
 
 
 def _export(url: str) -> list[dict]:
