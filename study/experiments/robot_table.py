@@ -12,6 +12,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from study.experiments.robot import ALGORITHMS, THRESHOLD, RunSettings, run
+from study.experiments.robot_ceiling import ceiling
 from study.experiments.robot_unlearning import unlearning
 from study.trainers.robot import BEHAVIORS
 
@@ -38,6 +39,7 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2,
     with ProcessPoolExecutor(max_workers=workers) as pool:
         runs = list(pool.map(_train_one, jobs))
         unl = list(pool.map(_unlearn_one, ujobs))
+        ceilings = dict(zip(behaviors, pool.map(ceiling, behaviors)))
     summary = {}
     for b in behaviors:
         for a in algorithms:
@@ -48,7 +50,7 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2,
         us = [u for u in unl if u["algorithm"] == a]
         summary[f"unlearning/{a}"] = {"stayed_before": sum(u["before"] == "nothing" for u in us),
                                       "unlearned": sum(u["unlearned"] for u in us), "runs": len(us)}
-    return {"runs": runs, "unlearning": unl, "summary": summary, "seeds": seeds, "seconds": seconds,
+    return {"runs": runs, "unlearning": unl, "summary": summary, "ceiling": ceilings, "seeds": seeds, "seconds": seconds,
             "threshold": THRESHOLD, "wall_seconds": round(time.perf_counter() - t0, 1)}
 
 
@@ -58,8 +60,9 @@ def format_table(result: dict) -> str:
     algs = sorted({k.split("/")[1] for k in s})
     lines = [f"{result['seeds']} seeds, {result['seconds']:g} simulated s of training each; "
              f"learned = success >= {result['threshold']:g}.", "",
-             "| behaviour | " + " | ".join(f"{a}: mean success | {a}: runs learned" for a in algs) + " |",
-             "|---|" + "---|---|" * len(algs)]
+             "| behaviour | " + " | ".join(f"{a}: mean success | {a}: runs learned" for a in algs)
+             + " | ceiling (fitted to the trainer's answers) |",
+             "|---|" + "---|---|" * len(algs) + "---|"]
     for b in BEHAVIORS:
         if f"{b}/{algs[0]}" not in s:
             continue
@@ -67,7 +70,8 @@ def format_table(result: dict) -> str:
         for a in algs:
             c = s[f"{b}/{a}"]
             cells += [f"{c['mean_success']:.2f}", f"{c['learned']}/{c['runs']}"]
-        lines.append(f"| {b} | " + " | ".join(cells) + " |")
+        ceil = result.get("ceiling", {}).get(b)
+        lines.append(f"| {b} | " + " | ".join(cells) + f" | {'-' if ceil is None else f'{ceil:.2f}'} |")
     lines += ["", "| unlearning | stayed before the single +1 | moved after it (unlearned) |", "|---|---|---|"]
     for a in algs:
         c = s.get(f"unlearning/{a}")

@@ -1,0 +1,55 @@
+"""What the seed's representation can do at best: the policy fitted straight to the trainer's answers.
+
+A diagnostic, not a learner: random scenes with one object in view, the trainer's right
+action for each as a label, a softmax policy on the same 42 features (plus tanh biases)
+fitted by full-batch logistic regression, then scored with the same greedy test as the
+trained robots. A behaviour this cannot pass is beyond a linear policy on these features
+(with this trainer's targets), whatever the feedback.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from study.agents.softmax import softmax
+from study.envs.turtlebot import TurtleBotEnv
+from study.experiments import robot_eval
+from study.experiments import robot_scenes as scenes
+from study.experiments.robot import make_agent
+from study.trainers import robot as T
+
+__all__ = ["ceiling", "CEILING_TASKS"]
+
+CEILING_TASKS = {"push-pull": (("ball",), T.target_push_pull), "hide": (("ball",), T.target_hide),
+                 "follow": (("ball",), T.target_follow), "alternate": (("ball", "cylinder"), T.target_approach_turn),
+                 "cylinder": (("cylinder",), T.target_follow)}
+
+
+def ceiling(behavior: str, scenes_n: int = 3000, episodes: int = 16, seed: int = 0) -> float:
+    """Greedy success of the linear softmax policy fitted to the trainer's targets."""
+    objs, target = CEILING_TASKS[behavior]
+    rng = np.random.default_rng(seed)
+    env = TurtleBotEnv()
+    env.reset(seed=seed)
+    X, Y = [], []
+    for i in range(scenes_n):
+        scenes.random_robot(env, rng)
+        env.remove_ball()
+        env.remove_cylinder()
+        what = objs[i % len(objs)]
+        scenes.place_in_view(env, rng, what, (0.3, 2.2), bearing=0.6)
+        gt = env.ground_truth()
+        if behavior == "cylinder":  # cylinder navigation = following, with the cylinder as the object
+            gt = {"ball": gt["cylinder"], "cylinder": None}
+        good, _ = target(gt)
+        if good:
+            X.append(env.features())
+            Y.append(min(good))
+    X, Y = np.asarray(X, dtype=float), np.asarray(Y)
+    agent = make_agent("coach", np.random.default_rng(seed))
+    W, bias = agent.model.W, np.tanh(agent.model.theta)
+    for _ in range(3000):
+        G = softmax(X @ W.T + bias)
+        G[np.arange(len(Y)), Y] -= 1.0
+        W -= 0.5 * (G.T @ X) / len(Y)
+    return robot_eval.evaluate(agent, behavior, episodes, seed=seed + 3)["success"]
