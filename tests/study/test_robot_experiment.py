@@ -4,6 +4,7 @@ import json
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import study.envs  # noqa: F401
 from server.cli import main
@@ -22,6 +23,7 @@ class Fixed:
         return self.action
 
 
+@pytest.mark.slow
 def test_scoring_gives_no_credit_to_a_robot_that_does_one_thing():
     for behavior in ("follow", "push-pull", "hide", "cylinder"):
         for action in range(5):

@@ -20,6 +20,7 @@ def greedy_choices(agent):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algorithm,seeds", [("coach", (0, 2)), ("tamer", (1,))])
 def test_two_minutes_of_follow_training_teach_approach_and_turning(algorithm, seeds):
     right = 0
