@@ -11,7 +11,6 @@ placements. Everything is seeded from one integer.
 from __future__ import annotations
 
 import json
-import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -126,7 +125,7 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
                 gt = env.ground_truth()
                 a = agent.act(x)
                 right = trainer.watch(gt, a, t, env.dt, target)
-                if target is not target_none and (TARGETS[phase.target](gt)[0]):
+                if target(gt)[0]:  # the curve counts only decisions with a right answer
                     bin_right += right
                     bin_n += 1
                 env.simulate(a)
