@@ -131,6 +131,11 @@ class TrainerConfig:
     """The trainer judges only when one action makes up at least this share of the window."""
     window: int = 12
     """Decisions (0.4 s) blended into what the trainer sees the robot doing."""
+    judge: str = "now"
+    """"now" (default): the motion seen is judged against the situation at the moment of
+    looking; "seen": against the situations in which it was done (a turn that has just
+    centred the ball counts as right). Tried as a fix for punished turn-then-drive
+    transitions; it did not change COACH's results (README, "What we tried")."""
 
 
 class Trainer:
@@ -141,6 +146,7 @@ class Trainer:
         self.rng = rng if rng is not None else np.random.default_rng()
         self.queue: list[tuple[float, float]] = []
         self.recent: deque = deque(maxlen=config.window)
+        self.situations: deque = deque(maxlen=config.window)  # (good, bad) of each recent decision
         self.perf: dict = {}
         self.last_press = -math.inf
         self.counts = Counter()
@@ -161,6 +167,7 @@ class Trainer:
         cfg = self.config
         self.recent.append(action)
         good, bad = target(gt)
+        self.situations.append((good, bad))
         right = action in good
         key = frozenset(good)
         perf = self.perf.get(key, 0.0)
@@ -171,6 +178,8 @@ class Trainer:
         seen, n = Counter(self.recent).most_common(1)[0]
         if n < cfg.clear_share * len(self.recent):
             return right  # no clear motion to judge: the robot is dithering
+        if cfg.judge == "seen":
+            good, bad = self._judged(seen)
         if seen in good:
             if self.rng.random() < max(cfg.p_positive_floor, 1.0 - perf):
                 self.react(t_start, 1.0)
@@ -179,6 +188,14 @@ class Trainer:
         elif seen in bad and self.rng.random() < cfg.p_negative:
             self.react(t_start, -1.0)
         return right
+
+    def _judged(self, seen: int) -> tuple[set, set]:
+        """Right / wrong for the seen action, by the situations in which it was done (majority)."""
+        done_in = [gb for a, gb in zip(reversed(self.recent), reversed(self.situations)) if a == seen]
+        right = sum(seen in g for g, _ in done_in)
+        wrong = sum(seen in b for _, b in done_in)
+        half = len(done_in) / 2
+        return ({seen} if right > half else set()), ({seen} if wrong > half else set())
 
     def due(self, now: float) -> list[tuple[float, float]]:
         """Presses with time <= now, removed from the queue and counted."""
@@ -193,6 +210,7 @@ class Trainer:
         """Between bouts: presses still in flight reach a paused robot and are dropped."""
         self.queue.clear()
         self.recent.clear()
+        self.situations.clear()
 
 
 @dataclass(frozen=True)
