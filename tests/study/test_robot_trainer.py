@@ -63,3 +63,17 @@ def test_diminishing_returns_fewer_rewards_once_the_behaviour_is_right():
 def test_neutral_actions_get_nothing():
     tr = Trainer(TrainerConfig(), np.random.default_rng(3))
     assert run(tr, FORWARD, target=target_push_pull, scene=gt(0.75, 0.0)) == []  # the in-between band
+
+
+def test_judge_seen_counts_a_turn_by_the_situation_it_was_done_in():
+    """The ball was off to the left while the robot turned, then centred: "seen" calls the turn right, "now" wrong."""
+    values = {}
+    for judge in ("seen", "now"):
+        tr = Trainer(TrainerConfig(judge=judge, looks_per_second=1e9, p_negative=1.0, p_positive_floor=1.0), np.random.default_rng(4))
+        t, dt = 0.0, 0.033
+        for k in range(12):  # 11 turning decisions with the ball on the left, then one with it centred
+            scene = gt(1.5, 0.4) if k < 11 else gt(1.5, 0.0)
+            tr.watch(scene, ROTATE_CCW, t, dt, target_follow)
+            t += dt
+        values[judge] = tr.queue[-1][1]
+    assert values == {"seen": 1.0, "now": -1.0}
