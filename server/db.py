@@ -9,8 +9,6 @@ PostgreSQL uses its own locks (see `lock_assignment`).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
 from datetime import UTC, datetime
@@ -107,9 +105,3 @@ def lock_assignment(session: Session) -> None:
     """
     if session.get_bind().dialect.name == "postgresql":
         session.execute(text("SELECT pg_advisory_xact_lock(20170806)"))
-
-
-@contextmanager
-def session_scope(factory: sessionmaker[Session]) -> Iterator[Session]:
-    with factory() as session, session.begin():
-        yield session

@@ -64,8 +64,10 @@ TokenDep = Annotated[str | None, Depends(get_token)]
 
 
 def get_participant(participant_id: str, session: SessionDep, token: TokenDep) -> Participant:
-    """The participant the path names, if the bearer token is theirs (401 unknown, 403 someone else's)."""
-    participant = find_by_token(session=session, token=token) if token else None
+    """The participant the path names, if the bearer token is theirs (401 unknown, 403 someone else's).
+
+    Its row stays locked for the request, so one participant's answers are decided in turn."""
+    participant = find_by_token(session=session, token=token, lock=True) if token else None
     if participant is None:
         raise Unauthorized(BAD_TOKEN)
     if participant.id != participant_id:

@@ -13,9 +13,10 @@ from collections.abc import Iterable
 from datetime import datetime
 
 from sqlalchemy import select
+from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
-from server.db import make_engine, make_session_factory, read_only
+from server.db import make_engine, make_session_factory, read_only, sqlite_path
 from server.models import Participant, Response, StudyMeta
 
 RESPONSE_COLUMNS = [
@@ -67,13 +68,28 @@ def participant_rows_from(session: Session) -> list[dict]:
     return rows
 
 
+class UnreadableDatabase(ValueError):
+    """A database URL that names nothing to read; the message says why, in one line."""
+
+
 def _read(database_url: str, reader) -> list[dict]:
-    engine = make_engine(database_url)
+    """Rows from an existing database, read without a write lock; never creates a file."""
     try:
-        with make_session_factory(read_only(engine))() as session, session.begin():
-            return reader(session)
-    finally:
-        engine.dispose()
+        path = sqlite_path(database_url)
+    except (SQLAlchemyError, ValueError) as exc:
+        raise UnreadableDatabase(f"cannot read the database {database_url}: {exc}") from None
+    if path is not None and not path.exists():
+        raise UnreadableDatabase(f"no database at {path}")
+    try:
+        engine = make_engine(database_url)
+        try:
+            with make_session_factory(read_only(engine))() as session, session.begin():
+                return reader(session)
+        finally:
+            engine.dispose()
+    except (SQLAlchemyError, ValueError) as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise UnreadableDatabase(f"cannot read the database {database_url}: {reason}") from None
 
 
 def response_rows(*, database_url: str) -> list[dict]:

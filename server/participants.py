@@ -87,8 +87,10 @@ def register(*, session: Session, body: Registration, token: str | None, protoco
     return participant, token, True
 
 
-def find_by_token(*, session: Session, token: str) -> Participant | None:
-    return session.scalar(select(Participant).where(Participant.token_hash == hash_token(token)))
+def find_by_token(*, session: Session, token: str, lock: bool = False) -> Participant | None:
+    """The token's participant; `lock` holds its row until commit (PostgreSQL: FOR UPDATE)."""
+    query = select(Participant).where(Participant.token_hash == hash_token(token))
+    return session.scalar(query.with_for_update() if lock else query)
 
 
 def summary(*, session: Session, protocol: Protocol, active_minutes: float) -> dict:

@@ -12,7 +12,7 @@ from server.schemas import Answer
 from study.protocol import Trial
 
 
-def current_trial(*, session: Session, participant: Participant, trials: list[Trial]) -> tuple[int, Trial] | None:
+def current_trial(*, participant: Participant, trials: list[Trial]) -> tuple[int, Trial] | None:
     """The trial to answer next (noting when it was first shown), or None when all are answered."""
     index = participant.n_responses
     if index >= len(trials):
@@ -25,7 +25,6 @@ def current_trial(*, session: Session, participant: Participant, trials: list[Tr
 
 def record_response(*, session: Session, participant: Participant, body: Answer, trials: list[Trial]) -> tuple[Response, bool]:
     """Store an answer to the current trial: (row, created). A retry of a stored answer is (row, False)."""
-    session.refresh(participant, with_for_update=True)
     stored = session.scalar(select(Response).where(
         Response.participant_id == participant.id, Response.episode == body.episode, Response.step == body.step))
     if stored is not None:

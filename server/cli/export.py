@@ -19,17 +19,13 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from server import export
     from server.cli.serve import settings_from
-    from server.db import sqlite_path
 
     settings = settings_from(args)
-    db = sqlite_path(settings.database_url)
-    if db is not None and not db.exists():
-        raise UsageError(f"no database at {db}")
     try:
         responses = export.response_rows(database_url=settings.database_url)
         participants = export.participant_rows(database_url=settings.database_url)
-    except Exception as exc:
-        raise UsageError(f"cannot read {settings.database_url}: {str(exc).splitlines()[0]}") from None
+    except export.UnreadableDatabase as exc:
+        raise UsageError(str(exc)) from None
     if args.out == "-":
         sys.stdout.write(export.to_csv(responses, export.RESPONSE_COLUMNS))
         return 0

@@ -62,24 +62,14 @@ def _alternatives(items: list[str]) -> dict[str, str]:
 
 
 def _sample_from_database(url: str, measure: Measure, keep_status: str | None) -> Sample:
-    from sqlalchemy.exc import SQLAlchemyError
-
     from analysis.load import measure_sample, participant_status
-    from server.db import sqlite_path
-    from server.export import participant_rows, response_rows
+    from server.export import UnreadableDatabase, participant_rows, response_rows
 
-    try:
-        path = sqlite_path(url)
-    except (SQLAlchemyError, ValueError) as exc:
-        raise UsageError(f"cannot read the database {url}: {exc}") from None
-    if path is not None and not path.exists():  # reading must not create an empty database
-        raise UsageError(f"no database file at {path}")
     try:
         responses = response_rows(database_url=url)
         participants = participant_rows(database_url=url)
-    except (SQLAlchemyError, ValueError) as exc:
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise UsageError(f"cannot read the database {url}: {reason}") from None
+    except UnreadableDatabase as exc:
+        raise UsageError(str(exc)) from None
     if not responses:
         raise UsageError(f"the database {url} holds no responses yet")
     statuses = participant_status(participants, "participants table")

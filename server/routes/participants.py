@@ -27,10 +27,10 @@ def register(body: Registration, session: SessionDep, protocol: ProtocolDep, tok
 
 
 @router.get("/{participant_id}/trial", response_model=TrialOut | Done, responses=documented(*AUTH))
-def get_trial(participant: ParticipantDep, session: SessionDep, trials: TrialsDep, settings: SettingsDep) -> TrialOut | Done:
+def get_trial(participant: ParticipantDep, trials: TrialsDep, settings: SettingsDep) -> TrialOut | Done:
     """The move to answer now, or the completion code once every trial is answered."""
     mine = trials[participant.condition]
-    current = responses.current_trial(session=session, participant=participant, trials=mine)
+    current = responses.current_trial(participant=participant, trials=mine)
     if current is None:
         redirect = settings.prolific_completion_url if participant.platform == "prolific" else None
         return Done(completion_code=participant.completion_code, redirect_url=redirect)

@@ -120,7 +120,7 @@ def test_the_console_script_exits_2(tmp_path):
 def test_missing_database_file_exits_2_and_creates_nothing(tmp_path, capsys):
     missing = tmp_path / "sub" / "study.db"
     assert main(["report", "--database-url", f"sqlite:///{missing}"]) == 2
-    assert capsys.readouterr().err == f"coachlab: error: no database file at {missing}\n"
+    assert capsys.readouterr().err == f"coachlab: error: no database at {missing}\n"
     assert not missing.parent.exists()
     assert main(["report", "--database-url", "not a url"]) == 2
     assert capsys.readouterr().err.startswith("coachlab: error: cannot read the database not a url: ")
