@@ -9,7 +9,6 @@ import { storage } from "./storage.js";
 const $ = (sel) => document.querySelector(sel);
 const PRE_TRIAL = ["instructions", "examples", "tutorial-intro"];
 const MTURK_HOSTS = ["https://www.mturk.com", "https://workersandbox.mturk.com"];
-const MOVE_WORDS = { up: "up", down: "down", left: "left", right: "right" };
 
 let study;          // GET /api/study
 let ctx;            // platform ids from the URL
@@ -150,7 +149,7 @@ function setSlider(v) {
 
 function describe(t) {
   const where = t.reaches_goal ? ", reaching the goal" : t.enters_green ? ", onto a green square" : "";
-  return `The dog moved ${MOVE_WORDS[t.action]}${where}.`;
+  return `The dog moved ${t.action}${where}.`;
 }
 
 async function nextTrial() {
@@ -159,6 +158,7 @@ async function nextTrial() {
   if (t.phase === "training" && !store.get().priorShown) {
     store.save({ screen: "prior" });
     $("#prior-label").textContent = store.get().prior_label;
+    $("#progress").hidden = true;
     return show("prior");
   }
   show("trial");
