@@ -28,6 +28,14 @@ accumulating for the 0.95 trace (credit over the reaction-delay window), replaci
 the 0.9999 trace (per feature, the actions last taken while it was active, each at
 most once: "reinforce a long history of behaviours" without the blow-up).
 alpha = 0.1, the authors' value, was also the best of 0.015-0.2 on our follow trainer.
+
+Bias trace: under an accumulating 0.95 trace the always-on bias collects about 20
+gradients, so one press moves theta_a by about alpha * 20 = 2 and tanh(theta_a)
+saturates within a few presses; its gradient 1 - tanh^2 then vanishes and the
+no-stimulus preference (hide's "stay hidden") is frozen. bias_trace="replacing" keeps
+only the credited decision's bias gradient (as the authors' replacing trace did). With an
+oracle trainer it lifts hide from 0.00 to 0.57; with our default trainer it does not
+help overall (README, "What we tried"), so the default follows Algorithm 1.
 """
 
 from __future__ import annotations
@@ -74,6 +82,9 @@ class RealtimeCoachConfig:
     trace: str = "mixed"
     """"accumulating" (Algorithm 1 literally), "replacing" (the authors' robot code) or
     "mixed": accumulating for the short trace, replacing for the long one (see above)."""
+    bias_trace: str = "trace"
+    """"trace": the biases share the trace kind above; "replacing": the bias entries hold only
+    the credited decision's gradient (see the module docstring)."""
     bias_init: float = 0.03
     """theta_a starts uniform in [-bias_init, bias_init]."""
     greedy: bool = False
@@ -91,6 +102,8 @@ class RealtimeCoach:
             raise ValueError(f"unknown update {config.update!r}")
         if config.trace not in ("replacing", "accumulating", "mixed"):
             raise ValueError(f"unknown trace {config.trace!r}")
+        if config.bias_trace not in ("trace", "replacing"):
+            raise ValueError(f"unknown bias_trace {config.bias_trace!r}")
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
         self.model = LinearModel(n_actions, n_features, self.rng, config.bias_init)
@@ -143,6 +156,8 @@ class RealtimeCoach:
                 self.eW[k] *= lam
                 self.etheta[k] *= lam
         self.eW += gW[None]
+        if self.config.bias_trace == "replacing":
+            self.etheta[:] = 0.0
         self.etheta += gth[None]
         f = float(sum(values))
         if f != 0.0:

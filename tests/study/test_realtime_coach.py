@@ -73,6 +73,21 @@ def test_replacing_trace_clears_other_actions_on_active_features():
     np.testing.assert_allclose(a.eW[0], [[0, 1], [0, 0], [0.5, 0]])
 
 
+def test_replacing_bias_trace_holds_only_the_credited_decisions_bias_gradient():
+    acc, rep = agent(trace="accumulating"), agent(trace="accumulating", bias_trace="replacing")
+    for a in (acc, rep):
+        a.history.extend([(X0, 2), (X1, 2)])
+        a.learn([])                      # credits (X0, 2): bias traces [0, 0, 1]
+        a.history.append((X1, 2))
+        a.learn([1.0])                   # credits (X1, 2) and applies +1
+    # accumulating: the bias trace is lambda * 1 + 1; replacing: just the newest 1
+    np.testing.assert_allclose(acc.model.theta, [0, 0, 0.5 * (0.95 + 1.0)])
+    np.testing.assert_allclose(rep.model.theta, [0, 0, 0.5])
+    np.testing.assert_allclose(rep.model.W, acc.model.W)  # the feature trace is unchanged
+    with pytest.raises(ValueError, match="bias_trace"):
+        agent(bias_trace="sometimes")
+
+
 def test_acting_samples_from_pi_and_greedy_takes_the_argmax():
     a = agent()
     a.model.W[1] = [3.0, 0.0]
