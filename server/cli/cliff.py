@@ -88,10 +88,12 @@ def run(args) -> int:
     from study.experiments.cliff import run_cliff
     from study.experiments.cliff_output import summarize, write_results
 
+    if args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, not {args.workers}")
     settings = settings_from_args(args)
     total = settings.runs * settings.episodes * len(settings.agents) * len(settings.strategies)
     with tqdm(total=total, unit="ep", file=sys.stderr, disable=args.no_progress, desc="cliff") as bar:
-        result = run_cliff(settings, progress=bar.update, workers=max(1, args.workers))
+        result = run_cliff(settings, progress=bar.update, workers=args.workers)
     write_results(result, Path(args.out))
     summary = summarize(result)
     print(json.dumps(summary, indent=2) if args.format == "json" else markdown_table(summary))

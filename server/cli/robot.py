@@ -7,6 +7,7 @@ seeded run, so the same command prints the same numbers (wall_seconds aside).
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from server.cli import UsageError
@@ -23,34 +24,34 @@ def register(subparsers) -> None:
     t.add_argument("--behavior", required=True, choices=BEHAVIORS)
     t.add_argument("--algorithm", required=True, choices=ALGORITHMS)
     t.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds (default 120)")
-    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--seed", type=int, default=0, help="seeds scene, agent, trainer and evaluation (default 0)")
     t.add_argument("--episodes", type=int, default=8, help="greedy evaluation episodes (default 8)")
-    t.add_argument("--format", choices=("md", "json"), default="md")
+    t.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     t.add_argument("--out", type=Path, help="folder for agent.npz, result.json and trajectory.png")
     t.set_defaults(handler=run_train)
 
     u = sub.add_parser("unlearning", help="the seed's unlearning scenario (one +1 for staying)")
     u.add_argument("--algorithm", required=True, choices=ALGORITHMS)
-    u.add_argument("--seed", type=int, default=0)
-    u.add_argument("--format", choices=("md", "json"), default="md")
+    u.add_argument("--seed", type=int, default=0, help="seeds agent and trainer (default 0)")
+    u.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     u.set_defaults(handler=run_unlearning)
 
     b = sub.add_parser("bench", help="milliseconds per decision step, stage by stage")
-    b.add_argument("--steps", type=int, default=3000)
-    b.add_argument("--format", choices=("md", "json"), default="md")
+    b.add_argument("--steps", type=int, default=3000, help="decision steps timed (default 3000)")
+    b.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     b.set_defaults(handler=run_bench)
 
     tb = sub.add_parser("table", help="every behaviour x algorithm x seed, and the unlearning scenario")
-    tb.add_argument("--seeds", type=int, default=10)
-    tb.add_argument("--seconds", type=float, default=120.0)
-    tb.add_argument("--workers", type=int, default=2)
-    tb.add_argument("--format", choices=("md", "json"), default="md")
+    tb.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 per behaviour and algorithm (default 10)")
+    tb.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds per run (default 120)")
+    tb.add_argument("--workers", type=int, default=2, help="processes running seeds in parallel (default 2)")
+    tb.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     tb.set_defaults(handler=run_table)
 
 
 def _positive(value: float, name: str) -> None:
-    if not value > 0:
-        raise UsageError(f"--{name} must be positive, not {value}")
+    if not (value > 0 and math.isfinite(value)):
+        raise UsageError(f"--{name} must be a positive finite number, not {value}")
 
 
 def run_train(args) -> int:
@@ -115,6 +116,7 @@ def run_table(args) -> int:
 
     _positive(args.seeds, "seeds")
     _positive(args.seconds, "seconds")
+    _positive(args.workers, "workers")
     r = table(seeds=args.seeds, seconds=args.seconds, workers=args.workers)
     print(json.dumps(r) if args.format == "json" else format_table(r))
     return 0

@@ -84,7 +84,7 @@ def test_agent_names():
 
 
 @pytest.mark.parametrize("argv", [["--agents", "q,sarsa"], ["--strategies", "demo"], ["--runs", "0"], ["--agents", ","],
-                                  ["--agents", "q,q"], ["--q-epsilon", "2"]])
+                                  ["--agents", "q,q"], ["--q-epsilon", "2"], ["--workers", "0"]])
 def test_bad_input_exits_2_with_one_line(argv, tmp_path, capsys):
     assert main(["cliff", *argv, "--out", str(tmp_path), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

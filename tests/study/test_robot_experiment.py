@@ -49,8 +49,11 @@ def test_cli_train_json_and_bad_input(capsys):
                  "--episodes", "1", "--format", "json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["behavior"] == "hide" and out["sim_seconds"] == 5.0 and isinstance(out["learned"], bool)
-    assert main(["robot", "train", "--behavior", "hide", "--algorithm", "coach", "--seconds", "-1"]) == 2
-    assert "--seconds must be positive" in capsys.readouterr().err
+    for seconds in ("-1", "inf", "nan"):
+        assert main(["robot", "train", "--behavior", "hide", "--algorithm", "coach", "--seconds", seconds]) == 2
+        assert "--seconds must be a positive finite number" in capsys.readouterr().err
+    assert main(["robot", "table", "--workers", "0"]) == 2
+    assert "--workers must be a positive finite number" in capsys.readouterr().err
 
 
 def test_cli_unlearning_and_bench_json(capsys):
