@@ -37,18 +37,22 @@ def run(args) -> int:
 
     if args.workers < 1:
         raise UsageError("--workers must be at least 1")
+    if not 1 <= args.port <= 65535:
+        raise UsageError(f"--port must be 1-65535, not {args.port}")
     settings = settings_from(args)
     try:
         load_protocol(settings.protocol_file)
     except ProtocolError as exc:
         raise UsageError(str(exc)) from None
-    engine = make_engine(settings.database_url)
+    engine = None
     try:
+        engine = make_engine(settings.database_url)
         upgrade(engine)
-    except Exception as exc:  # an unreachable server or unwritable file: say which, in one line
+    except Exception as exc:  # a bad URL, an unreachable server or an unwritable file: say which, in one line
         raise UsageError(f"cannot open database {settings.database_url}: {str(exc).splitlines()[0]}") from None
     finally:
-        engine.dispose()
+        if engine is not None:
+            engine.dispose()
     try:
         token, path = resolve_admin_token(settings)
     except OSError as exc:

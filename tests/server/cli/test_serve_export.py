@@ -13,6 +13,7 @@ from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import answer_all, register
 
 import httpx
+import pytest
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 
@@ -47,6 +48,17 @@ def test_serve_refuses_a_bad_protocol_in_one_line(tmp_path):
     assert run.returncode == 2
     assert run.stderr.count("\n") == 1 and "the tutorial leaves the grid" in run.stderr
     assert not (tmp_path / "s.db").exists()
+
+
+@pytest.mark.parametrize("argv, reason", [
+    (["--port", "99999"], "--port must be 1-65535, not 99999"),
+    (["--database-url", "foo://x"], "cannot open database foo://x: Can't load plugin: sqlalchemy.dialects:foo"),
+    (["--database-url", "not-a-url"], "cannot open database not-a-url: Could not parse SQLAlchemy URL"),
+])
+def test_serve_refuses_bad_flags_in_one_line(argv, reason, capsys):
+    assert main(["serve", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and reason in err
 
 
 def test_serve_makes_and_keeps_an_admin_token(tmp_path):
