@@ -87,12 +87,21 @@ def run_unlearning(args) -> int:
     from study.experiments.robot_unlearning import unlearning
 
     r = unlearning(args.algorithm, args.seed)
-    out = {k: r[k] for k in ("algorithm", "before", "after", "unlearned")} | {"seed": r["seed"], "feedback": r["feedback"]}
+    out = {k: r[k] for k in ("algorithm", "before", "after", "unlearned", "stay_margin", "single_reward_given")} | {
+        "seed": r["seed"], "feedback": r["feedback"]}
     if args.format == "json":
         print(json.dumps(out))
     else:
+        m = r["stay_margin"]
+        if not r["single_reward_given"]:
+            print(f"{r['algorithm']}: with both objects in view the robot chose {r['before']!r} and never stayed, "
+                  f"so the single +1 for staying was not given")
+            return 0
         print(f"{r['algorithm']}: with both objects in view the robot chose {r['before']!r}; after one +1 for "
               f"staying it chooses {r['after']!r} -> {'unlearned' if r['unlearned'] else 'kept its behaviour'}")
+        print(f"stay leads the best other action by {m['before']:+.4g} before and {m['after']:+.4g} after "
+              f"({'the reward made staying less preferred' if m['after'] < m['before'] else 'the reward strengthened staying'}; "
+              f"{'predicted reward' if r['algorithm'] == 'tamer' else 'preference'} units)")
     return 0
 
 

@@ -17,6 +17,15 @@ more than all of the credit mass to be used up, so they never happen and are not
 Steps that received no credit are not training samples (as in Knox's and the authors'
 code: a zero label is never fitted). alpha = 0.05 (the model sees ~10-20 active features
 in [0, 1], so alpha |x|^2 stays well below 1).
+
+At a pause (the trainer stops the robot to rearrange the scene), the steps of the last
+0.8 s never become final: their credit window is cut short, and presses still in flight
+are lost. By default (at_pause="discard") they are dropped, so only complete windows are
+training samples. at_pause="fit" fits them towards their partial labels instead. That
+sounds harmless but is not: after a stream of rapid rewards, the last steps of every bout
+carry labels that ramp down to nothing (0.22 -> 0.17 -> ... -> 0.05), and being fitted
+last, they pulled TAMER's stay estimate in the unlearning scenario from 0.20 down to 0.05
+(README, TurtleBot "What we tried").
 """
 
 from __future__ import annotations
@@ -49,6 +58,8 @@ class RealtimeTamerConfig:
     """Longest assumed feedback delay, s."""
     bias_init: float = 0.03
     """theta_a starts uniform in [-bias_init, bias_init] (as for COACH)."""
+    at_pause: str = "discard"
+    """Steps still in their credit window at a pause: "discard" or "fit" (see the module docstring)."""
 
 
 class RealtimeTamer:
@@ -58,6 +69,8 @@ class RealtimeTamer:
 
     def __init__(self, n_features: int, n_actions: int = 5, config: RealtimeTamerConfig = RealtimeTamerConfig(),
                  rng: np.random.Generator | None = None):
+        if config.at_pause not in ("discard", "fit"):
+            raise ValueError(f"unknown at_pause {config.at_pause!r}")
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
         self.model = LinearModel(n_actions, n_features, self.rng, config.bias_init)
@@ -106,10 +119,11 @@ class RealtimeTamer:
         self.updates += 1
 
     def reset_traces(self) -> None:
-        """Pause / continue: steps still waiting keep their credit and are fitted now."""
-        for x, a, _, _, label, credited in self.pending:
-            if credited > 0.0:
-                self.fit(x, a, label)
+        """Pause / continue: steps still inside their credit window are dropped (or fitted, at_pause="fit")."""
+        if self.config.at_pause == "fit":
+            for x, a, _, _, label, credited in self.pending:
+                if credited > 0.0:
+                    self.fit(x, a, label)
         self.pending.clear()
         self._x = None
 

@@ -48,8 +48,12 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2,
                                    "learned": sum(r["learned"] for r in rs), "runs": len(rs)}
     for a in algorithms:
         us = [u for u in unl if u["algorithm"] == a]
+        given = [u for u in us if u["single_reward_given"]]
         summary[f"unlearning/{a}"] = {"stayed_before": sum(u["before"] == "nothing" for u in us),
-                                      "unlearned": sum(u["unlearned"] for u in us), "runs": len(us)}
+                                      "unlearned": sum(u["unlearned"] for u in us), "runs": len(us),
+                                      "rewarded": len(given),
+                                      "margin_fell": sum(u["stay_margin"]["after"] < u["stay_margin"]["before"]
+                                                         for u in given)}
     return {"runs": runs, "unlearning": unl, "summary": summary, "ceiling": ceilings, "seeds": seeds, "seconds": seconds,
             "threshold": THRESHOLD, "wall_seconds": round(time.perf_counter() - t0, 1)}
 
@@ -72,10 +76,12 @@ def format_table(result: dict) -> str:
             cells += [f"{c['mean_success']:.2f}", f"{c['learned']}/{c['runs']}"]
         ceil = result.get("ceiling", {}).get(b)
         lines.append(f"| {b} | " + " | ".join(cells) + f" | {'-' if ceil is None else f'{ceil:.2f}'} |")
-    lines += ["", "| unlearning | stayed before the single +1 | moved after it (unlearned) |", "|---|---|---|"]
+    lines += ["", "| unlearning | stayed before the single +1 | the +1 made staying less preferred | "
+              "moved after it (unlearned) |", "|---|---|---|---|"]
     for a in algs:
         c = s.get(f"unlearning/{a}")
         if c:
-            lines.append(f"| {a} | {c['stayed_before']}/{c['runs']} | {c['unlearned']}/{c['runs']} |")
+            lines.append(f"| {a} | {c['stayed_before']}/{c['runs']} | {c['margin_fell']}/{c['rewarded']} "
+                         f"| {c['unlearned']}/{c['runs']} |")
     lines += ["", f"wall time {result['wall_seconds']} s"]
     return "\n".join(lines)

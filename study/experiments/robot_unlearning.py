@@ -5,6 +5,10 @@
    while the robot stays: a large aggregated signal) and punishes moving; 20 s in
    2.5 s bouts, the robot put back at its spot before each bout.
 2. Cylinder alone in view: +1 (single presses) for driving forward, -1 otherwise; 20 s, same bouts.
+   Here the trainer says "no" (-1) at most once a second and waits to see whether the
+   robot changes: TAMER only acts on a press 0.8 s later, so a trainer pressing -1 at its
+   usual rate lands three or four on the same stay before TAMER can react, and the stay
+   estimate is punished far below the level the scenario is about.
 3. Both in view, robot at its spot: `before` is the greedy action. The robot runs on;
    at the first moment the trainer sees it staying it gives one single +1. One second
    later (past TAMER's 0.8 s credit window) `after` is the greedy action at the spot.
@@ -13,6 +17,8 @@ staying), COACH keeps staying (any positive feedback strengthens the rewarded ac
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
@@ -57,14 +63,21 @@ def _bout(env, agent, trainer, target, seconds, t, rapid: bool = False) -> float
     return t
 
 
-def _greedy_at_spot(env, agent) -> int:
+def _greedy_at_spot(env, agent) -> tuple[int, float]:
+    """The greedy action at the spot, and how far staying leads the best other action.
+
+    The margin is in the agent's own units: predicted reward for TAMER, preference for COACH.
+    """
     env.place_robot(*ROBOT)
-    return int(agent.act(env.features(), greedy=True))
+    x = env.features()
+    values = agent.model.values(x)
+    margin = float(values[NOTHING] - np.delete(values, NOTHING).max())
+    return int(agent.act(x, greedy=True)), margin
 
 
 def unlearning(algorithm: str = "tamer", seed: int = 0, stay_seconds: float = 20.0,
                forward_seconds: float = 20.0) -> dict:
-    """Run the scenario; returns {"algorithm", "seed", "before", "after", "unlearned", "feedback"}."""
+    """Run the scenario; returns {"algorithm", "seed", "before", "after", "unlearned", "stay_margin", "feedback"}."""
     seeds = np.random.SeedSequence(seed).spawn(2)
     agent = make_agent(algorithm, np.random.default_rng(seeds[0]))
     trainer = Trainer(TrainerConfig(), np.random.default_rng(seeds[1]))
@@ -75,12 +88,13 @@ def unlearning(algorithm: str = "tamer", seed: int = 0, stay_seconds: float = 20
         t = _bout(env, agent, trainer, _stay_target, 2.5, t, rapid=True)
     env.remove_ball()
     env.place_cylinder(*CYLINDER)
+    trainer.config = replace(trainer.config, negative_gap=1.0)
     for _ in range(int(forward_seconds / 2.5)):
         t = _bout(env, agent, trainer, _forward_target, 2.5, t)
     env.place_ball(*BALL)
     agent.reset_traces()
     trainer.pause()
-    before = _greedy_at_spot(env, agent)
+    before, margin_before = _greedy_at_spot(env, agent)
     given, end = False, None
     for _ in range(int(round(6.0 / env.dt))):
         a = agent.act(env.features())
@@ -98,8 +112,9 @@ def unlearning(algorithm: str = "tamer", seed: int = 0, stay_seconds: float = 20
         if end is not None and t >= end:
             break
         env.place_robot(*ROBOT)  # keep the view the same while waiting
-    after = _greedy_at_spot(env, agent)
+    after, margin_after = _greedy_at_spot(env, agent)
     counts = trainer.counts
     return {"algorithm": algorithm, "seed": seed, "before": ACTIONS[before], "after": ACTIONS[after],
             "unlearned": before == NOTHING and after != NOTHING, "single_reward_given": given,
+            "stay_margin": {"before": round(margin_before, 4), "after": round(margin_after, 4)},
             "feedback": {"+1": counts.get(1.0, 0), "-1": counts.get(-1.0, 0)}}

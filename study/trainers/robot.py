@@ -131,6 +131,9 @@ class TrainerConfig:
     """The trainer judges only when one action makes up at least this share of the window."""
     window: int = 12
     """Decisions (0.4 s) blended into what the trainer sees the robot doing."""
+    negative_gap: float = 0.0
+    """After a -1, further -1s are held back for this long, s: a person who says "no" once and
+    waits to see whether the robot changes (used by the unlearning scenario)."""
     judge: str = "now"
     """"now" (default): the motion seen is judged against the situation at the moment of
     looking; "seen": against the situations in which it was done (a turn that has just
@@ -149,6 +152,7 @@ class Trainer:
         self.situations: deque = deque(maxlen=config.window)  # (good, bad) of each recent decision
         self.perf: dict = {}
         self.last_press = -math.inf
+        self.last_negative = -math.inf
         self.counts = Counter()
 
     def press(self, t: float, value: float) -> None:
@@ -160,6 +164,10 @@ class Trainer:
 
     def react(self, t_event: float, value: float) -> None:
         """Press `value` one reaction delay after an event seen at t_event."""
+        if value < 0:
+            if t_event < self.last_negative + self.config.negative_gap:
+                return
+            self.last_negative = t_event
         self.press(t_event + self.rng.uniform(*self.config.delay), value)
 
     def watch(self, gt: dict, action: int, t_start: float, dt: float, target) -> bool:

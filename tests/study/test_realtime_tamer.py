@@ -58,6 +58,19 @@ def test_rapid_presses_aggregate_into_a_larger_label():
     assert a.pending[0][4] == pytest.approx((0.1 + 0.1 + 0.1) / 0.6)
 
 
+@pytest.mark.parametrize("at_pause, fitted", [("discard", 0), ("fit", 1)])
+def test_a_pause_drops_steps_whose_credit_window_is_still_open(at_pause, fitted):
+    a = RealtimeTamer(2, 3, RealtimeTamerConfig(alpha=0.5, bias_init=0.0, at_pause=at_pause), np.random.default_rng(0))
+    a._x, a._a = X, 1
+    a.learn([], now=0.1)
+    a.learn([(0.5, 1.0)], now=0.2)       # credited 1/6 so far, window open until 0.9
+    a.reset_traces()
+    assert a.updates == fitted and not a.pending
+    assert a.model.W.any() == bool(fitted)
+    with pytest.raises(ValueError, match="at_pause"):
+        RealtimeTamer(2, 3, RealtimeTamerConfig(at_pause="later"))
+
+
 def test_greedy_on_the_reward_model():
     a = agent()
     a.model.W[2] = [0.0, 1.0]

@@ -21,7 +21,7 @@ def greedy_choices(agent):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("algorithm,seeds", [("coach", (0, 2)), ("tamer", (1,))])
+@pytest.mark.parametrize("algorithm,seeds", [("coach", (0, 2)), ("tamer", (0,))])
 def test_two_minutes_of_follow_training_teach_approach_and_turning(algorithm, seeds):
     right = 0
     for seed in seeds:
@@ -43,3 +43,17 @@ def test_unlearning_coach_keeps_staying_after_a_single_reward():
     r = unlearning("coach", seed=0)
     assert r["single_reward_given"]
     assert r["before"] == "nothing" and r["after"] == "nothing" and not r["unlearned"]
+
+
+def test_unlearning_one_reward_for_staying_lowers_tamers_stay_estimate_and_raises_coachs():
+    tamer, coach = unlearning("tamer", seed=0), unlearning("coach", seed=0)
+    assert tamer["single_reward_given"] and coach["single_reward_given"]
+    assert tamer["before"] == "nothing" and tamer["stay_margin"]["before"] > 0
+    # the +1's label (one press spread over 0.6 s) is below what TAMER predicted for staying
+    assert tamer["stay_margin"]["after"] < tamer["stay_margin"]["before"] / 2
+    assert coach["stay_margin"]["after"] > coach["stay_margin"]["before"]
+
+
+def test_unlearning_tamer_can_move_forward_after_the_reward_for_staying():
+    r = unlearning("tamer", seed=6)  # one of the seeds where the stay estimate falls below forward's
+    assert (r["before"], r["after"], r["unlearned"]) == ("nothing", "forward", True)
