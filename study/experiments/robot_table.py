@@ -1,7 +1,7 @@
 """The case-study table: every behaviour x algorithm x seed, plus the unlearning scenario.
 
 Runs are independent, so they are spread over worker processes. The markdown output
-is what docs/robot.md quotes.
+is what the README's TurtleBot section quotes.
 """
 
 from __future__ import annotations
