@@ -7,7 +7,6 @@ seeded run, so the same command prints the same numbers (wall_seconds aside).
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 from server.cli import UsageError
@@ -49,16 +48,31 @@ def register(subparsers) -> None:
     tb.set_defaults(handler=run_table)
 
 
-def _positive(value: float, name: str) -> None:
-    if not (value > 0 and math.isfinite(value)):
-        raise UsageError(f"--{name} must be a positive finite number, not {value}")
+MAX_SECONDS = 3600.0  # an hour of simulated training; the seed trained each behaviour in under two minutes
+MAX_COUNT = 1_000_000
+
+
+def _seconds(value: float) -> None:
+    if not (0 < value <= MAX_SECONDS):  # also refuses nan and inf
+        raise UsageError(f"--seconds must be more than 0 and at most {MAX_SECONDS:g}, not {value}")
+
+
+def _count(value: int, name: str) -> None:
+    if not 1 <= value <= MAX_COUNT:
+        raise UsageError(f"--{name} must be 1-{MAX_COUNT:,}, not {value}")
+
+
+def _seed(value: int) -> None:
+    if value < 0:
+        raise UsageError(f"--seed must be 0 or more, not {value}")
 
 
 def run_train(args) -> int:
     from study.experiments.robot import RunSettings, run
 
-    _positive(args.seconds, "seconds")
-    _positive(args.episodes, "episodes")
+    _seconds(args.seconds)
+    _count(args.episodes, "episodes")
+    _seed(args.seed)
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} exists and is not a folder")
     r = run(RunSettings(behavior=args.behavior, algorithm=args.algorithm, seconds=args.seconds,
@@ -86,6 +100,7 @@ def run_train(args) -> int:
 def run_unlearning(args) -> int:
     from study.experiments.robot_unlearning import unlearning
 
+    _seed(args.seed)
     r = unlearning(args.algorithm, args.seed)
     out = {k: r[k] for k in ("algorithm", "before", "after", "unlearned", "stay_margin", "single_reward_given")} | {
         "seed": r["seed"], "feedback": r["feedback"]}
@@ -108,7 +123,7 @@ def run_unlearning(args) -> int:
 def run_bench(args) -> int:
     from study.experiments.robot_bench import bench
 
-    _positive(args.steps, "steps")
+    _count(args.steps, "steps")
     r = bench(steps=args.steps)
     if args.format == "json":
         print(json.dumps(r))
@@ -123,9 +138,9 @@ def run_bench(args) -> int:
 def run_table(args) -> int:
     from study.experiments.robot_table import format_table, table
 
-    _positive(args.seeds, "seeds")
-    _positive(args.seconds, "seconds")
-    _positive(args.workers, "workers")
+    _count(args.seeds, "seeds")
+    _seconds(args.seconds)
+    _count(args.workers, "workers")
     r = table(seeds=args.seeds, seconds=args.seconds, workers=args.workers)
     print(json.dumps(r) if args.format == "json" else format_table(r))
     return 0

@@ -6,6 +6,7 @@ is what the README's TurtleBot section quotes.
 
 from __future__ import annotations
 
+import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -36,6 +37,7 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2,
     t0 = time.perf_counter()
     jobs = [(b, a, s, seconds) for b in behaviors for a in algorithms for s in range(seeds)]
     ujobs = [(a, s) for a in algorithms for s in range(seeds)]
+    workers = max(1, min(workers, len(jobs), os.cpu_count() or 1))  # a pool forks all its workers up front
     with ProcessPoolExecutor(max_workers=workers) as pool:
         runs = list(pool.map(_train_one, jobs))
         unl = list(pool.map(_unlearn_one, ujobs))
@@ -50,7 +52,7 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2,
         us = [u for u in unl if u["algorithm"] == a]
         given = [u for u in us if u["single_reward_given"]]
         summary[f"unlearning/{a}"] = {"stayed_before": sum(u["before"] == "nothing" for u in us),
-                                      "unlearned": sum(u["unlearned"] for u in us), "runs": len(us),
+                                      "unlearned": sum(u["unlearned"] for u in given), "runs": len(us),
                                       "rewarded": len(given),
                                       "margin_fell": sum(u["stay_margin"]["after"] < u["stay_margin"]["before"]
                                                          for u in given)}
@@ -76,12 +78,12 @@ def format_table(result: dict) -> str:
             cells += [f"{c['mean_success']:.2f}", f"{c['learned']}/{c['runs']}"]
         ceil = result.get("ceiling", {}).get(b)
         lines.append(f"| {b} | " + " | ".join(cells) + f" | {'-' if ceil is None else f'{ceil:.2f}'} |")
-    lines += ["", "| unlearning | stayed before the single +1 | the +1 made staying less preferred | "
-              "moved after it (unlearned) |", "|---|---|---|---|"]
+    lines += ["", "| unlearning | stayed with both objects before the single +1 | the +1 made staying less "
+              "preferred | moved after it (unlearned) |", "|---|---|---|---|"]
     for a in algs:
         c = s.get(f"unlearning/{a}")
         if c:
             lines.append(f"| {a} | {c['stayed_before']}/{c['runs']} | {c['margin_fell']}/{c['rewarded']} "
-                         f"| {c['unlearned']}/{c['runs']} |")
+                         f"| {c['unlearned']}/{c['rewarded']} |")
     lines += ["", f"wall time {result['wall_seconds']} s"]
     return "\n".join(lines)

@@ -132,8 +132,8 @@ class TrainerConfig:
     window: int = 12
     """Decisions (0.4 s) blended into what the trainer sees the robot doing."""
     negative_gap: float = 0.0
-    """After a -1, further -1s are held back for this long, s: a person who says "no" once and
-    waits to see whether the robot changes (used by the unlearning scenario)."""
+    """A -1 for an event within this many seconds of the last -1's event is not given: a person
+    who says "no" once and waits to see whether the robot changes (the unlearning scenario)."""
     judge: str = "now"
     """"now" (default): the motion seen is judged against the situation at the moment of
     looking; "seen": against the situations in which it was done (a turn that has just

@@ -49,11 +49,15 @@ def test_cli_train_json_and_bad_input(capsys):
                  "--episodes", "1", "--format", "json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["behavior"] == "hide" and out["sim_seconds"] == 5.0 and isinstance(out["learned"], bool)
-    for seconds in ("-1", "inf", "nan"):
+    for seconds in ("-1", "inf", "nan", "1e300"):
         assert main(["robot", "train", "--behavior", "hide", "--algorithm", "coach", "--seconds", seconds]) == 2
-        assert "--seconds must be a positive finite number" in capsys.readouterr().err
-    assert main(["robot", "table", "--workers", "0"]) == 2
-    assert "--workers must be a positive finite number" in capsys.readouterr().err
+        assert "--seconds must be more than 0 and at most 3600" in capsys.readouterr().err
+    for argv, reason in ((["table", "--workers", "0"], "--workers must be 1-1,000,000, not 0"),
+                         (["unlearning", "--algorithm", "tamer", "--seed", "-1"], "--seed must be 0 or more, not -1"),
+                         (["train", "--behavior", "hide", "--algorithm", "coach", "--seed", "-5"], "--seed must be 0")):
+        assert main(["robot", *argv]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and reason in err
 
 
 def test_cli_unlearning_and_bench_json(capsys):

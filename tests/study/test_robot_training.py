@@ -21,6 +21,8 @@ def greedy_choices(agent):
 
 
 @pytest.mark.slow
+# Chosen seeds, not typical ones: runs whose greedy policy picked up approach and turning. A
+# regression test that a run *can* learn this; how often runs do is the README's table.
 @pytest.mark.parametrize("algorithm,seeds", [("coach", (0, 2)), ("tamer", (0,))])
 def test_two_minutes_of_follow_training_teach_approach_and_turning(algorithm, seeds):
     right = 0
@@ -54,6 +56,10 @@ def test_unlearning_one_reward_for_staying_lowers_tamers_stay_estimate_and_raise
     assert coach["stay_margin"]["after"] > coach["stay_margin"]["before"]
 
 
-def test_unlearning_tamer_can_move_forward_after_the_reward_for_staying():
-    r = unlearning("tamer", seed=6)  # one of the seeds where the stay estimate falls below forward's
-    assert (r["before"], r["after"], r["unlearned"]) == ("nothing", "forward", True)
+@pytest.mark.slow
+def test_unlearning_over_ten_seeds_the_reward_always_weakens_tamers_stay_and_sometimes_flips_it():
+    runs = [unlearning("tamer", seed=s) for s in range(10)]
+    rewarded = [r for r in runs if r["single_reward_given"]]
+    assert len(rewarded) >= 8
+    assert all(r["stay_margin"]["after"] < r["stay_margin"]["before"] for r in rewarded)
+    assert any(r["unlearned"] and r["after"] == "forward" for r in rewarded)

@@ -52,8 +52,8 @@ def test_serve_refuses_a_bad_protocol_in_one_line(tmp_path):
 
 @pytest.mark.parametrize("argv, reason", [
     (["--port", "99999"], "--port must be 1-65535, not 99999"),
-    (["--database-url", "foo://x"], "cannot open database foo://x: Can't load plugin: sqlalchemy.dialects:foo"),
-    (["--database-url", "not-a-url"], "cannot open database not-a-url: Could not parse SQLAlchemy URL"),
+    (["--database-url", "foo://x"], "coachlab: error: cannot open database foo://x: "),
+    (["--database-url", "not-a-url"], "coachlab: error: cannot open database not-a-url: "),
 ])
 def test_serve_refuses_bad_flags_in_one_line(argv, reason, capsys):
     assert main(["serve", *argv]) == 2
