@@ -80,7 +80,8 @@ def unlearning(algorithm: str = "tamer", seed: int = 0, stay_seconds: float = 20
     """Run the scenario; returns {"algorithm", "seed", "before", "after", "unlearned", "stay_margin", "feedback"}."""
     seeds = np.random.SeedSequence(seed).spawn(2)
     agent = make_agent(algorithm, np.random.default_rng(seeds[0]))
-    trainer = Trainer(TrainerConfig(), np.random.default_rng(seeds[1]))
+    # judge="now": this scenario's results were measured with the trainer's first version
+    trainer = Trainer(TrainerConfig(judge="now"), np.random.default_rng(seeds[1]))
     env = TurtleBotEnv()
     env.reset(seed=seed, options={"robot": ROBOT, "ball": BALL, "cylinder": None})
     t = 0.0

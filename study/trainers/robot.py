@@ -2,11 +2,16 @@
 
 The trainer watches the ground truth (where the ball and cylinder really are), judges
 what the robot is doing and presses +1 / -1 (and +4) the way the seed's trainer did:
-- it reacts late: each press lands 0.2..0.8 s (uniform) after the moment it judged;
-- it judges only part of the time (about 4 looks per second) and never presses faster
-  than every 0.15 s;
-- what it judges is the robot's visible motion: the most frequent action of the last
-  12 decisions (0.4 s), since a 30 Hz sampled policy is seen as a blend, not per step;
+- it reacts late: each press lands 0.2..0.8 s (uniform) after the moment it judged, and
+  it never presses faster than every 0.15 s;
+- what it judges is the robot's visible motion, since a 30 Hz sampled policy is seen as
+  a blend, not per step: the commanded motion smoothed over 0.25 s reads as turning
+  left or right, driving forward or backward, standing still, or shaking in place
+  (not judged). It reacts when what it sees changes, and again about every 2 s while
+  a motion lasts (judge="events", the default). The first version looked at random
+  moments (about 4 per second) and judged the most frequent action of the last 0.4 s
+  (judge="now" / "seen"): about three times as many presses, often landing after the
+  robot had already changed what it was doing;
 - diminishing returns: the chance of a +1 for a right action falls as the robot's
   recent behaviour in that situation (a running share of right actions over about 3 s
   of it, kept per situation, i.e. per right answer) gets right, which restricts the
@@ -35,6 +40,10 @@ ALL = {FORWARD, BACKWARD, ROTATE_CW, ROTATE_CCW, NOTHING}
 CENTRED = 0.20   # rad: an object this close to the heading counts as dead ahead
 NEAR_BALL = 0.6  # m, centre to centre
 FAR_BALL = 0.9
+
+
+MOTION = {FORWARD: (1.0, 0.0), BACKWARD: (-1.0, 0.0), ROTATE_CW: (0.0, -1.0), ROTATE_CCW: (0.0, 1.0),
+          NOTHING: (0.0, 0.0)}  # (forward, turn) each action commands, in units of full speed
 
 
 def _toward(bearing: float) -> int:
@@ -116,7 +125,7 @@ class TrainerConfig:
     delay: tuple[float, float] = (0.2, 0.8)
     """Reaction delay range, s (uniform)."""
     looks_per_second: float = 4.0
-    """How often the trainer judges what the robot does."""
+    """judge="now" / "seen": how often the trainer judges what the robot does."""
     min_gap: float = 0.15
     """Fastest the trainer presses, s."""
     p_negative: float = 0.8
@@ -134,11 +143,22 @@ class TrainerConfig:
     negative_gap: float = 0.0
     """A -1 for an event within this many seconds of the last -1's event is not given: a person
     who says "no" once and waits to see whether the robot changes (the unlearning scenario)."""
-    judge: str = "now"
-    """"now" (default): the motion seen is judged against the situation at the moment of
-    looking; "seen": against the situations in which it was done (a turn that has just
+    judge: str = "events"
+    """"events" (default): see below. "now": at random looks (`looks_per_second`), the most
+    frequent action of the last `window` decisions, judged against the situation at the
+    moment of looking; "seen": against the situations in which it was done (a turn that has just
     centred the ball counts as right). Tried as a fix for punished turn-then-drive
-    transitions; it did not change COACH's results (README, "What we tried")."""
+    transitions; it did not change COACH's results (README, "What we tried").
+    "events": the trainer sees the robot's motion smoothed over `motion_tau` (turning left
+    or right, forward, backward, standing still, or dithering, which it does not judge) and
+    presses when what it sees changes, then every ~`reminder_seconds` while it lasts,
+    instead of looking at random moments. Fewer presses, landing while the judged motion
+    still goes on; better than "now" for COACH on follow, push-pull and lure training,
+    on seeds 0-9 and on held-out seeds 10-19 (README, "What we tried")."""
+    motion_tau: float = 0.25
+    """judge="events": seconds over which the trainer's eye smooths the robot's motion."""
+    reminder_seconds: float = 2.0
+    """judge="events": a lasting motion is judged again about this often (uniform 0.7-1.3x)."""
 
 
 class Trainer:
@@ -154,6 +174,9 @@ class Trainer:
         self.last_press = -math.inf
         self.last_negative = -math.inf
         self.counts = Counter()
+        self.motion = (0.0, 0.0)   # judge="events": smoothed (forward, turn) in units of full speed
+        self.seen_motion = None
+        self.next_look = -math.inf
 
     def press(self, t: float, value: float) -> None:
         """Schedule a press landing at time t (already includes the reaction delay)."""
@@ -181,13 +204,18 @@ class Trainer:
         perf = self.perf.get(key, 0.0)
         if good:
             perf = self.perf[key] = perf + dt / cfg.perf_horizon * (float(right) - perf)
-        if self.rng.random() >= cfg.looks_per_second * dt:
-            return right
-        seen, n = Counter(self.recent).most_common(1)[0]
-        if n < cfg.clear_share * len(self.recent):
-            return right  # no clear motion to judge: the robot is dithering
-        if cfg.judge == "seen":
-            good, bad = self._judged(seen)
+        if cfg.judge == "events":
+            seen = self._visible_motion(action, t_start, dt)
+            if seen is None:
+                return right
+        else:
+            if self.rng.random() >= cfg.looks_per_second * dt:
+                return right
+            seen, n = Counter(self.recent).most_common(1)[0]
+            if n < cfg.clear_share * len(self.recent):
+                return right  # no clear motion to judge: the robot is dithering
+            if cfg.judge == "seen":
+                good, bad = self._judged(seen)
         if seen in good:
             if self.rng.random() < max(cfg.p_positive_floor, 1.0 - perf):
                 self.react(t_start, 1.0)
@@ -196,6 +224,31 @@ class Trainer:
         elif seen in bad and self.rng.random() < cfg.p_negative:
             self.react(t_start, -1.0)
         return right
+
+    def _visible_motion(self, action: int, t: float, dt: float) -> int | None:
+        """judge="events": the motion to judge now (as the action that makes it), or None.
+
+        None while the robot dithers, and while a motion already judged simply goes on
+        (until its next reminder)."""
+        cfg = self.config
+        k = min(1.0, dt / cfg.motion_tau)
+        dv, dw = MOTION[action]
+        v, w = self.motion
+        v, w = v + k * (dv - v), w + k * (dw - w)
+        self.motion = (v, w)
+        if abs(w) > 0.4 and abs(w) >= abs(v):
+            seen = ROTATE_CCW if w > 0 else ROTATE_CW
+        elif abs(v) > 0.4:
+            seen = FORWARD if v > 0 else BACKWARD
+        elif self.recent.count(NOTHING) >= 0.5 * len(self.recent):
+            seen = NOTHING
+        else:
+            seen = None  # shaking in place: nothing clear to judge
+        changed, self.seen_motion = seen != self.seen_motion, seen
+        if seen is None or (not changed and t < self.next_look):
+            return None
+        self.next_look = t + cfg.reminder_seconds * self.rng.uniform(0.7, 1.3)
+        return seen
 
     def _judged(self, seen: int) -> tuple[set, set]:
         """Right / wrong for the seen action, by the situations in which it was done (majority)."""
@@ -219,6 +272,7 @@ class Trainer:
         self.queue.clear()
         self.recent.clear()
         self.situations.clear()
+        self.motion, self.seen_motion, self.next_look = (0.0, 0.0), None, -math.inf
 
 
 @dataclass(frozen=True)

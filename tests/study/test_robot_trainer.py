@@ -7,6 +7,9 @@ from study.trainers.robot import (Trainer, TrainerConfig, target_approach_turn, 
                                   target_push_pull)
 
 
+LOOKS = TrainerConfig(judge="now")  # the trainer that looks at random moments
+
+
 def gt(distance, bearing, visible=True, obj="ball"):
     o = {"distance": distance, "bearing": bearing, "visible": visible, "pos": (0, 0)}
     return {"ball": o if obj == "ball" else None, "cylinder": o if obj == "cylinder" else None}
@@ -35,18 +38,18 @@ def run(trainer, action, seconds=60.0, target=target_follow, scene=None):
 
 
 def test_presses_are_late_partial_and_signed_by_the_action():
-    tr = Trainer(TrainerConfig(), np.random.default_rng(0))
+    tr = Trainer(LOOKS, np.random.default_rng(0))
     presses = run(tr, FORWARD)
     assert presses and all(v == 1.0 for _, v in presses)
     assert len(presses) < 60 * 4                               # far fewer than one per decision
     times = np.array([t for t, _ in presses])
     assert np.diff(times).min() >= 0.15 - 1e-9                 # human press rate
-    tr2 = Trainer(TrainerConfig(), np.random.default_rng(0))
+    tr2 = Trainer(LOOKS, np.random.default_rng(0))
     assert all(v == -1.0 for _, v in run(tr2, BACKWARD))
 
 
 def test_reaction_delay_is_within_02_to_08_s():
-    tr = Trainer(TrainerConfig(), np.random.default_rng(1))
+    tr = Trainer(LOOKS, np.random.default_rng(1))
     for k in range(200):
         tr.react(float(k), 1.0)
     delays = np.array([t for t, _ in tr.queue]) - np.arange(200)
@@ -54,14 +57,14 @@ def test_reaction_delay_is_within_02_to_08_s():
 
 
 def test_diminishing_returns_fewer_rewards_once_the_behaviour_is_right():
-    tr = Trainer(TrainerConfig(), np.random.default_rng(2))
+    tr = Trainer(LOOKS, np.random.default_rng(2))
     early = run(tr, FORWARD, seconds=5.0)
     late = run(tr, FORWARD, seconds=30.0)
     assert len(early) / 5.0 > 2 * len(late) / 30.0
 
 
 def test_neutral_actions_get_nothing():
-    tr = Trainer(TrainerConfig(), np.random.default_rng(3))
+    tr = Trainer(LOOKS, np.random.default_rng(3))
     assert run(tr, FORWARD, target=target_push_pull, scene=gt(0.75, 0.0)) == []  # the in-between band
 
 
@@ -77,3 +80,21 @@ def test_judge_seen_counts_a_turn_by_the_situation_it_was_done_in():
             t += dt
         values[judge] = tr.queue[-1][1]
     assert values == {"seen": 1.0, "now": -1.0}
+
+
+def test_judge_events_presses_when_the_visible_motion_changes_and_not_for_shaking():
+    tr = Trainer(TrainerConfig(reminder_seconds=2.0, p_positive_floor=1.0), np.random.default_rng(5))  # always +1 when right
+    t, dt, scene = 0.0, 0.033, gt(1.5, 0.4)          # ball to the left: turning left is right
+    for action in [ROTATE_CW, ROTATE_CCW] * 45:       # 3 s of shaking in place: nothing clear to see
+        tr.watch(scene, action, t, dt, target_follow)
+        t += dt
+    assert tr.queue == []
+    start = t
+    for _ in range(int(5.0 / dt)):                    # then 5 s of turning left
+        tr.watch(scene, ROTATE_CCW, t, dt, target_follow)
+        t += dt
+    presses = tr.due(t + 1.0)
+    assert all(v == 1.0 for _, v in presses)
+    # the first press follows the change within the smoothing time plus the reaction delay,
+    # then a reminder every 1.4-2.6 s: 5 s of turning give 2-4 presses, not one per look
+    assert start < presses[0][0] < start + 0.5 + 0.8 and 2 <= len(presses) <= 4

@@ -23,7 +23,7 @@ def greedy_choices(agent):
 @pytest.mark.slow
 # Chosen seeds, not typical ones: runs whose greedy policy picked up approach and turning. A
 # regression test that a run *can* learn this; how often runs do is the README's table.
-@pytest.mark.parametrize("algorithm,seeds", [("coach", (0, 2)), ("tamer", (0,))])
+@pytest.mark.parametrize("algorithm,seeds", [("coach", (0, 1)), ("tamer", (0,))])
 def test_two_minutes_of_follow_training_teach_approach_and_turning(algorithm, seeds):
     right = 0
     for seed in seeds:
