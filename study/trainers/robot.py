@@ -88,7 +88,11 @@ def target_push_pull(gt: dict) -> tuple[set, set]:
 
 
 def target_hide(gt: dict) -> tuple[set, set]:
-    """Hide: back away from the ball when near, turn away from it when far, then stay hidden."""
+    """Hide: back away from the ball when near, turn away from it when far, then stay hidden.
+
+    Once the ball is out of sight, turning either way is wrong: turning on spins the ball
+    back into view as surely as turning back (the first version punished only turning
+    back, and the robots learned to spin; README, "What we tried")."""
     ball = gt["ball"]
     if ball is None:
         return set(), set()
@@ -96,7 +100,7 @@ def target_hide(gt: dict) -> tuple[set, set]:
         return _only(BACKWARD)
     if ball["visible"]:
         return _only(_away(ball["bearing"]))
-    return {NOTHING}, {FORWARD, _toward(ball["bearing"])}
+    return {NOTHING}, {FORWARD, ROTATE_CW, ROTATE_CCW}
 
 
 def target_approach_turn(gt: dict) -> tuple[set, set]:

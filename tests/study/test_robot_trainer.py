@@ -23,7 +23,7 @@ def test_targets_follow_the_seed_behaviours():
     assert target_push_pull(gt(0.4, 0.0))[0] == {BACKWARD}     # near: back away
     assert target_hide(gt(0.5, 0.0))[0] == {BACKWARD}
     assert target_hide(gt(1.5, 0.3))[0] == {ROTATE_CW}         # far: turn away from it
-    assert target_hide(gt(1.5, 0.3, visible=False))[0] == {NOTHING}
+    assert target_hide(gt(1.5, 0.3, visible=False)) == ({NOTHING}, {FORWARD, ROTATE_CW, ROTATE_CCW})  # stay hidden
     assert target_approach_turn(gt(0.5, 0.0, obj="cylinder"))[0] == {ROTATE_CCW}
     assert target_approach_turn(gt(1.5, 0.0, obj="cylinder"))[0] == {FORWARD}
 
