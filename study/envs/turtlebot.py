@@ -102,13 +102,13 @@ class TurtleBotEnv(gym.Env):
         if not self.ball_present:
             self.space.add(self.ball, self.ball_shape)
             self.ball_present = True
-        self._observe()
+        self.observe()
 
     def remove_ball(self) -> None:
         if self.ball_present:
             self.space.remove(self.ball, self.ball_shape)
             self.ball_present = False
-        self._observe()
+        self.observe()
 
     def place_cylinder(self, x: float, y: float) -> None:
         """Put the (static) cylinder at (x, y), adding it if absent."""
@@ -117,20 +117,20 @@ class TurtleBotEnv(gym.Env):
         self.cyl_body.position = (float(x), float(y))
         self.space.add(self.cyl_body, self.cyl_shape)
         self.cylinder_present = True
-        self._observe()
+        self.observe()
 
     def remove_cylinder(self) -> None:
         if self.cylinder_present:
             self.space.remove(self.cyl_body, self.cyl_shape)
             self.cylinder_present = False
-        self._observe()
+        self.observe()
 
     def place_robot(self, x: float, y: float, heading: float) -> None:
         self.robot.position = (float(x), float(y))
         self.robot.angle = float(heading)
         self.robot.velocity = (0.0, 0.0)
         self.robot.angular_velocity = 0.0
-        self._observe()
+        self.observe()
 
     def simulate(self, action: int) -> None:
         """Drive the base with the action's twist for one decision period (dt)."""
@@ -148,7 +148,8 @@ class TurtleBotEnv(gym.Env):
         self.time += self.dt
 
     # --------------------------------------------------------------- sensing
-    def _observe(self) -> None:
+    def observe(self) -> None:
+        """Re-render the camera image (and drop the cached features) after the scene changed."""
         x, y = self.robot.position
         balls = (Ball(*self.ball.position, self.BALL_RADIUS),) if self.ball_present else ()
         cyls = ((Cylinder(*self.cyl_body.position, self.CYL_RADIUS, self.CYL_HEIGHT, self.CYL_TOP_FROM),)
@@ -217,12 +218,16 @@ class TurtleBotEnv(gym.Env):
             if pos is not None:
                 place(*pos)
                 taken.append(pos)
-        self._observe()
+        self.observe()
         return self._obs(), self.ground_truth()
 
-    def step(self, action):
+    def advance(self, action: int) -> None:
+        """One decision: drive for dt, then look (step() without the Gymnasium tuple)."""
         self.simulate(action)
-        self._observe()
+        self.observe()
+
+    def step(self, action):
+        self.advance(action)
         return self._obs(), 0.0, False, False, self.ground_truth()
 
     def render(self):

@@ -128,8 +128,7 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
                 if target(gt)[0]:  # the curve counts only decisions with a right answer
                     bin_right += right
                     bin_n += 1
-                env.simulate(a)
-                env._observe()
+                env.advance(a)
                 t += env.dt
                 if phase.objects == "lure":
                     if arrived_at is None and t >= next_lure:

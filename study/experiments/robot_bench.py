@@ -11,7 +11,6 @@ import time
 
 import numpy as np
 
-from study import features as feat
 from study.envs.turtlebot import TurtleBotEnv
 from study.experiments.robot import make_agent
 
@@ -34,10 +33,9 @@ def bench(steps: int = 3000, seed: int = 0, algorithm: str = "coach") -> dict:
         t1 = clock()
         env.simulate(a)
         t2 = clock()
-        env._observe()
+        env.observe()
         t3 = clock()
-        x = feat.features(env.image)
-        env._features = x
+        x = env.features()
         t4 = clock()
         agent.learn(fb, env.time)
         t5 = clock()

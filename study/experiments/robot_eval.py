@@ -77,8 +77,7 @@ def episode(agent, behavior: str, k: int, rng: np.random.Generator, env: TurtleB
     last_arrival, arrivals = None, 0
     for step in range(steps):
         a = agent.act(env.features(), greedy=True)
-        env.simulate(a)
-        env._observe()
+        env.advance(a)
         gt = env.ground_truth()
         if trail is not None:
             trail.append(tuple(env.robot.position))

@@ -56,8 +56,7 @@ def _bout(env, agent, trainer, target, seconds, t, rapid: bool = False) -> float
             if a in good or (a in bad and trainer.rng.random() < trainer.config.p_negative * 0.2):
                 trainer.react(t, 1.0 if a in good else -1.0)
                 last_event = t
-        env.simulate(a)
-        env._observe()
+        env.advance(a)
         t += env.dt
         agent.learn(trainer.due(t), t)
     return t
@@ -103,8 +102,7 @@ def unlearning(algorithm: str = "tamer", seed: int = 0, stay_seconds: float = 20
         if not given and a == NOTHING:
             trainer.react(t, 1.0)  # the single reward for staying
             given = True
-        env.simulate(a)
-        env._observe()
+        env.advance(a)
         t += env.dt
         landed = trainer.due(t)
         agent.learn(landed, t)
