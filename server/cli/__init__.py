@@ -18,6 +18,14 @@ class UsageError(Exception):
     """Bad input from the command line or a file it names: exit 2, one line."""
 
 
+def check_range(value, flag: str, low, high=None) -> None:
+    """Refuse a numeric flag outside [low, high] (high None: no upper bound) with a UsageError."""
+    if high is None and not value >= low:
+        raise UsageError(f"{flag} must be at least {low}, not {value}")
+    if high is not None and not low <= value <= high:
+        raise UsageError(f"{flag} must be {low}-{high}, not {value}")
+
+
 def fail(reason: str) -> int:
     print(f"coachlab: error: {reason}", file=sys.stderr)
     return 2

@@ -11,7 +11,7 @@ import os
 import sys
 from pathlib import Path
 
-from server.cli import UsageError
+from server.cli import UsageError, check_range
 
 # numpy, gymnasium and the experiment load inside the handler, so that building the
 # parser (every `coachlab` command does) stays fast. Options left out take the
@@ -88,8 +88,7 @@ def run(args) -> int:
     from study.experiments.cliff import run_cliff
     from study.experiments.cliff_output import summarize, write_results
 
-    if args.workers < 1:
-        raise UsageError(f"--workers must be at least 1, not {args.workers}")
+    check_range(args.workers, "--workers", 1)
     settings = settings_from_args(args)
     total = settings.runs * settings.episodes * len(settings.agents) * len(settings.strategies)
     with tqdm(total=total, unit="ep", file=sys.stderr, disable=args.no_progress, desc="cliff") as bar:

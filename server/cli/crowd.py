@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from server.cli import UsageError
+from server.cli import UsageError, check_range
 
 TRAINERS = ("policy-dependent", "policy-independent")
 """The feedback models of study.trainers.dog (named here so the parser loads no numpy)."""
@@ -31,10 +31,8 @@ def run(args: argparse.Namespace) -> int:
 
     from server.crowd import CrowdError, run_crowd
 
-    if args.participants < 1:
-        raise UsageError("--participants must be at least 1")
-    if args.concurrency < 1:
-        raise UsageError("--concurrency must be at least 1")
+    check_range(args.participants, "--participants", 1)
+    check_range(args.concurrency, "--concurrency", 1)
     url = args.url.rstrip("/")
     if not url.startswith(("http://", "https://")):
         raise UsageError(f"--url {args.url!r} must start with http:// or https://")

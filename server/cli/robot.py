@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from server.cli import UsageError
+from server.cli import UsageError, check_range
 
 BEHAVIORS = ("push-pull", "hide", "follow", "alternate", "cylinder")
 ALGORITHMS = ("coach", "tamer")
@@ -58,13 +58,7 @@ def _seconds(value: float) -> None:
 
 
 def _count(value: int, name: str) -> None:
-    if not 1 <= value <= MAX_COUNT:
-        raise UsageError(f"--{name} must be 1-{MAX_COUNT:,}, not {value}")
-
-
-def _seed(value: int) -> None:
-    if value < 0:
-        raise UsageError(f"--seed must be 0 or more, not {value}")
+    check_range(value, f"--{name}", 1, MAX_COUNT)
 
 
 def run_train(args) -> int:
@@ -72,7 +66,7 @@ def run_train(args) -> int:
 
     _seconds(args.seconds)
     _count(args.episodes, "episodes")
-    _seed(args.seed)
+    check_range(args.seed, "--seed", 0)
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} exists and is not a folder")
     r = run(RunSettings(behavior=args.behavior, algorithm=args.algorithm, seconds=args.seconds,
@@ -100,7 +94,7 @@ def run_train(args) -> int:
 def run_unlearning(args) -> int:
     from study.experiments.robot_unlearning import unlearning
 
-    _seed(args.seed)
+    check_range(args.seed, "--seed", 0)
     r = unlearning(args.algorithm, args.seed)
     out = {k: r[k] for k in ("algorithm", "before", "after", "unlearned", "stay_margin", "single_reward_given")} | {
         "seed": r["seed"], "feedback": r["feedback"]}

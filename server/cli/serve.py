@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from server.cli import UsageError
+from server.cli import UsageError, check_range
 
 
 def register(subparsers) -> None:
@@ -35,10 +35,8 @@ def run(args) -> int:
     from server.migrate import upgrade
     from study.protocol import ProtocolError, load_protocol
 
-    if args.workers < 1:
-        raise UsageError("--workers must be at least 1")
-    if not 1 <= args.port <= 65535:
-        raise UsageError(f"--port must be 1-65535, not {args.port}")
+    check_range(args.workers, "--workers", 1)
+    check_range(args.port, "--port", 1, 65535)
     settings = settings_from(args)
     try:
         load_protocol(settings.protocol_file)

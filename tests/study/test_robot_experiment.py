@@ -52,9 +52,9 @@ def test_cli_train_json_and_bad_input(capsys):
     for seconds in ("-1", "inf", "nan", "1e300"):
         assert main(["robot", "train", "--behavior", "hide", "--algorithm", "coach", "--seconds", seconds]) == 2
         assert "--seconds must be more than 0 and at most 3600" in capsys.readouterr().err
-    for argv, reason in ((["table", "--workers", "0"], "--workers must be 1-1,000,000, not 0"),
-                         (["unlearning", "--algorithm", "tamer", "--seed", "-1"], "--seed must be 0 or more, not -1"),
-                         (["train", "--behavior", "hide", "--algorithm", "coach", "--seed", "-5"], "--seed must be 0")):
+    for argv, reason in ((["table", "--workers", "0"], "--workers must be 1-1000000, not 0"),
+                         (["unlearning", "--algorithm", "tamer", "--seed", "-1"], "--seed must be at least 0, not -1"),
+                         (["train", "--behavior", "hide", "--algorithm", "coach", "--seed", "-5"], "--seed must be at least 0, not -5")):
         assert main(["robot", *argv]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and reason in err
