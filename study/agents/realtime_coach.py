@@ -40,9 +40,8 @@ help overall (README, "What we tried"), so the default follows Algorithm 1.
 
 from __future__ import annotations
 
-import json
 from collections import deque
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -171,12 +170,7 @@ class RealtimeCoach:
         self.etheta[:] = 0.0
         self.history.clear()
 
-    # --------------------------------------------------------------- saving
-    def save(self, path) -> None:
-        """One .npz: W, theta and the config as JSON."""
-        np.savez(path, W=self.model.W, theta=self.model.theta,
-                 meta=np.array(json.dumps({"kind": self.kind, "config": asdict(self.config)})))
-
+    # -------------------------------------------------------------- loading
     @classmethod
     def from_arrays(cls, W, theta, config: dict, rng=None) -> "RealtimeCoach":
         cfg = RealtimeCoachConfig(**{**config, "lambdas": tuple(config["lambdas"])})

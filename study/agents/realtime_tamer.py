@@ -30,8 +30,7 @@ last, they pulled TAMER's stay estimate in the unlearning scenario from 0.20 dow
 
 from __future__ import annotations
 
-import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -127,9 +126,6 @@ class RealtimeTamer:
         self.pending.clear()
         self._x = None
 
-    def save(self, path) -> None:
-        np.savez(path, W=self.model.W, theta=self.model.theta,
-                 meta=np.array(json.dumps({"kind": self.kind, "config": asdict(self.config)})))
 
     @classmethod
     def from_arrays(cls, W, theta, config: dict, rng=None) -> "RealtimeTamer":

@@ -24,7 +24,7 @@ from study.experiments import robot_scenes as scenes
 from study.features import N_FEATURES
 from study.trainers.robot import BEHAVIORS, CURRICULA, TARGETS, Trainer, TrainerConfig, target_none
 
-__all__ = ["ALGORITHMS", "RunSettings", "TrainResult", "make_agent", "load_agent", "train", "run"]
+__all__ = ["ALGORITHMS", "RunSettings", "TrainResult", "make_agent", "save_agent", "load_agent", "train", "run"]
 
 ALGORITHMS = ("coach", "tamer")
 THRESHOLD = 0.5  # success share at or above which a behaviour counts as learned
@@ -63,6 +63,12 @@ def make_agent(algorithm: str, rng: np.random.Generator, **config):
     if algorithm == "tamer":
         return RealtimeTamer(N_FEATURES, 5, RealtimeTamerConfig(**config), rng)
     raise ValueError(f"unknown algorithm {algorithm!r}; known: {', '.join(ALGORITHMS)}")
+
+
+def save_agent(agent, path) -> None:
+    """One .npz: the linear model (W, theta) and the agent's kind and config as JSON."""
+    meta = json.dumps({"kind": agent.kind, "config": asdict(agent.config)})
+    np.savez(path, W=agent.model.W, theta=agent.model.theta, meta=np.array(meta))
 
 
 def load_agent(path):
@@ -168,7 +174,7 @@ def run(settings: RunSettings, out: Path | None = None) -> dict:
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        result.agent.save(out / "agent.npz")
+        save_agent(result.agent, out / "agent.npz")
         (out / "result.json").write_text(json.dumps(report, indent=2))
         robot_eval.plot_trajectory(result.agent, settings.behavior, out / "trajectory.png", seed=settings.seed + 20_000)
     return report

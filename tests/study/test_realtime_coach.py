@@ -98,11 +98,11 @@ def test_acting_samples_from_pi_and_greedy_takes_the_argmax():
 
 
 def test_save_and_load_round_trip(tmp_path):
-    from study.experiments.robot import load_agent
+    from study.experiments.robot import load_agent, save_agent
 
     a = agent()
     a.model.W[:] = np.arange(6).reshape(3, 2)
-    a.save(tmp_path / "coach.npz")
+    save_agent(a, tmp_path / "coach.npz")
     b = load_agent(tmp_path / "coach.npz")
     np.testing.assert_allclose(b.model.W, a.model.W)
     np.testing.assert_allclose(b.model.theta, a.model.theta)
