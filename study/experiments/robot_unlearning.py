@@ -98,7 +98,6 @@ def unlearning(algorithm: str = "tamer", seed: int = 0, stay_seconds: float = 20
     given, end = False, None
     for _ in range(int(round(6.0 / env.dt))):
         a = agent.act(env.features())
-        trainer.recent.append(a)
         if not given and a == NOTHING:
             trainer.react(t, 1.0)  # the single reward for staying
             given = True
