@@ -131,7 +131,7 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
                 gt = env.ground_truth()
                 a = agent.act(x)
                 right = trainer.watch(gt, a, t, env.dt, target)
-                if target(gt)[0]:  # the curve counts only decisions with a right answer
+                if right is not None:  # the curve counts only decisions with a right answer
                     bin_right += right
                     bin_n += 1
                 env.advance(a)

@@ -197,13 +197,15 @@ class Trainer:
             self.last_negative = t_event
         self.press(t_event + self.rng.uniform(*self.config.delay), value)
 
-    def watch(self, gt: dict, action: int, t_start: float, dt: float, target) -> bool:
-        """Judge the decision that just started at t_start; returns whether it was right."""
+    def watch(self, gt: dict, action: int, t_start: float, dt: float, target) -> bool | None:
+        """Judge the decision that just started at t_start.
+
+        Returns whether it was right, or None where the situation has no right answer."""
         cfg = self.config
         self.recent.append(action)
         good, bad = target(gt)
         self.situations.append((good, bad))
-        right = action in good
+        right = (action in good) if good else None
         key = frozenset(good)
         perf = self.perf.get(key, 0.0)
         if good:
