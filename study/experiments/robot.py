@@ -99,6 +99,25 @@ def _setup_bout(env, phase, rng) -> None:
         env.place_ball(*scenes.lure_point(env))
 
 
+class _Lure:
+    """Lure training within one bout: the trainer moves the ball ahead every 0.5 s until the
+    robot reaches the cylinder, then gives +4 and ends the bout once the press has landed."""
+
+    def __init__(self, t: float):
+        self.next_move = t + 0.5
+        self.arrived_at = None
+
+    def bout_over(self, env, trainer, t: float) -> bool:
+        if self.arrived_at is None:
+            if t >= self.next_move:
+                self.next_move = t + 0.5
+                env.place_ball(*scenes.lure_point(env))
+            if env.ground_truth()["cylinder"]["distance"] < 0.9:
+                self.arrived_at = t
+                trainer.react(t, 4.0)
+        return self.arrived_at is not None and t > self.arrived_at + 0.9
+
+
 def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
           trainer_config: TrainerConfig = TrainerConfig(), record_trail: bool = False) -> TrainResult:
     """Train an agent on the behaviour's curriculum for settings.seconds of simulated time."""
@@ -124,8 +143,7 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
             agent.reset_traces()
             trainer.pause()
             bout_end = min(phase_end, t + phase.bout)
-            arrived_at = None
-            next_lure = t + 0.5
+            lure = _Lure(t) if phase.objects == "lure" else None
             while t < bout_end - 1e-9:
                 x = env.features()
                 gt = env.ground_truth()
@@ -136,16 +154,9 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
                     bin_n += 1
                 env.advance(a)
                 t += env.dt
-                if phase.objects == "lure":
-                    if arrived_at is None and t >= next_lure:
-                        next_lure = t + 0.5
-                        env.place_ball(*scenes.lure_point(env))
-                    if arrived_at is None and env.ground_truth()["cylinder"]["distance"] < 0.9:
-                        arrived_at = t
-                        trainer.react(t, 4.0)
-                    if arrived_at is not None and t > arrived_at + 0.9:
-                        agent.learn(trainer.due(t), t)
-                        break
+                if lure is not None and lure.bout_over(env, trainer, t):
+                    agent.learn(trainer.due(t), t)
+                    break
                 agent.learn(trainer.due(t), t)
                 if record_trail:
                     trail.append(tuple(env.robot.position))
