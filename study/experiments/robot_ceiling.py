@@ -1,8 +1,8 @@
 """What the seed's representation can do at best: the policy fitted straight to the trainer's answers.
 
 A diagnostic, not a learner: random scenes with one object in view, the trainer's right
-action for each as a label, a softmax policy on the same 42 features (plus tanh biases)
-fitted by full-batch logistic regression, then scored with the same greedy test as the
+action for each as a label, a softmax policy on the same 42 features plus the tanh
+biases (both fitted, by full-batch logistic regression), then scored with the same greedy test as the
 trained robots. A behaviour this cannot pass is beyond a linear policy on these features
 (with this trainer's targets), whatever the feedback.
 """
@@ -47,9 +47,10 @@ def ceiling(behavior: str, scenes_n: int = 3000, episodes: int = 16, seed: int =
             Y.append(min(good))
     X, Y = np.asarray(X, dtype=float), np.asarray(Y)
     agent = make_agent("coach", np.random.default_rng(seed))
-    W, bias = agent.model.W, np.tanh(agent.model.theta)
+    W, theta = agent.model.W, agent.model.theta
     for _ in range(3000):
-        G = softmax(X @ W.T + bias)
+        G = softmax(X @ W.T + np.tanh(theta))
         G[np.arange(len(Y)), Y] -= 1.0
         W -= 0.5 * (G.T @ X) / len(Y)
+        theta -= 0.5 * G.mean(axis=0) * (1.0 - np.tanh(theta) ** 2)
     return robot_eval.evaluate(agent, behavior, episodes, seed=seed + 3)["success"]

@@ -104,14 +104,22 @@ def target_hide(gt: dict) -> tuple[set, set]:
 
 
 def target_approach_turn(gt: dict) -> tuple[set, set]:
-    """Alternate's part: approach whichever object is present, turn away (ccw) once near; search ccw."""
+    """Alternate's part: drive at the object when it is ahead, turn away (ccw) once near.
+
+    Every turn is ccw: towards an object on the left, and the long way round for one on
+    the right, near, or out of sight. A trainer asking "turn right towards it" when far
+    and "turn left away from it" when near asks for opposite turns on the same picture:
+    a near object sliding out at the image edge looks like a far one there, and the
+    policy fitted to that target dithered between the turns at the edge (ceiling 0;
+    README, "What we tried"). With one turning direction it scores 1.0.
+    """
     obj = gt["ball"] or gt["cylinder"]
     if obj is None:
         return set(), set()
     near = NEAR_BALL if gt["ball"] else 0.65
-    if obj["distance"] < near or not obj["visible"]:
-        return _only(ROTATE_CCW)
-    return _approach(obj)
+    if obj["distance"] >= near and obj["visible"] and abs(obj["bearing"]) <= CENTRED:
+        return _only(FORWARD)
+    return _only(ROTATE_CCW)
 
 
 def target_none(gt: dict) -> tuple[set, set]:

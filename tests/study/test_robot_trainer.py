@@ -26,6 +26,9 @@ def test_targets_follow_the_seed_behaviours():
     assert target_hide(gt(1.5, 0.3, visible=False)) == ({NOTHING}, {FORWARD, ROTATE_CW, ROTATE_CCW})  # stay hidden
     assert target_approach_turn(gt(0.5, 0.0, obj="cylinder"))[0] == {ROTATE_CCW}
     assert target_approach_turn(gt(1.5, 0.0, obj="cylinder"))[0] == {FORWARD}
+    # one turning direction: towards a far object on the left, the long way round for one on the right
+    assert target_approach_turn(gt(1.5, 0.4, obj="cylinder"))[0] == {ROTATE_CCW}
+    assert target_approach_turn(gt(1.5, -0.4, obj="cylinder"))[0] == {ROTATE_CCW}
 
 
 def run(trainer, action, seconds=60.0, target=target_follow, scene=None):
