@@ -37,8 +37,11 @@ def start_server(database_url: str, port: int, log: Path, workers: int = 1) -> s
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         try:
-            if httpx.get(f"http://127.0.0.1:{port}/healthz", timeout=1).status_code == 200:
+            # every worker up, not only the first to answer (under load the others lag behind)
+            if (httpx.get(f"http://127.0.0.1:{port}/healthz", timeout=1).status_code == 200
+                    and log.read_text().count("Started server process") >= workers):
                 return proc
+            time.sleep(0.1)
         except httpx.TransportError:
             time.sleep(0.1)
     proc.kill()
