@@ -1,10 +1,12 @@
 """What the seed's representation can do at best: the policy fitted straight to the trainer's answers.
 
-A diagnostic, not a learner: random scenes with one object in view, the trainer's right
-action for each as a label, a softmax policy on the same 42 features plus the tanh
-biases (both fitted, by full-batch logistic regression), then scored with the same greedy test as the
-trained robots. A behaviour this cannot pass is beyond a linear policy on these features
-(with this trainer's targets), whatever the feedback.
+A diagnostic, not a learner: random scenes with one object in view (a few just out of
+it), the trainer's right action for each as a label, and a softmax policy on the same 42
+features plus the tanh biases, all fitted by full-batch logistic regression, then scored
+with the same greedy test as the trained robots. The biases are fitted mostly from the
+labels' frequencies, since only about 2 % of the scenes have nothing in view. A
+behaviour this cannot pass is beyond this fit on these features (with this trainer's
+targets), whatever the feedback.
 """
 
 from __future__ import annotations

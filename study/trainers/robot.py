@@ -104,14 +104,11 @@ def target_hide(gt: dict) -> tuple[set, set]:
 
 
 def target_approach_turn(gt: dict) -> tuple[set, set]:
-    """Alternate's part: drive at the object when it is ahead, turn away (ccw) once near.
+    """Alternate's part: drive at the object when it is ahead and not yet near; otherwise turn ccw.
 
-    Every turn is ccw: towards an object on the left, and the long way round for one on
-    the right, near, or out of sight. A trainer asking "turn right towards it" when far
-    and "turn left away from it" when near asks for opposite turns on the same picture:
-    a near object sliding out at the image edge looks like a far one there, and the
-    policy fitted to that target dithered between the turns at the edge (ceiling 0;
-    README, "What we tried"). With one turning direction it scores 1.0.
+    One turning direction: a target that turns right towards a far object on the right
+    and left away from a near one dithers at the image edge, where a near object
+    sliding out looks like a far one (its fitted policy scored 0; README, "What we tried").
     """
     obj = gt["ball"] or gt["cylinder"]
     if obj is None:

@@ -31,21 +31,32 @@ KILL_AFTER_ACKS = 80
 
 def start_server(database_url: str, port: int, log: Path, workers: int = 1) -> subprocess.Popen:
     env = {**os.environ, "COACHLAB_ADMIN_TOKEN": "crash-admin"}
+    start = log.stat().st_size if log.exists() else 0  # a restart appends to the same log
     proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", database_url,
                              "--workers", str(workers)],
                             stdout=log.open("ab"), stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + 30
+    healthy = False
     while time.monotonic() < deadline:
         try:
-            # every worker up, not only the first to answer (under load the others lag behind)
-            if (httpx.get(f"http://127.0.0.1:{port}/healthz", timeout=1).status_code == 200
-                    and log.read_text().count("Started server process") >= workers):
-                return proc
-            time.sleep(0.1)
+            healthy = httpx.get(f"http://127.0.0.1:{port}/healthz", timeout=1).status_code == 200
         except httpx.TransportError:
-            time.sleep(0.1)
+            healthy = False
+        # every worker up, not only the first to answer (under load the others lag behind)
+        if healthy and len(started_pids(log, start)) >= workers:
+            return proc
+        time.sleep(0.1)
     proc.kill()
-    raise RuntimeError(f"coachlab serve did not come up:\n{log.read_text()}")
+    what = "answered /healthz but not all workers started" if healthy else "did not come up"
+    raise RuntimeError(f"coachlab serve {what}:\n{log.read_text(errors='replace')}")
+
+
+def started_pids(log: Path, start: int = 0) -> set[str]:
+    """Worker pids from uvicorn's "Started server process [pid]" lines written after byte `start`."""
+    with log.open("rb") as f:
+        f.seek(start)
+        text = f.read().decode(errors="replace")
+    return {line.split("[")[1].split("]")[0] for line in text.splitlines() if "Started server process [" in line}
 
 
 def value_for(participant_index: int, trial_index: int) -> float:

@@ -9,7 +9,7 @@ import httpx
 import pytest
 
 from tests.conftest import free_port, fresh_postgres_database
-from tests.server.test_serve_crash import start_server
+from tests.server.test_serve_crash import start_server, started_pids
 
 
 @pytest.mark.slow
@@ -27,9 +27,7 @@ def test_two_workers_assign_sixty_participants_exactly_evenly(postgres_server, t
         with ThreadPoolExecutor(30) as pool:
             conditions = list(pool.map(join, range(60)))
         assert sorted(conditions.count(c) for c in ("improving", "steady", "degrading")) == [20, 20, 20]
-        pids = {line.split("[")[1].split("]")[0] for line in (tmp_path / "serve.log").read_text().splitlines()
-                if "Started server process" in line}
-        assert len(pids) >= 2  # two worker processes really served
+        assert len(started_pids(tmp_path / "serve.log")) >= 2  # two worker processes really served
     finally:
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=20)
