@@ -49,10 +49,10 @@ def ceiling(behavior: str, scenes_n: int = 3000, episodes: int = 16, seed: int =
             Y.append(min(good))
     X, Y = np.asarray(X, dtype=float), np.asarray(Y)
     agent = make_agent("coach", np.random.default_rng(seed))
-    W, theta = agent.model.W, agent.model.theta
+    model = agent.model
     for _ in range(3000):
-        G = softmax(X @ W.T + np.tanh(theta))
+        G = softmax(X @ model.W.T + np.tanh(model.theta))
         G[np.arange(len(Y)), Y] -= 1.0
-        W -= 0.5 * (G.T @ X) / len(Y)
-        theta -= 0.5 * G.mean(axis=0) * (1.0 - np.tanh(theta) ** 2)
+        model.W -= 0.5 * (G.T @ X) / len(Y)
+        model.theta -= 0.5 * G.mean(axis=0) * model.bias_grad()
     return robot_eval.evaluate(agent, behavior, episodes, seed=seed + 3)["success"]
