@@ -1,4 +1,4 @@
-"""`coachlab robot train|unlearning|bench|table`: the simulated TurtleBot case study.
+"""`coachlab robot train|unlearning|bench|table|credit`: the simulated TurtleBot case study.
 
 Thin wrappers over study.experiments.robot*; all figures are simulated seconds of a
 seeded run, so the same command prints the same numbers (wall_seconds aside).
@@ -46,6 +46,14 @@ def register(subparsers) -> None:
     tb.add_argument("--workers", type=int, default=2, help="processes running seeds in parallel (default 2)")
     tb.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     tb.set_defaults(handler=run_table)
+
+    c = sub.add_parser("credit", help="does the decision COACH credits with a press deserve it? (a diagnostic)")
+    c.add_argument("--behavior", choices=BEHAVIORS, action="append",
+                   help="behaviour to replay (repeatable; default: all five)")
+    c.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 per behaviour (default 5)")
+    c.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds per run (default 120)")
+    c.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
+    c.set_defaults(handler=run_credit)
 
 
 MAX_SECONDS = 3600.0  # an hour of simulated training; the seed trained each behaviour in under two minutes
@@ -137,4 +145,14 @@ def run_table(args) -> int:
     _count(args.workers, "workers")
     r = table(seeds=args.seeds, seconds=args.seconds, workers=args.workers)
     print(json.dumps(r) if args.format == "json" else format_table(r))
+    return 0
+
+
+def run_credit(args) -> int:
+    from study.experiments.robot_credit import credit, format_credit
+
+    _count(args.seeds, "seeds")
+    _seconds(args.seconds)
+    results = [credit(b, range(args.seeds), args.seconds) for b in (args.behavior or BEHAVIORS)]
+    print(json.dumps({"results": results}) if args.format == "json" else format_credit(results))
     return 0

@@ -55,6 +55,7 @@ class TrainResult:
     feedback: dict
     curve: list = field(default_factory=list)
     trail: list = field(default_factory=list)
+    trainer: object = None
 
 
 def make_agent(algorithm: str, rng: np.random.Generator, **config):
@@ -119,8 +120,11 @@ class _Lure:
 
 
 def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
-          trainer_config: TrainerConfig = TrainerConfig(), record_trail: bool = False) -> TrainResult:
-    """Train an agent on the behaviour's curriculum for settings.seconds of simulated time."""
+          trainer_config: TrainerConfig = TrainerConfig(), record_trail: bool = False,
+          trainer_class=Trainer) -> TrainResult:
+    """Train an agent on the behaviour's curriculum for settings.seconds of simulated time.
+
+    `trainer_class(config, rng)` builds the trainer (a journalling one for diagnostics)."""
     if settings.behavior not in BEHAVIORS:
         raise ValueError(f"unknown behavior {settings.behavior!r}; known: {', '.join(BEHAVIORS)}")
     seeds = np.random.SeedSequence(settings.seed).spawn(3)
@@ -128,7 +132,7 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
     agent = agent if agent is not None else make_agent(settings.algorithm, rng_agent)
     env = env if env is not None else TurtleBotEnv()
     env.reset(seed=int(rng_scene.integers(2**31)))
-    trainer = Trainer(trainer_config, rng_trainer)
+    trainer = trainer_class(trainer_config, rng_trainer)
     phases = CURRICULA[settings.behavior]
     total = sum(p.seconds for p in phases)
     curve, trail = [], []
@@ -167,7 +171,7 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
                     bin_right = bin_n = 0
     agent.reset_traces()
     feedback = {"+1": trainer.counts.get(1.0, 0), "+4": trainer.counts.get(4.0, 0), "-1": trainer.counts.get(-1.0, 0)}
-    return TrainResult(settings, agent, feedback, curve, trail)
+    return TrainResult(settings, agent, feedback, curve, trail, trainer)
 
 
 def run(settings: RunSettings, out: Path | None = None) -> dict:
