@@ -55,7 +55,7 @@ class TrainResult:
     feedback: dict
     curve: list = field(default_factory=list)
     trail: list = field(default_factory=list)
-    trainer: object = None
+    trainer: Trainer | None = None
 
 
 def make_agent(algorithm: str, rng: np.random.Generator, **config):

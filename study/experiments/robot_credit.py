@@ -9,25 +9,28 @@ credits a press landing after decision i to decision i - d (d = 6) and, through 
 
 - `action_matches`: its action is the motion the trainer judged;
 - `deserved`: it was right for a +1, wrong for a -1;
-- `trace_deserved`: the share of the 0.95 trace's weight (within the bout) on decisions
-  that deserved it.
+- `trace_deserved`: the share of the 0.95 trace's decay weights (within the bout) on
+  decisions that deserved it (a proxy: it ignores how large each decision's gradient is);
+- `base_rate`: how often a decision in the credited decision's situation deserved it,
+  over the whole run. A press that does not beat this tells the learner little.
 
-`base_rate` is the share of all decisions that were right (for +1) or wrong (for -1):
-a press whose credit "deserves it" no more often than this carries no information.
-Only judge="events" (the default trainer) says which motion it judged.
+Presses whose credited decision had no right answer (the trainer's "anything goes") are
+left out. Only judge="events" (the default trainer) says which motion it judged.
 """
 
 from __future__ import annotations
+
+from collections import Counter
 
 import numpy as np
 
 from study.agents.realtime_coach import RealtimeCoachConfig
 from study.experiments.robot import RunSettings, train
-from study.trainers.robot import BEHAVIORS, Trainer, TrainerConfig
+from study.trainers.robot import Trainer, TrainerConfig
 
-__all__ = ["JournalTrainer", "credit", "format_credit"]
+__all__ = ["JournalTrainer", "score_press", "credit", "format_credit"]
 
-DELAY_BINS = ((0.2, 0.4), (0.4, 0.6), (0.6, 0.8))
+DELAY_BINS = ((0.2, 0.4), (0.4, 0.6), (0.6, 0.8), (0.8, float("inf")))  # beyond 0.8: pushed back by min_gap
 
 
 class JournalTrainer(Trainer):
@@ -41,26 +44,30 @@ class JournalTrainer(Trainer):
         self.presses: list[dict] = []     # landed +1 / -1 presses
         self.bout_start = 0
         self._in_flight: dict[float, dict] = {}
-        self._judged: tuple[int | None, bool] = (None, False)
+        self._last_seen: tuple[int | None, bool] = (None, False)  # (motion judged, just changed)
+        self._watching = 0.0  # start of the decision being judged: the moment a press reacts to
 
     def watch(self, gt, action, t_start, dt, target):
-        good, bad = target(gt)
-        self.steps.append((action, frozenset(good), frozenset(bad)))
-        return super().watch(gt, action, t_start, dt, target)
+        self._watching = t_start
+
+        def noted(gt):
+            good, bad = target(gt)
+            self.steps.append((action, frozenset(good), frozenset(bad)))
+            return good, bad
+        return super().watch(gt, action, t_start, dt, noted)
 
     def _visible_motion(self, action, t, dt):
         before = self.seen_motion
         seen = super()._visible_motion(action, t, dt)
-        self._judged = (seen, seen != before)
+        self._last_seen = (seen, seen != before)
         return seen
 
-    def react(self, t_event, value):
-        queued = len(self.queue)
-        super().react(t_event, value)
-        if len(self.queue) > queued and abs(value) == 1.0:
-            seen, onset = self._judged
+    def press(self, t, value):
+        super().press(t, value)
+        if abs(value) == 1.0:  # the +4 on arrival is the lure's, not a judgement of a motion
+            seen, onset = self._last_seen
             self._in_flight[self.last_press] = {"value": value, "seen": seen, "onset": onset,
-                                                "delay": self.last_press - t_event}
+                                                "delay": self.last_press - self._watching}
 
     def due(self, now):
         landed = super().due(now)
@@ -76,61 +83,70 @@ class JournalTrainer(Trainer):
         self.bout_start = len(self.steps)
 
 
-def _score(steps, press, d: int, lam: float) -> dict | None:
-    """The credited decision's checks for one press, or None if no decision d steps back exists in the bout."""
+def score_press(steps, press: dict, d: int, lam: float) -> dict | None:
+    """The credited decision's checks for one press; None if it has none (no decision d back in the bout,
+    or no right answer in its situation)."""
     i = press["landed_after"] - d
     if i < press["bout_start"]:
         return None
-    sign_set = 1 if press["value"] > 0 else 2          # index of the right / wrong set in a step
-    action, *sets = steps[i]
-    deserved = [steps[j][0] in steps[j][sign_set] for j in range(i, press["bout_start"] - 1, -1)]
-    w = lam ** np.arange(len(deserved))
-    return {"action_matches": action == press["seen"], "deserved": action in sets[sign_set - 1],
-            "trace_deserved": float(w @ np.asarray(deserved, float) / w.sum())}
+    action, good, bad = steps[i]
+    if not good:
+        return None
+    wanted = good if press["value"] > 0 else bad
+    deserving = np.array([steps[j][0] in (steps[j][1] if press["value"] > 0 else steps[j][2])
+                          for j in range(i, press["bout_start"] - 1, -1)], dtype=float)
+    w = lam ** np.arange(len(deserving))
+    return {"action_matches": action == press["seen"], "deserved": action in wanted,
+            "trace_deserved": float(w @ deserving / w.sum()), "situation": good}
+
+
+def _situation_rates(steps) -> dict:
+    """Per situation (its set of right actions): the share of its decisions that were right, and wrong."""
+    n, right, wrong = Counter(), Counter(), Counter()
+    for a, good, bad in steps:
+        if good:
+            n[good] += 1
+            right[good] += a in good
+            wrong[good] += a in bad
+    return {g: (right[g] / n[g], wrong[g] / n[g]) for g in n}
 
 
 def credit(behavior: str, seeds=range(5), seconds: float = 120.0) -> dict:
     """Replay COACH's training runs with a journal; shares per press value and kind (see the module docstring)."""
-    if behavior not in BEHAVIORS:
-        raise ValueError(f"unknown behavior {behavior!r}; known: {', '.join(BEHAVIORS)}")
     cfg = RealtimeCoachConfig()
     rows: dict[str, list[dict]] = {}
-    right = wrong = judged = 0
     for seed in seeds:
-        tr = train(RunSettings(behavior=behavior, algorithm="coach", seed=seed, seconds=seconds),
-                   trainer_class=JournalTrainer).trainer
-        with_answer = [(a, g, b) for a, g, b in tr.steps if g]
-        judged += len(with_answer)
-        right += sum(a in g for a, g, _ in with_answer)
-        wrong += sum(a in b for a, _, b in with_answer)
-        for press in tr.presses:
-            s = _score(tr.steps, press, cfg.delay, cfg.lambdas[0])
+        journal = train(RunSettings(behavior=behavior, algorithm="coach", seed=seed, seconds=seconds),
+                        trainer_class=JournalTrainer).trainer
+        rates = _situation_rates(journal.steps)
+        for press in journal.presses:
+            s = score_press(journal.steps, press, cfg.delay, cfg.lambdas[0])
             if s is None:
                 continue
+            s["base_rate"] = rates[s.pop("situation")][0 if press["value"] > 0 else 1]
             s["delay"] = press["delay"]
-            kind = f"{press['value']:+.0f} {'onset' if press['onset'] else 'reminder'}"
-            rows.setdefault(kind, []).append(s)
+            rows.setdefault(f"{press['value']:+.0f} {'onset' if press['onset'] else 'reminder'}", []).append(s)
     summary = {}
     for kind, rs in sorted(rows.items()):
-        summary[kind] = {"presses": len(rs)} | {
-            k: float(np.mean([r[k] for r in rs])) for k in ("action_matches", "deserved", "trace_deserved")}
-        summary[kind]["deserved_by_delay"] = {
-            f"{lo:g}-{hi:g}": (float(np.mean([r["deserved"] for r in rs if lo <= r["delay"] < hi + 1e-9]))
-                               if any(lo <= r["delay"] < hi + 1e-9 for r in rs) else None)
-            for lo, hi in DELAY_BINS}
-    return {"behavior": behavior, "seeds": list(seeds), "seconds": seconds, "summary": summary,
-            "base_rate": {"+1": right / judged if judged else None, "-1": wrong / judged if judged else None}}
+        s = summary[kind] = {"presses": len(rs)}
+        for k in ("action_matches", "deserved", "trace_deserved", "base_rate"):
+            s[k] = float(np.mean([r[k] for r in rs]))
+        s["deserved_by_delay"] = {}
+        for lo, hi in DELAY_BINS:
+            inside = [r["deserved"] for r in rs if lo <= r["delay"] < hi]
+            s["deserved_by_delay"][f"{lo:g}-{hi:g}"] = float(np.mean(inside)) if inside else None
+    return {"behavior": behavior, "seeds": list(seeds), "seconds": seconds, "summary": summary}
 
 
 def format_credit(results: list[dict]) -> str:
     """Markdown: one row per behaviour and press kind."""
     lines = ["| behaviour | press | presses | credited action = judged motion | credited decision deserves it "
-             "| trace weight on deserving decisions | base rate | deserves it, delay 0.2-0.4 / 0.4-0.6 / 0.6-0.8 s |",
+             "| 0.95 trace's share deserving it | base rate (same situations) "
+             "| deserves it, delay 0.2-0.4 / 0.4-0.6 / 0.6-0.8 / over 0.8 s |",
              "|---|---|---|---|---|---|---|---|"]
     for r in results:
         for kind, s in r["summary"].items():
-            base = r["base_rate"][kind.split()[0]]
             by_delay = " / ".join("-" if v is None else f"{v:.2f}" for v in s["deserved_by_delay"].values())
             lines.append(f"| {r['behavior']} | {kind} | {s['presses']} | {s['action_matches']:.2f} | "
-                         f"{s['deserved']:.2f} | {s['trace_deserved']:.2f} | {base:.2f} | {by_delay} |")
+                         f"{s['deserved']:.2f} | {s['trace_deserved']:.2f} | {s['base_rate']:.2f} | {by_delay} |")
     return "\n".join(lines)

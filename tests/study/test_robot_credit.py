@@ -8,7 +8,8 @@ import pytest
 from server.cli import main
 from study.agents.realtime_coach import RealtimeCoach
 from study.experiments.robot import RunSettings, train
-from study.experiments.robot_credit import JournalTrainer, credit
+from study.envs.turtlebot import BACKWARD, FORWARD
+from study.experiments.robot_credit import JournalTrainer, _situation_rates, credit, score_press
 from study.features import N_FEATURES
 from study.trainers.robot import TrainerConfig
 
@@ -46,17 +47,29 @@ def test_the_journal_credits_the_decision_realtime_coach_updates():
     assert len(journal.presses) == r.feedback["+1"] + r.feedback["-1"]
 
 
-def test_credit_shares_are_shares_and_reminders_land_on_what_was_judged():
-    r = credit("follow", seeds=range(2), seconds=60.0)
-    kinds = r["summary"]
-    assert {"+1 onset", "-1 onset"} <= set(kinds)
-    for s in kinds.values():
-        assert s["presses"] > 0
-        assert all(0.0 <= s[k] <= 1.0 for k in ("action_matches", "deserved", "trace_deserved"))
-    # a reminder judges a motion that has lasted ~2 s, so the credited decision is that motion
-    reminders = [s for k, s in kinds.items() if "reminder" in k]
-    assert reminders and all(s["action_matches"] >= 0.8 for s in reminders)
-    assert 0.0 < r["base_rate"]["+1"] < 1.0 and 0.0 < r["base_rate"]["-1"] < 1.0
+def test_score_press_on_a_hand_built_journal():
+    R, W = frozenset({FORWARD}), frozenset({BACKWARD})
+    steps = [(FORWARD, R, W), (FORWARD, R, W), (BACKWARD, R, W), (FORWARD, R, W), (BACKWARD, R, W),
+             (FORWARD, frozenset(), frozenset())]
+    plus = {"value": 1.0, "seen": BACKWARD, "landed_after": 4, "bout_start": 0}
+    s = score_press(steps, plus, d=2, lam=0.5)   # credits decision 2 (BACKWARD), then 1 and 0 (FORWARD)
+    assert s["action_matches"] and not s["deserved"]
+    assert s["trace_deserved"] == pytest.approx((0.5 + 0.25) / 1.75)
+    s = score_press(steps, plus | {"value": -1.0}, d=2, lam=0.5)
+    assert s["deserved"] and s["trace_deserved"] == pytest.approx(1 / 1.75)
+    assert score_press(steps, plus | {"landed_after": 1}, d=2, lam=0.5) is None    # nothing d back yet
+    assert score_press(steps, plus | {"bout_start": 3}, d=2, lam=0.5) is None      # d back is before the pause
+    assert score_press(steps, plus | {"landed_after": 7}, d=2, lam=0.5) is None    # "anything goes" there
+    assert _situation_rates(steps) == {R: (3 / 5, 2 / 5)}
+
+
+@pytest.mark.slow
+def test_reminders_land_on_the_motion_judged_and_onsets_less_often():
+    """The README's reading of `coachlab robot credit`, on two seeds."""
+    kinds = credit("follow", seeds=range(2), seconds=60.0)["summary"]
+    assert {"+1 onset", "-1 onset", "-1 reminder"} <= set(kinds)
+    assert kinds["-1 reminder"]["action_matches"] >= 0.8
+    assert kinds["-1 onset"]["action_matches"] < kinds["-1 reminder"]["action_matches"]
 
 
 def test_journal_needs_the_event_trainer_and_the_command_refuses_bad_input(capsys):
