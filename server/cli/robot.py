@@ -7,6 +7,8 @@ seeded run, so the same command prints the same numbers (wall_seconds aside).
 from __future__ import annotations
 
 import json
+import math
+from dataclasses import fields
 from pathlib import Path
 
 from server.cli import UsageError, check_range
@@ -27,6 +29,7 @@ def register(subparsers) -> None:
     t.add_argument("--episodes", type=int, default=8, help="greedy evaluation episodes (default 8)")
     t.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     t.add_argument("--out", type=Path, help="folder for agent.npz, result.json and trajectory.png")
+    _config_flags(t, "--agent-config", "the learner's settings to change, as JSON (e.g. '{\"alpha\": 0.3}')")
     t.set_defaults(handler=run_train)
 
     u = sub.add_parser("unlearning", help="the seed's unlearning scenario (one +1 for staying)")
@@ -45,6 +48,10 @@ def register(subparsers) -> None:
     tb.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds per run (default 120)")
     tb.add_argument("--workers", type=int, default=2, help="processes running seeds in parallel (default 2)")
     tb.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
+    tb.add_argument("--behavior", choices=BEHAVIORS, action="append", help="repeatable; default: all five")
+    tb.add_argument("--algorithm", choices=ALGORITHMS, action="append", help="repeatable; default: both")
+    tb.add_argument("--coach-config", metavar="JSON", help="COACH's settings to change (RealtimeCoachConfig fields)")
+    _config_flags(tb, "--tamer-config", "TAMER's settings to change (RealtimeTamerConfig fields)")
     tb.set_defaults(handler=run_table)
 
     c = sub.add_parser("credit", help="does the decision COACH credits with a press deserve it? (a diagnostic)")
@@ -53,7 +60,77 @@ def register(subparsers) -> None:
     c.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 per behaviour (default 5)")
     c.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds per run (default 120)")
     c.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
+    _config_flags(c, "--coach-config", "COACH's settings to change (RealtimeCoachConfig fields)")
     c.set_defaults(handler=run_credit)
+
+
+def _config_flags(parser, agent_flag: str, agent_help: str) -> None:
+    parser.add_argument(agent_flag, metavar="JSON", help=agent_help)
+    parser.add_argument("--trainer-config", metavar="JSON",
+                        help="the scripted trainer's settings to change (TrainerConfig fields), as JSON")
+
+
+def _overrides(text: str | None, config_class, flag: str) -> dict:
+    """A JSON object of settings to change, checked field by field against the config class's defaults."""
+    if text is None:
+        return {}
+    try:
+        given = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise UsageError(f"{flag} is not JSON: {e.msg} at character {e.pos}") from None
+    if not isinstance(given, dict):
+        raise UsageError(f"{flag} must be a JSON object of settings, not {type(given).__name__}")
+    defaults = {f.name: getattr(config_class(), f.name) for f in fields(config_class)}
+    out = {}
+    for key, value in given.items():
+        if key not in defaults:
+            raise UsageError(f"{flag}: unknown setting {key!r}; known: {', '.join(defaults)}")
+        out[key] = _like(value, defaults[key], f"{flag} {key}")
+    try:
+        config_class(**out)
+    except (TypeError, ValueError) as e:
+        raise UsageError(f"{flag}: {e}") from None
+    return out
+
+
+def _like(value, default, name: str):
+    """value, checked to be of the default's kind (a finite number for a float, a list for a tuple)."""
+    def number(v):
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(default, int):
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif isinstance(default, float):
+        ok = number(value)
+    elif isinstance(default, str):
+        ok = isinstance(value, str)
+    else:  # a tuple of numbers
+        ok = isinstance(value, list) and len(value) == len(default) and all(map(number, value))
+        value = tuple(value) if ok else value
+    if not ok:
+        raise UsageError(f"{name} must be like {json.dumps(default)}, not {json.dumps(value)}")
+    return value
+
+
+def _agent_overrides(text: str | None, algorithm: str, flag: str) -> dict:
+    from study.experiments.robot import make_agent
+    from study.agents.realtime_coach import RealtimeCoachConfig
+    from study.agents.realtime_tamer import RealtimeTamerConfig
+
+    out = _overrides(text, RealtimeCoachConfig if algorithm == "coach" else RealtimeTamerConfig, flag)
+    try:
+        make_agent(algorithm, None, **out)  # the agent checks its own choices (update, trace, at_pause)
+    except ValueError as e:
+        raise UsageError(f"{flag}: {e}") from None
+    return out
+
+
+def _trainer_overrides(text: str | None) -> dict:
+    from study.trainers.robot import TrainerConfig
+
+    return _overrides(text, TrainerConfig, "--trainer-config")
 
 
 MAX_SECONDS = 3600.0  # an hour of simulated training; the seed trained each behaviour in under two minutes
@@ -77,8 +154,10 @@ def run_train(args) -> int:
     check_range(args.seed, "--seed", 0)
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} exists and is not a folder")
+    agent = _agent_overrides(args.agent_config, args.algorithm, "--agent-config")
+    trainer = _trainer_overrides(args.trainer_config)
     r = run(RunSettings(behavior=args.behavior, algorithm=args.algorithm, seconds=args.seconds,
-                        seed=args.seed, eval_episodes=args.episodes), out=args.out)
+                        seed=args.seed, eval_episodes=args.episodes, agent=agent, trainer=trainer), out=args.out)
     if args.format == "json":
         print(json.dumps(r))
         return 0
@@ -143,7 +222,12 @@ def run_table(args) -> int:
     _count(args.seeds, "seeds")
     _seconds(args.seconds)
     _count(args.workers, "workers")
-    r = table(seeds=args.seeds, seconds=args.seconds, workers=args.workers)
+    algorithms = tuple(dict.fromkeys(args.algorithm or ALGORITHMS))
+    configs = {"coach": _agent_overrides(args.coach_config, "coach", "--coach-config"),
+               "tamer": _agent_overrides(args.tamer_config, "tamer", "--tamer-config")}
+    r = table(seeds=args.seeds, seconds=args.seconds, workers=args.workers,
+              behaviors=tuple(dict.fromkeys(args.behavior or BEHAVIORS)), algorithms=algorithms,
+              agent_configs=configs, trainer_config=_trainer_overrides(args.trainer_config))
     print(json.dumps(r) if args.format == "json" else format_table(r))
     return 0
 
@@ -153,6 +237,10 @@ def run_credit(args) -> int:
 
     _count(args.seeds, "seeds")
     _seconds(args.seconds)
-    results = [credit(b, range(args.seeds), args.seconds) for b in (args.behavior or BEHAVIORS)]
+    agent = _agent_overrides(args.coach_config, "coach", "--coach-config")
+    trainer = _trainer_overrides(args.trainer_config)
+    if trainer.get("judge", "events") != "events":
+        raise UsageError("--trainer-config judge must stay 'events' here: the journal records what that trainer judged")
+    results = [credit(b, range(args.seeds), args.seconds, agent, trainer) for b in dict.fromkeys(args.behavior or BEHAVIORS)]
     print(json.dumps({"results": results}) if args.format == "json" else format_credit(results))
     return 0

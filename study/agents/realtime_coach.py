@@ -103,6 +103,8 @@ class RealtimeCoach:
             raise ValueError(f"unknown trace {config.trace!r}")
         if config.bias_trace not in ("trace", "replacing"):
             raise ValueError(f"unknown bias_trace {config.bias_trace!r}")
+        if config.delay < 0 or not all(0.0 <= lam <= 1.0 for lam in config.lambdas):
+            raise ValueError("delay must be at least 0 and every lambda in [0, 1]")
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
         self.model = LinearModel(n_actions, n_features, self.rng, config.bias_init)

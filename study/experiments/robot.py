@@ -46,6 +46,10 @@ class RunSettings:
     """Greedy evaluation episodes on fresh placements."""
     curve_every: float = 10.0
     """Width of a learning-curve bin, s."""
+    agent: dict = field(default_factory=dict)
+    """Overrides of the learner's settings (fields of RealtimeCoachConfig or RealtimeTamerConfig)."""
+    trainer: dict = field(default_factory=dict)
+    """Overrides of the scripted trainer's settings (fields of TrainerConfig)."""
 
 
 @dataclass
@@ -120,19 +124,20 @@ class _Lure:
 
 
 def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
-          trainer_config: TrainerConfig = TrainerConfig(), record_trail: bool = False,
+          trainer_config: TrainerConfig | None = None, record_trail: bool = False,
           trainer_class=Trainer) -> TrainResult:
     """Train an agent on the behaviour's curriculum for settings.seconds of simulated time.
 
-    `trainer_class(config, rng)` builds the trainer (a journalling one for diagnostics)."""
+    The agent and trainer come from the settings' overrides unless given; `trainer_class(config,
+    rng)` builds the trainer (a journalling one for diagnostics)."""
     if settings.behavior not in BEHAVIORS:
         raise ValueError(f"unknown behavior {settings.behavior!r}; known: {', '.join(BEHAVIORS)}")
     seeds = np.random.SeedSequence(settings.seed).spawn(3)
     rng_scene, rng_agent, rng_trainer = (np.random.default_rng(s) for s in seeds)
-    agent = agent if agent is not None else make_agent(settings.algorithm, rng_agent)
+    agent = agent if agent is not None else make_agent(settings.algorithm, rng_agent, **settings.agent)
     env = env if env is not None else TurtleBotEnv()
     env.reset(seed=int(rng_scene.integers(2**31)))
-    trainer = trainer_class(trainer_config, rng_trainer)
+    trainer = trainer_class(trainer_config or TrainerConfig(**settings.trainer), rng_trainer)
     phases = CURRICULA[settings.behavior]
     total = sum(p.seconds for p in phases)
     curve, trail = [], []

@@ -111,13 +111,18 @@ def _situation_rates(steps) -> dict:
     return {g: (right[g] / n[g], wrong[g] / n[g]) for g in n}
 
 
-def credit(behavior: str, seeds=range(5), seconds: float = 120.0) -> dict:
-    """Replay COACH's training runs with a journal; shares per press value and kind (see the module docstring)."""
-    cfg = RealtimeCoachConfig()
+def credit(behavior: str, seeds=range(5), seconds: float = 120.0, agent_config: dict | None = None,
+           trainer_config: dict | None = None) -> dict:
+    """Replay COACH's training runs with a journal; shares per press value and kind (see the module docstring).
+
+    The configs override COACH's and the trainer's settings, as in `coachlab robot table`."""
+    agent_config, trainer_config = dict(agent_config or {}), dict(trainer_config or {})
+    cfg = RealtimeCoachConfig(**agent_config)
     rows: dict[str, list[dict]] = {}
     for seed in seeds:
-        journal = train(RunSettings(behavior=behavior, algorithm="coach", seed=seed, seconds=seconds),
-                        trainer_class=JournalTrainer).trainer
+        settings = RunSettings(behavior=behavior, algorithm="coach", seed=seed, seconds=seconds,
+                               agent=agent_config, trainer=trainer_config)
+        journal = train(settings, trainer_class=JournalTrainer).trainer
         rates = _situation_rates(journal.steps)
         for press in journal.presses:
             s = score_press(journal.steps, press, cfg.delay, cfg.lambdas[0])
@@ -135,7 +140,8 @@ def credit(behavior: str, seeds=range(5), seconds: float = 120.0) -> dict:
         for lo, hi in DELAY_BINS:
             inside = [r["deserved"] for r in rs if lo <= r["delay"] < hi]
             s["deserved_by_delay"][f"{lo:g}-{hi:g}"] = float(np.mean(inside)) if inside else None
-    return {"behavior": behavior, "seeds": list(seeds), "seconds": seconds, "summary": summary}
+    return {"behavior": behavior, "seeds": list(seeds), "seconds": seconds, "agent_config": agent_config,
+            "trainer_config": trainer_config, "summary": summary}
 
 
 def format_credit(results: list[dict]) -> str:

@@ -6,6 +6,7 @@ is what the README's TurtleBot section quotes.
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -20,23 +21,29 @@ from study.trainers.robot import BEHAVIORS
 __all__ = ["table", "format_table"]
 
 
-def _train_one(args) -> dict:
-    behavior, algorithm, seed, seconds = args
-    r = run(RunSettings(behavior=behavior, algorithm=algorithm, seed=seed, seconds=seconds))
+def _train_one(settings: RunSettings) -> dict:
+    r = run(settings)
     return {k: r[k] for k in ("behavior", "algorithm", "seed", "success", "learned", "feedback", "wall_seconds")}
 
 
 def _unlearn_one(args) -> dict:
-    algorithm, seed = args
-    return unlearning(algorithm, seed)
+    algorithm, seed, agent_config = args
+    return unlearning(algorithm, seed, agent_config=agent_config)
 
 
-def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2,
-          behaviors=BEHAVIORS, algorithms=ALGORITHMS) -> dict:
-    """All runs; returns {"runs": [...], "unlearning": [...], "summary": {...}, "wall_seconds"}."""
+def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=BEHAVIORS,
+          algorithms=ALGORITHMS, agent_configs: dict | None = None, trainer_config: dict | None = None) -> dict:
+    """All runs; returns {"runs": [...], "unlearning": [...], "summary": {...}, "wall_seconds"}.
+
+    agent_configs: {"coach": {...}, "tamer": {...}} overrides of each learner's settings (also in the
+    unlearning scenario); trainer_config: overrides of the training runs' TrainerConfig. The
+    ceiling does not depend on either."""
     t0 = time.perf_counter()
-    jobs = [(b, a, s, seconds) for b in behaviors for a in algorithms for s in range(seeds)]
-    ujobs = [(a, s) for a in algorithms for s in range(seeds)]
+    agent_configs = {a: dict((agent_configs or {}).get(a, {})) for a in algorithms}
+    trainer_config = dict(trainer_config or {})
+    jobs = [RunSettings(behavior=b, algorithm=a, seed=s, seconds=seconds, agent=agent_configs[a], trainer=trainer_config)
+            for b in behaviors for a in algorithms for s in range(seeds)]
+    ujobs = [(a, s, agent_configs[a]) for a in algorithms for s in range(seeds)]
     workers = max(1, min(workers, len(jobs), os.cpu_count() or 1))  # a pool forks all its workers up front
     with ProcessPoolExecutor(max_workers=workers) as pool:
         runs = list(pool.map(_train_one, jobs))
@@ -57,15 +64,20 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2,
                                       "margin_fell": sum(u["stay_margin"]["after"] < u["stay_margin"]["before"]
                                                          for u in given)}
     return {"runs": runs, "unlearning": unl, "summary": summary, "ceiling": ceilings, "seeds": seeds, "seconds": seconds,
-            "threshold": THRESHOLD, "wall_seconds": round(time.perf_counter() - t0, 1)}
+            "threshold": THRESHOLD, "agent_configs": agent_configs, "trainer_config": trainer_config,
+            "wall_seconds": round(time.perf_counter() - t0, 1)}
 
 
 def format_table(result: dict) -> str:
     """Markdown: mean success and runs learned per behaviour and algorithm, then unlearning."""
     s = result["summary"]
     algs = sorted({k.split("/")[1] for k in s})
+    changed = [f"{a} {json.dumps(c)}" for a, c in result.get("agent_configs", {}).items() if c]
+    if result.get("trainer_config"):
+        changed.append(f"trainer {json.dumps(result['trainer_config'])}")
     lines = [f"{result['seeds']} seeds, {result['seconds']:g} simulated s of training each; "
-             f"learned = success >= {result['threshold']:g}.", "",
+             f"learned = success >= {result['threshold']:g}; "
+             f"settings: {'; '.join(changed) if changed else 'the defaults'}.", "",
              "| behaviour | " + " | ".join(f"{a}: mean success | {a}: runs learned" for a in algs)
              + " | ceiling (fitted to the trainer's answers) |",
              "|---|" + "---|---|" * len(algs) + "---|"]

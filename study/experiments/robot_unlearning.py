@@ -75,10 +75,12 @@ def _greedy_at_spot(env, agent) -> tuple[int, float]:
 
 
 def unlearning(algorithm: str = "tamer", seed: int = 0, stay_seconds: float = 20.0,
-               forward_seconds: float = 20.0) -> dict:
-    """Run the scenario; returns {"algorithm", "seed", "before", "after", "unlearned", "stay_margin", "feedback"}."""
+               forward_seconds: float = 20.0, agent_config: dict | None = None) -> dict:
+    """Run the scenario; returns {"algorithm", "seed", "before", "after", "unlearned", "stay_margin", "feedback"}.
+
+    `agent_config` overrides the learner's settings; the scenario's trainer is its own."""
     seeds = np.random.SeedSequence(seed).spawn(2)
-    agent = make_agent(algorithm, np.random.default_rng(seeds[0]))
+    agent = make_agent(algorithm, np.random.default_rng(seeds[0]), **(agent_config or {}))
     # judge="now": this scenario's results were measured with the trainer's first version
     trainer = Trainer(TrainerConfig(judge="now"), np.random.default_rng(seeds[1]))
     env = TurtleBotEnv()

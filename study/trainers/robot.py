@@ -169,6 +169,14 @@ class TrainerConfig:
     reminder_seconds: float = 2.0
     """judge="events": a lasting motion is judged again about this often (uniform 0.7-1.3x)."""
 
+    def __post_init__(self):
+        if self.judge not in ("events", "now", "seen"):
+            raise ValueError(f"unknown judge {self.judge!r}; known: events, now, seen")
+        if not 0 <= self.delay[0] <= self.delay[1]:
+            raise ValueError(f"delay must be a range (low, high) with 0 <= low <= high, not {self.delay}")
+        if self.window < 1 or self.motion_tau <= 0:
+            raise ValueError("window must be at least 1 and motion_tau more than 0")
+
 
 class Trainer:
     """A scripted person: `watch` each decision, `due` returns presses that have landed."""

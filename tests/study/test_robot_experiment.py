@@ -75,3 +75,39 @@ def test_bench_stages_add_up_to_about_the_total():
     parts = ms["physics"] + ms["camera"] + ms["features"] + ms["agent"]
     assert 0.5 * ms["total"] < parts < 2.0 * ms["total"]
     assert np.isfinite(list(ms.values())).all()
+
+
+def test_run_settings_change_the_agent_and_trainer_they_build():
+    from study.experiments.robot import train
+
+    r = train(RunSettings(behavior="follow", algorithm="coach", seconds=1.0, agent={"alpha": 0.3, "trace": "replacing"},
+                          trainer={"reminder_seconds": 1.0, "delay": (0.2, 0.5)}))
+    assert (r.agent.config.alpha, r.agent.config.trace) == (0.3, "replacing")
+    assert (r.trainer.config.reminder_seconds, r.trainer.config.delay) == (1.0, (0.2, 0.5))
+
+
+def test_cli_config_flags_are_checked_and_recorded(capsys):
+    bad = [(["table", "--coach-config", "{"], "--coach-config is not JSON"),
+           (["table", "--coach-config", "[1]"], "--coach-config must be a JSON object of settings, not list"),
+           (["table", "--tamer-config", '{"alhpa": 1}'], "--tamer-config: unknown setting 'alhpa'; known: alpha,"),
+           (["table", "--coach-config", '{"alpha": "fast"}'], '--coach-config alpha must be like 0.1, not "fast"'),
+           (["table", "--coach-config", '{"alpha": 1e999}'], "--coach-config alpha must be like 0.1"),
+           (["table", "--coach-config", '{"greedy": 1}'], "--coach-config greedy must be like false, not 1"),
+           (["table", "--coach-config", '{"update": "bogus"}'], "--coach-config: unknown update 'bogus'"),
+           (["table", "--coach-config", '{"delay": -1}'], "delay must be at least 0"),
+           (["table", "--trainer-config", '{"judge": "later"}'], "--trainer-config: unknown judge 'later'"),
+           (["table", "--trainer-config", '{"delay": [0.8, 0.2]}'], "delay must be a range (low, high)"),
+           (["train", "--behavior", "hide", "--algorithm", "tamer", "--agent-config", '{"at_pause": "x"}'],
+            "--agent-config: unknown at_pause 'x'"),
+           (["credit", "--trainer-config", '{"judge": "now"}'], "--trainer-config judge must stay 'events' here")]
+    for argv, reason in bad:
+        assert main(["robot", *argv]) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and reason in err, (argv, err)
+    assert main(["robot", "table", "--seeds", "1", "--seconds", "2", "--behavior", "follow", "--algorithm", "coach",
+                 "--workers", "1", "--coach-config", '{"alpha": 0.3}', "--trainer-config", '{"p_negative": 0.5}',
+                 "--format", "json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["agent_configs"] == {"coach": {"alpha": 0.3}} and out["trainer_config"] == {"p_negative": 0.5}
+    assert [(r["behavior"], r["algorithm"]) for r in out["runs"]] == [("follow", "coach")]
+    assert set(out["ceiling"]) == {"follow"}
