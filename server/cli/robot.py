@@ -44,7 +44,8 @@ def register(subparsers) -> None:
     b.set_defaults(handler=run_bench)
 
     tb = sub.add_parser("table", help="every behaviour x algorithm x seed, and the unlearning scenario")
-    tb.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 per behaviour and algorithm (default 10)")
+    tb.add_argument("--seeds", type=int, default=10, help="how many seeds per behaviour and algorithm (default 10)")
+    tb.add_argument("--first-seed", type=int, default=0, help="the first of them (default 0: seeds 0..N-1)")
     tb.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds per run (default 120)")
     tb.add_argument("--workers", type=int, default=2, help="processes running seeds in parallel (default 2)")
     tb.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
@@ -220,6 +221,7 @@ def run_table(args) -> int:
     from study.experiments.robot_table import format_table, table
 
     _count(args.seeds, "seeds")
+    check_range(args.first_seed, "--first-seed", 0)
     _seconds(args.seconds)
     _count(args.workers, "workers")
     algorithms = tuple(dict.fromkeys(args.algorithm or ALGORITHMS))
@@ -227,7 +229,7 @@ def run_table(args) -> int:
                "tamer": _agent_overrides(args.tamer_config, "tamer", "--tamer-config")}
     r = table(seeds=args.seeds, seconds=args.seconds, workers=args.workers,
               behaviors=tuple(dict.fromkeys(args.behavior or BEHAVIORS)), algorithms=algorithms,
-              agent_configs=configs, trainer_config=_trainer_overrides(args.trainer_config))
+              agent_configs=configs, trainer_config=_trainer_overrides(args.trainer_config), first_seed=args.first_seed)
     print(json.dumps(r) if args.format == "json" else format_table(r))
     return 0
 

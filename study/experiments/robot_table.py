@@ -32,7 +32,8 @@ def _unlearn_one(args) -> dict:
 
 
 def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=BEHAVIORS,
-          algorithms=ALGORITHMS, agent_configs: dict | None = None, trainer_config: dict | None = None) -> dict:
+          algorithms=ALGORITHMS, agent_configs: dict | None = None, trainer_config: dict | None = None,
+          first_seed: int = 0) -> dict:
     """All runs; returns {"runs": [...], "unlearning": [...], "summary": {...}, "wall_seconds"}.
 
     agent_configs: {"coach": {...}, "tamer": {...}} overrides of each learner's settings (also in the
@@ -42,8 +43,8 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=B
     agent_configs = {a: dict((agent_configs or {}).get(a, {})) for a in algorithms}
     trainer_config = dict(trainer_config or {})
     jobs = [RunSettings(behavior=b, algorithm=a, seed=s, seconds=seconds, agent=agent_configs[a], trainer=trainer_config)
-            for b in behaviors for a in algorithms for s in range(seeds)]
-    ujobs = [(a, s, agent_configs[a]) for a in algorithms for s in range(seeds)]
+            for b in behaviors for a in algorithms for s in range(first_seed, first_seed + seeds)]
+    ujobs = [(a, s, agent_configs[a]) for a in algorithms for s in range(first_seed, first_seed + seeds)]
     workers = max(1, min(workers, len(jobs), os.cpu_count() or 1))  # a pool forks all its workers up front
     with ProcessPoolExecutor(max_workers=workers) as pool:
         runs = list(pool.map(_train_one, jobs))
@@ -64,7 +65,7 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=B
                                       "margin_fell": sum(u["stay_margin"]["after"] < u["stay_margin"]["before"]
                                                          for u in given)}
     return {"runs": runs, "unlearning": unl, "summary": summary, "ceiling": ceilings, "seeds": seeds, "seconds": seconds,
-            "threshold": THRESHOLD, "agent_configs": agent_configs, "trainer_config": trainer_config,
+            "first_seed": first_seed, "threshold": THRESHOLD, "agent_configs": agent_configs, "trainer_config": trainer_config,
             "wall_seconds": round(time.perf_counter() - t0, 1)}
 
 
@@ -75,7 +76,8 @@ def format_table(result: dict) -> str:
     changed = [f"{a} {json.dumps(c)}" for a, c in result.get("agent_configs", {}).items() if c]
     if result.get("trainer_config"):
         changed.append(f"trainer {json.dumps(result['trainer_config'])}")
-    lines = [f"{result['seeds']} seeds, {result['seconds']:g} simulated s of training each; "
+    first = result.get("first_seed", 0)
+    lines = [f"{result['seeds']} seeds ({first}-{first + result['seeds'] - 1}), {result['seconds']:g} simulated s of training each; "
              f"learned = success >= {result['threshold']:g}; "
              f"settings: {'; '.join(changed) if changed else 'the defaults'}.", "",
              "| behaviour | " + " | ".join(f"{a}: mean success | {a}: runs learned" for a in algs)

@@ -99,7 +99,8 @@ def test_cli_config_flags_are_checked_and_recorded(capsys):
            (["table", "--trainer-config", '{"delay": [0.8, 0.2]}'], "delay must be a range (low, high)"),
            (["train", "--behavior", "hide", "--algorithm", "tamer", "--agent-config", '{"at_pause": "x"}'],
             "--agent-config: unknown at_pause 'x'"),
-           (["credit", "--trainer-config", '{"judge": "now"}'], "--trainer-config judge must stay 'events' here")]
+           (["credit", "--trainer-config", '{"judge": "now"}'], "--trainer-config judge must stay 'events' here"),
+           (["table", "--first-seed", "-1"], "--first-seed must be at least 0, not -1")]
     for argv, reason in bad:
         assert main(["robot", *argv]) == 2, argv
         err = capsys.readouterr().err
