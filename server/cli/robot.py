@@ -29,7 +29,9 @@ def register(subparsers) -> None:
     t.add_argument("--episodes", type=int, default=8, help="greedy evaluation episodes (default 8)")
     t.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     t.add_argument("--out", type=Path, help="folder for agent.npz, result.json and trajectory.png")
-    _config_flags(t, "--agent-config", "the learner's settings to change, as JSON (e.g. '{\"alpha\": 0.3}')")
+    t.add_argument("--agent-config", metavar="JSON",
+                   help="the learner's settings to change, as JSON (e.g. '{\"alpha\": 0.3}')")
+    _trainer_flag(t)
     t.set_defaults(handler=run_train)
 
     u = sub.add_parser("unlearning", help="the seed's unlearning scenario (one +1 for staying)")
@@ -52,7 +54,8 @@ def register(subparsers) -> None:
     tb.add_argument("--behavior", choices=BEHAVIORS, action="append", help="repeatable; default: all five")
     tb.add_argument("--algorithm", choices=ALGORITHMS, action="append", help="repeatable; default: both")
     tb.add_argument("--coach-config", metavar="JSON", help="COACH's settings to change (RealtimeCoachConfig fields)")
-    _config_flags(tb, "--tamer-config", "TAMER's settings to change (RealtimeTamerConfig fields)")
+    tb.add_argument("--tamer-config", metavar="JSON", help="TAMER's settings to change (RealtimeTamerConfig fields)")
+    _trainer_flag(tb)
     tb.set_defaults(handler=run_table)
 
     c = sub.add_parser("credit", help="does the decision COACH credits with a press deserve it? (a diagnostic)")
@@ -61,41 +64,56 @@ def register(subparsers) -> None:
     c.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 per behaviour (default 5)")
     c.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds per run (default 120)")
     c.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
-    _config_flags(c, "--coach-config", "COACH's settings to change (RealtimeCoachConfig fields)")
+    c.add_argument("--coach-config", metavar="JSON", help="COACH's settings to change (RealtimeCoachConfig fields)")
+    _trainer_flag(c)
     c.set_defaults(handler=run_credit)
 
 
-def _config_flags(parser, agent_flag: str, agent_help: str) -> None:
-    parser.add_argument(agent_flag, metavar="JSON", help=agent_help)
+def _trainer_flag(parser) -> None:
     parser.add_argument("--trainer-config", metavar="JSON",
                         help="the scripted trainer's settings to change (TrainerConfig fields), as JSON")
 
 
+JSON_TYPES = {dict: "object", list: "array", str: "string", bool: "boolean", int: "number", float: "number",
+              type(None): "null"}
+
+
+def _unique_keys(pairs) -> dict:
+    keys = [k for k, _ in pairs]
+    for k in keys:
+        if keys.count(k) > 1:
+            raise UsageError(f"setting {k!r} is given twice")
+    return dict(pairs)
+
+
 def _overrides(text: str | None, config_class, flag: str) -> dict:
-    """A JSON object of settings to change, checked field by field against the config class's defaults."""
+    """A JSON object of settings to change: each a field of config_class, of its default's kind and in range."""
     if text is None:
         return {}
     try:
-        given = json.loads(text)
+        given = json.loads(text, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as e:
         raise UsageError(f"{flag} is not JSON: {e.msg} at character {e.pos}") from None
+    except UsageError as e:
+        raise UsageError(f"{flag}: {e}") from None
     if not isinstance(given, dict):
-        raise UsageError(f"{flag} must be a JSON object of settings, not {type(given).__name__}")
-    defaults = {f.name: getattr(config_class(), f.name) for f in fields(config_class)}
+        raise UsageError(f"{flag} must be a JSON object of settings, not a JSON {JSON_TYPES[type(given)]}")
+    default = config_class()
+    known = [f.name for f in fields(config_class)]
     out = {}
     for key, value in given.items():
-        if key not in defaults:
-            raise UsageError(f"{flag}: unknown setting {key!r}; known: {', '.join(defaults)}")
-        out[key] = _like(value, defaults[key], f"{flag} {key}")
+        if key not in known:
+            raise UsageError(f"{flag}: unknown setting {key!r}; known: {', '.join(known)}")
+        out[key] = _like(value, getattr(default, key), f"{flag} {key}")
     try:
-        config_class(**out)
-    except (TypeError, ValueError) as e:
+        config_class(**out)  # each config's __post_init__ checks its ranges and choices
+    except ValueError as e:
         raise UsageError(f"{flag}: {e}") from None
     return out
 
 
 def _like(value, default, name: str):
-    """value, checked to be of the default's kind (a finite number for a float, a list for a tuple)."""
+    """value as the default's kind (a float for a float, a tuple for a tuple), or a UsageError."""
     def number(v):
         return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
@@ -105,27 +123,27 @@ def _like(value, default, name: str):
         ok = isinstance(value, int) and not isinstance(value, bool)
     elif isinstance(default, float):
         ok = number(value)
+        value = float(value) if ok else value
     elif isinstance(default, str):
         ok = isinstance(value, str)
     else:  # a tuple of numbers
         ok = isinstance(value, list) and len(value) == len(default) and all(map(number, value))
-        value = tuple(value) if ok else value
+        value = tuple(map(float, value)) if ok else value
     if not ok:
         raise UsageError(f"{name} must be like {json.dumps(default)}, not {json.dumps(value)}")
     return value
 
 
 def _agent_overrides(text: str | None, algorithm: str, flag: str) -> dict:
-    from study.experiments.robot import make_agent
     from study.agents.realtime_coach import RealtimeCoachConfig
     from study.agents.realtime_tamer import RealtimeTamerConfig
 
-    out = _overrides(text, RealtimeCoachConfig if algorithm == "coach" else RealtimeTamerConfig, flag)
-    try:
-        make_agent(algorithm, None, **out)  # the agent checks its own choices (update, trace, at_pause)
-    except ValueError as e:
-        raise UsageError(f"{flag}: {e}") from None
-    return out
+    return _overrides(text, RealtimeCoachConfig if algorithm == "coach" else RealtimeTamerConfig, flag)
+
+
+def _changed(configs: dict) -> str:
+    """'coach {"alpha": 0.3}; trainer {...}', or 'none' (the defaults)."""
+    return "; ".join(f"{who} {json.dumps(c)}" for who, c in configs.items() if c) or "none"
 
 
 def _trainer_overrides(text: str | None) -> dict:
@@ -166,6 +184,7 @@ def run_train(args) -> int:
     print(f"# robot train: {r['behavior']} with {r['algorithm']} (seed {r['seed']})\n")
     print(f"- simulated training: {r['sim_seconds']:g} s; wall time {r['wall_seconds']:.2f} s")
     print(f"- feedback given: +1 x{fb['+1']}, +4 x{fb['+4']}, -1 x{fb['-1']}")
+    print(f"- settings changed: {_changed({args.algorithm: agent, 'trainer': trainer})}")
     ok = sum(r["episodes"])
     print(f"- success: {r['success']:.2f} ({ok}/{len(r['episodes'])} greedy evaluation episodes); "
           f"learned: {'yes' if r['learned'] else 'no'}")
@@ -225,6 +244,9 @@ def run_table(args) -> int:
     _seconds(args.seconds)
     _count(args.workers, "workers")
     algorithms = tuple(dict.fromkeys(args.algorithm or ALGORITHMS))
+    for name in ALGORITHMS:
+        if getattr(args, f"{name}_config") is not None and name not in algorithms:
+            raise UsageError(f"--{name}-config is given but --algorithm leaves {name} out")
     configs = {"coach": _agent_overrides(args.coach_config, "coach", "--coach-config"),
                "tamer": _agent_overrides(args.tamer_config, "tamer", "--tamer-config")}
     r = table(seeds=args.seeds, seconds=args.seconds, workers=args.workers,
@@ -244,5 +266,10 @@ def run_credit(args) -> int:
     if trainer.get("judge", "events") != "events":
         raise UsageError("--trainer-config judge must stay 'events' here: the journal records what that trainer judged")
     results = [credit(b, range(args.seeds), args.seconds, agent, trainer) for b in dict.fromkeys(args.behavior or BEHAVIORS)]
-    print(json.dumps({"results": results}) if args.format == "json" else format_credit(results))
+    if args.format == "json":
+        print(json.dumps({"results": results}))
+    else:
+        print(f"COACH, {args.seeds} seeds, {args.seconds:g} simulated s each; settings changed: "
+              f"{_changed({'coach': agent, 'trainer': trainer})}.\n")
+        print(format_credit(results))
     return 0

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from study.agents.softmax import sample, softmax
+from study.checks import check_choice, check_range
 
 __all__ = ["RealtimeCoachConfig", "RealtimeCoach", "LinearModel"]
 
@@ -87,7 +88,19 @@ class RealtimeCoachConfig:
     bias_init: float = 0.03
     """theta_a starts uniform in [-bias_init, bias_init]."""
     greedy: bool = False
-    """Act greedily instead of sampling from pi (the seed samples; greedy is for evaluation)."""
+    """Act greedily instead of sampling from pi while training (the authors' robot did; the seed
+    samples). Evaluation is greedy either way."""
+
+    def __post_init__(self):
+        check_range("alpha", self.alpha, 0.0, 10.0)
+        check_range("delay", self.delay, 0, 300, integer=True)
+        for k, lam in enumerate(self.lambdas):
+            check_range(f"lambdas[{k}]", lam, 0.0, 1.0)
+        check_range("long_trace_at", self.long_trace_at, 0.0, 100.0, above_low=True)
+        check_choice("update", self.update, ("preference", "policy_gradient"))
+        check_choice("trace", self.trace, ("replacing", "accumulating", "mixed"))
+        check_choice("bias_trace", self.bias_trace, ("trace", "replacing"))
+        check_range("bias_init", self.bias_init, 0.0, 10.0)
 
 
 class RealtimeCoach:
@@ -97,14 +110,6 @@ class RealtimeCoach:
 
     def __init__(self, n_features: int, n_actions: int = 5, config: RealtimeCoachConfig = RealtimeCoachConfig(),
                  rng: np.random.Generator | None = None):
-        if config.update not in ("preference", "policy_gradient"):
-            raise ValueError(f"unknown update {config.update!r}")
-        if config.trace not in ("replacing", "accumulating", "mixed"):
-            raise ValueError(f"unknown trace {config.trace!r}")
-        if config.bias_trace not in ("trace", "replacing"):
-            raise ValueError(f"unknown bias_trace {config.bias_trace!r}")
-        if config.delay < 0 or not all(0.0 <= lam <= 1.0 for lam in config.lambdas):
-            raise ValueError("delay must be at least 0 and every lambda in [0, 1]")
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
         self.model = LinearModel(n_actions, n_features, self.rng, config.bias_init)

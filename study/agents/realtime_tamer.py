@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from study.agents.realtime_coach import LinearModel
+from study.checks import check_choice, check_range
 
 __all__ = ["RealtimeTamerConfig", "RealtimeTamer", "credit"]
 
@@ -60,6 +61,13 @@ class RealtimeTamerConfig:
     at_pause: str = "discard"
     """Steps still in their credit window at a pause: "discard" or "fit" (see the module docstring)."""
 
+    def __post_init__(self):
+        check_range("alpha", self.alpha, 0.0, 1.0)  # on the robot's 42 features steps above ~0.1 diverge
+        check_range("delay_low", self.delay_low, 0.0, 10.0)
+        check_range("delay_high", self.delay_high, self.delay_low, 10.0, above_low=True)
+        check_range("bias_init", self.bias_init, 0.0, 10.0)
+        check_choice("at_pause", self.at_pause, ("discard", "fit"))
+
 
 class RealtimeTamer:
     """TAMER with delay-weighted aggregate credit; see the module docstring."""
@@ -68,8 +76,6 @@ class RealtimeTamer:
 
     def __init__(self, n_features: int, n_actions: int = 5, config: RealtimeTamerConfig = RealtimeTamerConfig(),
                  rng: np.random.Generator | None = None):
-        if config.at_pause not in ("discard", "fit"):
-            raise ValueError(f"unknown at_pause {config.at_pause!r}")
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
         self.model = LinearModel(n_actions, n_features, self.rng, config.bias_init)

@@ -123,13 +123,12 @@ class _Lure:
         return self.arrived_at is not None and t > self.arrived_at + 0.9
 
 
-def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
-          trainer_config: TrainerConfig | None = None, record_trail: bool = False,
+def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, record_trail: bool = False,
           trainer_class=Trainer) -> TrainResult:
     """Train an agent on the behaviour's curriculum for settings.seconds of simulated time.
 
-    The agent and trainer come from the settings' overrides unless given; `trainer_class(config,
-    rng)` builds the trainer (a journalling one for diagnostics)."""
+    The agent (unless given) and the trainer are built with the settings' overrides;
+    `trainer_class(config, rng)` builds the trainer (a journalling one for diagnostics)."""
     if settings.behavior not in BEHAVIORS:
         raise ValueError(f"unknown behavior {settings.behavior!r}; known: {', '.join(BEHAVIORS)}")
     seeds = np.random.SeedSequence(settings.seed).spawn(3)
@@ -137,7 +136,7 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None,
     agent = agent if agent is not None else make_agent(settings.algorithm, rng_agent, **settings.agent)
     env = env if env is not None else TurtleBotEnv()
     env.reset(seed=int(rng_scene.integers(2**31)))
-    trainer = trainer_class(trainer_config or TrainerConfig(**settings.trainer), rng_trainer)
+    trainer = trainer_class(TrainerConfig(**settings.trainer), rng_trainer)
     phases = CURRICULA[settings.behavior]
     total = sum(p.seconds for p in phases)
     curve, trail = [], []

@@ -42,7 +42,8 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=B
     t0 = time.perf_counter()
     agent_configs = {a: dict((agent_configs or {}).get(a, {})) for a in algorithms}
     trainer_config = dict(trainer_config or {})
-    jobs = [RunSettings(behavior=b, algorithm=a, seed=s, seconds=seconds, agent=agent_configs[a], trainer=trainer_config)
+    jobs = [RunSettings(behavior=b, algorithm=a, seed=s, seconds=seconds, agent=dict(agent_configs[a]),
+                        trainer=dict(trainer_config))
             for b in behaviors for a in algorithms for s in range(first_seed, first_seed + seeds)]
     ujobs = [(a, s, agent_configs[a]) for a in algorithms for s in range(first_seed, first_seed + seeds)]
     workers = max(1, min(workers, len(jobs), os.cpu_count() or 1))  # a pool forks all its workers up front

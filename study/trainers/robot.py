@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from study.checks import check_choice, check_range
 from study.envs.turtlebot import BACKWARD, FORWARD, NOTHING, ROTATE_CCW, ROTATE_CW
 
 __all__ = ["TrainerConfig", "Trainer", "Phase", "CURRICULA", "BEHAVIORS", "TARGETS",
@@ -170,12 +171,17 @@ class TrainerConfig:
     """judge="events": a lasting motion is judged again about this often (uniform 0.7-1.3x)."""
 
     def __post_init__(self):
-        if self.judge not in ("events", "now", "seen"):
-            raise ValueError(f"unknown judge {self.judge!r}; known: events, now, seen")
-        if not 0 <= self.delay[0] <= self.delay[1]:
-            raise ValueError(f"delay must be a range (low, high) with 0 <= low <= high, not {self.delay}")
-        if self.window < 1 or self.motion_tau <= 0:
-            raise ValueError("window must be at least 1 and motion_tau more than 0")
+        check_range("delay[0]", self.delay[0], 0.0, 10.0)
+        check_range("delay[1]", self.delay[1], self.delay[0], 10.0)
+        check_range("looks_per_second", self.looks_per_second, 0.0, above_low=True)
+        check_range("min_gap", self.min_gap, 0.0, 60.0)
+        for name in ("p_negative", "p_positive_floor", "improvement_below", "clear_share"):
+            check_range(name, getattr(self, name), 0.0, 1.0)
+        for name in ("perf_horizon", "motion_tau", "reminder_seconds"):
+            check_range(name, getattr(self, name), 0.0, 3600.0, above_low=True)
+        check_range("negative_gap", self.negative_gap, 0.0, 3600.0)
+        check_range("window", self.window, 1, 3000, integer=True)
+        check_choice("judge", self.judge, ("events", "now", "seen"))
 
 
 class Trainer:
