@@ -1,10 +1,20 @@
-"""Checks for settings dataclasses (their __post_init__): a ValueError that names the field."""
+"""Settings dataclasses check themselves (in __post_init__) with these: a ValueError that names the field.
+
+`settings_from` builds one from JSON-decoded values (a saved agent's config, a command's
+--*-config flag), so that every caller refuses an unknown name and turns lists into tuples
+the same way.
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
-__all__ = ["check_range", "check_choice"]
+__all__ = ["check_range", "check_choice", "check_flag", "check_pair", "settings_from"]
+
+
+def _plain(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() else str(x)
 
 
 def check_range(name: str, value, low: float, high: float = math.inf, *, above_low: bool = False,
@@ -13,12 +23,34 @@ def check_range(name: str, value, low: float, high: float = math.inf, *, above_l
     number = isinstance(value, int) if integer else isinstance(value, (int, float))
     ok = (number and not isinstance(value, bool) and math.isfinite(value)
           and (value > low if above_low else value >= low) and value <= high)
-    if not ok:
-        kind = "an integer" if integer else "a number"
-        bounds = f"{'more than' if above_low else 'at least'} {low:g}" + (f" and at most {high:g}" if high < math.inf else "")
-        raise ValueError(f"{name} must be {kind} {bounds}, not {value!r}")
+    if ok:
+        return
+    if above_low:
+        bounds = f"more than {_plain(low)}" + (f" and at most {_plain(high)}" if high < math.inf else "")
+    else:
+        bounds = f"{_plain(low)}-{_plain(high)}" if high < math.inf else f"at least {_plain(low)}"
+    raise ValueError(f"{name} must be {'an integer ' if integer else ''}{bounds}, not {value!r}")
 
 
 def check_choice(name: str, value, choices) -> None:
-    if value not in choices:
+    if not isinstance(value, str) or value not in choices:
         raise ValueError(f"unknown {name} {value!r}; known: {', '.join(choices)}")
+
+
+def check_flag(name: str, value) -> None:
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be true or false, not {value!r}")
+
+
+def check_pair(name: str, value) -> None:
+    if not (isinstance(value, tuple) and len(value) == 2):
+        raise ValueError(f"{name} must be a pair of numbers, not {value!r}")
+
+
+def settings_from(settings_class, values: dict):
+    """settings_class(**values), refusing names it does not have; lists (from JSON) become tuples."""
+    known = [f.name for f in fields(settings_class)]
+    for name in values:
+        if name not in known:
+            raise ValueError(f"unknown setting {name!r}; known: {', '.join(known)}")
+    return settings_class(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})

@@ -8,6 +8,7 @@ Each module exposes `register(subparsers)`, which adds its parser and sets
 from __future__ import annotations
 
 import argparse
+import math
 import importlib
 import sys
 
@@ -20,10 +21,12 @@ class UsageError(Exception):
 
 def check_range(value, flag: str, low, high=None) -> None:
     """Refuse a numeric flag outside [low, high] (high None: no upper bound) with a UsageError."""
-    if high is None and not value >= low:
-        raise UsageError(f"{flag} must be at least {low}, not {value}")
-    if high is not None and not low <= value <= high:
-        raise UsageError(f"{flag} must be {low}-{high}, not {value}")
+    from study.checks import check_range as check
+
+    try:
+        check(flag, value, low, math.inf if high is None else high)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
 
 
 def fail(reason: str) -> int:

@@ -7,8 +7,6 @@ seeded run, so the same command prints the same numbers (wall_seconds aside).
 from __future__ import annotations
 
 import json
-import math
-from dataclasses import fields
 from pathlib import Path
 
 from server.cli import UsageError, check_range
@@ -86,8 +84,10 @@ def _unique_keys(pairs) -> dict:
     return dict(pairs)
 
 
-def _overrides(text: str | None, config_class, flag: str) -> dict:
-    """A JSON object of settings to change: each a field of config_class, of its default's kind and in range."""
+def _overrides(text: str | None, settings_class, flag: str) -> dict:
+    """A JSON object of settings to change; the settings class checks names, kinds and ranges."""
+    from study.checks import settings_from
+
     if text is None:
         return {}
     try:
@@ -98,40 +98,11 @@ def _overrides(text: str | None, config_class, flag: str) -> dict:
         raise UsageError(f"{flag}: {e}") from None
     if not isinstance(given, dict):
         raise UsageError(f"{flag} must be a JSON object of settings, not a JSON {JSON_TYPES[type(given)]}")
-    default = config_class()
-    known = [f.name for f in fields(config_class)]
-    out = {}
-    for key, value in given.items():
-        if key not in known:
-            raise UsageError(f"{flag}: unknown setting {key!r}; known: {', '.join(known)}")
-        out[key] = _like(value, getattr(default, key), f"{flag} {key}")
     try:
-        config_class(**out)  # each config's __post_init__ checks its ranges and choices
-    except ValueError as e:
+        built = settings_from(settings_class, given)
+    except (TypeError, ValueError) as e:
         raise UsageError(f"{flag}: {e}") from None
-    return out
-
-
-def _like(value, default, name: str):
-    """value as the default's kind (a float for a float, a tuple for a tuple), or a UsageError."""
-    def number(v):
-        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-    if isinstance(default, bool):
-        ok = isinstance(value, bool)
-    elif isinstance(default, int):
-        ok = isinstance(value, int) and not isinstance(value, bool)
-    elif isinstance(default, float):
-        ok = number(value)
-        value = float(value) if ok else value
-    elif isinstance(default, str):
-        ok = isinstance(value, str)
-    else:  # a tuple of numbers
-        ok = isinstance(value, list) and len(value) == len(default) and all(map(number, value))
-        value = tuple(map(float, value)) if ok else value
-    if not ok:
-        raise UsageError(f"{name} must be like {json.dumps(default)}, not {json.dumps(value)}")
-    return value
+    return {name: getattr(built, name) for name in given}
 
 
 def _agent_overrides(text: str | None, algorithm: str, flag: str) -> dict:
@@ -139,11 +110,6 @@ def _agent_overrides(text: str | None, algorithm: str, flag: str) -> dict:
     from study.agents.realtime_tamer import RealtimeTamerConfig
 
     return _overrides(text, RealtimeCoachConfig if algorithm == "coach" else RealtimeTamerConfig, flag)
-
-
-def _changed(configs: dict) -> str:
-    """'coach {"alpha": 0.3}; trainer {...}', or 'none' (the defaults)."""
-    return "; ".join(f"{who} {json.dumps(c)}" for who, c in configs.items() if c) or "none"
 
 
 def _trainer_overrides(text: str | None) -> dict:
@@ -166,7 +132,7 @@ def _count(value: int, name: str) -> None:
 
 
 def run_train(args) -> int:
-    from study.experiments.robot import RunSettings, run
+    from study.experiments.robot import RunSettings, run, settings_changed
 
     _seconds(args.seconds)
     _count(args.episodes, "episodes")
@@ -184,7 +150,7 @@ def run_train(args) -> int:
     print(f"# robot train: {r['behavior']} with {r['algorithm']} (seed {r['seed']})\n")
     print(f"- simulated training: {r['sim_seconds']:g} s; wall time {r['wall_seconds']:.2f} s")
     print(f"- feedback given: +1 x{fb['+1']}, +4 x{fb['+4']}, -1 x{fb['-1']}")
-    print(f"- settings changed: {_changed({args.algorithm: agent, 'trainer': trainer})}")
+    print(f"- settings changed: {settings_changed({args.algorithm: agent, 'trainer': trainer})}")
     ok = sum(r["episodes"])
     print(f"- success: {r['success']:.2f} ({ok}/{len(r['episodes'])} greedy evaluation episodes); "
           f"learned: {'yes' if r['learned'] else 'no'}")
@@ -257,19 +223,23 @@ def run_table(args) -> int:
 
 
 def run_credit(args) -> int:
-    from study.experiments.robot_credit import credit, format_credit
+    from study.experiments.robot import settings_changed
+    from study.experiments.robot_credit import JournalTrainer, credit, format_credit
+    from study.trainers.robot import TrainerConfig
 
     _count(args.seeds, "seeds")
     _seconds(args.seconds)
     agent = _agent_overrides(args.coach_config, "coach", "--coach-config")
     trainer = _trainer_overrides(args.trainer_config)
-    if trainer.get("judge", "events") != "events":
-        raise UsageError("--trainer-config judge must stay 'events' here: the journal records what that trainer judged")
+    try:
+        JournalTrainer(TrainerConfig(**trainer))
+    except ValueError as e:
+        raise UsageError(f"--trainer-config: {e}") from None
     results = [credit(b, range(args.seeds), args.seconds, agent, trainer) for b in dict.fromkeys(args.behavior or BEHAVIORS)]
     if args.format == "json":
         print(json.dumps({"results": results}))
     else:
         print(f"COACH, {args.seeds} seeds, {args.seconds:g} simulated s each; settings changed: "
-              f"{_changed({'coach': agent, 'trainer': trainer})}.\n")
+              f"{settings_changed({'coach': agent, 'trainer': trainer})}.\n")
         print(format_credit(results))
     return 0

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from study.agents.softmax import sample, softmax
-from study.checks import check_choice, check_range
+from study.checks import check_choice, check_flag, check_pair, check_range, settings_from
 
 __all__ = ["RealtimeCoachConfig", "RealtimeCoach", "LinearModel"]
 
@@ -94,6 +94,7 @@ class RealtimeCoachConfig:
     def __post_init__(self):
         check_range("alpha", self.alpha, 0.0, 10.0)
         check_range("delay", self.delay, 0, 300, integer=True)
+        check_pair("lambdas", self.lambdas)
         for k, lam in enumerate(self.lambdas):
             check_range(f"lambdas[{k}]", lam, 0.0, 1.0)
         check_range("long_trace_at", self.long_trace_at, 0.0, 100.0, above_low=True)
@@ -101,6 +102,7 @@ class RealtimeCoachConfig:
         check_choice("trace", self.trace, ("replacing", "accumulating", "mixed"))
         check_choice("bias_trace", self.bias_trace, ("trace", "replacing"))
         check_range("bias_init", self.bias_init, 0.0, 10.0)
+        check_flag("greedy", self.greedy)
 
 
 class RealtimeCoach:
@@ -180,8 +182,7 @@ class RealtimeCoach:
     # -------------------------------------------------------------- loading
     @classmethod
     def from_arrays(cls, W, theta, config: dict, rng=None) -> "RealtimeCoach":
-        cfg = RealtimeCoachConfig(**{**config, "lambdas": tuple(config["lambdas"])})
-        agent = cls(W.shape[1], W.shape[0], cfg, rng)
+        agent = cls(W.shape[1], W.shape[0], settings_from(RealtimeCoachConfig, config), rng)
         agent.model.W[:] = W
         agent.model.theta[:] = theta
         return agent

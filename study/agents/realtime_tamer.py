@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from study.agents.realtime_coach import LinearModel
-from study.checks import check_choice, check_range
+from study.checks import check_choice, check_range, settings_from
 
 __all__ = ["RealtimeTamerConfig", "RealtimeTamer", "credit"]
 
@@ -132,10 +132,9 @@ class RealtimeTamer:
         self.pending.clear()
         self._x = None
 
-
     @classmethod
     def from_arrays(cls, W, theta, config: dict, rng=None) -> "RealtimeTamer":
-        agent = cls(W.shape[1], W.shape[0], RealtimeTamerConfig(**config), rng)
+        agent = cls(W.shape[1], W.shape[0], settings_from(RealtimeTamerConfig, config), rng)
         agent.model.W[:] = W
         agent.model.theta[:] = theta
         return agent

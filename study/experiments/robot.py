@@ -19,12 +19,13 @@ import numpy as np
 
 from study.agents.realtime_coach import RealtimeCoach, RealtimeCoachConfig
 from study.agents.realtime_tamer import RealtimeTamer, RealtimeTamerConfig
+from study.checks import settings_from
 from study.envs.turtlebot import TurtleBotEnv
 from study.experiments import robot_scenes as scenes
 from study.features import N_FEATURES
 from study.trainers.robot import BEHAVIORS, CURRICULA, TARGETS, Trainer, TrainerConfig, target_none
 
-__all__ = ["ALGORITHMS", "RunSettings", "TrainResult", "make_agent", "save_agent", "load_agent", "train", "run"]
+__all__ = ["ALGORITHMS", "RunSettings", "TrainResult", "make_agent", "settings_changed", "save_agent", "load_agent", "train", "run"]
 
 ALGORITHMS = ("coach", "tamer")
 THRESHOLD = 0.5  # success share at or above which a behaviour counts as learned
@@ -64,10 +65,15 @@ class TrainResult:
 
 def make_agent(algorithm: str, rng: np.random.Generator, **config):
     if algorithm == "coach":
-        return RealtimeCoach(N_FEATURES, 5, RealtimeCoachConfig(**config), rng)
+        return RealtimeCoach(N_FEATURES, 5, settings_from(RealtimeCoachConfig, config), rng)
     if algorithm == "tamer":
-        return RealtimeTamer(N_FEATURES, 5, RealtimeTamerConfig(**config), rng)
+        return RealtimeTamer(N_FEATURES, 5, settings_from(RealtimeTamerConfig, config), rng)
     raise ValueError(f"unknown algorithm {algorithm!r}; known: {', '.join(ALGORITHMS)}")
+
+
+def settings_changed(configs: dict) -> str:
+    """'coach {"alpha": 0.3}; trainer {...}' for {who: overrides}, or 'none' when all are empty."""
+    return "; ".join(f"{who} {json.dumps(c)}" for who, c in configs.items() if c) or "none"
 
 
 def save_agent(agent, path) -> None:
@@ -136,7 +142,7 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, re
     agent = agent if agent is not None else make_agent(settings.algorithm, rng_agent, **settings.agent)
     env = env if env is not None else TurtleBotEnv()
     env.reset(seed=int(rng_scene.integers(2**31)))
-    trainer = trainer_class(TrainerConfig(**settings.trainer), rng_trainer)
+    trainer = trainer_class(settings_from(TrainerConfig, settings.trainer), rng_trainer)
     phases = CURRICULA[settings.behavior]
     total = sum(p.seconds for p in phases)
     curve, trail = [], []

@@ -25,6 +25,7 @@ from collections import Counter
 import numpy as np
 
 from study.agents.realtime_coach import RealtimeCoachConfig
+from study.checks import settings_from
 from study.experiments.robot import RunSettings, train
 from study.trainers.robot import Trainer, TrainerConfig
 
@@ -117,7 +118,7 @@ def credit(behavior: str, seeds=range(5), seconds: float = 120.0, agent_config: 
 
     The configs override COACH's and the trainer's settings, as in `coachlab robot table`."""
     agent_config, trainer_config = dict(agent_config or {}), dict(trainer_config or {})
-    cfg = RealtimeCoachConfig(**agent_config)
+    cfg = settings_from(RealtimeCoachConfig, agent_config)
     rows: dict[str, list[dict]] = {}
     for seed in seeds:
         settings = RunSettings(behavior=behavior, algorithm="coach", seed=seed, seconds=seconds,

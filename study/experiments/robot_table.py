@@ -6,14 +6,13 @@ is what the README's TurtleBot section quotes.
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from study.experiments.robot import ALGORITHMS, THRESHOLD, RunSettings, run
+from study.experiments.robot import ALGORITHMS, THRESHOLD, RunSettings, run, settings_changed
 from study.experiments.robot_ceiling import ceiling
 from study.experiments.robot_unlearning import unlearning
 from study.trainers.robot import BEHAVIORS
@@ -42,8 +41,7 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=B
     t0 = time.perf_counter()
     agent_configs = {a: dict((agent_configs or {}).get(a, {})) for a in algorithms}
     trainer_config = dict(trainer_config or {})
-    jobs = [RunSettings(behavior=b, algorithm=a, seed=s, seconds=seconds, agent=dict(agent_configs[a]),
-                        trainer=dict(trainer_config))
+    jobs = [RunSettings(behavior=b, algorithm=a, seed=s, seconds=seconds, agent=agent_configs[a], trainer=trainer_config)
             for b in behaviors for a in algorithms for s in range(first_seed, first_seed + seeds)]
     ujobs = [(a, s, agent_configs[a]) for a in algorithms for s in range(first_seed, first_seed + seeds)]
     workers = max(1, min(workers, len(jobs), os.cpu_count() or 1))  # a pool forks all its workers up front
@@ -74,13 +72,11 @@ def format_table(result: dict) -> str:
     """Markdown: mean success and runs learned per behaviour and algorithm, then unlearning."""
     s = result["summary"]
     algs = sorted({k.split("/")[1] for k in s})
-    changed = [f"{a} {json.dumps(c)}" for a, c in result.get("agent_configs", {}).items() if c]
-    if result.get("trainer_config"):
-        changed.append(f"trainer {json.dumps(result['trainer_config'])}")
+    changed = settings_changed({**result.get("agent_configs", {}), "trainer": result.get("trainer_config", {})})
     first = result.get("first_seed", 0)
     lines = [f"{result['seeds']} seeds ({first}-{first + result['seeds'] - 1}), {result['seconds']:g} simulated s of training each; "
              f"learned = success >= {result['threshold']:g}; "
-             f"settings: {'; '.join(changed) if changed else 'the defaults'}.", "",
+             f"settings changed: {changed}.", "",
              "| behaviour | " + " | ".join(f"{a}: mean success | {a}: runs learned" for a in algs)
              + " | ceiling (fitted to the trainer's answers) |",
              "|---|" + "---|---|" * len(algs) + "---|"]

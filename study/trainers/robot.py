@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from study.checks import check_choice, check_range
+from study.checks import check_choice, check_pair, check_range
 from study.envs.turtlebot import BACKWARD, FORWARD, NOTHING, ROTATE_CCW, ROTATE_CW
 
 __all__ = ["TrainerConfig", "Trainer", "Phase", "CURRICULA", "BEHAVIORS", "TARGETS",
@@ -171,6 +171,7 @@ class TrainerConfig:
     """judge="events": a lasting motion is judged again about this often (uniform 0.7-1.3x)."""
 
     def __post_init__(self):
+        check_pair("delay", self.delay)
         check_range("delay[0]", self.delay[0], 0.0, 10.0)
         check_range("delay[1]", self.delay[1], self.delay[0], 10.0)
         check_range("looks_per_second", self.looks_per_second, 0.0, above_low=True)
