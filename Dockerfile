@@ -12,8 +12,8 @@ COPY server ./server
 COPY study ./study
 COPY analysis ./analysis
 COPY static ./static
-# editable, so the server finds static/ beside its code
-RUN pip install --no-cache-dir -e .
+# a normal install: static/ is package data, installed beside server/
+RUN pip install --no-cache-dir . && rm -rf /app/server /app/study /app/analysis /app/static
 
 USER coachlab
 VOLUME /data

@@ -1,6 +1,6 @@
-"""Exported dog-study rows to the one number per participant that the seed analyses.
+"""Exported dog-study rows to the one number per participant that the paper analyses.
 
-The seed's measure is each participant's feedback on one trial (by default the
+The paper's measure is each participant's feedback on one trial (by default the
 first step of the final training episode). Rows come from `responses.csv` /
 `participants.csv` (or the same rows read from the database) and are checked
 before anything is computed: a missing column, a value outside [-50, 50], or a
@@ -29,7 +29,7 @@ class DataError(ValueError):
 
 @dataclass(frozen=True)
 class Measure:
-    """Which trial is the measure: the seed uses training episode 3, step 0."""
+    """Which trial is the measure: the paper uses training episode 3, step 0."""
 
     episode: int = 3
     step: int = 0

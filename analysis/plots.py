@@ -1,4 +1,4 @@
-"""The seed's Figure 2: per condition a box plot with every response drawn over it.
+"""The paper's Figure 2: per condition a box plot with every response drawn over it.
 
 Uses matplotlib's object API with the Agg canvas (no pyplot, no global state,
 no display). Jitter comes from an injected Generator so the figure is

@@ -1,8 +1,8 @@
-"""The seed's analysis of the dog study as one object, and its three renderings.
+"""The paper's analysis of the dog study as one object, and its three renderings.
 
 `build_report` runs every test on a `Sample`; `to_json`, `to_markdown` and
 `to_html` only format. The markdown ends with one sentence per finding in the
-seed's wording ("... slightly positive (Mean = 9.8, Median = 24, S.D. = 22.2;
+paper's wording ("... slightly positive (Mean = 9.8, Median = 24, S.D. = 22.2;
 one-sided Wilcoxon signed-rank: Z = 1.71, p < .05)").
 """
 
@@ -21,7 +21,7 @@ from analysis.stats import (KruskalResult, MannWhitneyResult, WilcoxonResult, bo
                             kruskal_wallis, mann_whitney, wilcoxon_signed_rank)
 
 DEFAULT_ALTERNATIVES = {"improving": "greater", "steady": "two-sided", "degrading": "less"}
-"""The seed's planned tests: one-sided where it predicted a sign, two-sided for steady."""
+"""The paper's planned tests: one-sided where it predicted a sign, two-sided for steady."""
 PAIRS = (("improving", "steady"), ("improving", "degrading"), ("steady", "degrading"))
 
 
@@ -51,7 +51,7 @@ class PairResult:
 
 @dataclass(frozen=True)
 class Report:
-    """Every number of the seed's analysis; the renderings only format it."""
+    """Every number of the paper's analysis; the renderings only format it."""
 
     sample: Sample
     conditions: tuple[ConditionSummary, ...]
@@ -109,7 +109,7 @@ def to_json(report: Report) -> dict[str, Any]:
 
 
 def _short(value: float, digits: int = 1) -> str:
-    """9.8, 24, -23.5: the seed's way of writing descriptives."""
+    """9.8, 24, -23.5: the paper's way of writing descriptives."""
     if math.isnan(value):
         return "NA"
     text = f"{value:.{digits}f}".rstrip("0").rstrip(".")
@@ -127,7 +127,7 @@ def _p_table(p: float) -> str:
 
 
 def _p_text(p: float) -> str:
-    """The seed's thresholds: p < .001, < .01, < .05, else the value."""
+    """The paper's thresholds: p < .001, < .01, < .05, else the value."""
     if math.isnan(p):
         return "p not computable"
     for cut in (0.001, 0.01, 0.05):
@@ -145,7 +145,7 @@ def _sign_word(c: ConditionSummary) -> str:
 
 
 def findings(report: Report) -> list[str]:
-    """One sentence per finding, in the seed's style."""
+    """One sentence per finding, in the paper's style."""
     lines = []
     for c in report.conditions:
         w = c.wilcoxon

@@ -1,4 +1,4 @@
-"""The seed's rank tests, written to give R's numbers to the last digit.
+"""The paper's rank tests, written to give R's numbers to the last digit.
 
 Each function mirrors one R call (quoted in its docstring) on the normal
 approximation with the tie correction and no continuity correction. scipy's

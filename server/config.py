@@ -19,7 +19,7 @@ class Settings(BaseSettings):
 
     database_url: str = Field(DEFAULT_DATABASE_URL, description="Any SQLAlchemy URL; SQLite paths are relative to the working directory.")
     admin_token: str | None = Field(None, description="Bearer token for /api/admin; `serve` makes and stores one when unset.")
-    protocol_file: Path | None = Field(None, description="A JSON protocol replacing the seed's dog study layout.")
+    protocol_file: Path | None = Field(None, description="A JSON protocol replacing the paper's dog study layout.")
     active_minutes: float = Field(30.0, gt=0, description="A started, unfinished participant counts towards balance for this long.")
     prolific_completion_url: str | None = Field(None, description="Where Prolific participants are sent at the end (your study's completion link).")
     data_dir: Path = Field(Path("data"), description="Where the generated admin token is kept for a non-SQLite database.")

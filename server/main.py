@@ -16,7 +16,7 @@ from server.config import Settings, get_settings
 from server.db import make_engine, make_session_factory, read_only
 from server.errors import StudyError
 from server.migrate import upgrade
-from server.routes import admin, health, participants, study
+from server.routes import admin, dog, health, participants
 from study.protocol import load_protocol
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
@@ -53,7 +53,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
         return JSONResponse({"detail": exc.detail}, status_code=exc.status_code)
 
-    for module in (study, participants, admin, health):
+    for module in (dog, participants, admin, health):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)
@@ -61,6 +61,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         query = f"?{request.url.query}" if request.url.query else ""
         return RedirectResponse(f"/study/{query}")
 
+    # The dog study's page lives in static/dog/; /study/ is its public URL (links already posted on platforms).
+    app.mount("/study", StaticFiles(directory=STATIC / "dog", html=True), name="dog")
     app.mount("/", StaticFiles(directory=STATIC, html=True), name="static")
     return app
 

@@ -1,4 +1,4 @@
-"""Request and response bodies of the HTTP API (the public contract, see README)."""
+"""Request and response bodies of the HTTP API (the public contract, see docs/dog-study.md)."""
 
 from __future__ import annotations
 

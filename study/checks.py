@@ -7,10 +7,11 @@ the same way.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import fields
 
-__all__ = ["check_range", "check_choice", "check_flag", "check_pair", "settings_from"]
+__all__ = ["check_range", "check_choice", "check_flag", "check_pair", "settings_from", "overrides_from_json"]
 
 
 def _plain(x: float) -> str:
@@ -54,3 +55,30 @@ def settings_from(settings_class, values: dict):
         if name not in known:
             raise ValueError(f"unknown setting {name!r}; known: {', '.join(known)}")
     return settings_class(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+
+
+_JSON_TYPES = {dict: "object", list: "array", str: "string", bool: "boolean", int: "number", float: "number",
+               type(None): "null"}
+
+
+def _unique_keys(pairs) -> dict:
+    keys = [k for k, _ in pairs]
+    for k in keys:
+        if keys.count(k) > 1:
+            raise ValueError(f"setting {k!r} is given twice")
+    return dict(pairs)
+
+
+def overrides_from_json(text: str, settings_class) -> dict:
+    """The settings a JSON object changes, each checked by `settings_class` (ValueError saying why)."""
+    try:
+        given = json.loads(text, object_pairs_hook=_unique_keys)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"not JSON: {e.msg} at character {e.pos}") from None
+    if not isinstance(given, dict):
+        raise ValueError(f"must be a JSON object of settings, not a JSON {_JSON_TYPES[type(given)]}")
+    try:
+        built = settings_from(settings_class, given)
+    except TypeError as e:
+        raise ValueError(str(e)) from None
+    return {name: getattr(built, name) for name in given}

@@ -1,4 +1,4 @@
-"""The seed's camera features, one function per stage (Robotics Case Study):
+"""The paper's camera features, one function per stage (Robotics Case Study):
 
     colour channels -> 8x8 sum pooling -> T_i(x) = min(x / phi_i, 1) for three phi_i -> 2x8 max pool, stride 1
 
@@ -14,7 +14,7 @@
   object fills whole cells (the ball within about 1 m, and then across more columns the
   closer it is). The authors' robot used the same near/middle/far layering with ramps
   of (0.10-0.15, 0.01-0.03, 0.0015-0.003) for the ball; our ball and camera differ, so
-  phi was set from our own geometry (README, "The simulated TurtleBot").
+  phi was set from our own geometry (docs/robot.md, "The scene, the camera, the features").
 * Max pooling with a window 2 columns wide and all 8 rows tall, stride 1: 7 outputs per
   map. We read "2x8" as width x height: it discards height (the image row mostly says
   distance, which the units already encode) but keeps left-right position, which

@@ -1,4 +1,4 @@
-"""The dog study (the seed's "Policy-dependent Feedback" experiment) as validated data.
+"""The dog study (the paper's "Policy-dependent Feedback" experiment) as validated data.
 
 A protocol is a grid, scripted behaviours (action sequences from the start), a tutorial
 and the conditions, each a list of episodes that ends in the same behaviour. The dog
@@ -75,14 +75,14 @@ class Trial(BaseModel):
     reaches_goal: bool
 
 
-# The seed's slider: responses coded -50..50, "do nothing" at 0. Fixed for every protocol,
+# The paper's slider: responses coded -50..50, "do nothing" at 0. Fixed for every protocol,
 # so every study's data are on the same scale.
 SLIDER_MIN, SLIDER_MAX = -50, 50
 SLIDER_LABELS = {-50: "mild electric shock", -25: "scold", 0: "do nothing", 25: "praise", 50: "treat"}
 
 
 class Protocol(BaseModel):
-    """The whole study a page renders; the default is the seed's."""
+    """The whole study a page renders; the default is the paper's."""
 
     model_config = ConfigDict(frozen=True)
 
@@ -158,7 +158,7 @@ class Protocol(BaseModel):
 
 
 def load_protocol(path: Path | str | None) -> Protocol:
-    """The protocol in a JSON file, or the seed's when `path` is None."""
+    """The protocol in a JSON file, or the paper's when `path` is None."""
     if path is None:
         return Protocol()
     try:

@@ -1,4 +1,4 @@
-"""`coachlab cliff`: the seed's update-rule comparison (Figure 3) in the cliff world.
+"""`coachlab cliff`: the paper's update-rule comparison (Figure 3) in the cliff world.
 
 Writes steps.csv, summary.json, settings.json and figure.png/.svg into --out and prints
 the summary table (markdown or JSON) on stdout; a progress bar runs on stderr.
@@ -22,7 +22,7 @@ COLUMNS = ("median_first", "median_last", "median_last10", "mean_last10", "never
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("cliff", help="Q-learning, TAMER and COACH under three simulated trainers (the seed's Figure 3)",
+    p = subparsers.add_parser("cliff", help="Q-learning, TAMER and COACH under three simulated trainers (the paper's Figure 3)",
                               description=__doc__)
     p.add_argument("--runs", type=int, help="independent runs per pair (default 99)")
     p.add_argument("--episodes", type=int, help="episodes per run (default 100)")
@@ -35,12 +35,12 @@ def register(subparsers) -> None:
     p.add_argument("--format", choices=("md", "json"), default="md", help="summary on stdout (default md)")
     p.add_argument("--tamer-reading", metavar="READING",
                    help="update of agent 'tamer': regression R_H += a (f - R_H) (the authors' code, default), "
-                        "text R_H += a f (the seed's words)")
+                        "text R_H += a f (the paper's words)")
     p.add_argument("--action-reading", metavar="READING",
                    help="optimal moves for action feedback: text (shortest safe path, default) "
                         "or code (authors' rule)")
     p.add_argument("--q-epsilon", type=float,
-                   help="Q-learning epsilon-greedy exploration; 0 = the seed's greedy rule (default 0)")
+                   help="Q-learning epsilon-greedy exploration; 0 = the paper's greedy rule (default 0)")
     p.add_argument("--plus-reward", action="store_true", default=None,
                    help="Q-learning and COACH also receive the task reward with action/improvement feedback, "
                         "as in the authors' HumanFeedbackEnvironment")
@@ -59,7 +59,7 @@ def _names(text: str) -> tuple[str, ...]:
 
 def settings_from_args(args):
     """The CliffSettings the options ask for; an option not given keeps the settings' default."""
-    from study.experiments.cliff import CliffSettings
+    from study.experiments.cliff.run import CliffSettings
 
     given = {"runs": args.runs, "episodes": args.episodes, "cap": args.cap, "seed": args.seed,
              "agents": None if args.agents is None else _names(args.agents),
@@ -85,8 +85,8 @@ def markdown_table(summary: dict) -> str:
 def run(args) -> int:
     from tqdm import tqdm
 
-    from study.experiments.cliff import run_cliff
-    from study.experiments.cliff_output import summarize, write_results
+    from study.experiments.cliff.run import run_cliff
+    from study.experiments.cliff.output import summarize, write_results
 
     check_range(args.workers, "--workers", 1)
     settings = settings_from_args(args)

@@ -29,7 +29,7 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from server.crowd import CrowdError, run_crowd
+    from study.crowd.dog import CrowdError, run_crowd
 
     check_range(args.participants, "--participants", 1)
     check_range(args.concurrency, "--concurrency", 1)

@@ -1,4 +1,4 @@
-"""`coachlab report`: the seed's analysis of the dog study from a CSV export or the database."""
+"""`coachlab report`: the paper's analysis of the dog study from a CSV export or the database."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ FIGURE_STEM = "feedback_first_step"
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "report", help="the seed's statistics and Figure 2 from exported responses",
+        "report", help="the paper's statistics and Figure 2 from exported responses",
         description="Per condition n/mean/median/SD and a Wilcoxon signed-rank test against 0, "
                     "Kruskal-Wallis across conditions, pairwise Mann-Whitney with Bonferroni; "
                     "numbers as R's wilcox.test(exact = FALSE, correct = FALSE) and kruskal.test.")

@@ -1,6 +1,6 @@
 """`coachlab robot train|unlearning|bench|table|credit`: the simulated TurtleBot case study.
 
-Thin wrappers over study.experiments.robot*; all figures are simulated seconds of a
+Thin wrappers over study.experiments.robot.train*; all figures are simulated seconds of a
 seeded run, so the same command prints the same numbers (wall_seconds aside).
 """
 
@@ -16,7 +16,7 @@ ALGORITHMS = ("coach", "tamer")
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("robot", help="train and score the simulated TurtleBot (the seed's case study)")
+    p = subparsers.add_parser("robot", help="train and score the simulated TurtleBot (the paper's case study)")
     sub = p.add_subparsers(dest="robot_command", required=True, metavar="ACTION")
 
     t = sub.add_parser("train", help="train one behaviour with a scripted trainer, then score the greedy policy")
@@ -32,7 +32,7 @@ def register(subparsers) -> None:
     _trainer_flag(t)
     t.set_defaults(handler=run_train)
 
-    u = sub.add_parser("unlearning", help="the seed's unlearning scenario (one +1 for staying)")
+    u = sub.add_parser("unlearning", help="the paper's unlearning scenario (one +1 for staying)")
     u.add_argument("--algorithm", required=True, choices=ALGORITHMS)
     u.add_argument("--seed", type=int, default=0, help="seeds agent and trainer (default 0)")
     u.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
@@ -72,37 +72,16 @@ def _trainer_flag(parser) -> None:
                         help="the scripted trainer's settings to change (TrainerConfig fields), as JSON")
 
 
-JSON_TYPES = {dict: "object", list: "array", str: "string", bool: "boolean", int: "number", float: "number",
-              type(None): "null"}
-
-
-def _unique_keys(pairs) -> dict:
-    keys = [k for k, _ in pairs]
-    for k in keys:
-        if keys.count(k) > 1:
-            raise UsageError(f"setting {k!r} is given twice")
-    return dict(pairs)
-
-
 def _overrides(text: str | None, settings_class, flag: str) -> dict:
     """A JSON object of settings to change; the settings class checks names, kinds and ranges."""
-    from study.checks import settings_from
+    from study.checks import overrides_from_json
 
     if text is None:
         return {}
     try:
-        given = json.loads(text, object_pairs_hook=_unique_keys)
-    except json.JSONDecodeError as e:
-        raise UsageError(f"{flag} is not JSON: {e.msg} at character {e.pos}") from None
-    except UsageError as e:
+        return overrides_from_json(text, settings_class)
+    except ValueError as e:
         raise UsageError(f"{flag}: {e}") from None
-    if not isinstance(given, dict):
-        raise UsageError(f"{flag} must be a JSON object of settings, not a JSON {JSON_TYPES[type(given)]}")
-    try:
-        built = settings_from(settings_class, given)
-    except (TypeError, ValueError) as e:
-        raise UsageError(f"{flag}: {e}") from None
-    return {name: getattr(built, name) for name in given}
 
 
 def _agent_overrides(text: str | None, algorithm: str, flag: str) -> dict:
@@ -118,7 +97,7 @@ def _trainer_overrides(text: str | None) -> dict:
     return _overrides(text, TrainerConfig, "--trainer-config")
 
 
-MAX_SECONDS = 3600.0  # an hour of simulated training; the seed trained each behaviour in under two minutes
+MAX_SECONDS = 3600.0  # an hour of simulated training; the paper trained each behaviour in under two minutes
 MAX_COUNT = 1_000_000
 
 
@@ -132,7 +111,7 @@ def _count(value: int, name: str) -> None:
 
 
 def run_train(args) -> int:
-    from study.experiments.robot import RunSettings, run, settings_changed
+    from study.experiments.robot.train import RunSettings, format_train, run, settings_changed
 
     _seconds(args.seconds)
     _count(args.episodes, "episodes")
@@ -143,67 +122,33 @@ def run_train(args) -> int:
     trainer = _trainer_overrides(args.trainer_config)
     r = run(RunSettings(behavior=args.behavior, algorithm=args.algorithm, seconds=args.seconds,
                         seed=args.seed, eval_episodes=args.episodes, agent=agent, trainer=trainer), out=args.out)
-    if args.format == "json":
-        print(json.dumps(r))
-        return 0
-    fb = r["feedback"]
-    print(f"# robot train: {r['behavior']} with {r['algorithm']} (seed {r['seed']})\n")
-    print(f"- simulated training: {r['sim_seconds']:g} s; wall time {r['wall_seconds']:.2f} s")
-    print(f"- feedback given: +1 x{fb['+1']}, +4 x{fb['+4']}, -1 x{fb['-1']}")
-    print(f"- settings changed: {settings_changed({args.algorithm: agent, 'trainer': trainer})}")
-    ok = sum(r["episodes"])
-    print(f"- success: {r['success']:.2f} ({ok}/{len(r['episodes'])} greedy evaluation episodes); "
-          f"learned: {'yes' if r['learned'] else 'no'}")
-    print("\nLearning curve (share of decisions the trainer counted right; presses so far):\n")
-    print("| t (s) | right | presses |\n|---|---|---|")
-    for c in r["curve"]:
-        right = "-" if c["right"] is None else f"{c['right']:.2f}"
-        print(f"| {c['t']:g} | {right} | {c['feedback']} |")
-    if args.out is not None:
-        print(f"\nSaved {args.out / 'agent.npz'}, {args.out / 'result.json'}, {args.out / 'trajectory.png'}")
+    print(json.dumps(r) if args.format == "json" else
+          format_train(r, settings_changed({args.algorithm: agent, "trainer": trainer}), args.out))
     return 0
 
 
 def run_unlearning(args) -> int:
-    from study.experiments.robot_unlearning import unlearning
+    from study.experiments.robot.unlearning import format_unlearning, unlearning
 
     check_range(args.seed, "--seed", 0)
     r = unlearning(args.algorithm, args.seed)
     out = {k: r[k] for k in ("algorithm", "before", "after", "unlearned", "stay_margin", "single_reward_given")} | {
         "seed": r["seed"], "feedback": r["feedback"]}
-    if args.format == "json":
-        print(json.dumps(out))
-    else:
-        m = r["stay_margin"]
-        if not r["single_reward_given"]:
-            print(f"{r['algorithm']}: with both objects in view the robot chose {r['before']!r} and never stayed, "
-                  f"so the single +1 for staying was not given")
-            return 0
-        print(f"{r['algorithm']}: with both objects in view the robot chose {r['before']!r}; after one +1 for "
-              f"staying it chooses {r['after']!r} -> {'unlearned' if r['unlearned'] else 'kept its behaviour'}")
-        print(f"stay leads the best other action by {m['before']:+.4g} before and {m['after']:+.4g} after "
-              f"({'the reward made staying less preferred' if m['after'] < m['before'] else 'the reward strengthened staying'}; "
-              f"{'predicted reward' if r['algorithm'] == 'tamer' else 'preference'} units)")
+    print(json.dumps(out) if args.format == "json" else format_unlearning(r))
     return 0
 
 
 def run_bench(args) -> int:
-    from study.experiments.robot_bench import bench
+    from study.experiments.robot.bench import bench, format_bench
 
     _count(args.steps, "steps")
     r = bench(steps=args.steps)
-    if args.format == "json":
-        print(json.dumps(r))
-    else:
-        print("| stage | ms per step (median) |\n|---|---|")
-        for k, v in r["ms_per_step"].items():
-            print(f"| {k} | {v:.4f} |")
-        print(f"\nrealtime factor: {r['realtime_factor']:g}x (33 ms of simulated time per decision)")
+    print(json.dumps(r) if args.format == "json" else format_bench(r))
     return 0
 
 
 def run_table(args) -> int:
-    from study.experiments.robot_table import format_table, table
+    from study.experiments.robot.table import format_table, table
 
     _count(args.seeds, "seeds")
     check_range(args.first_seed, "--first-seed", 0)
@@ -223,8 +168,8 @@ def run_table(args) -> int:
 
 
 def run_credit(args) -> int:
-    from study.experiments.robot import settings_changed
-    from study.experiments.robot_credit import JournalTrainer, credit, format_credit
+    from study.experiments.robot.train import settings_changed
+    from study.experiments.robot.credit import JournalTrainer, credit, format_credit
     from study.trainers.robot import TrainerConfig
 
     _count(args.seeds, "seeds")

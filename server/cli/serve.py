@@ -13,7 +13,7 @@ def register(subparsers) -> None:
     p.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1; 0.0.0.0 in Docker)")
     p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
     p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
-    p.add_argument("--protocol", metavar="FILE", help="a JSON protocol instead of the seed's dog study")
+    p.add_argument("--protocol", metavar="FILE", help="a JSON protocol instead of the paper's dog study")
     p.add_argument("--workers", type=int, default=1, help="worker processes (use PostgreSQL for more than a few)")
     p.set_defaults(handler=run)
 

@@ -1,6 +1,6 @@
 """COACH with a tabular softmax actor and one eligibility trace, batched over runs.
 
-The seed's update (its Eq. 4 with Algorithm 1's trace, delay d = 0):
+The paper's update (its Eq. 4 with Algorithm 1's trace, delay d = 0):
     e     <- lambda e + grad_theta pi(s,a) / pi(s,a)   (= grad log pi(s,a))
     theta <- theta + alpha f e
 The trace is cleared at each episode start. Unlike the authors' Java trace (which

@@ -1,6 +1,6 @@
 """Greedy and epsilon-greedy acting on a table of values, batched over runs.
 
-Q-learning and the seed's TAMER act the same way on a (runs, states, actions) table
+Q-learning and the paper's TAMER act the same way on a (runs, states, actions) table
 and differ only in how they update it, so the acting is written here once and each
 agent's file keeps just its update rule.
 """

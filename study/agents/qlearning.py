@@ -1,4 +1,4 @@
-"""Tabular Q-learning, batched over independent runs (the seed's reward-maximising baseline)."""
+"""Tabular Q-learning, batched over independent runs (the paper's reward-maximising baseline)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ class QLearning(EpsilonGreedyTable):
 
     `epsilon` > 0 makes it epsilon-greedy instead; 0.1 is the default learning policy of
     BURLAP's QLearning, which the authors' toolkit would have used unless told otherwise.
-    The seed's text says greedy, so 0 is the default here.
+    The paper's text says greedy, so 0 is the default here.
     """
 
     def __init__(self, runs: int, n_states: int, n_actions: int, *, alpha: float = 0.2, gamma: float = 0.99,

@@ -1,4 +1,4 @@
-"""Real-time COACH (the seed's Algorithm 1) on the robot's camera features.
+"""Real-time COACH (the paper's Algorithm 1) on the robot's camera features.
 
 Policy: pi(a|s) = softmax_a(h_a(s)),  h_a(s) = W_a . x(s) + tanh(theta_a).
 Every step t, after a_t ~ pi(s_t) runs and the feedback that arrived during it is summed
@@ -8,7 +8,7 @@ into f_{t+1} (reward aggregation), for every trace lambda' in {0.95, 0.9999}:
     params    <- params + alpha f_{t+1} e_lambda                   (lambda picked by f)
 
 with lambda = 0.9999 when the step's feedback contains a +4 and 0.95 otherwise. The
-gradient g is, by default, the seed's variant "in which action preference values are
+gradient g is, by default, the paper's variant "in which action preference values are
 directly modified (along its gradient)": g = grad h_{a}(s) (row a of W gets x, theta_a
 gets 1 - tanh^2). update="policy_gradient" uses Algorithm 1's literal
 grad pi / pi = grad log pi instead. Gradients are taken at the current parameters.
@@ -19,23 +19,22 @@ new gradient and the other actions' entries for that state's features are cleare
 trace="replacing" generalises that to features in [0, 1] as e <- lambda e (1 - x) + g
 (binary x gives the authors' rule; the always-on bias is replaced outright). With a
 policy sampled at 30 Hz and feedback 0.2-0.8 s late, the replacing trace credits only
-the decision d steps back, which is rarely the one the trainer saw, and it learned
-nothing on our trainers; the accumulating trace spreads the credit over the 0.2-0.9 s
+the decision d steps back, which is rarely the one the trainer saw; the accumulating
+trace spreads the credit over the 0.2-0.9 s
 window where the trainer's decision lies. But an accumulating 0.9999 trace sums a whole
 bout (hundreds of gradients; traces are cleared at each pause), so one +4 swamped
 every preference with the last bout's most frequent action. Default trace="mixed":
 accumulating for the 0.95 trace (credit over the reaction-delay window), replacing for
 the 0.9999 trace (per feature, the actions last taken while it was active, each at
 most once: "reinforce a long history of behaviours" without the blow-up).
-alpha = 0.1, the authors' value, was also the best of 0.015-0.2 on our follow trainer.
+alpha = 0.1 is the authors' value.
 
 Bias trace: under an accumulating 0.95 trace the always-on bias collects about 20
 gradients, so one press moves theta_a by about alpha * 20 = 2 and tanh(theta_a)
 saturates within a few presses; its gradient 1 - tanh^2 then vanishes and the
 no-stimulus preference (hide's "stay hidden") is frozen. bias_trace="replacing" keeps
-only the credited decision's bias gradient (as the authors' replacing trace did). With an
-oracle trainer it lifts hide from 0.00 to 0.57; with our default trainer it does not
-help overall (README, "What we tried"), so the default follows Algorithm 1.
+only the credited decision's bias gradient (as the authors' replacing trace did); the
+default follows Algorithm 1 (how each setting fares: docs/notebook/robot.md).
 """
 
 from __future__ import annotations
@@ -45,29 +44,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from study.agents.linear import LinearModel
 from study.agents.softmax import sample, softmax
 from study.checks import check_choice, check_flag, check_pair, check_range, settings_from
 
-__all__ = ["RealtimeCoachConfig", "RealtimeCoach", "LinearModel"]
+__all__ = ["RealtimeCoachConfig", "RealtimeCoach"]
 
 
-class LinearModel:
-    """h_a(x) = W_a . x + tanh(theta_a): the seed's representation, shared with TAMER."""
-
-    def __init__(self, n_actions: int, n_features: int, rng: np.random.Generator, bias_init: float):
-        self.W = np.zeros((n_actions, n_features))
-        self.theta = rng.uniform(-bias_init, bias_init, n_actions)  # authors: U(-0.03, 0.03)
-
-    def values(self, x: np.ndarray) -> np.ndarray:
-        return self.W @ x + np.tanh(self.theta)
-
-    def bias_grad(self) -> np.ndarray:
-        return 1.0 - np.tanh(self.theta) ** 2
 
 
 @dataclass(frozen=True)
 class RealtimeCoachConfig:
-    """Parameters of Real-time COACH (defaults: the seed's robot settings)."""
+    """Parameters of Real-time COACH (defaults: the paper's robot settings)."""
 
     alpha: float = 0.1
     """Learning rate (the authors' robot code's 0.1)."""
@@ -78,7 +66,7 @@ class RealtimeCoachConfig:
     long_trace_at: float = 4.0
     """A feedback of at least this size in a step selects the second (long) trace."""
     update: str = "preference"
-    """"preference" (the seed's robot variant) or "policy_gradient" (grad log pi)."""
+    """"preference" (the paper's robot variant) or "policy_gradient" (grad log pi)."""
     trace: str = "mixed"
     """"accumulating" (Algorithm 1 literally), "replacing" (the authors' robot code) or
     "mixed": accumulating for the short trace, replacing for the long one (see above)."""
@@ -88,7 +76,7 @@ class RealtimeCoachConfig:
     bias_init: float = 0.03
     """theta_a starts uniform in [-bias_init, bias_init]."""
     greedy: bool = False
-    """Act greedily instead of sampling from pi while training (the authors' robot did; the seed
+    """Act greedily instead of sampling from pi while training (the authors' robot did; the paper
     samples). Evaluation is greedy either way."""
 
     def __post_init__(self):

@@ -1,4 +1,4 @@
-"""TAMER for the robot: delay-weighted aggregate reward (Knox's thesis), the seed's baseline.
+"""TAMER for the robot: delay-weighted aggregate reward (Knox's thesis), the paper's baseline.
 
 A linear model of the trainer's reward, R(s, a) = W_a . x(s) + tanh(theta_a) (the same
 representation as COACH), and the greedy action argmax_a R(s, a) (ties broken at random).
@@ -23,9 +23,8 @@ At a pause (the trainer stops the robot to rearrange the scene), the steps of th
 are lost. By default (at_pause="discard") they are dropped, so only complete windows are
 training samples. at_pause="fit" fits them towards their partial labels instead. That
 sounds harmless but is not: after a stream of rapid rewards, the last steps of every bout
-carry labels that ramp down to nothing (0.22 -> 0.17 -> ... -> 0.05), and being fitted
-last, they pulled TAMER's stay estimate in the unlearning scenario from 0.20 down to 0.05
-(README, TurtleBot "What we tried").
+carry labels that ramp down to nothing, and being fitted last, they pull the estimate
+of the last bout's action down (the unlearning scenario shows it; docs/notebook/robot.md).
 """
 
 from __future__ import annotations
@@ -34,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from study.agents.realtime_coach import LinearModel
+from study.agents.linear import LinearModel
 from study.checks import check_choice, check_range, settings_from
 
 __all__ = ["RealtimeTamerConfig", "RealtimeTamer", "credit"]
@@ -48,7 +47,7 @@ def credit(t_feedback: float, ts: float, te: float, low: float = 0.2, high: floa
 
 @dataclass(frozen=True)
 class RealtimeTamerConfig:
-    """Parameters of TAMER (the seed: uniform credit over 0.2..0.8 s, eps_p = 0, c_min = 1)."""
+    """Parameters of TAMER (the paper: uniform credit over 0.2..0.8 s, eps_p = 0, c_min = 1)."""
 
     alpha: float = 0.05
     """Gradient-descent step size of the reward model."""

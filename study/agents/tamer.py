@@ -1,11 +1,11 @@
-"""The seed's simplified TAMER, batched over runs: each feedback is credited to the last action.
+"""The paper's simplified TAMER, batched over runs: each feedback is credited to the last action.
 
 Two readings of its update, switchable with `reading`:
-- "text": the seed's words, Delta R_H(s,a) = alpha f (feedback accumulates);
+- "text": the paper's words, Delta R_H(s,a) = alpha f (feedback accumulates);
 - "regression": R_H(s,a) += alpha (f - R_H(s,a)) on every step, f = 0 included, which is
   what the authors' published code does (GDHumanRewardModel fed by TamerInfrequent).
 "regression" is the default: in the cliff world its share of runs that never improve under
-improvement feedback (22-30% per seed, seeds 0-5) matches the seed's 29%; "text" gives 11-19%
+improvement feedback (22-30% per seed, seeds 0-5) matches the paper's 29%; "text" gives 11-19%
 (docs/cliff.md).
 """
 

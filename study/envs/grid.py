@@ -1,4 +1,4 @@
-"""Grid worlds of the seed: the 8x5 cliff world and the dog study's 6x3 grid, one code.
+"""Grid worlds of the paper: the 8x5 cliff world and the dog study's 6x3 grid, one code.
 
 A `GridLayout` is the geometry as data (size, start, goal, cells to avoid) plus the
 few questions the studies ask of it (where does a move lead, how far is the goal
@@ -6,8 +6,8 @@ without crossing an avoidance cell). `GridWorldEnv` wraps a layout as a Gymnasiu
 environment; the time limit (1000 steps) comes from the registration in
 `study/envs/__init__.py`.
 
-Coordinates are (x, y) with x to the right and y up, as in the seed ("starts in 0,0
-and must get to 7,0"). A state index is y * width + x. Rewards are the seed's task
+Coordinates are (x, y) with x to the right and y up, as in the paper ("starts in 0,0
+and must get to 7,0"). A state index is y * width + x. Rewards are the paper's task
 rewards: +5 for entering the goal (which ends the episode), -1 for entering an
 avoidance cell, 0 otherwise; moving into a wall leaves the agent in place.
 """

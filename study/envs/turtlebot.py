@@ -1,11 +1,11 @@
 """A headless TurtleBot in a walled arena with a pink ball and an orange-topped cylinder.
 
-The seed's robot case study as a Gymnasium environment. pymunk simulates a round
+The paper's robot case study as a Gymnasium environment. pymunk simulates a round
 differential-drive base (0.35 m wide) that can push a ball (relocatable by a caller at
 any moment, as the trainer did by hand) and bumps into a static cylinder and the walls.
 Five actions, one decision every 33 ms of simulated time with physics substeps inside.
 Turning is the authors' robot code's 0.5 rad/s; driving is 0.2 m/s, twice theirs, so
-a two-minute session holds enough approaches across the 4 m arena. The observation is the seed's
+a two-minute session holds enough approaches across the 4 m arena. The observation is the paper's
 42 camera features (study.features) of the simulated camera (study.envs.camera), or
 the raw image with observation="image"; `render()` returns the camera image and
 `render_top_down()` a map for pages and debugging. The episode never ends by itself:

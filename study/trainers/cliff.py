@@ -1,4 +1,4 @@
-"""Simulated trainers of the seed's cliff-world comparison: task, action and improvement feedback.
+"""Simulated trainers of the paper's cliff-world comparison: task, action and improvement feedback.
 
 Each strategy is batched over runs like the agents: `feedback(runs, s, a, s2)` returns
 one feedback per run for the transition it just made, and `after_update(runs)` lets a

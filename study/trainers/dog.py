@@ -6,7 +6,7 @@ plus a bonus for an optimal move and for reaching the goal):
 
 - policy-independent: feedback = task_weight * quality(move). The same move gets
   the same distribution in every condition.
-- policy-dependent (the seed's advantage view): the person also rewards
+- policy-dependent (the paper's advantage view): the person also rewards
   improvement over what they believe the dog does, its current policy. The
   belief is what the dog did from that cell before (the prior label's example,
   then each training episode); a cell never seen gets the mean quality seen so

@@ -1,7 +1,7 @@
-"""Scripted robot trainers: a simulated person with a clicker, one per behaviour of the seed.
+"""Scripted robot trainers: a simulated person with a clicker, one per behaviour of the paper.
 
 The trainer watches the ground truth (where the ball and cylinder really are), judges
-what the robot is doing and presses +1 / -1 (and +4) the way the seed's trainer did:
+what the robot is doing and presses +1 / -1 (and +4) the way the paper's trainer did:
 - it reacts late: each press lands 0.2..0.8 s (uniform) after the moment it judged, and
   it never presses faster than every 0.15 s;
 - what it judges is the robot's visible motion, since a 30 Hz sampled policy is seen as
@@ -55,7 +55,7 @@ def _away(bearing: float) -> int:
     return ROTATE_CW if bearing > 0 else ROTATE_CCW
 
 
-def _only(action: int) -> tuple[set, set]:
+def only(action: int) -> tuple[set, set]:
     """One right action; everything else is wrong (the trainer says so when it sees it)."""
     return {action}, ALL - {action}
 
@@ -63,7 +63,7 @@ def _only(action: int) -> tuple[set, set]:
 def _approach(obj: dict) -> tuple[set, set]:
     """Turn towards an object off to the side, drive at it when it is ahead."""
     b = obj["bearing"]
-    return _only(_toward(b)) if abs(b) > CENTRED else _only(FORWARD)
+    return only(_toward(b)) if abs(b) > CENTRED else only(FORWARD)
 
 
 def target_follow(gt: dict) -> tuple[set, set]:
@@ -82,7 +82,7 @@ def target_push_pull(gt: dict) -> tuple[set, set]:
     if ball is None:
         return set(), set()
     if ball["distance"] < NEAR_BALL:
-        return _only(BACKWARD)
+        return only(BACKWARD)
     if ball["distance"] > FAR_BALL or abs(ball["bearing"]) > CENTRED:
         return _approach(ball)
     return set(), set()  # the band in between: anything goes
@@ -93,14 +93,14 @@ def target_hide(gt: dict) -> tuple[set, set]:
 
     Once the ball is out of sight, turning either way is wrong: turning on spins the ball
     back into view as surely as turning back (the first version punished only turning
-    back, and the robots learned to spin; README, "What we tried")."""
+    back, and the robots learned to spin; docs/notebook/robot.md)."""
     ball = gt["ball"]
     if ball is None:
         return set(), set()
     if ball["distance"] < 0.7:
-        return _only(BACKWARD)
+        return only(BACKWARD)
     if ball["visible"]:
-        return _only(_away(ball["bearing"]))
+        return only(_away(ball["bearing"]))
     return {NOTHING}, {FORWARD, ROTATE_CW, ROTATE_CCW}
 
 
@@ -109,15 +109,15 @@ def target_approach_turn(gt: dict) -> tuple[set, set]:
 
     One turning direction: a target that turns right towards a far object on the right
     and left away from a near one dithers at the image edge, where a near object
-    sliding out looks like a far one (its fitted policy scored 0; README, "What we tried").
+    sliding out looks like a far one (docs/notebook/robot.md).
     """
     obj = gt["ball"] or gt["cylinder"]
     if obj is None:
         return set(), set()
     near = NEAR_BALL if gt["ball"] else 0.65
     if obj["distance"] >= near and obj["visible"] and abs(obj["bearing"]) <= CENTRED:
-        return _only(FORWARD)
-    return _only(ROTATE_CCW)
+        return only(FORWARD)
+    return only(ROTATE_CCW)
 
 
 def target_none(gt: dict) -> tuple[set, set]:
@@ -157,14 +157,12 @@ class TrainerConfig:
     """"events" (default): see below. "now": at random looks (`looks_per_second`), the most
     frequent action of the last `window` decisions, judged against the situation at the
     moment of looking; "seen": against the situations in which it was done (a turn that has just
-    centred the ball counts as right). Tried as a fix for punished turn-then-drive
-    transitions; it did not change COACH's results (README, "What we tried").
+    centred the ball counts as right).
     "events": the trainer sees the robot's motion smoothed over `motion_tau` (turning left
     or right, forward, backward, standing still, or dithering, which it does not judge) and
     presses when what it sees changes, then every ~`reminder_seconds` while it lasts,
-    instead of looking at random moments. Fewer presses, landing while the judged motion
-    still goes on; better than "now" for COACH on follow, push-pull and lure training,
-    on seeds 0-9 and on held-out seeds 10-19 (README, "What we tried")."""
+    instead of looking at random moments, so presses land while the judged motion still
+    goes on. How the three compare: docs/notebook/robot.md."""
     motion_tau: float = 0.25
     """judge="events": seconds over which the trainer's eye smooths the robot's motion."""
     reminder_seconds: float = 2.0

@@ -1,4 +1,4 @@
-"""analysis.plots: the seed's Figure 2, every response drawn over its condition's box."""
+"""analysis.plots: the paper's Figure 2, every response drawn over its condition's box."""
 
 import numpy as np
 

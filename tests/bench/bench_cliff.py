@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from study.envs.grid import LAYOUTS
-from study.experiments.cliff import CliffSettings, make_agent, run_cliff, run_pair, train
+from study.experiments.cliff.run import CliffSettings, make_agent, run_cliff, run_pair, train
 from study.trainers.cliff import ImprovementFeedback
 
 

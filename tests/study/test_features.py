@@ -1,4 +1,4 @@
-"""Each stage of the seed's feature pipeline, on constructed images and scenes."""
+"""Each stage of the paper's feature pipeline, on constructed images and scenes."""
 
 import numpy as np
 

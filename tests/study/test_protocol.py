@@ -1,4 +1,4 @@
-"""The dog study protocol: the seed's defaults, and the refusals of unrunnable files."""
+"""The dog study protocol: the paper's defaults, and the refusals of unrunnable files."""
 
 from __future__ import annotations
 

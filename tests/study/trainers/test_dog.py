@@ -1,4 +1,4 @@
-"""study.trainers.dog: simulated participants reproduce (or, policy-independent, do not) the seed's pattern."""
+"""study.trainers.dog: simulated participants reproduce (or, policy-independent, do not) the paper's pattern."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""What the seed's representation can do at best: the policy fitted straight to the trainer's answers.
+"""What the paper's representation can do at best: the policy fitted straight to the trainer's answers.
 
 A diagnostic, not a learner: random scenes with one object in view (a few just out of
 it), the trainer's right action for each as a label, and a softmax policy on the same 42
@@ -15,9 +15,9 @@ import numpy as np
 
 from study.agents.softmax import softmax
 from study.envs.turtlebot import TurtleBotEnv
-from study.experiments import robot_eval
-from study.experiments import robot_scenes as scenes
-from study.experiments.robot import make_agent
+from study import scoring
+from study.envs import scenes
+from study.agents.realtime import make_agent
 from study.trainers import robot as T
 
 __all__ = ["ceiling", "CEILING_TASKS"]
@@ -55,4 +55,4 @@ def ceiling(behavior: str, scenes_n: int = 3000, episodes: int = 16, seed: int =
         G[np.arange(len(Y)), Y] -= 1.0
         model.W -= 0.5 * (G.T @ X) / len(Y)
         model.theta -= 0.5 * G.mean(axis=0) * model.bias_grad()
-    return robot_eval.evaluate(agent, behavior, episodes, seed=seed + 3)["success"]
+    return scoring.evaluate(agent, behavior, episodes, seed=seed + 3)["success"]

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from study.experiments.cliff import CliffResult
+from study.experiments.cliff.run import CliffResult
 
 
 def summarize(result: CliffResult) -> dict:
@@ -50,7 +50,7 @@ def write_results(result: CliffResult, out: Path) -> dict[str, Path]:
                 fh.writelines(f"{strategy},{agent},{run},{ep},{n}\n" for ep, n in enumerate(row))
     paths["summary.json"].write_text(json.dumps(summarize(result), indent=2) + "\n")
     paths["settings.json"].write_text(json.dumps(dataclasses.asdict(result.settings), indent=2) + "\n")
-    from study.experiments.cliff_plot import plot_medians  # matplotlib only when writing
+    from study.experiments.cliff.plot import plot_medians  # matplotlib only when writing
 
     plot_medians(result, paths["figure.png"], paths["figure.svg"])
     return paths

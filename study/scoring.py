@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from study.envs.turtlebot import TurtleBotEnv
-from study.experiments import robot_scenes as scenes
+from study.envs import scenes
 
 __all__ = ["evaluate", "episode", "plot_trajectory"]
 

@@ -4,7 +4,7 @@
 (study.trainers.robot.CURRICULA) in simulated time: every 33 ms decision the agent
 acts, physics and camera advance, the trainer watches the ground truth and its
 presses land after a reaction delay; the agent learns from what landed in the step.
-Then `evaluate` (study.experiments.robot_eval) scores the greedy policy on fresh
+Then `evaluate` (study.scoring) scores the greedy policy on fresh
 placements. Everything is seeded from one integer.
 """
 
@@ -17,17 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from study.agents.realtime_coach import RealtimeCoach, RealtimeCoachConfig
-from study.agents.realtime_tamer import RealtimeTamer, RealtimeTamerConfig
+from study.agents.realtime import make_agent, save_agent
 from study.checks import settings_from
 from study.envs.turtlebot import TurtleBotEnv
-from study.experiments import robot_scenes as scenes
-from study.features import N_FEATURES
+from study.envs import scenes
 from study.trainers.robot import BEHAVIORS, CURRICULA, TARGETS, Trainer, TrainerConfig, target_none
 
-__all__ = ["ALGORITHMS", "RunSettings", "TrainResult", "make_agent", "settings_changed", "save_agent", "load_agent", "train", "run"]
+__all__ = ["RunSettings", "TrainResult", "settings_changed", "train", "run", "format_train"]
 
-ALGORITHMS = ("coach", "tamer")
 THRESHOLD = 0.5  # success share at or above which a behaviour counts as learned
 
 
@@ -40,7 +37,7 @@ class RunSettings:
     algorithm: str = "coach"
     """coach or tamer."""
     seconds: float = 120.0
-    """Simulated training time, s (the seed: under two minutes per behaviour)."""
+    """Simulated training time, s (the paper: under two minutes per behaviour)."""
     seed: int = 0
     """Seeds the scene, the agent, the trainer and the evaluation."""
     eval_episodes: int = 8
@@ -63,31 +60,12 @@ class TrainResult:
     trainer: Trainer | None = None
 
 
-def make_agent(algorithm: str, rng: np.random.Generator, **config):
-    if algorithm == "coach":
-        return RealtimeCoach(N_FEATURES, 5, settings_from(RealtimeCoachConfig, config), rng)
-    if algorithm == "tamer":
-        return RealtimeTamer(N_FEATURES, 5, settings_from(RealtimeTamerConfig, config), rng)
-    raise ValueError(f"unknown algorithm {algorithm!r}; known: {', '.join(ALGORITHMS)}")
-
 
 def settings_changed(configs: dict) -> str:
     """'coach {"alpha": 0.3}; trainer {...}' for {who: overrides}, or 'none' when all are empty."""
     return "; ".join(f"{who} {json.dumps(c)}" for who, c in configs.items() if c) or "none"
 
 
-def save_agent(agent, path) -> None:
-    """One .npz: the linear model (W, theta) and the agent's kind and config as JSON."""
-    meta = json.dumps({"kind": agent.kind, "config": asdict(agent.config)})
-    np.savez(path, W=agent.model.W, theta=agent.model.theta, meta=np.array(meta))
-
-
-def load_agent(path):
-    """A saved RealtimeCoach or RealtimeTamer from its .npz."""
-    with np.load(path) as data:
-        meta = json.loads(str(data["meta"]))
-        cls = RealtimeCoach if meta["kind"] == "coach" else RealtimeTamer
-        return cls.from_arrays(data["W"], data["theta"], meta["config"])
 
 
 def _setup_bout(env, phase, rng) -> None:
@@ -186,11 +164,11 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, re
 
 def run(settings: RunSettings, out: Path | None = None) -> dict:
     """Train, evaluate, and (with `out`) save the agent, the result JSON and a trajectory plot."""
-    from study.experiments import robot_eval
+    from study import scoring
 
     t0 = time.perf_counter()
     result = train(settings)
-    score = robot_eval.evaluate(result.agent, settings.behavior, settings.eval_episodes, seed=settings.seed + 10_000)
+    score = scoring.evaluate(result.agent, settings.behavior, settings.eval_episodes, seed=settings.seed + 10_000)
     report = {"behavior": settings.behavior, "algorithm": settings.algorithm, "seed": settings.seed,
               "success": score["success"], "learned": score["success"] >= THRESHOLD,
               "feedback": result.feedback, "sim_seconds": settings.seconds,
@@ -201,5 +179,25 @@ def run(settings: RunSettings, out: Path | None = None) -> dict:
         out.mkdir(parents=True, exist_ok=True)
         save_agent(result.agent, out / "agent.npz")
         (out / "result.json").write_text(json.dumps(report, indent=2))
-        robot_eval.plot_trajectory(result.agent, settings.behavior, out / "trajectory.png", seed=settings.seed + 20_000)
+        scoring.plot_trajectory(result.agent, settings.behavior, out / "trajectory.png", seed=settings.seed + 20_000)
     return report
+
+
+def format_train(r: dict, changed: str, out: Path | None = None) -> str:
+    """Markdown for one `run` result: feedback, success and the learning curve."""
+    fb = r["feedback"]
+    ok = sum(r["episodes"])
+    lines = [f"# robot train: {r['behavior']} with {r['algorithm']} (seed {r['seed']})\n",
+             f"- simulated training: {r['sim_seconds']:g} s; wall time {r['wall_seconds']:.2f} s",
+             f"- feedback given: +1 x{fb['+1']}, +4 x{fb['+4']}, -1 x{fb['-1']}",
+             f"- settings changed: {changed}",
+             f"- success: {r['success']:.2f} ({ok}/{len(r['episodes'])} greedy evaluation episodes); "
+             f"learned: {'yes' if r['learned'] else 'no'}",
+             "\nLearning curve (share of decisions the trainer counted right; presses so far):\n",
+             "| t (s) | right | presses |\n|---|---|---|"]
+    for c in r["curve"]:
+        right = "-" if c["right"] is None else f"{c['right']:.2f}"
+        lines.append(f"| {c['t']:g} | {right} | {c['feedback']} |")
+    if out is not None:
+        lines.append(f"\nSaved {out / 'agent.npz'}, {out / 'result.json'}, {out / 'trajectory.png'}")
+    return "\n".join(lines)

@@ -1,7 +1,7 @@
 """How fast one robot decision step is, stage by stage (median ms over many steps).
 
 Stages: physics (pymunk substeps for one 33 ms decision), camera (ray-cast label map
-and colours), features (the seed's pipeline), agent (Real-time COACH act + learn),
+and colours), features (the paper's pipeline), agent (Real-time COACH act + learn),
 total (the whole loop, timed end to end). realtime_factor = 33 ms / total.
 """
 
@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from study.envs.turtlebot import TurtleBotEnv
-from study.experiments.robot import make_agent
+from study.agents.realtime import make_agent
 
 __all__ = ["bench"]
 
@@ -50,3 +50,10 @@ def bench(steps: int = 3000, seed: int = 0, algorithm: str = "coach") -> dict:
     ms = {k: round(float(np.median(v)) * 1000, 4) for k, v in stages.items()}
     return {"ms_per_step": ms, "realtime_factor": round(env.dt * 1000 / ms["total"], 1),
             "steps": steps, "algorithm": algorithm}
+
+
+def format_bench(r: dict) -> str:
+    """Markdown: median milliseconds per decision for each stage, and the realtime factor."""
+    rows = [f"| {k} | {v:.4f} |" for k, v in r["ms_per_step"].items()]
+    return "\n".join(["| stage | ms per step (median) |", "|---|---|", *rows, "",
+                      f"realtime factor: {r['realtime_factor']:g}x (33 ms of simulated time per decision)"])

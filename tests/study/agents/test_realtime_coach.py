@@ -98,7 +98,7 @@ def test_acting_samples_from_pi_and_greedy_takes_the_argmax():
 
 
 def test_save_and_load_round_trip(tmp_path):
-    from study.experiments.robot import load_agent, save_agent
+    from study.agents.realtime import load_agent, save_agent
 
     a = agent()
     a.model.W[:] = np.arange(6).reshape(3, 2)

@@ -1,7 +1,7 @@
 """The case-study table: every behaviour x algorithm x seed, plus the unlearning scenario.
 
 Runs are independent, so they are spread over worker processes. The markdown output
-is what the README's TurtleBot section quotes.
+is what docs/results.md quotes.
 """
 
 from __future__ import annotations
@@ -12,9 +12,10 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from study.experiments.robot import ALGORITHMS, THRESHOLD, RunSettings, run, settings_changed
-from study.experiments.robot_ceiling import ceiling
-from study.experiments.robot_unlearning import unlearning
+from study.agents.realtime import ALGORITHMS
+from study.experiments.robot.train import THRESHOLD, RunSettings, run, settings_changed
+from study.experiments.robot.ceiling import ceiling
+from study.experiments.robot.unlearning import unlearning
 from study.trainers.robot import BEHAVIORS
 
 __all__ = ["table", "format_table"]

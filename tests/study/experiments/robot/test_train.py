@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from study.envs.turtlebot import FORWARD, ROTATE_CCW, ROTATE_CW, TurtleBotEnv
-from study.experiments.robot import RunSettings, train
-from study.experiments.robot_unlearning import unlearning
+from study.experiments.robot.train import RunSettings, train
+from study.experiments.robot.unlearning import unlearning
 
 SCENES = [((1.5, 0.0), FORWARD), ((1.2 * np.cos(0.4), 1.2 * np.sin(0.4)), ROTATE_CCW),
           ((1.2 * np.cos(0.4), -1.2 * np.sin(0.4)), ROTATE_CW)]
@@ -22,7 +22,7 @@ def greedy_choices(agent):
 
 @pytest.mark.slow
 # Chosen seeds, not typical ones: runs whose greedy policy picked up approach and turning. A
-# regression test that a run *can* learn this; how often runs do is the README's table.
+# regression test that a run *can* learn this; how often runs do is docs/results.md's table.
 @pytest.mark.parametrize("algorithm,seeds", [("coach", (0, 1)), ("tamer", (0,))])
 def test_two_minutes_of_follow_training_teach_approach_and_turning(algorithm, seeds):
     right = 0

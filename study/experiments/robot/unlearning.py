@@ -1,4 +1,4 @@
-"""The seed's unlearning scenario: does one small reward for staying make the robot move?
+"""The paper's unlearning scenario: does one small reward for staying make the robot move?
 
 1. Ball alone in view: the trainer rewards staying (do nothing) with many rapid
    presses (it watches every decision and presses as fast as it can, every 0.15 s,
@@ -12,7 +12,7 @@
 3. Both in view, robot at its spot: `before` is the greedy action. The robot runs on;
    at the first moment the trainer sees it staying it gives one single +1. One second
    later (past TAMER's 0.8 s credit window) `after` is the greedy action at the spot.
-The seed: TAMER then moves forward (the +1 was less than its model expected for
+The paper: TAMER then moves forward (the +1 was less than its model expected for
 staying), COACH keeps staying (any positive feedback strengthens the rewarded action).
 """
 
@@ -23,8 +23,8 @@ from dataclasses import replace
 import numpy as np
 
 from study.envs.turtlebot import ACTIONS, FORWARD, NOTHING, TurtleBotEnv
-from study.experiments.robot import make_agent
-from study.trainers.robot import ALL, Trainer, TrainerConfig, _only
+from study.agents.realtime import make_agent
+from study.trainers.robot import ALL, Trainer, TrainerConfig, only
 
 __all__ = ["unlearning", "ROBOT", "BALL", "CYLINDER"]
 
@@ -38,7 +38,7 @@ def _stay_target(gt):
 
 
 def _forward_target(gt):
-    return _only(FORWARD)
+    return only(FORWARD)
 
 
 def _bout(env, agent, trainer, target, seconds, t, rapid: bool = False) -> float:
@@ -118,3 +118,17 @@ def unlearning(algorithm: str = "tamer", seed: int = 0, stay_seconds: float = 20
             "unlearned": before == NOTHING and after != NOTHING, "single_reward_given": given,
             "stay_margin": {"before": round(margin_before, 4), "after": round(margin_after, 4)},
             "feedback": {"+1": counts.get(1.0, 0), "-1": counts.get(-1.0, 0)}}
+
+
+def format_unlearning(r: dict) -> str:
+    """One paragraph: did the single +1 for staying make the learner stop staying?"""
+    if not r["single_reward_given"]:
+        return (f"{r['algorithm']}: with both objects in view the robot chose {r['before']!r} and never stayed, "
+                f"so the single +1 for staying was not given")
+    m = r["stay_margin"]
+    effect = "the reward made staying less preferred" if m["after"] < m["before"] else "the reward strengthened staying"
+    units = "predicted reward" if r["algorithm"] == "tamer" else "preference"
+    return (f"{r['algorithm']}: with both objects in view the robot chose {r['before']!r}; after one +1 for "
+            f"staying it chooses {r['after']!r} -> {'unlearned' if r['unlearned'] else 'kept its behaviour'}\n"
+            f"stay leads the best other action by {m['before']:+.4g} before and {m['after']:+.4g} after "
+            f"({effect}; {units} units)")

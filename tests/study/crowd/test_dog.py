@@ -19,7 +19,7 @@ import pytest
 
 from server.cli import main
 from server.config import Settings
-from server.crowd import run_crowd
+from study.crowd.dog import run_crowd
 from study.protocol import Protocol
 from study.trainers.dog import model_for, simulate_participant
 from tests.conftest import LiveServer

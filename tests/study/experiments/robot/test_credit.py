@@ -7,9 +7,9 @@ import pytest
 
 from server.cli import main
 from study.agents.realtime_coach import RealtimeCoach
-from study.experiments.robot import RunSettings, train
+from study.experiments.robot.train import RunSettings, train
 from study.envs.turtlebot import BACKWARD, FORWARD
-from study.experiments.robot_credit import JournalTrainer, _situation_rates, credit, score_press
+from study.experiments.robot.credit import JournalTrainer, situation_rates, credit, score_press
 from study.features import N_FEATURES
 from study.trainers.robot import TrainerConfig
 
@@ -60,12 +60,12 @@ def test_score_press_on_a_hand_built_journal():
     assert score_press(steps, plus | {"landed_after": 1}, d=2, lam=0.5) is None    # nothing d back yet
     assert score_press(steps, plus | {"bout_start": 3}, d=2, lam=0.5) is None      # d back is before the pause
     assert score_press(steps, plus | {"landed_after": 7}, d=2, lam=0.5) is None    # "anything goes" there
-    assert _situation_rates(steps) == {R: (3 / 5, 2 / 5)}
+    assert situation_rates(steps) == {R: (3 / 5, 2 / 5)}
 
 
 @pytest.mark.slow
 def test_reminders_land_on_the_motion_judged_and_onsets_less_often():
-    """The README's reading of `coachlab robot credit`, on two seeds."""
+    """docs/results.md's reading of `coachlab robot credit`, on two seeds."""
     kinds = credit("follow", seeds=range(2), seconds=60.0)["summary"]
     assert {"+1 onset", "-1 onset", "-1 reminder"} <= set(kinds)
     assert kinds["-1 reminder"]["action_matches"] >= 0.8

@@ -1,4 +1,4 @@
-"""The seed's "Comparison of Update Rules": Q-learning, TAMER and COACH under three trainers.
+"""The paper's "Comparison of Update Rules": Q-learning, TAMER and COACH under three trainers.
 
 `run_cliff(settings)` trains every (strategy, agent) pair for `runs` independent runs of
 `episodes` episodes in the 8x5 cliff world and returns the steps each episode took.
@@ -35,11 +35,11 @@ class CliffSettings:
     """Everything that determines a cliff-world comparison; saved as settings.json beside it."""
 
     runs: int = 99
-    """Independent runs per (strategy, agent) pair (the seed: 99)."""
+    """Independent runs per (strategy, agent) pair (the paper: 99)."""
     episodes: int = 100
-    """Episodes per run (the seed's Figure 3 shows 100)."""
+    """Episodes per run (the paper's Figure 3 shows 100)."""
     cap: int = 1000
-    """An episode that has not reached the goal after this many steps ends (the seed: 1000)."""
+    """An episode that has not reached the goal after this many steps ends (the paper: 1000)."""
     agents: tuple[str, ...] = AGENTS
     """Learners: "q", "tamer" (default reading), "tamer-text", "tamer-regression", "coach" (lambda 0),
     "coach-<lambda>" (e.g. "coach-0.9")."""
@@ -52,7 +52,7 @@ class CliffSettings:
     tamer_reading: str = "regression"
     """TAMER update for agent "tamer": "regression" (R_H += alpha (f - R_H) every step, the authors' code;
     the default, because its share of never-improving runs under improvement feedback matches the
-    seed's 29%) or "text" (R_H += alpha f, the seed's words)."""
+    paper's 29%) or "text" (R_H += alpha f, the paper's words)."""
     action_reading: str = "text"
     """Which moves action feedback calls optimal: "text" (shortest avoidance-free path) or
     "code" (the authors' Manhattan rule with "up" from the start)."""
@@ -64,7 +64,7 @@ class CliffSettings:
     q_alpha: float = 0.2
     """Q-learning learning rate."""
     q_epsilon: float = 0.0
-    """Q-learning exploration: 0 is the seed's greedy rule; 0.1 is BURLAP's default epsilon-greedy."""
+    """Q-learning exploration: 0 is the paper's greedy rule; 0.1 is BURLAP's default epsilon-greedy."""
     tamer_alpha: float = 0.2
     """TAMER learning rate."""
     tamer_epsilon: float = 0.2

@@ -26,7 +26,7 @@ import numpy as np
 
 from study.agents.realtime_coach import RealtimeCoachConfig
 from study.checks import settings_from
-from study.experiments.robot import RunSettings, train
+from study.experiments.robot.train import RunSettings, train
 from study.trainers.robot import Trainer, TrainerConfig
 
 __all__ = ["JournalTrainer", "score_press", "credit", "format_credit"]
@@ -101,7 +101,7 @@ def score_press(steps, press: dict, d: int, lam: float) -> dict | None:
             "trace_deserved": float(w @ deserving / w.sum()), "situation": good}
 
 
-def _situation_rates(steps) -> dict:
+def situation_rates(steps) -> dict:
     """Per situation (its set of right actions): the share of its decisions that were right, and wrong."""
     n, right, wrong = Counter(), Counter(), Counter()
     for a, good, bad in steps:
@@ -124,7 +124,7 @@ def credit(behavior: str, seeds=range(5), seconds: float = 120.0, agent_config: 
         settings = RunSettings(behavior=behavior, algorithm="coach", seed=seed, seconds=seconds,
                                agent=agent_config, trainer=trainer_config)
         journal = train(settings, trainer_class=JournalTrainer).trainer
-        rates = _situation_rates(journal.steps)
+        rates = situation_rates(journal.steps)
         for press in journal.presses:
             s = score_press(journal.steps, press, cfg.delay, cfg.lambdas[0])
             if s is None:

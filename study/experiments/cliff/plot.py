@@ -1,7 +1,7 @@
-"""The cliff-world comparison's figure, after the seed's Figure 3 (matplotlib, Agg backend).
+"""The cliff-world comparison's figure, after the paper's Figure 3 (matplotlib, Agg backend).
 
 Three panels (task, action, improvement feedback), median steps to goal per episode on
-a log axis, one line per learner in the seed's colours (Q-learning blue, TAMER red,
+a log axis, one line per learner in the paper's colours (Q-learning blue, TAMER red,
 COACH yellow; COACH with a trace dashed green), and the shortest safe path for reference.
 """
 
@@ -12,14 +12,14 @@ from pathlib import Path
 import numpy as np
 
 from study.envs.grid import LAYOUTS
-from study.experiments.cliff import CliffResult, parse_agent
+from study.experiments.cliff.run import CliffResult, parse_agent
 
 STYLE = {"q": ("tab:blue", "-"), "tamer": ("tab:red", "-"), "coach": ("goldenrod", "-")}
 LABEL = {"q": "Q-learning", "tamer": "TAMER", "coach": "COACH"}
 
 
 def plot_medians(result: CliffResult, *paths: Path) -> None:
-    """The seed's Figure 3: median steps to goal per episode, log y, one panel per strategy."""
+    """The paper's Figure 3: median steps to goal per episode, log y, one panel per strategy."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -1,0 +1,55 @@
+"""The import rules the README's layout map states, checked over every module.
+
+A change that makes the learning code, the environments or the analysis depend on the
+web package (or on anything else the map forbids) fails here, not in review.
+"""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# (package folder, what its modules must never import, why)
+RULES = [
+    ("study", ("server",), "the learning code never imports the web package"),
+    ("analysis", ("server", "study"), "the analysis reads exported data: no web package, no learner"),
+    ("study/envs", ("study.agents", "study.trainers", "study.experiments"), "environments import no agent"),
+    ("study/agents", ("study.trainers", "study.experiments"), "an update rule knows no trainer or experiment"),
+    ("study/trainers", ("study.experiments",), "library code never imports the experiments"),
+    ("study/crowd", ("study.experiments",), "library code never imports the experiments"),
+]
+
+
+def imported(path: Path) -> set[str]:
+    """Dotted names a module imports (absolute imports only: the house uses no relative ones)."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            assert node.level == 0, f"{path}: relative import"
+            names.add(node.module)
+            names.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return names
+
+
+def breaks(name: str, forbidden: str) -> bool:
+    return name == forbidden or name.startswith(forbidden + ".")
+
+
+@pytest.mark.parametrize("folder, forbidden, why", RULES, ids=[r[0] for r in RULES])
+def test_import_rule(folder, forbidden, why):
+    files = sorted((ROOT / folder).rglob("*.py"))
+    assert files, f"{folder} has no modules"
+    offenders = {str(f.relative_to(ROOT)): sorted(n for n in imported(f) if any(breaks(n, x) for x in forbidden))
+                 for f in files}
+    assert {f: names for f, names in offenders.items() if names} == {}, why
+
+
+def test_the_rule_checker_sees_an_offence(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("from server.db import make_engine\nimport study.agents.coach\n")
+    names = imported(bad)
+    assert any(breaks(n, "server") for n in names) and any(breaks(n, "study.agents") for n in names)
