@@ -15,7 +15,7 @@ from study.agents.softmax import grad_log_softmax, softmax
 
 
 class Coach:
-    """theta(s,a) = 0 to start, pi = softmax(beta theta), beta 1, alpha 0.05, lambda 0 (the seed)."""
+    """theta(s,a) = 0 to start, pi = softmax(beta theta), beta 1, alpha 0.05, lambda 0 (the paper)."""
 
     def __init__(self, runs: int, n_states: int, n_actions: int, *, alpha: float = 0.05,
                  lam: float = 0.0, beta: float = 1.0):

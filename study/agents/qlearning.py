@@ -8,7 +8,7 @@ from study.agents.greedy import EpsilonGreedyTable
 
 
 class QLearning(EpsilonGreedyTable):
-    """Q(s,a) = 0 to start; greedy with random tie-breaking; alpha 0.2, gamma 0.99 (the seed).
+    """Q(s,a) = 0 to start; greedy with random tie-breaking; alpha 0.2, gamma 0.99 (the paper).
 
     `epsilon` > 0 makes it epsilon-greedy instead; 0.1 is the default learning policy of
     BURLAP's QLearning, which the authors' toolkit would have used unless told otherwise.

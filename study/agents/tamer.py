@@ -19,7 +19,7 @@ READINGS = ("text", "regression")
 
 
 class Tamer(EpsilonGreedyTable):
-    """R_H(s,a) = 0 to start; epsilon-greedy on R_H with epsilon 0.2; alpha 0.2 (the seed).
+    """R_H(s,a) = 0 to start; epsilon-greedy on R_H with epsilon 0.2; alpha 0.2 (the paper).
 
     Epsilon-greedy as in BURLAP's EpsilonGreedy: epsilon/|A| to every action and the
     remaining 1 - epsilon shared by the tied maxima.

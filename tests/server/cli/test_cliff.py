@@ -35,7 +35,7 @@ def test_small_run_writes_all_outputs(small_run):
 
 
 @pytest.mark.slow
-def test_small_run_shows_the_seeds_q_learning_contrast(small_run):
+def test_small_run_shows_the_papers_q_learning_contrast(small_run):
     summary = json.loads((small_run / "summary.json").read_text())
     task_q, action_q = summary["task/q"], summary["action/q"]
     assert 9 <= task_q["median_last"] <= 13  # a few steps from the 9-step optimum

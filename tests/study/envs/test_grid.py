@@ -11,7 +11,7 @@ from study.envs.grid import ACTIONS, LAYOUTS, GridLayout, GridWorldEnv, get_layo
 CLIFF, DOG = LAYOUTS["cliff"], LAYOUTS["dog"]
 
 
-def test_layouts_are_the_seeds_grids():
+def test_layouts_are_the_papers_grids():
     assert (CLIFF.width, CLIFF.height, CLIFF.start, CLIFF.goal) == (8, 5, (0, 0), (7, 0))
     assert set(CLIFF.avoid) == {(x, 0) for x in range(1, 7)}
     assert (DOG.width, DOG.height, DOG.start, DOG.goal) == (6, 3, (1, 0), (5, 0))
