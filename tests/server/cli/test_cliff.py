@@ -91,6 +91,7 @@ def test_bad_input_exits_2_with_one_line(argv, tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith("coachlab: error:")
 
 
+@pytest.mark.slow
 def test_markdown_summary_on_stdout(tmp_path, capsys):
     argv = ["cliff", "--runs", "2", "--episodes", "3", "--cap", "30", "--agents", "q", "--strategies", "task",
             "--out", str(tmp_path), "--no-progress", "--workers", "1"]

@@ -109,6 +109,7 @@ def test_bad_flags_exit_2(tmp_path, capsys):
     assert "missing.csv: no such file" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_the_console_script_exits_2(tmp_path):
     csv_path = _out_of_range(tmp_path / "responses.csv")
     script = Path(sys.executable).with_name("coachlab")

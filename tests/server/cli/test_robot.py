@@ -2,9 +2,12 @@
 
 import json
 
+import pytest
+
 from server.cli import main
 
 
+@pytest.mark.slow
 def test_cli_train_json_and_bad_input(capsys):
     assert main(["robot", "train", "--behavior", "hide", "--algorithm", "coach", "--seconds", "5",
                  "--episodes", "1", "--format", "json"]) == 0
@@ -21,6 +24,7 @@ def test_cli_train_json_and_bad_input(capsys):
         assert err.count("\n") == 1 and reason in err
 
 
+@pytest.mark.slow
 def test_cli_unlearning_and_bench_json(capsys):
     assert main(["robot", "unlearning", "--algorithm", "tamer", "--format", "json"]) == 0
     u = json.loads(capsys.readouterr().out)
@@ -31,7 +35,7 @@ def test_cli_unlearning_and_bench_json(capsys):
     assert b["realtime_factor"] > 0
 
 
-def test_cli_config_flags_are_checked_and_recorded(capsys):
+def test_cli_config_flags_are_checked(capsys):
     bad = [(["table", "--coach-config", "{"], "--coach-config: not JSON"),
            (["table", "--coach-config", "[1]"], "--coach-config: must be a JSON object of settings, not a JSON array"),
            (["table", "--coach-config", '{"alpha": 1, "alpha": 2}'], "--coach-config: setting 'alpha' is given twice"),
@@ -56,6 +60,10 @@ def test_cli_config_flags_are_checked_and_recorded(capsys):
         assert main(["robot", *argv]) == 2, argv
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and reason in err, (argv, err)
+
+
+@pytest.mark.slow
+def test_cli_table_records_the_settings_it_changed(capsys):
     assert main(["robot", "table", "--seeds", "1", "--seconds", "2", "--behavior", "follow", "--algorithm", "coach",
                  "--workers", "1", "--coach-config", '{"alpha": 0.3}', "--trainer-config", '{"p_negative": 0.5}',
                  "--format", "json"]) == 0

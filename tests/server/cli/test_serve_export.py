@@ -18,6 +18,7 @@ import pytest
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 
 
+@pytest.mark.slow
 def test_export_writes_both_files(tmp_path, capsys):
     url = f"sqlite:///{tmp_path / 'study.db'}"
     with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server, httpx.Client(base_url=server.url) as client:
@@ -34,6 +35,7 @@ def test_export_writes_both_files(tmp_path, capsys):
                                    "answered_at", "latency_ms"}
 
 
+@pytest.mark.slow
 def test_export_of_a_missing_database_is_exit_2(tmp_path):
     run = subprocess.run([COACHLAB, "export", "--database-url", f"sqlite:///{tmp_path / 'nope.db'}"], capture_output=True, text=True)
     assert run.returncode == 2
@@ -41,6 +43,7 @@ def test_export_of_a_missing_database_is_exit_2(tmp_path):
     assert not (tmp_path / "nope.db").exists()
 
 
+@pytest.mark.slow
 def test_serve_refuses_a_bad_protocol_in_one_line(tmp_path):
     (tmp_path / "p.json").write_text('{"tutorial": ["down"]}')
     run = subprocess.run([COACHLAB, "serve", "--protocol", str(tmp_path / "p.json"),
@@ -61,6 +64,7 @@ def test_serve_refuses_bad_flags_in_one_line(argv, reason, capsys):
     assert err.count("\n") == 1 and reason in err
 
 
+@pytest.mark.slow
 def test_serve_makes_and_keeps_an_admin_token(tmp_path):
     from server.admin_token import resolve_admin_token
 

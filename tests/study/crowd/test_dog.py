@@ -79,6 +79,7 @@ def test_crowd_answers_as_the_model_and_report_reads_the_database(server, tmp_pa
     assert from_db["participants"] == {"status": "completed", "excluded": 0, "n": 6}
 
 
+@pytest.mark.slow
 def test_crowd_command_prints_counts_and_rate(server, capsys):
     url, _ = server
     assert main(["crowd", "--url", url, "--participants", "3", "--trainer", "policy-independent",

@@ -84,6 +84,7 @@ def independent_evaluation(pi, gamma=0.99, sweeps=4000):
     return v, q
 
 
+@pytest.mark.slow
 def test_policy_evaluation_matches_independent_iteration():
     rng = np.random.default_rng(4)
     pis = rng.dirichlet(np.ones(4), size=(2, L.n_states))
@@ -112,6 +113,7 @@ def test_advantage_of_the_optimal_policy_is_never_positive():
 @pytest.mark.parametrize("make", [
     lambda: QLearning(5, 40, 4), lambda: Tamer(5, 40, 4), lambda: Coach(5, 40, 4), lambda: Coach(5, 40, 4, lam=0.9),
 ])
+@pytest.mark.slow
 def test_improvement_feedback_follows_the_changing_policy_exactly(make):
     """After hundreds of updates (Sherman-Morrison or fresh solves) A equals a fresh evaluation."""
     rng = np.random.default_rng(7)

@@ -90,6 +90,7 @@ def _crowd(kind: str, seed: int, per_condition: int = 30) -> dict[str, list[floa
     return values
 
 
+@pytest.mark.slow
 def test_policy_dependent_crowd_of_90_shows_the_seed_pattern():
     for seed in range(8):
         v = _crowd("policy-dependent", seed)
@@ -100,6 +101,7 @@ def test_policy_dependent_crowd_of_90_shows_the_seed_pattern():
         assert kruskal_wallis(list(v.values())).pvalue < 0.01
 
 
+@pytest.mark.slow
 def test_policy_independent_crowd_of_90_shows_no_condition_effect():
     significant = [kruskal_wallis(list(_crowd("policy-independent", seed).values())).pvalue < 0.05
                    for seed in range(8)]

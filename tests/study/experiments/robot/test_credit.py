@@ -35,6 +35,7 @@ class CreditRecordingCoach(RealtimeCoach):
         super().learn(feedback, now)
 
 
+@pytest.mark.slow
 def test_the_journal_credits_the_decision_realtime_coach_updates():
     agent = CreditRecordingCoach(N_FEATURES, rng=np.random.default_rng(3))
     r = train(RunSettings(behavior="push-pull", seed=3, seconds=30.0), agent=agent, trainer_class=JournalTrainer)
@@ -72,6 +73,7 @@ def test_reminders_land_on_the_motion_judged_and_onsets_less_often():
     assert kinds["-1 onset"]["action_matches"] < kinds["-1 reminder"]["action_matches"]
 
 
+@pytest.mark.slow
 def test_journal_needs_the_event_trainer_and_the_command_refuses_bad_input(capsys):
     with pytest.raises(ValueError, match="judge='events'"):
         JournalTrainer(TrainerConfig(judge="now"))

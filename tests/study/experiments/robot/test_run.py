@@ -28,6 +28,7 @@ def test_scoring_gives_no_credit_to_a_robot_that_does_one_thing():
             assert scoring.evaluate(Fixed(action), behavior, episodes=1, seed=1)["success"] == 0.0
 
 
+@pytest.mark.slow
 def test_run_writes_agent_result_and_plot_and_the_agent_rolls_out_in_gymnasium(tmp_path):
     r = run(RunSettings(behavior="follow", algorithm="tamer", seconds=10.0, seed=3, eval_episodes=1), out=tmp_path)
     assert set(r) >= {"behavior", "algorithm", "seed", "success", "learned", "feedback", "sim_seconds", "wall_seconds"}

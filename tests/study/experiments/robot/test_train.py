@@ -34,6 +34,7 @@ def test_two_minutes_of_follow_training_teach_approach_and_turning(algorithm, se
     assert right >= 2 * len(seeds) + 1
 
 
+@pytest.mark.slow
 def test_curriculum_runs_each_behaviour_and_logs_a_curve():
     for behavior in ("push-pull", "hide", "alternate", "cylinder"):
         r = train(RunSettings(behavior=behavior, algorithm="coach", seconds=12.0, seed=1, curve_every=4.0))
@@ -41,12 +42,14 @@ def test_curriculum_runs_each_behaviour_and_logs_a_curve():
         assert sum(r.feedback.values()) > 0
 
 
+@pytest.mark.slow
 def test_unlearning_coach_keeps_staying_after_a_single_reward():
     r = unlearning("coach", seed=0)
     assert r["single_reward_given"]
     assert r["before"] == "nothing" and r["after"] == "nothing" and not r["unlearned"]
 
 
+@pytest.mark.slow
 def test_unlearning_one_reward_for_staying_lowers_tamers_stay_estimate_and_raises_coachs():
     tamer, coach = unlearning("tamer", seed=0), unlearning("coach", seed=0)
     assert tamer["single_reward_given"] and coach["single_reward_given"]
