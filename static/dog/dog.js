@@ -152,8 +152,9 @@ function describe(t) {
   return `The dog moved ${t.action}${where}.`;
 }
 
-async function nextTrial() {
-  const { data: t } = await call("GET", `/api/participants/${store.get().participant_id}/trial`, { token: store.get().token });
+// `t`: the trial an answer's reply already carried; otherwise ask for it.
+async function nextTrial(t) {
+  if (!t) ({ data: t } = await call("GET", `/api/participants/${store.get().participant_id}/trial`, { token: store.get().token }));
   if (t.phase === "done") return finish(t);
   if (t.phase === "training" && !store.get().priorShown) {
     store.save({ screen: "prior" });
@@ -196,15 +197,16 @@ async function submitAnswer() {
   $("#submit").disabled = true;
   delete document.body.dataset.awaiting;
   $("#trial-status").textContent = "Saving…";
+  let next;
   try {
-    await call("POST", `/api/participants/${store.get().participant_id}/responses`, {
+    ({ data: { next } } = await call("POST", `/api/participants/${store.get().participant_id}/responses`, {
       body, token: store.get().token,
       onRetry: () => { $("#trial-status").textContent = "Connection problem: retrying, your answer is kept…"; },
-    });
+    }));
   } catch (err) {
     if (!(err instanceof ApiError && err.status === 409)) throw err; // 409: answered already (another tab); resync
   }
-  return nextTrial();
+  return nextTrial(next);
 }
 
 // ---------- the end ----------
@@ -288,7 +290,7 @@ async function main() {
   if (!participant_id) return show("consent");
   if (ctx.platform !== "direct") return guarded(register); // confirms the token (200) and resumes
   if (PRE_TRIAL.includes(screen)) return guarded(() => goTo(screen));
-  return guarded(nextTrial);
+  return guarded(() => nextTrial());
 }
 
 main().catch((err) => showError(`The study could not load: ${err.message}. Please reload the page.`));

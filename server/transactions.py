@@ -1,0 +1,198 @@
+"""Database work for requests: each transaction (lock, work, commit) in one worker-thread call.
+
+A lock taken in one threadpool call and released in a later one (a session dependency
+committing after the route returned) deadlocks once every thread waits for it: the
+holder never gets a thread back to commit. So a route awaits `db.run(work, **kwargs)`:
+the coroutine waits in the event loop for its turn, then a single thread opens a
+session, runs `work(session=..., **kwargs)`, commits and hands back the result.
+
+Turns: at most `slots` transactions are in flight per process (no more than the pool
+holds, so no thread ever waits for a connection). Work that can only run one at a time
+(every write on SQLite, which has one writer; registrations on any backend, which
+decide the balance in turn) goes through a `_Lane`: what queued while one transaction
+ran goes together into the next, each request's work in a savepoint of its own, with a
+single commit. One fsync then acknowledges many answers, and no thread sleeps in
+SQLite's busy handler or holds a connection while queueing for the assignment lock.
+A request that cannot get its turn within `wait_s` answers 503 with Retry-After.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+from collections.abc import Callable
+from contextlib import asynccontextmanager
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Any, Literal, TypeVar
+
+import anyio.to_thread
+from anyio import CapacityLimiter
+from sqlalchemy import Engine
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from server.db import make_session_factory, read_only, sqlite_path, utcnow
+from server.errors import DB_FILE_GONE, DB_READ_ONLY, OVERLOADED, StudyError, Unavailable
+from server.models import StudyMeta
+
+Kind = Literal["read", "write", "assign"]
+T = TypeVar("T")
+BATCH_MAX = 64
+"""Most requests one batched transaction serves (it holds the write lock that long)."""
+
+
+class Database:
+    """The engine's sessions behind bounded, single-thread transactions (see the module doc)."""
+
+    def __init__(self, engine: Engine, *, slots: int, wait_s: float):
+        self.engine = engine
+        self.wait_s = wait_s
+        self._sessions = {False: make_session_factory(engine), True: make_session_factory(read_only(engine))}
+        self._slots = asyncio.Semaphore(slots)
+        self._threads = CapacityLimiter(slots)
+        sqlite = engine.dialect.name == "sqlite"
+        writer = _Lane(self)
+        self._lanes: dict[str, _Lane | None] = {"read": None, "write": writer if sqlite else None,
+                                                "assign": writer if sqlite else _Lane(self)}
+        self.file = DatabaseFile(sqlite_path(str(engine.url))) if sqlite else None
+
+    async def run(self, work: Callable[..., T], /, *, kind: Kind = "write", **kwargs) -> T:
+        """`work(session=session, **kwargs)` in one transaction on one thread, once it is our turn."""
+        deadline = asyncio.get_running_loop().time() + self.wait_s
+        if (lane := self._lanes[kind]) is not None:
+            return await lane.submit(_Job(work, kwargs, deadline))
+        async with _turn(self._slots, deadline):
+            call = partial(self._transaction, work, kind == "read", kwargs)
+            return await anyio.to_thread.run_sync(call, limiter=self._threads)
+
+    def _transaction(self, work: Callable[..., T], reading: bool, kwargs: dict) -> T:
+        if not reading and self.file is not None:
+            self.file.check()
+        with self._sessions[reading]() as session, session.begin():
+            return work(session=session, **kwargs)
+
+    def _batch(self, jobs: list[_Job]) -> list[tuple[bool, Any]]:
+        """Every job in one write transaction, each in a savepoint: (ok, result or exception) per job."""
+        if self.file is not None:
+            self.file.check()
+        outcomes = []
+        with self._sessions[False]() as session, session.begin():
+            for job in jobs:
+                try:
+                    with session.begin_nested():
+                        outcomes.append((True, job.work(session=session, **job.kwargs)))
+                except (StudyError, IntegrityError) as exc:  # this job's own error (a 409...): the others go on
+                    outcomes.append((False, exc))
+                # anything else (a lost connection, a lock timeout) fails the whole transaction
+        return outcomes
+
+
+@dataclass
+class _Job:
+    work: Callable[..., Any]
+    kwargs: dict
+    deadline: float
+    future: asyncio.Future = field(default_factory=lambda: asyncio.get_running_loop().create_future())
+
+
+class _Lane:
+    """One transaction at a time; jobs that queue meanwhile share the next one (see the module doc)."""
+
+    def __init__(self, db: Database):
+        self.db = db
+        self.queue: list[_Job] = []
+        self.draining = False
+        self.task: asyncio.Task | None = None
+
+    async def submit(self, job: _Job) -> Any:
+        self.queue.append(job)
+        if not self.draining:
+            self.draining = True
+            self.task = asyncio.get_running_loop().create_task(self._drain())  # a reference: tasks are weakly held
+        return await job.future
+
+    async def _drain(self) -> None:
+        jobs: list[_Job] = []
+        try:
+            while self.queue:
+                now = asyncio.get_running_loop().time()
+                batch, self.queue = self.queue[:BATCH_MAX], self.queue[BATCH_MAX:]
+                for job in batch:
+                    if job.deadline < now:  # waited too long: it never runs
+                        _settle(job, False, Unavailable(OVERLOADED))
+                jobs = [job for job in batch if not job.future.done()]
+                if not jobs:
+                    continue
+                try:
+                    async with self.db._slots:
+                        outcomes = await anyio.to_thread.run_sync(self.db._batch, jobs, limiter=self.db._threads)
+                except Exception as exc:  # the transaction itself failed: nothing of it was stored
+                    outcomes = [(False, exc)] * len(jobs)
+                for job, (ok, value) in zip(jobs, outcomes):
+                    _settle(job, ok, value)
+        finally:  # normally a no-op; on shutdown nobody is left waiting
+            for job in jobs + self.queue:
+                _settle(job, False, Unavailable(OVERLOADED))
+            self.queue = []
+            self.draining = False
+
+
+def _settle(job: _Job, ok: bool, value: Any) -> None:
+    if job.future.done():  # the request went away
+        return
+    if ok:
+        job.future.set_result(value)
+    else:
+        job.future.set_exception(value)
+
+
+@asynccontextmanager
+async def _turn(lock: asyncio.Semaphore, deadline: float):
+    try:
+        async with asyncio.timeout_at(deadline):
+            await lock.acquire()
+    except TimeoutError:
+        raise Unavailable(OVERLOADED) from None
+    try:
+        yield
+    finally:
+        lock.release()
+
+
+class DatabaseFile:
+    """A SQLite file that must stay the one the server opened: not deleted, replaced or read-only.
+
+    SQLite keeps writing to a deleted file through its open descriptor, so without this
+    check answers would be acknowledged into a file that no restart can find.
+    """
+
+    def __init__(self, path: Path | None):
+        self.path = path
+        self.inode = _inode(path) if path is not None else None
+
+    def check(self, *, writable: bool = False) -> None:
+        if self.path is None:
+            return
+        if _inode(self.path) != self.inode:
+            raise Unavailable(DB_FILE_GONE)
+        if writable:
+            files = [self.path, self.path.parent] + [p for p in (Path(f"{self.path}-wal"), Path(f"{self.path}-shm")) if p.exists()]
+            if not all(os.access(p, os.W_OK) for p in files):
+                raise Unavailable(DB_READ_ONLY)
+
+
+def _inode(path: Path) -> tuple[int, int] | None:
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        return None
+    return st.st_dev, st.st_ino
+
+
+def heartbeat(*, session: Session) -> str:
+    """Write one row: the database answers and accepts writes. The backend's name."""
+    session.merge(StudyMeta(key="healthz", value=utcnow().isoformat()))
+    session.flush()
+    return session.get_bind().dialect.name
