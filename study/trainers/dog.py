@@ -161,32 +161,40 @@ def prior_belief(example: Sequence[Sequence[int]], layout: GridLayout, model: Fe
     return belief
 
 
+def feedback_mean(q: float | np.ndarray, expected: float | np.ndarray, model: FeedbackModel) -> float | np.ndarray:
+    """task_weight * q + improvement_weight * (q - expected): what the model means to give."""
+    return model.task_weight * q + model.improvement_weight * (q - expected)
+
+
 def intended_feedback(move: Move, belief: Belief, layout: GridLayout, model: FeedbackModel) -> float:
     """The noise-free slider value the model means to give for `move`."""
-    q = quality(move, layout, model)
-    return model.task_weight * q + model.improvement_weight * (q - belief.expect(move.state))
+    return feedback_mean(quality(move, layout, model), belief.expect(move.state), model)
 
 
 @dataclass(frozen=True)
 class Person:
-    """Traits of one simulated participant, drawn once."""
+    """Traits of one simulated participant, drawn once (arrays of traits for a batch)."""
 
-    gain: float
-    bias: float
-    zero_rate: float
-    snaps: bool
+    gain: float | np.ndarray
+    bias: float | np.ndarray
+    zero_rate: float | np.ndarray
+    snaps: bool | np.ndarray
 
 
-def draw_person(rng: np.random.Generator, model: FeedbackModel) -> Person:
-    """One participant's traits. The zero rate is Beta with mean `model.zero_rate` and
-    concentration 8, so some people leave the slider alone often and most rarely."""
+def draw_person(rng: np.random.Generator, model: FeedbackModel, size: int | tuple[int, ...] | None = None) -> Person:
+    """One participant's traits (`size` None), or arrays of `size` people's. The zero rate
+    is Beta with mean `model.zero_rate` and concentration 8, so some people leave the
+    slider alone often and most rarely."""
     concentration = 8.0
     a = max(model.zero_rate * concentration, 1e-6)
     b = max((1.0 - model.zero_rate) * concentration, 1e-6)
-    return Person(gain=float(rng.lognormal(0.0, model.gain_sigma)),
-                  bias=float(rng.normal(0.0, model.bias_sd)),
-                  zero_rate=float(rng.beta(a, b)) if model.zero_rate > 0 else 0.0,
-                  snaps=bool(rng.random() < model.snapper_share))
+    gain = rng.lognormal(0.0, model.gain_sigma, size)
+    bias = rng.normal(0.0, model.bias_sd, size)
+    zero = rng.beta(a, b, size) if model.zero_rate > 0 else np.zeros(size)
+    snaps = rng.random(size) < model.snapper_share
+    if size is None:
+        return Person(gain=float(gain), bias=float(bias), zero_rate=float(zero), snaps=bool(snaps))
+    return Person(gain=gain, bias=bias, zero_rate=zero, snaps=snaps)
 
 
 @dataclass(frozen=True)
@@ -198,21 +206,50 @@ class Answer:
     client_ms: float
 
 
+def respond_many(rng: np.random.Generator, intended: np.ndarray, person: Person,
+                 model: FeedbackModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Slider answers (value, touched, client_ms) to an array of intended values, the
+    person's traits broadcast against it: noise, zeros, lapses, snapping, clipping.
+
+        raw   = gain * intended + bias + N(0, noise_sd^2)   (uniform on [-50, 50] for a lapse)
+        value = clip(round(raw), -50, 50), moved to a labelled point within snap_window
+                for a snapper, and 0 (untouched) with the person's zero rate.
+    """
+    intended = np.asarray(intended, dtype=float)
+    shape = np.broadcast_shapes(intended.shape, np.shape(person.gain))
+    client_ms = rng.lognormal(math.log(model.median_ms), 0.5, shape)
+    untouched = rng.random(shape) < person.zero_rate
+    lapse = rng.random(shape) < model.lapse_rate
+    raw = np.where(lapse, rng.uniform(-50.0, 50.0, shape),
+                   person.gain * intended + person.bias + rng.normal(0.0, model.noise_sd, shape))
+    value = np.clip(np.round(raw), -50.0, 50.0)
+    points = np.asarray(SNAP_POINTS)
+    nearest = points[np.argmin(np.abs(value[..., None] - points), axis=-1)]
+    value = np.where(np.asarray(person.snaps) & (np.abs(nearest - value) <= model.snap_window), nearest, value)
+    return np.where(untouched, 0.0, value) + 0.0, ~untouched, client_ms
+
+
 def respond(rng: np.random.Generator, intended: float, person: Person, model: FeedbackModel) -> Answer:
-    """Turn an intended value into a slider answer: noise, zeros, lapses, snapping, clipping."""
-    client_ms = float(rng.lognormal(math.log(model.median_ms), 0.5))
-    if rng.random() < person.zero_rate:
-        return Answer(0.0, False, client_ms)
-    if rng.random() < model.lapse_rate:
-        raw = float(rng.uniform(-50.0, 50.0))
-    else:
-        raw = person.gain * intended + person.bias + float(rng.normal(0.0, model.noise_sd))
-    value = float(np.clip(round(raw), -50.0, 50.0))
-    if person.snaps:
-        nearest = min(SNAP_POINTS, key=lambda p: abs(p - value))
-        if abs(nearest - value) <= model.snap_window:
-            value = nearest
-    return Answer(value + 0.0, True, client_ms)
+    """One slider answer to one intended value (`respond_many` for a single answer)."""
+    value, touched, client_ms = respond_many(rng, np.asarray(intended, dtype=float), person, model)
+    return Answer(float(value), bool(touched), float(client_ms))
+
+
+def judged_moves(moves: Sequence[Move], training: Sequence[bool], example: Sequence[Sequence[int]],
+                 layout: GridLayout, model: FeedbackModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per move, in order: its quality q, the quality the person expects there (the
+    belief before the move) and the task reward of the cell it enters. A belief starts
+    from the told label's `example` and learns from the `training` moves only, as
+    `SimulatedParticipant` does; `feedback_mean(q, expected)` is the intended feedback."""
+    belief = prior_belief(example, layout, model)
+    q, expected, reward = [], [], []
+    for move, learns in zip(moves, training, strict=True):
+        q.append(quality(move, layout, model))
+        expected.append(belief.expect(move.state))
+        reward.append(float(layout.state_reward[layout.index(move.next_state)]) if layout.in_bounds(move.next_state) else 0.0)
+        if learns:
+            belief = belief.remember(move, layout, model)
+    return np.asarray(q), np.asarray(expected), np.asarray(reward)
 
 
 class SimulatedParticipant:

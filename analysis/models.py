@@ -1,0 +1,332 @@
+"""Which feedback model explains each participant: per-person maximum likelihood, AIC, a pooled LRT.
+
+Four models of the mean slider value mu_t a participant means to give on trial t,
+each with a per-person bias b (docs/models-and-power.md has the derivations):
+
+    constant           mu = b
+    reward             mu = b + w_r r_t              r: the task reward of the cell entered
+    task               mu = b + w_q q_t              q: the move's task quality
+    policy-dependent   mu = b + w_q q_t + w_d d_t    d = q - e: improvement over the quality
+                                                     e the person expects from the dog there
+
+The noise model is the slider's: an untouched slider (touched = 0) is a point mass at
+0 with the person's untouched share pi; a touched answer is a lapse (uniform on
+[-50, 50], probability LAPSE, fixed) or the latent y = mu + N(0, sigma^2), rounded,
+clipped to [-50, 50] (so -50 and 50 collect the tails) and, for a person who snaps,
+moved to a labelled point within SNAP_WINDOW. The likelihood of an answer is the
+probability of the interval of latent values that gives it (interval censoring),
+which is why piles at 0, at the ends and at the labels do not distort the fit the
+way a Gaussian on the raw values would. Snapping is a per-person yes/no chosen by
+likelihood; pi and the snap choice count as parameters in every model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+from scipy.special import ndtr
+from scipy.stats import chi2
+
+MODELS = ("task", "policy-dependent", "reward", "constant")
+FEATURES = {"constant": (), "reward": ("reward",), "task": ("quality",), "policy-dependent": ("quality", "improvement")}
+WEIGHT_NAMES = {"reward": "w_reward", "quality": "w_quality", "improvement": "w_improvement"}
+LABELS = (-50.0, -25.0, 25.0, 50.0)
+"""Labelled slider points (0, "do nothing", is reached by leaving the slider alone)."""
+SNAP_WINDOW = 5.0
+"""A snapper's answer within this many units of a label is recorded as the label."""
+LAPSE = 0.03
+"""Share of touched answers drawn uniformly (inattention); fixed, it keeps outliers from steering a fit."""
+LOW, HIGH = -50.0, 50.0
+SIGMA_BOUNDS = (0.5, 500.0)
+WEIGHT_BOUND = 1000.0
+RHO_BOUNDS = (-5.0, 5.0)
+SCREEN, SCREEN_SEED = 64, 20170806
+"""Random starting points tried per fit, and their generator's seed (fits are reproducible)."""
+
+
+@dataclass(frozen=True)
+class Answers:
+    """One participant's answers to every trial and the features of each judged move."""
+
+    participant_id: str
+    condition: str
+    value: np.ndarray
+    touched: np.ndarray
+    quality: np.ndarray
+    improvement: np.ndarray
+    reward: np.ndarray
+
+
+@dataclass(frozen=True)
+class ModelFit:
+    """One model's maximum-likelihood fit to one participant."""
+
+    model: str
+    params: Mapping[str, float]
+    """bias, the model's weights, sigma; snaps (1.0 or 0.0) and untouched (pi)."""
+    loglik: float
+    k: int
+    """Free parameters: bias, weights, sigma, pi and the snap choice."""
+
+    @property
+    def aic(self) -> float:
+        return 2.0 * self.k - 2.0 * self.loglik
+
+
+class _Crowd:
+    """Answers stacked into (people, trials) arrays, padded; `weight` 1 for a touched answer."""
+
+    def __init__(self, people: Sequence[Answers]):
+        t = max(len(a.value) for a in people)
+
+        def pad(name: str, fill: float = 0.0) -> np.ndarray:
+            out = np.full((len(people), t), fill)
+            for i, a in enumerate(people):
+                out[i, :len(a.value)] = getattr(a, name)
+            return out
+
+        self.value = pad("value")
+        present = np.arange(t) < np.array([len(a.value) for a in people])[:, None]
+        untouched = present & (pad("touched") == 0) & (self.value == 0)
+        self.weight = (present & ~untouched).astype(float)
+        self.features = {name: pad(name) for name in ("quality", "improvement", "reward")}
+        n_untouched, n = untouched.sum(axis=1), present.sum(axis=1)
+        pi = np.divide(n_untouched, n, out=np.zeros(len(people)), where=n > 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.untouched_loglik = np.nan_to_num(n_untouched * np.log(pi)) + np.nan_to_num((n - n_untouched) * np.log1p(-pi))
+        self.untouched_share = pi
+        self.bins = {snaps: _bins(self.value, snaps) for snaps in (False, True)}
+        lo, hi, _ = self.bins[True]
+        self.can_snap = ~np.any((self.weight > 0) & (lo > hi), axis=1)
+
+    def design(self, model: str) -> np.ndarray:
+        columns = [np.ones_like(self.value)] + [self.features[f] for f in FEATURES[model]]
+        return np.stack(columns, axis=-1)
+
+
+def _bins(value: np.ndarray, snaps: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Latent interval [lo, hi] that gives each value, and its share of [-50, 50] (the lapse's
+    probability). An answer a snapper cannot give gets lo > hi."""
+    lo, hi = value - 0.5, value + 0.5
+    reach = SNAP_WINDOW + 0.5 if snaps else 0.5
+    for label in LABELS:
+        on = value == label
+        lo, hi = np.where(on, label - reach, lo), np.where(on, label + reach, hi)
+        if snaps:
+            near = ~on & (np.abs(value - label) <= SNAP_WINDOW)
+            lo, hi = np.where(near, 1.0, lo), np.where(near, 0.0, hi)
+    lo = np.where(value <= LOW, -np.inf, lo)
+    hi = np.where(value >= HIGH, np.inf, hi)
+    uniform = np.clip(np.minimum(hi, HIGH) - np.maximum(lo, LOW), 0.0, None) / (HIGH - LOW)
+    return lo, hi, uniform
+
+
+def _phi(z: np.ndarray) -> np.ndarray:
+    return np.exp(-0.5 * np.where(np.isfinite(z), z, 0.0) ** 2) / np.sqrt(2 * np.pi) * np.isfinite(z)
+
+
+def _intervals(crowd: _Crowd, snaps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each answer's latent interval and lapse probability, for the people who snap or not."""
+    pick = snaps[:, None]
+    return tuple(np.where(pick, s, n) for s, n in zip(crowd.bins[True], crowd.bins[False]))
+
+
+def _answer_nll(mu: np.ndarray, log_sigma: np.ndarray, w: np.ndarray, intervals):
+    """Per-person negative log-likelihood of the touched answers (weights `w`), d/dmu per
+    answer and d/dlog sigma."""
+    lo, hi, uniform = intervals
+    sigma = np.exp(log_sigma)[:, None]
+    zl, zh = (lo - mu) / sigma, (hi - mu) / sigma
+    normal = np.where(zl > 0, ndtr(-zl) - ndtr(-zh), ndtr(zh) - ndtr(zl))
+    p = np.where(w > 0, LAPSE * uniform + (1.0 - LAPSE) * np.clip(normal, 0.0, None), 1.0)
+    fl, fh = _phi(zl), _phi(zh)
+    zfl = np.where(np.isfinite(zl), zl, 0.0) * fl
+    zfh = np.where(np.isfinite(zh), zh, 0.0) * fh
+    g_mu = -w * (1.0 - LAPSE) * (fl - fh) / sigma / p
+    g_ls = -np.sum(w * (1.0 - LAPSE) * (zfl - zfh) / p, axis=1)
+    return -np.sum(w * np.log(p), axis=1), g_mu, g_ls
+
+
+def _start(x: np.ndarray, crowd: _Crowd) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted least squares per person (a small ridge keeps it defined) and the residual sd."""
+    w = crowd.weight[..., None]
+    xtx = np.einsum("ntk,ntj->nkj", x * w, x) + 1e-3 * np.eye(x.shape[-1])
+    beta = np.linalg.solve(xtx, np.einsum("ntk,nt->nk", x * w, crowd.value)[..., None])[..., 0]
+    resid = (crowd.value - np.einsum("ntk,nk->nt", x, beta)) * crowd.weight
+    n = np.maximum(crowd.weight.sum(axis=1), 1.0)
+    sd = np.sqrt(np.sum(resid**2, axis=1) / n)
+    return np.clip(beta, -WEIGHT_BOUND / 2, WEIGHT_BOUND / 2), np.log(np.clip(sd + 1.0, *SIGMA_BOUNDS))
+
+
+def _newton(objective, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+            iterations: int = 200) -> np.ndarray:
+    """Minimise a sum of per-person objectives, each on its own row of `theta`, by damped
+    Newton steps (Levenberg-Marquardt) for every person at once; the Hessian comes from
+    finite differences of the analytic gradient. `objective(theta, rows)` -> (values,
+    gradients) of those rows; a person leaves the loop once converged."""
+    theta = theta.copy()
+    n, p = theta.shape
+    rows = np.arange(n)
+    value, grad = objective(theta, rows)
+    damping = np.full(n, 1e-3)
+    eye = np.eye(p)
+    for _ in range(iterations):
+        th, g = theta[rows], grad
+        h = 1e-5 * np.maximum(1.0, np.abs(th))
+        hess = np.empty((len(rows), p, p))
+        for j in range(p):
+            bumped = th.copy()
+            bumped[:, j] += h[:, j]
+            hess[:, :, j] = (objective(bumped, rows)[1] - g) / h[:, j, None]
+        hess = 0.5 * (hess + hess.transpose(0, 2, 1))
+        scale = np.maximum(np.abs(np.diagonal(hess, axis1=1, axis2=2)).max(axis=1), 1e-8)
+        step = np.linalg.solve(hess + (damping[rows] * scale)[:, None, None] * eye, g[..., None])[..., 0]
+        trial = np.clip(th - step, lower, upper)
+        new_value, new_grad = objective(trial, rows)
+        better = new_value < value - 1e-12
+        theta[rows] = np.where(better[:, None], trial, th)
+        value, grad = np.where(better, new_value, value), np.where(better[:, None], new_grad, g)
+        damping[rows] = np.clip(np.where(better, damping[rows] / 4.0, damping[rows] * 8.0), 1e-9, 1e9)
+        free = ~(((theta[rows] <= lower) & (grad > 0)) | ((theta[rows] >= upper) & (grad < 0)))
+        going = (np.abs(grad * free).max(axis=1) >= 1e-6) & (damping[rows] < 1e9)
+        if not going.any():
+            break
+        rows, value, grad = rows[going], value[going], grad[going]
+    return theta
+
+
+Start = tuple[np.ndarray, np.ndarray]
+"""Starting points of a fit: beta (N, k) and log sigma (N,)."""
+
+
+def _screened(objective, x: np.ndarray, tries: int, keep: int = 3) -> list[Start]:
+    """The `keep` best of `tries` random parameter sets per person (a fixed generator, so
+    fits are reproducible): bias on [-50, 50], each weight up to 100 slider units per
+    standard deviation of its feature, sigma log-uniform on [3, 60]."""
+    if tries <= 0:
+        return []
+    rng = np.random.default_rng(SCREEN_SEED)
+    n, _, k = x.shape
+    spread = np.maximum(np.std(x, axis=1), 1e-9)
+    spread[:, 0] = 1.0
+    scale = np.where(np.arange(k) == 0, 50.0, 100.0) / spread
+    everyone = np.arange(n)
+    thetas = np.stack([np.concatenate([rng.uniform(-1, 1, (n, k)) * scale,
+                                       rng.uniform(np.log(3), np.log(60), (n, 1))], axis=1) for _ in range(tries)])
+    nll = np.stack([objective(theta, everyone)[0] for theta in thetas])
+    order = np.argsort(nll, axis=0)[:keep]
+    return [(thetas[rank, everyone, :k], thetas[rank, everyone, k]) for rank in order]
+
+
+def fit_linear(crowd: _Crowd, x: np.ndarray, snaps: np.ndarray, starts: Sequence[Start] = (),
+               least_squares: bool = True, screen: int = SCREEN) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every person's MLE of mu = x @ beta, all at once: beta (N, k), log sigma (N,) and the
+    log-likelihood of the touched answers (N,). The likelihood can have several peaks (a
+    steep weight against a flat one, clipped answers against snapped ones), so the fit
+    starts from least squares, from the best of `screen` random points and from each of
+    `starts`, and keeps each person's best."""
+    k = x.shape[-1]
+    intervals = _intervals(crowd, snaps)
+
+    def objective(theta, rows):
+        xr = x[rows]
+        nll, g_mu, g_ls = _answer_nll(np.einsum("ntk,nk->nt", xr, theta[:, :k]), theta[:, k], crowd.weight[rows],
+                                      tuple(a[rows] for a in intervals))
+        return nll, np.concatenate([np.einsum("nt,ntk->nk", g_mu, xr), g_ls[:, None]], axis=1)
+
+    everyone = np.arange(len(x))
+
+    lower = np.array([-WEIGHT_BOUND] * k + [np.log(SIGMA_BOUNDS[0])])
+    upper = np.array([WEIGHT_BOUND] * k + [np.log(SIGMA_BOUNDS[1])])
+    best, best_nll = None, None
+    for beta0, ls0 in [*([_start(x, crowd)] if least_squares else []), *_screened(objective, x, screen), *starts]:
+        theta = _newton(objective, np.clip(np.concatenate([beta0, ls0[:, None]], axis=1), lower, upper), lower, upper)
+        nll = objective(theta, everyone)[0]
+        if best is None:
+            best, best_nll = theta, nll
+        else:
+            better = nll < best_nll
+            best, best_nll = np.where(better[:, None], theta, best), np.where(better, nll, best_nll)
+    return best[:, :k], best[:, k], -best_nll
+
+
+def _embed(fits: Sequence[ModelFit], model: str) -> Start:
+    """A simpler model's fits as a start for `model` (weights it lacks at 0)."""
+    names = ["bias"] + [WEIGHT_NAMES[f] for f in FEATURES[model]]
+    return (np.array([[f.params.get(name, 0.0) for name in names] for f in fits]),
+            np.log([f.params["sigma"] for f in fits]))
+
+
+def fit_model(crowd: _Crowd, model: str, nested: Sequence[Sequence[ModelFit]] = ()) -> list[ModelFit]:
+    """One model for every person, snapping or not, whichever is likelier for that person.
+    Starting also from the fits of `nested` models (special cases of this one) makes the
+    larger model fit at least as well as each of them, as it must."""
+    x = crowd.design(model)
+    starts = [_embed(fits, model) for fits in nested]
+    n = len(crowd.value)
+    beta, ls, loglik = fit_linear(crowd, x, np.zeros(n, bool), starts)
+    flags = np.zeros(n, bool)
+    if crowd.can_snap.any():
+        s_beta, s_ls, s_loglik = fit_linear(crowd, x, crowd.can_snap, starts)
+        flags = crowd.can_snap & (s_loglik > loglik)
+        beta, ls, loglik = (np.where(flags[:, None], s_beta, beta), np.where(flags, s_ls, ls),
+                            np.where(flags, s_loglik, loglik))
+    names = ["bias"] + [WEIGHT_NAMES[f] for f in FEATURES[model]]
+    return [ModelFit(model, {**dict(zip(names, map(float, beta[i]))), "sigma": float(np.exp(ls[i])),
+                             "snaps": float(flags[i]), "untouched": float(crowd.untouched_share[i])},
+                     float(loglik[i] + crowd.untouched_loglik[i]), len(names) + 3)
+            for i in range(n)]
+
+
+def fit_all(crowd: _Crowd) -> dict[str, list[ModelFit]]:
+    """The four models, each larger one started from the smaller ones it contains."""
+    constant = fit_model(crowd, "constant")
+    reward = fit_model(crowd, "reward", [constant])
+    task = fit_model(crowd, "task", [constant])
+    return {"task": task, "policy-dependent": fit_model(crowd, "policy-dependent", [task, constant]),
+            "reward": reward, "constant": constant}
+
+
+@dataclass(frozen=True)
+class PooledLRT:
+    """Policy dependence over the pooled data: mu = b_i + w_i (q + rho d) with one rho for
+    everyone (per-person b_i, w_i, sigma_i, snap choice) against rho = 0, df = 1."""
+
+    statistic: float
+    df: int
+    pvalue: float
+    rho: float
+    """The shared weight of improvement relative to task quality."""
+    bias: np.ndarray
+    weight: np.ndarray
+    sigma: np.ndarray
+    snaps: np.ndarray
+
+
+def pooled_lrt(crowd: _Crowd, task: Sequence[ModelFit]) -> PooledLRT:
+    """Profile the shared rho (each person's b, w, sigma refitted at every rho from the task
+    fit and from the previous rho's fit, the snap choice kept from the task fit) and test
+    rho = 0 against its maximum. The null is refitted from the alternative's optimum too,
+    so a better peak found on the way counts for both sides, not as evidence."""
+    snaps = np.array([f.params["snaps"] > 0 for f in task])
+    q, d = crowd.features["quality"], crowd.features["improvement"]
+    from_task = (np.array([[f.params["bias"], f.params["w_quality"]] for f in task]),
+                 np.log([f.params["sigma"] for f in task]))
+    last = [from_task]
+
+    def fit(rho: float, starts: Sequence[Start], thorough: bool = False):
+        x = np.stack([np.ones_like(q), q + rho * d], axis=-1)
+        beta, ls, loglik = fit_linear(crowd, x, snaps, starts, least_squares=thorough, screen=SCREEN if thorough else 0)
+        last[0] = (beta, ls)
+        return beta, ls, loglik
+
+    found = minimize_scalar(lambda rho: -fit(rho, [from_task, last[0]])[2].sum(), bounds=RHO_BOUNDS,
+                            method="bounded", options={"xatol": 1e-2})
+    rho = float(found.x)
+    beta, ls, loglik = fit(rho, [from_task, last[0]], thorough=True)
+    null = np.maximum(np.array([f.loglik for f in task]) - crowd.untouched_loglik, fit(0.0, [(beta, ls)])[2])
+    statistic = max(0.0, 2.0 * float(loglik.sum() - null.sum()))
+    return PooledLRT(statistic, 1, float(chi2.sf(statistic, 1)), rho, beta[:, 0], beta[:, 1], np.exp(ls), snaps)
