@@ -150,12 +150,13 @@ def _answer_nll(mu: np.ndarray, log_sigma: np.ndarray, w: np.ndarray, intervals)
     return -np.sum(w * np.log(p), axis=1), g_mu, g_ls
 
 
-def _start(x: np.ndarray, crowd: _Crowd) -> tuple[np.ndarray, np.ndarray]:
+def _start(x: np.ndarray, crowd: _Crowd, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Weighted least squares per person (a small ridge keeps it defined) and the residual sd."""
     w = crowd.weight[..., None]
+    target = crowd.value - offset
     xtx = np.einsum("ntk,ntj->nkj", x * w, x) + 1e-3 * np.eye(x.shape[-1])
-    beta = np.linalg.solve(xtx, np.einsum("ntk,nt->nk", x * w, crowd.value)[..., None])[..., 0]
-    resid = (crowd.value - np.einsum("ntk,nk->nt", x, beta)) * crowd.weight
+    beta = np.linalg.solve(xtx, np.einsum("ntk,nt->nk", x * w, target)[..., None])[..., 0]
+    resid = (target - np.einsum("ntk,nk->nt", x, beta)) * crowd.weight
     n = np.maximum(crowd.weight.sum(axis=1), 1.0)
     sd = np.sqrt(np.sum(resid**2, axis=1) / n)
     return np.clip(beta, -WEIGHT_BOUND / 2, WEIGHT_BOUND / 2), np.log(np.clip(sd + 1.0, *SIGMA_BOUNDS))
@@ -222,18 +223,21 @@ def _screened(objective, x: np.ndarray, tries: int, keep: int = 3) -> list[Start
 
 
 def fit_linear(crowd: _Crowd, x: np.ndarray, snaps: np.ndarray, starts: Sequence[Start] = (),
-               least_squares: bool = True, screen: int = SCREEN) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every person's MLE of mu = x @ beta, all at once: beta (N, k), log sigma (N,) and the
+               least_squares: bool = True, screen: int = SCREEN,
+               offset: np.ndarray | float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every person's MLE of mu = x @ beta + offset, all at once: beta (N, k), log sigma (N,) and the
     log-likelihood of the touched answers (N,). The likelihood can have several peaks (a
     steep weight against a flat one, clipped answers against snapped ones), so the fit
     starts from least squares, from the best of `screen` random points and from each of
     `starts`, and keeps each person's best."""
     k = x.shape[-1]
     intervals = _intervals(crowd, snaps)
+    offset = np.broadcast_to(offset, x.shape[:2])
 
     def objective(theta, rows):
         xr = x[rows]
-        nll, g_mu, g_ls = _answer_nll(np.einsum("ntk,nk->nt", xr, theta[:, :k]), theta[:, k], crowd.weight[rows],
+        mu = np.einsum("ntk,nk->nt", xr, theta[:, :k]) + offset[rows]
+        nll, g_mu, g_ls = _answer_nll(mu, theta[:, k], crowd.weight[rows],
                                       tuple(a[rows] for a in intervals))
         return nll, np.concatenate([np.einsum("nt,ntk->nk", g_mu, xr), g_ls[:, None]], axis=1)
 
@@ -242,7 +246,7 @@ def fit_linear(crowd: _Crowd, x: np.ndarray, snaps: np.ndarray, starts: Sequence
     lower = np.array([-WEIGHT_BOUND] * k + [np.log(SIGMA_BOUNDS[0])])
     upper = np.array([WEIGHT_BOUND] * k + [np.log(SIGMA_BOUNDS[1])])
     best, best_nll = None, None
-    for beta0, ls0 in [*([_start(x, crowd)] if least_squares else []), *_screened(objective, x, screen), *starts]:
+    for beta0, ls0 in [*([_start(x, crowd, offset)] if least_squares else []), *_screened(objective, x, screen), *starts]:
         theta = _newton(objective, np.clip(np.concatenate([beta0, ls0[:, None]], axis=1), lower, upper), lower, upper)
         nll = objective(theta, everyone)[0]
         if best is None:

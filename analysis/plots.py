@@ -73,3 +73,63 @@ def save_figure(fig: Figure, out_dir: str | Path, stem: str = "feedback_first_st
     svg.write_bytes(figure_bytes(fig, "svg"))
     png.write_bytes(figure_bytes(fig, "png"))
     return png, svg
+
+
+def power_figure(sizes, *, title: str = "Power of the planned tests") -> Figure:
+    """Rejection share against sample size, one line per test (`analysis.power.PowerAtSize` list),
+    with the 80 % and 90 % marks and 95 % Monte Carlo bands."""
+    n = np.array([s.participants for s in sizes])
+    curves = {"Kruskal-Wallis": [s.kruskal_wallis for s in sizes]}
+    curves |= {f"Wilcoxon {c}": [s.wilcoxon[c] for s in sizes] for c in sizes[0].wilcoxon}
+    curves |= {f"{p} (Bonferroni)": [s.pairwise[p] for s in sizes] for p in sizes[0].pairwise}
+    fig = Figure(figsize=(7.2, 4.6), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    for target in (0.8, 0.9):
+        ax.axhline(target, color="#bbb", linewidth=0.8, linestyle="--", zorder=0)
+        ax.annotate(f"{target:.0%}", (n.max(), target), xytext=(4, 0), textcoords="offset points",
+                    va="center", fontsize=8, color="#777", annotation_clip=False)
+    for i, (label, power) in enumerate(curves.items()):
+        p = np.asarray(power)
+        band = 1.96 * np.sqrt(p * (1 - p) / sizes[0].reps)
+        headline = i == 0
+        line, = ax.plot(n, p, marker="o", markersize=4, linewidth=2.4 if headline else 1.2,
+                        color="black" if headline else None, linestyle="-" if i <= len(sizes[0].wilcoxon) else ":",
+                        label=label, zorder=3 if headline else 2)
+        ax.fill_between(n, np.clip(p - band, 0, 1), np.clip(p + band, 0, 1), color=line.get_color(), alpha=0.12)
+    ax.set_xticks(n)
+    ax.set_xlabel("Participants (all conditions)")
+    ax.set_ylabel("Share of simulated studies that reject")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(title)
+    ax.grid(color="#eee")
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.05, 0.5), frameon=False)
+    return fig
+
+
+def evidence_figure(conditions: Sequence[str], evidence: Sequence[float], *,
+                    title: str = "Evidence for policy-dependent feedback, per participant") -> Figure:
+    """One bar per participant, sorted: AIC(task) - AIC(policy-dependent), coloured by condition;
+    above +2 the policy-dependent model is clearly better, -2 is the floor (no gain at all)."""
+    order = np.argsort(evidence, kind="stable")
+    values = np.asarray(evidence, dtype=float)[order]
+    names = [conditions[i] for i in order]
+    fig = Figure(figsize=(7.2, 4.0), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    x = np.arange(values.size)
+    for name in sorted(set(names), key=lambda n: (list(COLOURS).index(n) if n in COLOURS else len(COLOURS), n)):
+        pick = np.array([n == name for n in names])
+        ax.bar(x[pick], values[pick], width=0.85, color=COLOURS.get(name, "#555"), label=name)
+    ax.axhline(2, color="#444", linewidth=0.8, linestyle="--")
+    ax.axhline(0, color="#999", linewidth=0.8)
+    ax.annotate("clearly policy-dependent above", (0, 2), xytext=(2, 3), textcoords="offset points",
+                fontsize=7, color="#444")
+    ax.set_xlim(-0.8, values.size - 0.2)
+    ax.set_xticks([])
+    ax.set_xlabel(f"Participants, sorted (N = {values.size})")
+    ax.set_ylabel("AIC(task) - AIC(policy-dependent)")
+    ax.set_title(title)
+    ax.legend(fontsize=8, frameon=False)
+    ax.grid(axis="y", color="#eee")
+    return fig

@@ -210,13 +210,17 @@ def _title(report: Report) -> tuple[str, str]:
     return title, f"N = {n}: {who}."
 
 
+def _md_table(t: Table) -> str:
+    lines = ["| " + " | ".join(t.head) + " |", "|" + "|".join("---" for _ in t.head) + "|"]
+    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in t.rows])
+
+
 def to_markdown(report: Report) -> str:
     """Tables a researcher can paste into a paper, then the findings."""
     title, who = _title(report)
     parts = [f"# {title}", who]
     for t in tables(report):
-        lines = ["| " + " | ".join(t.head) + " |", "|" + "|".join("---" for _ in t.head) + "|"]
-        parts += [f"## {t.title}", "\n".join(lines + ["| " + " | ".join(r) + " |" for r in t.rows])]
+        parts += [f"## {t.title}", _md_table(t)]
     parts += ["## Findings", "\n".join(f"- {line}" for line in findings(report))]
     return "\n\n".join(parts) + "\n"
 
@@ -238,8 +242,9 @@ def _html_table(t: Table) -> str:
             f"<tbody>{body}</tbody></table></div>")
 
 
-def to_html(report: Report, figure_png: bytes | None = None) -> str:
-    """One self-contained page: the tables, the findings and the figure inline."""
+def to_html(report: Report, figure_png: bytes | None = None, extra: str = "") -> str:
+    """One self-contained page: the tables, the findings and the figure inline; `extra` is
+    more HTML for the end of the page (the feedback models' section)."""
     title, who = _title(report)
     e = html.escape
     figure = ""
@@ -254,4 +259,4 @@ def to_html(report: Report, figure_png: bytes | None = None) -> str:
             f"<title>{e(title)}</title><style>{_CSS}</style></head><body>"
             f'<h1>{e(title)}</h1><p class="who">{e(who)}</p>{figure}'
             + "".join(_html_table(t) for t in tables(report))
-            + f"<h2>Findings</h2><ul>{items}</ul></body></html>\n")
+            + f"<h2>Findings</h2><ul>{items}</ul>{extra}</body></html>\n")

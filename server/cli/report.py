@@ -17,6 +17,7 @@ if TYPE_CHECKING:  # the real import waits for the handler (see below)
 # `coachlab` command does) stays fast.
 
 FIGURE_STEM = "feedback_first_step"
+MODELS_STEM = "feedback_models"
 
 
 def register(subparsers) -> None:
@@ -44,6 +45,11 @@ def register(subparsers) -> None:
                    help="override a signed-rank alternative, e.g. steady=less "
                         "(defaults: improving=greater, steady=two-sided, degrading=less)")
     p.add_argument("--seed", type=int, default=0, help="seed of the jitter in the figure (default 0)")
+    p.add_argument("--models", action="store_true",
+                   help="also fit the task, policy-dependent, reward and constant feedback models to every "
+                        "answer of each participant (AIC per participant, pooled likelihood-ratio test)")
+    p.add_argument("--protocol", metavar="FILE",
+                   help="the study's protocol JSON, for --models (default: the seed's)")
     p.set_defaults(handler=run)
 
 
@@ -77,11 +83,34 @@ def _sample_from_database(url: str, measure: Measure, keep_status: str | None) -
                           source="responses table", first_line=1)
 
 
+def _models(args: argparse.Namespace, sample: Sample):
+    """Every answer of the participants the report keeps, fitted by `analysis.models_report`."""
+    from analysis.load import DataError, read_csv
+    from analysis.models_report import build_models
+    from analysis.trials import participant_trials
+    from server.cli.features import answers_for, load_protocol_or_fail
+
+    protocol = load_protocol_or_fail(args.protocol)
+    keep = {pid for ids in sample.participants.values() for pid in ids}
+    try:
+        if args.csv:
+            trials = participant_trials(read_csv(args.csv), keep=keep, source=Path(args.csv).name)
+        else:
+            from server.export import response_rows
+
+            trials = participant_trials(response_rows(database_url=args.database_url), keep=keep,
+                                        source="responses table", first_line=1)
+    except DataError as exc:
+        raise UsageError(f"--models: {exc}") from None
+    return build_models(answers_for(trials, protocol))
+
+
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from analysis.load import DataError, Measure, load_csv
-    from analysis.plots import feedback_figure, figure_bytes, save_figure
+    from analysis.models_report import models_html, models_json, models_markdown
+    from analysis.plots import evidence_figure, feedback_figure, figure_bytes, save_figure
     from analysis.report import build_report, to_html, to_json, to_markdown
 
     alternatives = _alternatives(args.alternative)
@@ -109,16 +138,24 @@ def run(args: argparse.Namespace) -> int:
                 raise UsageError(f"cannot write to {args.out}: {exc.strerror}") from None
         else:
             png = figure_bytes(fig, "png")
+    models = _models(args, sample) if args.models else None
+    models_png = None
+    if models is not None and (args.out or args.format == "html"):
+        fig = evidence_figure([r.condition for r in models.participants], [r.evidence for r in models.participants])
+        models_png = (save_figure(fig, args.out, MODELS_STEM)[0].read_bytes() if args.out
+                      else figure_bytes(fig, "png"))
     rendered = {
-        "md": lambda: to_markdown(report),
-        "json": lambda: json.dumps(to_json(report), indent=2) + "\n",
-        "html": lambda: to_html(report, png),
+        "md": lambda: to_markdown(report) + ("\n" + models_markdown(models) if models else ""),
+        "json": lambda: json.dumps({**to_json(report), **({"models": models_json(models)} if models else {})},
+                                   indent=2) + "\n",
+        "html": lambda: to_html(report, png, models_html(models, models_png) if models else ""),
     }
     if args.out:
         for fmt in ("md", "json", "html"):
             (Path(args.out) / f"report.{fmt}").write_text(rendered[fmt](), encoding="utf-8")
     sys.stdout.write(rendered[args.format]())
     if args.out:
-        print(f"wrote report.md, report.json, report.html, {FIGURE_STEM}.png and .svg to {args.out}",
+        extra = f", {MODELS_STEM}.png and .svg" if models else ""
+        print(f"wrote report.md, report.json, report.html, {FIGURE_STEM}.png and .svg{extra} to {args.out}",
               file=sys.stderr)
     return 0

@@ -1,0 +1,237 @@
+"""`coachlab report --models`: the feedback models of every participant as one object, and its renderings.
+
+`build_models` fits the four models of `analysis.models` to every participant and
+the pooled test of policy dependence; `models_json`, `models_markdown` and
+`models_html` only format. The verdicts are worded by the rules in
+docs/models-and-power.md: a participant's best model is "clear" when it leads the
+next by 2 AIC units or more, and the crowd's evidence is "weak" when the pooled test
+does not reject or the share of policy-dependent participants is known only to
+within more than +-15 points (95 % Wilson interval wider than 0.3).
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from scipy.stats import norm
+
+from analysis.models import MODELS, Answers, ModelFit, PooledLRT, _Crowd, fit_all, pooled_lrt
+from analysis.report import Table, _html_table, _md_table, _p_text
+
+CLEAR_MARGIN = 2.0
+"""AIC units by which a best model must lead the next to count as clear."""
+WIDE_INTERVAL = 0.3
+"""A share whose 95 % interval is wider than this is too uncertain to report as a finding."""
+
+
+@dataclass(frozen=True)
+class ParticipantModels:
+    """Every model's fit to one participant."""
+
+    participant_id: str
+    condition: str
+    answers: int
+    fits: Mapping[str, ModelFit]
+
+    @property
+    def aic(self) -> dict[str, float]:
+        return {m: self.fits[m].aic for m in MODELS}
+
+    @property
+    def best(self) -> str:
+        return min(MODELS, key=lambda m: self.fits[m].aic)
+
+    @property
+    def margin(self) -> float:
+        """AIC of the runner-up minus AIC of the best model."""
+        ranked = sorted(self.aic.values())
+        return ranked[1] - ranked[0]
+
+    @property
+    def evidence(self) -> float:
+        """AIC(task) - AIC(policy-dependent): above 2 the person's feedback is clearly policy-dependent."""
+        return self.fits["task"].aic - self.fits["policy-dependent"].aic
+
+
+@dataclass(frozen=True)
+class Population:
+    """The crowd in the simulator's terms (from the pooled fit), for `coachlab power --pilot`."""
+
+    participants: int
+    task_weight: float
+    """Geometric mean of the positive per-person quality weights (slider units per unit of quality)."""
+    improvement_weight: float
+    """The pooled fit's shared weight of improvement, in the same units."""
+    gain_sigma: float
+    """SD of the log quality weights: the spread of people's gains."""
+    bias_sd: float
+    noise_sd: float
+    """Median per-person sigma."""
+    zero_rate: float
+    """Mean share of untouched answers."""
+    snapper_share: float
+    """Share of people whose answers fit better with snapping to the labels."""
+    negative_weights: int
+    """People whose quality weight is not positive (left out of task_weight and gain_sigma)."""
+
+
+@dataclass(frozen=True)
+class ModelsReport:
+    participants: tuple[ParticipantModels, ...]
+    pooled: PooledLRT
+    population: Population
+    alpha: float
+
+    @property
+    def share_best(self) -> dict[str, float]:
+        n = len(self.participants)
+        return {m: sum(p.best == m for p in self.participants) / n for m in MODELS}
+
+    @property
+    def clear(self) -> int:
+        return sum(p.margin >= CLEAR_MARGIN for p in self.participants)
+
+
+def wilson(share: float, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a binomial share."""
+    z = float(norm.ppf(0.5 + level / 2))
+    centre = (share + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(share * (1 - share) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _population(crowd: _Crowd, pooled: PooledLRT) -> Population:
+    positive = pooled.weight > 0
+    logw = np.log(pooled.weight[positive])
+    task_weight = float(np.exp(logw.mean())) if logw.size else math.nan
+    return Population(
+        participants=len(pooled.weight), task_weight=task_weight,
+        improvement_weight=pooled.rho * task_weight,
+        gain_sigma=float(np.std(logw, ddof=1)) if logw.size > 1 else math.nan,
+        bias_sd=float(np.std(pooled.bias, ddof=1)) if pooled.bias.size > 1 else math.nan,
+        noise_sd=float(np.median(pooled.sigma)), zero_rate=float(np.mean(crowd.untouched_share)),
+        snapper_share=float(np.mean(pooled.snaps)), negative_weights=int(np.sum(~positive)))
+
+
+def fit_population(people: Sequence[Answers]) -> tuple[Population, PooledLRT]:
+    """The pooled fit alone (no model comparison): what `coachlab power --pilot` needs."""
+    crowd = _Crowd(people)
+    from analysis.models import fit_model
+
+    pooled = pooled_lrt(crowd, fit_model(crowd, "task"))
+    return _population(crowd, pooled), pooled
+
+
+def build_models(people: Sequence[Answers], alpha: float = 0.05) -> ModelsReport:
+    """Fit every model to every participant and test policy dependence over the pooled data."""
+    crowd = _Crowd(people)
+    fits = fit_all(crowd)
+    pooled = pooled_lrt(crowd, fits["task"])
+    rows = tuple(ParticipantModels(a.participant_id, a.condition, int(np.sum(np.isfinite(a.value))),
+                                   {m: fits[m][i] for m in MODELS}) for i, a in enumerate(people))
+    return ModelsReport(rows, pooled, _population(crowd, pooled), alpha)
+
+
+def _num(value: float) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def models_json(report: ModelsReport) -> dict[str, Any]:
+    """The "models" key of `coachlab report --format json` (docs/models-and-power.md)."""
+    p = report.pooled
+    return {
+        "per_participant": [{
+            "participant_id": r.participant_id, "condition": r.condition, "answers": r.answers, "best": r.best,
+            "margin": _num(r.margin), "evidence_policy_dependent": _num(r.evidence),
+            "aic": {m: _num(r.fits[m].aic) for m in MODELS},
+            "loglik": {m: _num(r.fits[m].loglik) for m in MODELS},
+            "k": {m: r.fits[m].k for m in MODELS},
+            "params": {m: {k: _num(v) for k, v in r.fits[m].params.items()} for m in MODELS},
+        } for r in report.participants],
+        "share_best": report.share_best,
+        "clear": report.clear,
+        "pooled_lrt": {"statistic": _num(p.statistic), "df": p.df, "pvalue": _num(p.pvalue), "rho": _num(p.rho)},
+        "evidence_weak": evidence_weak(report),
+    }
+
+
+def evidence_weak(report: ModelsReport) -> bool:
+    """Weak: the pooled test does not reject, or the policy-dependent share is too uncertain."""
+    n = len(report.participants)
+    low, high = wilson(report.share_best["policy-dependent"], n)
+    return bool(report.pooled.pvalue >= report.alpha or high - low > WIDE_INTERVAL)
+
+
+def models_findings(report: ModelsReport) -> list[str]:
+    """One sentence per finding; the verdict last."""
+    n = len(report.participants)
+    shares = report.share_best
+    low, high = wilson(shares["policy-dependent"], n)
+    counts = ", ".join(f"{m} {round(s * n)} ({100 * s:.0f} %)" for m, s in shares.items())
+    lines = [f"Best model (lowest AIC) per participant, N = {n}: {counts}; 95 % interval of the "
+             f"policy-dependent share {100 * low:.0f}-{100 * high:.0f} %.",
+             f"For {report.clear} of {n} participants the best model leads the next by {CLEAR_MARGIN:g} AIC units "
+             f"or more; for the other {n - report.clear} the models fit about equally well (weak evidence).",]
+    p = report.pooled
+    test = f"LR = {p.statistic:.2f}, df = {p.df}, {_p_text(p.pvalue)}"
+    if p.pvalue < report.alpha:
+        lines.append(f"Pooled over the participants, policy dependence improves the fit ({test}): improvement "
+                     f"over the believed policy weighs {p.rho:.2f} times task quality.")
+    else:
+        lines.append(f"Pooled over the participants, there is no evidence of policy dependence ({test}).")
+    if evidence_weak(report):
+        why = ("the pooled test does not reject" if p.pvalue >= report.alpha
+               else f"with N = {n} the share of policy-dependent participants is known only to within "
+                    f"{100 * low:.0f}-{100 * high:.0f} %")
+        lines.append(f"The evidence is weak: {why}.")
+    return lines
+
+
+def models_tables(report: ModelsReport) -> tuple[Table, ...]:
+    """Per participant (sorted by the evidence for policy dependence), then the crowd."""
+    rows = []
+    for r in sorted(report.participants, key=lambda r: -r.evidence):
+        pd = r.fits["policy-dependent"].params
+        rows.append((r.participant_id, r.condition, str(r.answers), r.best, f"{r.margin:.1f}", f"{r.evidence:.1f}",
+                     *(f"{r.fits[m].aic:.1f}" for m in MODELS),
+                     f"{pd['w_quality']:.2f}", f"{pd['w_improvement']:.2f}", f"{pd['sigma']:.1f}",
+                     "yes" if pd["snaps"] else "no"))
+    p = report.pooled
+    return (
+        Table("Feedback models per participant (AIC; policy-dependent fit's parameters)",
+              ("Participant", "Condition", "Answers", "Best", "Margin", "AIC(task) - AIC(pd)",
+               *(f"AIC {m}" for m in MODELS), "w quality", "w improvement", "sigma", "snaps"),
+              tuple(rows), words=("Participant", "Condition", "Best", "snaps")),
+        Table("Feedback models over the crowd", ("Model", "Best for", "Share"),
+              tuple((m, str(round(s * len(report.participants))), f"{100 * s:.0f} %")
+                    for m, s in report.share_best.items()), words=("Model",)),
+        Table("Pooled likelihood-ratio test of policy dependence (shared rho)", ("LR", "df", "p", "rho"),
+              ((f"{p.statistic:.2f}", str(p.df), _p_text(p.pvalue).removeprefix("p ").removeprefix("= "),
+                f"{p.rho:.3f}"),)),
+    )
+
+
+def models_markdown(report: ModelsReport) -> str:
+    parts = ["# Which feedback model explains each participant"]
+    parts += [f"## {t.title}\n\n{_md_table(t)}" for t in models_tables(report)]
+    parts += ["## Model findings", "\n".join(f"- {line}" for line in models_findings(report))]
+    return "\n\n".join(parts) + "\n"
+
+
+def models_html(report: ModelsReport, figure_png: bytes | None = None) -> str:
+    """A section for the report page: the figure, the tables and the findings."""
+    import base64
+
+    figure = ""
+    if figure_png is not None:
+        data = base64.b64encode(figure_png).decode("ascii")
+        figure = ('<figure><img alt="Per participant, sorted, AIC(task) minus AIC(policy-dependent)" '
+                  f'src="data:image/png;base64,{data}"><figcaption>Evidence for policy-dependent feedback per '
+                  'participant: above the dashed line the policy-dependent model is clearly better.</figcaption></figure>')
+    items = "".join(f"<li>{html.escape(line)}</li>" for line in models_findings(report))
+    return ("<h1>Which feedback model explains each participant</h1>" + figure
+            + "".join(_html_table(t) for t in models_tables(report)) + f"<h2>Model findings</h2><ul>{items}</ul>")
