@@ -1,23 +1,24 @@
 """Power of the report's planned tests, from simulated measures: the share of studies that reject.
 
 `rejection_rates` takes many replications of a study's measure (one answer per
-participant per condition, as `coachlab report` analyses) and runs on each exactly
-what the report runs (`analysis.report.build_report`): each condition's signed-rank
-test with its planned alternative, Kruskal-Wallis, and the Bonferroni-corrected
-pairwise tests. A test that cannot be computed counts as not rejecting. The data come
-from whoever simulated them; this module never imports the simulator.
+participant per condition, as `coachlab report` analyses) and runs on all of them at
+once the tests the report runs, through the same functions of `analysis.stats` (the
+report calls them one study at a time): each condition's signed-rank test with its
+planned alternative, Kruskal-Wallis, and the Bonferroni-corrected pairwise tests. A
+test that cannot be computed counts as not rejecting. The data come from whoever
+simulated them; this module never imports the simulator.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from analysis.load import Measure, Sample
-from analysis.report import build_report
+from analysis.report import DEFAULT_ALTERNATIVES, PAIRS
+from analysis.stats import bonferroni, kruskal_rows, mann_whitney_rows, signed_rank_rows
 
 HEADLINE = "kruskal_wallis"
 """The test whose power picks the sample size (the seed's main effect across conditions)."""
@@ -40,31 +41,27 @@ class PowerAtSize:
         return math.sqrt(power * (1.0 - power) / self.reps)
 
 
+def _rejects(result, alpha: float, pvalue=None) -> float:
+    p = result.pvalue if pvalue is None else pvalue
+    return float(np.mean(result.computable & (np.nan_to_num(p, nan=1.0) < alpha)))
+
+
 def rejection_rates(measured: Mapping[str, np.ndarray], *, alpha: float = 0.05,
-                    alternatives: Mapping[str, str] | None = None, measure: Measure = Measure(),
-                    on_rep: Callable[[], None] | None = None) -> PowerAtSize:
-    """`measured[condition]` is (reps, participants): one simulated study per row."""
+                    alternatives: Mapping[str, str] | None = None) -> PowerAtSize:
+    """`measured[condition]` is (reps, participants): one simulated study per row, the
+    conditions in the report's order."""
     reps = {v.shape[0] for v in measured.values()}
     if len(reps) != 1:
         raise ValueError("every condition needs the same number of replications")
-    reps = reps.pop()
-    kw, wil, pairs = 0, {c: 0 for c in measured}, {}
-    ids = {c: tuple(f"{c}-{i}" for i in range(v.shape[1])) for c, v in measured.items()}
-    for r in range(reps):
-        sample = Sample(measure=measure, values={c: v[r] for c, v in measured.items()}, participants=ids)
-        report = build_report(sample, alternatives)
-        kw += bool(report.kruskal.computable and report.kruskal.pvalue < alpha)
-        for c in report.conditions:
-            wil[c.name] += bool(c.wilcoxon.computable and c.wilcoxon.pvalue < alpha)
-        for p in report.pairwise:
-            key = f"{p.a}-{p.b}"
-            pairs[key] = pairs.get(key, 0) + bool(p.test.computable and p.pvalue_bonferroni < alpha)
-        if on_rep is not None:
-            on_rep()
+    alt = {**DEFAULT_ALTERNATIVES, **(alternatives or {})}
+    wilcoxon = {c: _rejects(signed_rank_rows(v, alt[c]), alpha) for c, v in measured.items()}
+    kruskal = kruskal_rows(list(measured.values()))
+    tests = [mann_whitney_rows(measured[a], measured[b]) for a, b in PAIRS]
+    adjusted = bonferroni(np.stack([t.pvalue for t in tests], axis=-1))
+    pairwise = {f"{a}-{b}": _rejects(t, alpha, adjusted[:, i]) for i, ((a, b), t) in enumerate(zip(PAIRS, tests))}
     return PowerAtSize(participants=sum(v.shape[1] for v in measured.values()),
-                       per_condition={c: v.shape[1] for c, v in measured.items()}, reps=reps,
-                       kruskal_wallis=kw / reps, wilcoxon={c: n / reps for c, n in wil.items()},
-                       pairwise={k: n / reps for k, n in pairs.items()})
+                       per_condition={c: v.shape[1] for c, v in measured.items()}, reps=reps.pop(),
+                       kruskal_wallis=_rejects(kruskal, alpha), wilcoxon=wilcoxon, pairwise=pairwise)
 
 
 def n_for(sizes: Sequence[PowerAtSize], target: float) -> int | None:

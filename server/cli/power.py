@@ -86,7 +86,6 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from analysis.load import CONDITIONS, Measure
-    from analysis.plots import power_figure, save_figure
     from analysis.power import rejection_rates, to_json, to_markdown
     from server.cli.features import load_protocol_or_fail
     from study.experiments.dog_power import simulate_studies
@@ -108,18 +107,22 @@ def run(args: argparse.Namespace) -> int:
     else:
         model = model_for(args.trainer)
     measure = Measure(episode=protocol.final_episode, step=0)
-    bar = tqdm(total=len(sizes) * args.reps, unit="study", file=sys.stderr, disable=args.no_progress or None)
+    bar = tqdm(total=len(sizes), unit="size", file=sys.stderr, disable=args.no_progress or None)
     results = []
     try:
         for n, seq in zip(sizes, np.random.SeedSequence(args.seed).spawn(len(sizes))):
-            studies = simulate_studies(protocol, model, n, args.reps, np.random.default_rng(seq))
+            studies = simulate_studies(protocol, model, n, args.reps, np.random.default_rng(seq),
+                                       only=(measure.phase, measure.episode, measure.step))
             measured = studies.measured(measure.phase, measure.episode, measure.step)
-            results.append(rejection_rates(measured, alpha=args.alpha, measure=measure, on_rep=bar.update))
+            results.append(rejection_rates(measured, alpha=args.alpha))
+            bar.update()
     finally:
         bar.close()
     data = to_json(results, alpha=args.alpha, trainer=args.trainer, reps=args.reps, seed=args.seed,
                    protocol=args.protocol or "default", **({"pilot": facts} if facts else {}))
     if args.out:
+        from analysis.plots import power_figure, save_figure
+
         try:
             out = Path(args.out)
             save_figure(power_figure(results, title=f"Power of the planned tests ({args.trainer} crowd, "

@@ -7,6 +7,11 @@ participant answers every trial of their condition, tutorial first, as
 trial's intended feedback is the same for everyone in a condition; the people of all
 replications are drawn as arrays (`draw_person(size=...)`) and answer through
 `respond_many`, the same noise as one participant's `respond`.
+
+`only` limits the answers drawn to the trials an analysis reads (the planned tests
+read one): the intended feedback still follows from the whole trial sequence, and
+answers are independent given a person's traits, so the answers left out would not
+change those that are drawn, only cost time.
 """
 
 from __future__ import annotations
@@ -38,7 +43,7 @@ def intended_along(protocol: Protocol, condition: str, model: FeedbackModel) -> 
 
 @dataclass(frozen=True)
 class SimulatedStudies:
-    """Per condition, every answer of every replication: (reps, participants, trials)."""
+    """Per condition, the answers of every replication: (reps, participants, trials drawn)."""
 
     trials: Mapping[str, tuple[Trial, ...]]
     value: Mapping[str, np.ndarray]
@@ -56,12 +61,17 @@ class SimulatedStudies:
 
 
 def simulate_studies(protocol: Protocol, model: FeedbackModel, participants: int, reps: int,
-                     rng: np.random.Generator) -> SimulatedStudies:
-    """`reps` replications of the whole study with `participants` people in each."""
+                     rng: np.random.Generator, only: tuple[str, int, int] | None = None) -> SimulatedStudies:
+    """`reps` replications of the whole study with `participants` people in each; `only`
+    (phase, episode, step) draws the answers to that trial alone."""
     values, touched, trials = {}, {}, {}
     for condition, n in split(participants, tuple(protocol.conditions)).items():
         intended = intended_along(protocol, condition, model)
+        drawn = tuple(protocol.trials(condition))
+        if only is not None:
+            pick = [i for i, t in enumerate(drawn) if (t.phase, t.episode, t.step) == only]
+            intended, drawn = intended[pick], tuple(drawn[i] for i in pick)
         people = draw_person(rng, model, size=(reps, n, 1))
         values[condition], touched[condition], _ = respond_many(rng, intended, people, model)
-        trials[condition] = tuple(protocol.trials(condition))
+        trials[condition] = drawn
     return SimulatedStudies(trials, values, touched)

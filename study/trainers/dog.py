@@ -220,13 +220,15 @@ def respond_many(rng: np.random.Generator, intended: np.ndarray, person: Person,
     client_ms = rng.lognormal(math.log(model.median_ms), 0.5, shape)
     untouched = rng.random(shape) < person.zero_rate
     lapse = rng.random(shape) < model.lapse_rate
-    raw = np.where(lapse, rng.uniform(-50.0, 50.0, shape),
-                   person.gain * intended + person.bias + rng.normal(0.0, model.noise_sd, shape))
+    raw = np.array(person.gain * intended + person.bias + rng.normal(0.0, model.noise_sd, shape))
+    raw[lapse] = rng.uniform(-50.0, 50.0, int(lapse.sum()))
     value = np.clip(np.round(raw), -50.0, 50.0)
-    points = np.asarray(SNAP_POINTS)
-    nearest = points[np.argmin(np.abs(value[..., None] - points), axis=-1)]
+    nearest = np.full(shape, np.inf)
+    for point in SNAP_POINTS:  # the first of two equally near points wins, as min() does
+        nearest = np.where(np.abs(point - value) < np.abs(nearest - value), point, nearest)
     value = np.where(np.asarray(person.snaps) & (np.abs(nearest - value) <= model.snap_window), nearest, value)
-    return np.where(untouched, 0.0, value) + 0.0, ~untouched, client_ms
+    value[untouched] = 0.0  # np.where gives an array, 0-d for one answer
+    return value + 0.0, ~untouched, client_ms
 
 
 def respond(rng: np.random.Generator, intended: float, person: Person, model: FeedbackModel) -> Answer:
