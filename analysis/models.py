@@ -9,15 +9,10 @@ each with a per-person bias b (docs/models-and-power.md has the derivations):
     policy-dependent   mu = b + w_q q_t + w_d d_t    d = q - e: improvement over the quality
                                                      e the person expects from the dog there
 
-The noise model is the slider's: an untouched slider (touched = 0) is a point mass at
-0 with the person's untouched share pi; a touched answer is a lapse (uniform on
-[-50, 50], probability LAPSE, fixed) or the latent y = mu + N(0, sigma^2), rounded,
-clipped to [-50, 50] (so -50 and 50 collect the tails) and, for a person who snaps,
-moved to a labelled point within SNAP_WINDOW. The likelihood of an answer is the
-probability of the interval of latent values that gives it (interval censoring),
-which is why piles at 0, at the ends and at the labels do not distort the fit the
-way a Gaussian on the raw values would. Snapping is a per-person yes/no chosen by
-likelihood; pi and the snap choice count as parameters in every model.
+The noise model is the slider's (`analysis.slider`): interval-censored Gaussian
+answers with label snapping and lapses, an untouched slider as a point mass at 0 with
+the person's untouched share. Snapping is a per-person yes/no chosen by likelihood; the
+untouched share and the snap choice count as parameters in every model.
 """
 
 from __future__ import annotations
@@ -27,23 +22,17 @@ from typing import Mapping, Sequence
 
 import numpy as np
 from scipy.optimize import minimize_scalar
-from scipy.special import ndtr
 from scipy.stats import chi2
+
+from analysis.slider import answer_loglik, bins
 
 MODELS = ("task", "policy-dependent", "reward", "constant")
 FEATURES = {"constant": (), "reward": ("reward",), "task": ("quality",), "policy-dependent": ("quality", "improvement")}
 WEIGHT_NAMES = {"reward": "w_reward", "quality": "w_quality", "improvement": "w_improvement"}
-LABELS = (-50.0, -25.0, 25.0, 50.0)
-"""Labelled slider points (0, "do nothing", is reached by leaving the slider alone)."""
-SNAP_WINDOW = 5.0
-"""A snapper's answer within this many units of a label is recorded as the label."""
-LAPSE = 0.03
-"""Share of touched answers drawn uniformly (inattention); fixed, it keeps outliers from steering a fit."""
-LOW, HIGH = -50.0, 50.0
 SIGMA_BOUNDS = (0.5, 500.0)
 WEIGHT_BOUND = 1000.0
 RHO_BOUNDS = (-5.0, 5.0)
-SCREEN, SCREEN_SEED = 64, 20170806
+SCREEN, SCREEN_SEED = 32, 20170806
 """Random starting points tried per fit, and their generator's seed (fits are reproducible)."""
 
 
@@ -98,7 +87,7 @@ class _Crowd:
         with np.errstate(divide="ignore", invalid="ignore"):
             self.untouched_loglik = np.nan_to_num(n_untouched * np.log(pi)) + np.nan_to_num((n - n_untouched) * np.log1p(-pi))
         self.untouched_share = pi
-        self.bins = {snaps: _bins(self.value, snaps) for snaps in (False, True)}
+        self.bins = {snaps: bins(self.value, snaps) for snaps in (False, True)}
         lo, hi, _ = self.bins[True]
         self.can_snap = ~np.any((self.weight > 0) & (lo > hi), axis=1)
 
@@ -107,57 +96,19 @@ class _Crowd:
         return np.stack(columns, axis=-1)
 
 
-def _bins(value: np.ndarray, snaps: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Latent interval [lo, hi] that gives each value, and its share of [-50, 50] (the lapse's
-    probability). An answer a snapper cannot give gets lo > hi."""
-    lo, hi = value - 0.5, value + 0.5
-    reach = SNAP_WINDOW + 0.5 if snaps else 0.5
-    for label in LABELS:
-        on = value == label
-        lo, hi = np.where(on, label - reach, lo), np.where(on, label + reach, hi)
-        if snaps:
-            near = ~on & (np.abs(value - label) <= SNAP_WINDOW)
-            lo, hi = np.where(near, 1.0, lo), np.where(near, 0.0, hi)
-    lo = np.where(value <= LOW, -np.inf, lo)
-    hi = np.where(value >= HIGH, np.inf, hi)
-    uniform = np.clip(np.minimum(hi, HIGH) - np.maximum(lo, LOW), 0.0, None) / (HIGH - LOW)
-    return lo, hi, uniform
-
-
-def _phi(z: np.ndarray) -> np.ndarray:
-    return np.exp(-0.5 * np.where(np.isfinite(z), z, 0.0) ** 2) / np.sqrt(2 * np.pi) * np.isfinite(z)
-
-
 def _intervals(crowd: _Crowd, snaps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Each answer's latent interval and lapse probability, for the people who snap or not."""
     pick = snaps[:, None]
     return tuple(np.where(pick, s, n) for s, n in zip(crowd.bins[True], crowd.bins[False]))
 
 
-def _answer_nll(mu: np.ndarray, log_sigma: np.ndarray, w: np.ndarray, intervals):
-    """Per-person negative log-likelihood of the touched answers (weights `w`), d/dmu per
-    answer and d/dlog sigma."""
-    lo, hi, uniform = intervals
-    sigma = np.exp(log_sigma)[:, None]
-    zl, zh = (lo - mu) / sigma, (hi - mu) / sigma
-    normal = np.where(zl > 0, ndtr(-zl) - ndtr(-zh), ndtr(zh) - ndtr(zl))
-    p = np.where(w > 0, LAPSE * uniform + (1.0 - LAPSE) * np.clip(normal, 0.0, None), 1.0)
-    fl, fh = _phi(zl), _phi(zh)
-    zfl = np.where(np.isfinite(zl), zl, 0.0) * fl
-    zfh = np.where(np.isfinite(zh), zh, 0.0) * fh
-    g_mu = -w * (1.0 - LAPSE) * (fl - fh) / sigma / p
-    g_ls = -np.sum(w * (1.0 - LAPSE) * (zfl - zfh) / p, axis=1)
-    return -np.sum(w * np.log(p), axis=1), g_mu, g_ls
-
-
-def _start(x: np.ndarray, crowd: _Crowd, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _start(x: np.ndarray, weight: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Weighted least squares per person (a small ridge keeps it defined) and the residual sd."""
-    w = crowd.weight[..., None]
-    target = crowd.value - offset
+    w = weight[..., None]
     xtx = np.einsum("ntk,ntj->nkj", x * w, x) + 1e-3 * np.eye(x.shape[-1])
     beta = np.linalg.solve(xtx, np.einsum("ntk,nt->nk", x * w, target)[..., None])[..., 0]
-    resid = (target - np.einsum("ntk,nk->nt", x, beta)) * crowd.weight
-    n = np.maximum(crowd.weight.sum(axis=1), 1.0)
+    resid = (target - np.einsum("ntk,nk->nt", x, beta)) * weight
+    n = np.maximum(weight.sum(axis=1), 1.0)
     sd = np.sqrt(np.sum(resid**2, axis=1) / n)
     return np.clip(beta, -WEIGHT_BOUND / 2, WEIGHT_BOUND / 2), np.log(np.clip(sd + 1.0, *SIGMA_BOUNDS))
 
@@ -165,37 +116,32 @@ def _start(x: np.ndarray, crowd: _Crowd, offset: np.ndarray) -> tuple[np.ndarray
 def _newton(objective, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray,
             iterations: int = 200) -> np.ndarray:
     """Minimise a sum of per-person objectives, each on its own row of `theta`, by damped
-    Newton steps (Levenberg-Marquardt) for every person at once; the Hessian comes from
-    finite differences of the analytic gradient. `objective(theta, rows)` -> (values,
-    gradients) of those rows; a person leaves the loop once converged."""
+    Newton steps (Levenberg-Marquardt) for every person at once, within bounds.
+    `objective(theta, rows)` -> (values, gradients, Hessians) of those rows; a person
+    leaves the loop once converged."""
     theta = theta.copy()
     n, p = theta.shape
     rows = np.arange(n)
-    value, grad = objective(theta, rows)
+    value, grad, hess = objective(theta, rows)
     damping = np.full(n, 1e-3)
     eye = np.eye(p)
     for _ in range(iterations):
-        th, g = theta[rows], grad
-        h = 1e-5 * np.maximum(1.0, np.abs(th))
-        hess = np.empty((len(rows), p, p))
-        for j in range(p):
-            bumped = th.copy()
-            bumped[:, j] += h[:, j]
-            hess[:, :, j] = (objective(bumped, rows)[1] - g) / h[:, j, None]
-        hess = 0.5 * (hess + hess.transpose(0, 2, 1))
+        th = theta[rows]
         scale = np.maximum(np.abs(np.diagonal(hess, axis1=1, axis2=2)).max(axis=1), 1e-8)
-        step = np.linalg.solve(hess + (damping[rows] * scale)[:, None, None] * eye, g[..., None])[..., 0]
+        step = np.linalg.solve(hess + (damping[rows] * scale)[:, None, None] * eye, grad[..., None])[..., 0]
         trial = np.clip(th - step, lower, upper)
-        new_value, new_grad = objective(trial, rows)
+        new_value, new_grad, new_hess = objective(trial, rows)
         better = new_value < value - 1e-12
         theta[rows] = np.where(better[:, None], trial, th)
-        value, grad = np.where(better, new_value, value), np.where(better[:, None], new_grad, g)
+        value = np.where(better, new_value, value)
+        grad = np.where(better[:, None], new_grad, grad)
+        hess = np.where(better[:, None, None], new_hess, hess)
         damping[rows] = np.clip(np.where(better, damping[rows] / 4.0, damping[rows] * 8.0), 1e-9, 1e9)
         free = ~(((theta[rows] <= lower) & (grad > 0)) | ((theta[rows] >= upper) & (grad < 0)))
-        going = (np.abs(grad * free).max(axis=1) >= 1e-6) & (damping[rows] < 1e9)
+        going = (np.abs(grad * free).max(axis=1) >= 1e-5) & (damping[rows] < 1e9)
         if not going.any():
             break
-        rows, value, grad = rows[going], value[going], grad[going]
+        rows, value, grad, hess = rows[going], value[going], grad[going], hess[going]
     return theta
 
 
@@ -203,7 +149,7 @@ Start = tuple[np.ndarray, np.ndarray]
 """Starting points of a fit: beta (N, k) and log sigma (N,)."""
 
 
-def _screened(objective, x: np.ndarray, tries: int, keep: int = 3) -> list[Start]:
+def _screened(objective, x: np.ndarray, tries: int, keep: int = 2) -> list[Start]:
     """The `keep` best of `tries` random parameter sets per person (a fixed generator, so
     fits are reproducible): bias on [-50, 50], each weight up to 100 slider units per
     standard deviation of its feature, sigma log-uniform on [3, 60]."""
@@ -217,38 +163,50 @@ def _screened(objective, x: np.ndarray, tries: int, keep: int = 3) -> list[Start
     everyone = np.arange(n)
     thetas = np.stack([np.concatenate([rng.uniform(-1, 1, (n, k)) * scale,
                                        rng.uniform(np.log(3), np.log(60), (n, 1))], axis=1) for _ in range(tries)])
-    nll = np.stack([objective(theta, everyone)[0] for theta in thetas])
+    nll = np.stack([objective(theta, everyone, derivatives=False) for theta in thetas])
     order = np.argsort(nll, axis=0)[:keep]
     return [(thetas[rank, everyone, :k], thetas[rank, everyone, k]) for rank in order]
 
 
 def fit_linear(crowd: _Crowd, x: np.ndarray, snaps: np.ndarray, starts: Sequence[Start] = (),
-               least_squares: bool = True, screen: int = SCREEN,
-               offset: np.ndarray | float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every person's MLE of mu = x @ beta + offset, all at once: beta (N, k), log sigma (N,) and the
-    log-likelihood of the touched answers (N,). The likelihood can have several peaks (a
-    steep weight against a flat one, clipped answers against snapped ones), so the fit
-    starts from least squares, from the best of `screen` random points and from each of
-    `starts`, and keeps each person's best."""
+               least_squares: bool = True, screen: int = SCREEN, offset: np.ndarray | float = 0.0,
+               who: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The MLE of mu = x @ beta + offset for every person (or the people `who` picks), all
+    at once: beta (N, k), log sigma (N,) and the log-likelihood of the touched answers (N,).
+    The likelihood can have several peaks (a steep weight against a flat one, clipped
+    answers against snapped ones), so the fit starts from least squares, from the best of
+    `screen` random points and from each of `starts`, and keeps each person's best."""
+    who = np.arange(len(x)) if who is None else np.flatnonzero(who)  # `who`: a mask of people
     k = x.shape[-1]
-    intervals = _intervals(crowd, snaps)
-    offset = np.broadcast_to(offset, x.shape[:2])
+    intervals = tuple(a[who] for a in _intervals(crowd, snaps))
+    x = x[who]
+    weight = crowd.weight[who]
+    offset = np.broadcast_to(offset, crowd.value.shape)[who]
+    starts = [(b[who], ls[who]) for b, ls in starts]
 
-    def objective(theta, rows):
+    def objective(theta, rows, derivatives=True):
         xr = x[rows]
         mu = np.einsum("ntk,nk->nt", xr, theta[:, :k]) + offset[rows]
-        nll, g_mu, g_ls = _answer_nll(mu, theta[:, k], crowd.weight[rows],
-                                      tuple(a[rows] for a in intervals))
-        return nll, np.concatenate([np.einsum("nt,ntk->nk", g_mu, xr), g_ls[:, None]], axis=1)
+        out = answer_loglik(mu, theta[:, k], weight[rows], tuple(a[rows] for a in intervals), derivatives)
+        if not derivatives:
+            return -out
+        loglik, g_mu, h_mumu, h_mus, g_s, h_ss = out
+        grad = np.concatenate([np.einsum("nt,ntk->nk", g_mu, xr), g_s[:, None]], axis=1)
+        hess = np.empty((len(rows), k + 1, k + 1))
+        hess[:, :k, :k] = np.einsum("nt,ntk,ntj->nkj", h_mumu, xr, xr)
+        hess[:, :k, k] = hess[:, k, :k] = np.einsum("nt,ntk->nk", h_mus, xr)
+        hess[:, k, k] = h_ss
+        return -loglik, -grad, -hess
 
     everyone = np.arange(len(x))
 
     lower = np.array([-WEIGHT_BOUND] * k + [np.log(SIGMA_BOUNDS[0])])
     upper = np.array([WEIGHT_BOUND] * k + [np.log(SIGMA_BOUNDS[1])])
     best, best_nll = None, None
-    for beta0, ls0 in [*([_start(x, crowd, offset)] if least_squares else []), *_screened(objective, x, screen), *starts]:
+    ls_start = _start(x, weight, crowd.value[who] - offset)
+    for beta0, ls0 in [*([ls_start] if least_squares else []), *_screened(objective, x, screen), *starts]:
         theta = _newton(objective, np.clip(np.concatenate([beta0, ls0[:, None]], axis=1), lower, upper), lower, upper)
-        nll = objective(theta, everyone)[0]
+        nll = objective(theta, everyone, derivatives=False)
         if best is None:
             best, best_nll = theta, nll
         else:
@@ -274,10 +232,11 @@ def fit_model(crowd: _Crowd, model: str, nested: Sequence[Sequence[ModelFit]] = 
     beta, ls, loglik = fit_linear(crowd, x, np.zeros(n, bool), starts)
     flags = np.zeros(n, bool)
     if crowd.can_snap.any():
-        s_beta, s_ls, s_loglik = fit_linear(crowd, x, crowd.can_snap, starts)
-        flags = crowd.can_snap & (s_loglik > loglik)
-        beta, ls, loglik = (np.where(flags[:, None], s_beta, beta), np.where(flags, s_ls, ls),
-                            np.where(flags, s_loglik, loglik))
+        who = crowd.can_snap
+        s_beta, s_ls, s_loglik = fit_linear(crowd, x, who, starts, who=who)
+        better = s_loglik > loglik[who]
+        flags[np.flatnonzero(who)[better]] = True
+        beta[flags], ls[flags], loglik[flags] = s_beta[better], s_ls[better], s_loglik[better]
     names = ["bias"] + [WEIGHT_NAMES[f] for f in FEATURES[model]]
     return [ModelFit(model, {**dict(zip(names, map(float, beta[i]))), "sigma": float(np.exp(ls[i])),
                              "snaps": float(flags[i]), "untouched": float(crowd.untouched_share[i])},
