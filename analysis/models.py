@@ -29,7 +29,11 @@ from analysis.slider import answer_loglik, bins
 MODELS = ("task", "policy-dependent", "reward", "constant")
 FEATURES = {"constant": (), "reward": ("reward",), "task": ("quality",), "policy-dependent": ("quality", "improvement")}
 WEIGHT_NAMES = {"reward": "w_reward", "quality": "w_quality", "improvement": "w_improvement"}
-SIGMA_BOUNDS = (0.5, 500.0)
+SIGMA_BOUNDS = (3.0, 500.0)
+"""Per-person noise sd in slider units: below a few units a person with few answers is
+fitted almost exactly, which says more about the optimiser than about the person."""
+MIN_ANSWERS = 10
+"""Touched answers a person needs to enter the pooled test."""
 WEIGHT_BOUND = 1000.0
 RHO_BOUNDS = (-5.0, 5.0)
 SCREEN, SCREEN_SEED = 32, 20170806
@@ -256,13 +260,16 @@ def fit_all(crowd: _Crowd) -> dict[str, list[ModelFit]]:
 @dataclass(frozen=True)
 class PooledLRT:
     """Policy dependence over the pooled data: mu = b_i + w_i (q + rho d) with one rho for
-    everyone (per-person b_i, w_i, sigma_i, snap choice) against rho = 0, df = 1."""
+    everyone (per-person b_i, w_i, sigma_i, snap choice) against rho = 0, df = 1, over the
+    people with at least MIN_ANSWERS touched answers (the arrays are theirs)."""
 
     statistic: float
     df: int
     pvalue: float
     rho: float
     """The shared weight of improvement relative to task quality."""
+    included: np.ndarray
+    """Mask of the people in the test."""
     bias: np.ndarray
     weight: np.ndarray
     sigma: np.ndarray
@@ -273,7 +280,10 @@ def pooled_lrt(crowd: _Crowd, task: Sequence[ModelFit]) -> PooledLRT:
     """Profile the shared rho (each person's b, w, sigma refitted at every rho from the task
     fit and from the previous rho's fit, the snap choice kept from the task fit) and test
     rho = 0 against its maximum. The null is refitted from the alternative's optimum too,
-    so a better peak found on the way counts for both sides, not as evidence."""
+    so a better peak found on the way counts for both sides, not as evidence. A person
+    with a handful of answers can be fitted almost exactly whatever rho is, and would
+    add noise to the statistic rather than evidence: such people are left out."""
+    who = crowd.weight.sum(axis=1) >= MIN_ANSWERS
     snaps = np.array([f.params["snaps"] > 0 for f in task])
     q, d = crowd.features["quality"], crowd.features["improvement"]
     from_task = (np.array([[f.params["bias"], f.params["w_quality"]] for f in task]),
@@ -282,14 +292,21 @@ def pooled_lrt(crowd: _Crowd, task: Sequence[ModelFit]) -> PooledLRT:
 
     def fit(rho: float, starts: Sequence[Start], thorough: bool = False):
         x = np.stack([np.ones_like(q), q + rho * d], axis=-1)
-        beta, ls, loglik = fit_linear(crowd, x, snaps, starts, least_squares=thorough, screen=SCREEN if thorough else 0)
-        last[0] = (beta, ls)
+        beta, ls, loglik = fit_linear(crowd, x, snaps, starts, least_squares=thorough,
+                                      screen=SCREEN if thorough else 0, who=who)
+        last[0] = (np.zeros_like(from_task[0]), np.zeros_like(from_task[1]))
+        last[0][0][who], last[0][1][who] = beta, ls
         return beta, ls, loglik
 
+    if not who.any():
+        nan = np.full(0, np.nan)
+        return PooledLRT(np.nan, 1, np.nan, np.nan, who, nan, nan, nan, nan)
     found = minimize_scalar(lambda rho: -fit(rho, [from_task, last[0]])[2].sum(), bounds=RHO_BOUNDS,
                             method="bounded", options={"xatol": 1e-2})
     rho = float(found.x)
     beta, ls, loglik = fit(rho, [from_task, last[0]], thorough=True)
-    null = np.maximum(np.array([f.loglik for f in task]) - crowd.untouched_loglik, fit(0.0, [(beta, ls)])[2])
+    null = np.maximum((np.array([f.loglik for f in task]) - crowd.untouched_loglik)[who],
+                      fit(0.0, [last[0]])[2])
     statistic = max(0.0, 2.0 * float(loglik.sum() - null.sum()))
-    return PooledLRT(statistic, 1, float(chi2.sf(statistic, 1)), rho, beta[:, 0], beta[:, 1], np.exp(ls), snaps)
+    return PooledLRT(statistic, 1, float(chi2.sf(statistic, 1)), rho, who, beta[:, 0], beta[:, 1], np.exp(ls),
+                     snaps[who])

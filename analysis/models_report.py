@@ -19,7 +19,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from scipy.stats import norm
 
-from analysis.models import MODELS, Answers, ModelFit, PooledLRT, _Crowd, fit_all, pooled_lrt
+from analysis.models import MIN_ANSWERS, MODELS, Answers, ModelFit, PooledLRT, _Crowd, fit_all, fit_model, pooled_lrt
 from analysis.report import Table, _html_table, _md_table, _p_text
 
 CLEAR_MARGIN = 2.0
@@ -120,8 +120,6 @@ def _population(crowd: _Crowd, pooled: PooledLRT) -> Population:
 def fit_population(people: Sequence[Answers]) -> tuple[Population, PooledLRT]:
     """The pooled fit alone (no model comparison): what `coachlab power --pilot` needs."""
     crowd = _Crowd(people)
-    from analysis.models import fit_model
-
     pooled = pooled_lrt(crowd, fit_model(crowd, "task"))
     return _population(crowd, pooled), pooled
 
@@ -154,7 +152,8 @@ def models_json(report: ModelsReport) -> dict[str, Any]:
         } for r in report.participants],
         "share_best": report.share_best,
         "clear": report.clear,
-        "pooled_lrt": {"statistic": _num(p.statistic), "df": p.df, "pvalue": _num(p.pvalue), "rho": _num(p.rho)},
+        "pooled_lrt": {"statistic": _num(p.statistic), "df": p.df, "pvalue": _num(p.pvalue), "rho": _num(p.rho),
+                       "participants": int(p.included.sum())},
         "evidence_weak": evidence_weak(report),
     }
 
@@ -163,7 +162,7 @@ def evidence_weak(report: ModelsReport) -> bool:
     """Weak: the pooled test does not reject, or the policy-dependent share is too uncertain."""
     n = len(report.participants)
     low, high = wilson(report.share_best["policy-dependent"], n)
-    return bool(report.pooled.pvalue >= report.alpha or high - low > WIDE_INTERVAL)
+    return bool(not report.pooled.pvalue < report.alpha or high - low > WIDE_INTERVAL)
 
 
 def models_findings(report: ModelsReport) -> list[str]:
@@ -177,14 +176,20 @@ def models_findings(report: ModelsReport) -> list[str]:
              f"For {report.clear} of {n} participants the best model leads the next by {CLEAR_MARGIN:g} AIC units "
              f"or more; for the other {n - report.clear} the models fit about equally well (weak evidence).",]
     p = report.pooled
+    left = n - int(p.included.sum())
+    if left:
+        lines.append(f"{left} participant(s) with fewer than {MIN_ANSWERS} touched answers are left out of "
+                     f"the pooled test.")
     test = f"LR = {p.statistic:.2f}, df = {p.df}, {_p_text(p.pvalue)}"
-    if p.pvalue < report.alpha:
+    if not p.included.any():
+        lines.append("The pooled test is not computable: no participant has enough touched answers.")
+    elif p.pvalue < report.alpha:
         lines.append(f"Pooled over the participants, policy dependence improves the fit ({test}): improvement "
                      f"over the believed policy weighs {p.rho:.2f} times task quality.")
     else:
         lines.append(f"Pooled over the participants, there is no evidence of policy dependence ({test}).")
     if evidence_weak(report):
-        why = ("the pooled test does not reject" if p.pvalue >= report.alpha
+        why = ("the pooled test does not reject" if not p.pvalue < report.alpha
                else f"with N = {n} the share of policy-dependent participants is known only to within "
                     f"{100 * low:.0f}-{100 * high:.0f} %")
         lines.append(f"The evidence is weak: {why}.")
