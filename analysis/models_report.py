@@ -185,7 +185,9 @@ def models_findings(report: ModelsReport) -> list[str]:
         lines.append("The pooled test is not computable: no participant has enough touched answers.")
     elif p.pvalue < report.alpha:
         lines.append(f"Pooled over the participants, policy dependence improves the fit ({test}): improvement "
-                     f"over the believed policy weighs {p.rho:.2f} times task quality.")
+                     f"over the believed policy weighs {p.rho:.2f} times task quality. This test rejects too "
+                     f"often in simulated crowds without policy dependence (docs/models-and-power.md): read it "
+                     f"beside the per-participant evidence.")
     else:
         lines.append(f"Pooled over the participants, there is no evidence of policy dependence ({test}).")
     if evidence_weak(report):

@@ -82,13 +82,13 @@ def power_figure(sizes, *, title: str = "Power of the planned tests") -> Figure:
     curves = {"Kruskal-Wallis": [s.kruskal_wallis for s in sizes]}
     curves |= {f"Wilcoxon {c}": [s.wilcoxon[c] for s in sizes] for c in sizes[0].wilcoxon}
     curves |= {f"{p} (Bonferroni)": [s.pairwise[p] for s in sizes] for p in sizes[0].pairwise}
-    fig = Figure(figsize=(7.2, 4.6), dpi=100, layout="constrained")
+    fig = Figure(figsize=(8.0, 4.6), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     for target in (0.8, 0.9):
         ax.axhline(target, color="#bbb", linewidth=0.8, linestyle="--", zorder=0)
-        ax.annotate(f"{target:.0%}", (n.max(), target), xytext=(4, 0), textcoords="offset points",
-                    va="center", fontsize=8, color="#777", annotation_clip=False)
+        ax.annotate(f"{target:.0%}", (n.min(), target), xytext=(2, 2), textcoords="offset points",
+                    va="bottom", fontsize=8, color="#777")
     for i, (label, power) in enumerate(curves.items()):
         p = np.asarray(power)
         band = 1.96 * np.sqrt(p * (1 - p) / sizes[0].reps)
@@ -101,7 +101,7 @@ def power_figure(sizes, *, title: str = "Power of the planned tests") -> Figure:
     ax.set_xlabel("Participants (all conditions)")
     ax.set_ylabel("Share of simulated studies that reject")
     ax.set_ylim(-0.02, 1.02)
-    ax.set_title(title)
+    ax.set_title(title, fontsize=10, loc="left")
     ax.grid(color="#eee")
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.05, 0.5), frameon=False)
     return fig
