@@ -21,7 +21,7 @@ from analysis.report import DEFAULT_ALTERNATIVES, PAIRS
 from analysis.stats import bonferroni, kruskal_rows, mann_whitney_rows, signed_rank_rows
 
 HEADLINE = "kruskal_wallis"
-"""The test whose power picks the sample size (the seed's main effect across conditions)."""
+"""The test whose power picks the sample size (the paper's main effect across conditions)."""
 
 
 @dataclass(frozen=True)

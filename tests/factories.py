@@ -49,7 +49,7 @@ def synthetic_export(folder, *, kind: str = "policy-dependent", participants: in
     import numpy as np
 
     from server.export import PARTICIPANT_COLUMNS, RESPONSE_COLUMNS, to_csv
-    from study.experiments.dog_power import intended_along, split
+    from study.experiments.dog.power import intended_along, split
     from study.protocol import Protocol
     from study.trainers.dog import Move, draw_person, judged_moves, model_for, respond_many
 

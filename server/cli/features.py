@@ -36,7 +36,7 @@ def answers_for(trials, protocol) -> list:
 
 
 def load_protocol_or_fail(path: str | None):
-    """The protocol in `path` (the seed's when None); a bad file is a UsageError."""
+    """The protocol in `path` (the paper's when None); a bad file is a UsageError."""
     from study.protocol import ProtocolError, load_protocol
 
     try:

@@ -1,7 +1,7 @@
 """`coachlab power`: how many participants the dog study needs, by simulating it offline.
 
 The orchestration lives here because it needs both sides and only the command line
-may touch both: `study.experiments.dog_power` simulates whole studies (the protocol's
+may touch both: `study.experiments.dog.power` simulates whole studies (the protocol's
 trials, the simulated participants of `study.trainers.dog`), and `analysis.power`
 runs on each simulated study the code `coachlab report` runs. With `--pilot`, the
 simulated participants' parameters are first fitted to a pilot export by
@@ -26,7 +26,7 @@ def register(subparsers) -> None:
         "power", help="power of the planned tests by sample size (simulated studies, no server)",
         description="Simulate the whole dog study many times per sample size with simulated participants "
                     "and report how often each planned test of `coachlab report` rejects.")
-    p.add_argument("--protocol", metavar="FILE", help="study protocol JSON (default: the seed's)")
+    p.add_argument("--protocol", metavar="FILE", help="study protocol JSON (default: the paper's)")
     p.add_argument("--participants", default="30,60,90,120", metavar="N,N,...",
                    help="total sample sizes, split evenly over the conditions (default 30,60,90,120)")
     p.add_argument("--reps", type=int, default=1000, help="simulated studies per size (default 1000)")
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     from analysis.load import CONDITIONS, Measure
     from analysis.power import rejection_rates, to_json, to_markdown
     from server.cli.features import load_protocol_or_fail
-    from study.experiments.dog_power import simulate_studies
+    from study.experiments.dog.power import simulate_studies
     from study.trainers.dog import model_for
 
     sizes = _sizes(args.participants)

@@ -49,7 +49,7 @@ def register(subparsers) -> None:
                    help="also fit the task, policy-dependent, reward and constant feedback models to every "
                         "answer of each participant (AIC per participant, pooled likelihood-ratio test)")
     p.add_argument("--protocol", metavar="FILE",
-                   help="the study's protocol JSON, for --models (default: the seed's)")
+                   help="the study's protocol JSON, for --models (default: the paper's)")
     p.set_defaults(handler=run)
 
 

@@ -1,6 +1,6 @@
 """analysis.models: the slider noise model is a distribution, the fits are maxima, the pooled weight is recovered.
 
-The crowds are simulated with study.trainers.dog through study.experiments.dog_power
+The crowds are simulated with study.trainers.dog through study.experiments.dog.power
 (tests may use both sides; analysis itself never imports study).
 """
 
@@ -11,7 +11,7 @@ from scipy.stats import norm
 
 from analysis.models import Answers, _Crowd, _intervals, fit_all, pooled_lrt
 from analysis.slider import LABELS, LAPSE, SNAP_WINDOW, answer_loglik, bins
-from study.experiments.dog_power import simulate_studies
+from study.experiments.dog.power import simulate_studies
 from study.protocol import Protocol
 from study.trainers.dog import Move, judged_moves, model_for
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from analysis.power import rejection_rates
-from study.experiments.dog_power import intended_along, simulate_studies, split
+from study.experiments.dog.power import intended_along, simulate_studies, split
 from study.protocol import Protocol
 from study.trainers.dog import model_for
 
@@ -75,7 +75,7 @@ def test_participants_split_evenly_and_only_draws_the_measured_trial():
 
 
 def test_intended_feedback_follows_the_trial_sequence():
-    """The seed's pattern at the measured trial: praise after bad, scolding after good."""
+    """The paper's pattern at the measured trial: praise after bad, scolding after good."""
     model = model_for("policy-dependent")
     at = {c: [i for i, t in enumerate(PROTOCOL.trials(c)) if (t.phase, t.episode, t.step) == MEASURE][0]
           for c in PROTOCOL.conditions}
