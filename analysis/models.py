@@ -24,6 +24,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 from scipy.stats import chi2
 
+from analysis.newton import newton
 from analysis.slider import answer_loglik, bins
 
 MODELS = ("task", "policy-dependent", "reward", "constant")
@@ -117,38 +118,6 @@ def _start(x: np.ndarray, weight: np.ndarray, target: np.ndarray) -> tuple[np.nd
     return np.clip(beta, -WEIGHT_BOUND / 2, WEIGHT_BOUND / 2), np.log(np.clip(sd + 1.0, *SIGMA_BOUNDS))
 
 
-def _newton(objective, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-            iterations: int = 200) -> np.ndarray:
-    """Minimise a sum of per-person objectives, each on its own row of `theta`, by damped
-    Newton steps (Levenberg-Marquardt) for every person at once, within bounds.
-    `objective(theta, rows)` -> (values, gradients, Hessians) of those rows; a person
-    leaves the loop once converged."""
-    theta = theta.copy()
-    n, p = theta.shape
-    rows = np.arange(n)
-    value, grad, hess = objective(theta, rows)
-    damping = np.full(n, 1e-3)
-    eye = np.eye(p)
-    for _ in range(iterations):
-        th = theta[rows]
-        scale = np.maximum(np.abs(np.diagonal(hess, axis1=1, axis2=2)).max(axis=1), 1e-8)
-        step = np.linalg.solve(hess + (damping[rows] * scale)[:, None, None] * eye, grad[..., None])[..., 0]
-        trial = np.clip(th - step, lower, upper)
-        new_value, new_grad, new_hess = objective(trial, rows)
-        better = new_value < value - 1e-12
-        theta[rows] = np.where(better[:, None], trial, th)
-        value = np.where(better, new_value, value)
-        grad = np.where(better[:, None], new_grad, grad)
-        hess = np.where(better[:, None, None], new_hess, hess)
-        damping[rows] = np.clip(np.where(better, damping[rows] / 4.0, damping[rows] * 8.0), 1e-9, 1e9)
-        free = ~(((theta[rows] <= lower) & (grad > 0)) | ((theta[rows] >= upper) & (grad < 0)))
-        going = (np.abs(grad * free).max(axis=1) >= 1e-5) & (damping[rows] < 1e9)
-        if not going.any():
-            break
-        rows, value, grad, hess = rows[going], value[going], grad[going], hess[going]
-    return theta
-
-
 Start = tuple[np.ndarray, np.ndarray]
 """Starting points of a fit: beta (N, k) and log sigma (N,)."""
 
@@ -209,7 +178,7 @@ def fit_linear(crowd: _Crowd, x: np.ndarray, snaps: np.ndarray, starts: Sequence
     best, best_nll = None, None
     ls_start = _start(x, weight, crowd.value[who] - offset)
     for beta0, ls0 in [*([ls_start] if least_squares else []), *_screened(objective, x, screen), *starts]:
-        theta = _newton(objective, np.clip(np.concatenate([beta0, ls0[:, None]], axis=1), lower, upper), lower, upper)
+        theta = newton(objective, np.clip(np.concatenate([beta0, ls0[:, None]], axis=1), lower, upper), lower, upper)
         nll = objective(theta, everyone, derivatives=False)
         if best is None:
             best, best_nll = theta, nll

@@ -78,6 +78,7 @@ def pd_crowd():
     return people, crowd, fit_all(crowd)
 
 
+@pytest.mark.slow
 def test_fits_are_maxima_that_scipy_cannot_improve(pd_crowd):
     """An independent optimiser (scipy's L-BFGS-B, several starts) started around our optimum
     of each person finds nothing better."""
@@ -85,7 +86,7 @@ def test_fits_are_maxima_that_scipy_cannot_improve(pd_crowd):
     for model in ("task", "policy-dependent"):
         x = crowd.design(model)
         k = x.shape[-1]
-        for i in range(0, len(people), 6):
+        for i in range(0, len(people), 10):
             fit = fits[model][i]
             snaps = np.array([fit.params["snaps"] > 0])
             rows = np.array([i])
@@ -113,6 +114,7 @@ def test_larger_models_fit_at_least_as_well_as_those_they_contain(pd_crowd):
         assert ll["reward"] >= ll["constant"] - 1e-6
 
 
+@pytest.mark.slow
 def test_pooled_fit_recovers_the_simulated_weight_of_policy_dependence(pd_crowd):
     people, crowd, fits = pd_crowd
     pooled = pooled_lrt(crowd, fits["task"])

@@ -98,3 +98,34 @@ def test_models_needs_the_trial_columns(tmp_path, capsys):
     assert main(["report", "--csv", str(folder / "responses.csv"), "--models"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "missing column 'state_x', 'state_y'" in err
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+@pytest.mark.parametrize("width, height", [(1280, 800), (390, 844)])
+def test_the_report_page_with_models_fits_a_phone(tmp_path, chromium, width, height):
+    """Real Chromium: the models' section is on the page, its figure fits the width, and
+    its wide table scrolls inside its box instead of widening the page."""
+    from playwright.sync_api import sync_playwright
+
+    from tests.conftest import CHROMIUM_FLAGS
+
+    folder = synthetic_export(tmp_path, participants=12, seed=2)
+    assert main(["report", "--csv", str(folder / "responses.csv"), "--models", "--out", str(tmp_path / "out")]) == 0
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_FLAGS)
+        page = browser.new_page(viewport={"width": width, "height": height})
+        page.goto((tmp_path / "out" / "report.html").as_uri())
+        geometry = page.evaluate("""() => {
+            const img = [...document.images].find(i => i.alt.startsWith('Per participant'));
+            const table = [...document.querySelectorAll('h2')].find(h => h.textContent.startsWith('Feedback models per'))
+                .nextElementSibling;
+            return {page: document.documentElement.scrollWidth, view: window.innerWidth,
+                    img: img.getBoundingClientRect().right, loaded: img.naturalWidth > 0,
+                    box: table.getBoundingClientRect().right, inner: table.scrollWidth, outer: table.clientWidth};
+        }""")
+        browser.close()
+    assert geometry["page"] <= geometry["view"] and geometry["loaded"]
+    assert geometry["img"] <= geometry["view"] and geometry["box"] <= geometry["view"]
+    if width < 600:
+        assert geometry["inner"] > geometry["outer"]  # the table scrolls in its box

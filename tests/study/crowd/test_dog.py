@@ -78,6 +78,15 @@ def test_crowd_answers_as_the_model_and_report_reads_the_database(server, tmp_pa
     assert from_db["conditions"] == from_csv["conditions"]
     assert from_db["participants"] == {"status": "completed", "excluded": 0, "n": 6}
 
+    # the feedback models read every answer, from the database as from the CSV
+    assert main(["report", "--database-url", database_url, "--models", "--format", "json"]) == 0
+    models_db = json.loads(capsys.readouterr().out)["models"]
+    assert main(["report", "--csv", str(csv_path), "--models", "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)["models"] == models_db
+    assert sorted(p["participant_id"] for p in models_db["per_participant"]) == sorted(by_participant)
+    assert [p["answers"] for p in models_db["per_participant"]] == [len(by_participant[p["participant_id"]])
+                                                                   for p in models_db["per_participant"]]
+
 
 @pytest.mark.slow
 def test_crowd_command_prints_counts_and_rate(server, capsys):
