@@ -259,7 +259,7 @@ class SimulatedParticipant:
     about the dog that each training move updates.
 
     The one place that turns a trial into an answer, shared by `simulate_participant`
-    and the HTTP crowd (study/crowd/dog.py), so both give the same answers for the same
+    and the HTTP crowd (server/crowd.py), so both give the same answers for the same
     Generator. Tutorial moves (phase "tutorial") are judged by the same model but teach
     nothing about the dog, so they leave the belief alone.
     """

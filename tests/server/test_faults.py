@@ -10,7 +10,7 @@ import httpx
 import pytest
 from sqlalchemy import create_engine, text
 
-from study.crowd.dog import run_crowd
+from server.crowd import run_crowd
 from tests.conftest import free_port, fresh_postgres_database
 from tests.server.test_serve_crash import exported, start_server
 

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from tests.static.test_dog_page import (answer_everything, browser, exported, new_page, page, saved_participant,  # noqa: F401
+from tests.static.test_study_page import (answer_everything, browser, exported, new_page, page, saved_participant,  # noqa: F401
                                           shot, site, start)
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
