@@ -10,9 +10,6 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 
 DEFAULT_DATABASE_URL = "sqlite:///data/coachlab.db"
 MTURK_SUBMIT_HOSTS = ("https://www.mturk.com", "https://workersandbox.mturk.com")
-MTURK_FRAME_HOSTS = ("https://www.mturk.com", "https://worker.mturk.com", "https://workersandbox.mturk.com")
-"""Where MTurk frames an ExternalQuestion page (the worker site and the sandbox)."""
-ADMIN_TOKEN_MIN = 32
 
 
 class Settings(BaseSettings):
@@ -21,15 +18,11 @@ class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="COACHLAB_", extra="ignore")
 
     database_url: str = Field(DEFAULT_DATABASE_URL, description="Any SQLAlchemy URL; SQLite paths are relative to the working directory.")
-    admin_token: str | None = Field(None, min_length=ADMIN_TOKEN_MIN,
-                                    description="Bearer token for /api/admin (at least 32 characters); `serve` makes and stores one when unset.")
+    admin_token: str | None = Field(None, description="Bearer token for /api/admin; `serve` makes and stores one when unset.")
     protocol_file: Path | None = Field(None, description="A JSON protocol replacing the paper's dog study layout.")
     active_minutes: float = Field(30.0, gt=0, description="A started, unfinished participant counts towards balance for this long.")
     prolific_completion_url: str | None = Field(None, description="Where Prolific participants are sent at the end (your study's completion link).")
     data_dir: Path = Field(Path("data"), description="Where the generated admin token is kept for a non-SQLite database.")
-    db_slots: int = Field(8, ge=1, le=64, description="Transactions in flight per worker process; also the connection pool's size.")
-    header_timeout_s: float = Field(10.0, gt=0, le=300, description="A connection whose request headers take longer is closed.")
-    db_wait_s: float = Field(10.0, gt=0, le=60, description="How long a request may wait for its turn at the database before it answers 503.")
 
 
 @lru_cache

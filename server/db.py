@@ -3,11 +3,8 @@
 SQLite gets WAL, foreign keys, a busy timeout and `BEGIN IMMEDIATE` transactions: every
 request that reads then writes (registration, answering a trial) takes the write lock
 up front, so two workers never interleave and nothing fails on a lock upgrade.
-Read-only work (the current trial, exports) uses `read_only(engine)`, a plain deferred BEGIN.
+Read-only work (exports, health) uses `read_only(engine)`, a plain deferred BEGIN.
 PostgreSQL uses its own locks (see `lock_assignment`).
-
-Every wait is short (`LOCK_TIMEOUT_S`): a lock or a connection that does not come in
-time is an error the server answers with 503, never a request that hangs.
 """
 
 from __future__ import annotations
@@ -57,29 +54,16 @@ def sqlite_path(database_url: str) -> Path | None:
     return Path(url.database)
 
 
-LOCK_TIMEOUT_S = 5
-"""Longest wait for a lock (SQLite's busy timeout, PostgreSQL's lock_timeout) or a pooled connection."""
-STATEMENT_TIMEOUT_S = 15
-"""PostgreSQL: the longest any statement may run."""
-
-
-def make_engine(database_url: str, *, pool_size: int = 5) -> Engine:
-    """An engine whose pool holds exactly `pool_size` connections (no overflow)."""
+def make_engine(database_url: str) -> Engine:
     url = make_url(database_url)
     if url.get_backend_name() == "postgresql" and url.drivername == "postgresql":
         url = url.set(drivername="postgresql+psycopg")
-    pool = {"pool_size": pool_size, "max_overflow": 0, "pool_timeout": LOCK_TIMEOUT_S}
     if url.get_backend_name() != "sqlite":
-        options = (f"-c lock_timeout={LOCK_TIMEOUT_S * 1000} -c statement_timeout={STATEMENT_TIMEOUT_S * 1000} "
-                   f"-c idle_in_transaction_session_timeout={STATEMENT_TIMEOUT_S * 2000}")
-        connect_args = {"options": options, "connect_timeout": LOCK_TIMEOUT_S} if url.get_backend_name() == "postgresql" else {}
-        return create_engine(url, pool_pre_ping=True, connect_args=connect_args, **pool)
+        return create_engine(url, pool_pre_ping=True)
     path = sqlite_path(database_url)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-    else:
-        pool = {}  # in-memory databases use a single-connection pool
-    engine = create_engine(url, connect_args={"timeout": LOCK_TIMEOUT_S, "check_same_thread": False}, **pool)
+    engine = create_engine(url, connect_args={"timeout": 30, "check_same_thread": False})
 
     @event.listens_for(engine, "connect")
     def _on_connect(dbapi_connection, _record):
@@ -88,7 +72,7 @@ def make_engine(database_url: str, *, pool_size: int = 5) -> Engine:
         cursor.execute("PRAGMA journal_mode=WAL")
         cursor.execute("PRAGMA foreign_keys=ON")
         cursor.execute("PRAGMA synchronous=FULL")
-        cursor.execute(f"PRAGMA busy_timeout={LOCK_TIMEOUT_S * 1000}")
+        cursor.execute("PRAGMA busy_timeout=30000")
         cursor.close()
 
     @event.listens_for(engine, "begin")
@@ -105,6 +89,12 @@ def make_session_factory(engine: Engine) -> sessionmaker[Session]:
 def read_only(engine: Engine) -> Engine:
     """The same pool, but transactions that take no write lock (SQLite's deferred BEGIN)."""
     return engine.execution_options(coachlab_read_only=True)
+
+
+def ping(session: Session) -> str:
+    """Round-trip to the database; the backend's name."""
+    session.execute(text("SELECT 1"))
+    return session.get_bind().dialect.name
 
 
 def lock_assignment(session: Session) -> None:

@@ -1,53 +1,61 @@
-"""The only home of request dependencies: the database, settings, protocol, tokens and admin auth.
-
-Every dependency here is `async def` and does no I/O, so none of them takes a worker
-thread: the one thread a request uses is the one its transaction runs in (see
-`server.transactions`).
-"""
+"""The only home of request dependencies: sessions, settings, protocol, participant and admin auth."""
 
 from __future__ import annotations
 
 import random
 import secrets
+from collections.abc import Iterator
 from typing import Annotated
 
 from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from sqlalchemy.orm import Session
 
 from server.config import Settings
-from server.errors import ADMIN_ONLY, Unauthorized
-from server.transactions import Database
+from server.errors import ADMIN_ONLY, BAD_TOKEN, OTHER_PARTICIPANT, Forbidden, Unauthorized
+from server.models import Participant
+from server.participants import find_by_token
 from study.protocol import Protocol, Trial
 
 bearer = HTTPBearer(auto_error=False)
 
 
-async def get_database(request: Request) -> Database:
-    return request.app.state.database
+def get_session(request: Request) -> Iterator[Session]:
+    """One transaction per request, committed before the response is sent (scope="function"):
+    a client that got its 201 can rely on the answer being on disk."""
+    with request.app.state.session_factory() as session, session.begin():
+        yield session
 
 
-async def get_settings(request: Request) -> Settings:
+def get_read_session(request: Request) -> Iterator[Session]:
+    """A transaction that takes no write lock: exports and health checks."""
+    with request.app.state.read_session_factory() as session, session.begin():
+        yield session
+
+
+def get_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-async def get_protocol(request: Request) -> Protocol:
+def get_protocol(request: Request) -> Protocol:
     return request.app.state.protocol
 
 
-async def get_trials(request: Request) -> dict[str, list[Trial]]:
+def get_trials(request: Request) -> dict[str, list[Trial]]:
     """Each condition's trials, computed once per app."""
     return request.app.state.trials
 
 
-async def get_rng(request: Request) -> random.Random:
+def get_rng(request: Request) -> random.Random:
     return request.app.state.rng
 
 
-async def get_token(credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]) -> str | None:
+def get_token(credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]) -> str | None:
     return credentials.credentials if credentials is not None else None
 
 
-DatabaseDep = Annotated[Database, Depends(get_database)]
+SessionDep = Annotated[Session, Depends(get_session, scope="function")]
+ReadSessionDep = Annotated[Session, Depends(get_read_session, scope="function")]
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 ProtocolDep = Annotated[Protocol, Depends(get_protocol)]
 TrialsDep = Annotated[dict[str, list[Trial]], Depends(get_trials)]
@@ -55,6 +63,21 @@ RngDep = Annotated[random.Random, Depends(get_rng)]
 TokenDep = Annotated[str | None, Depends(get_token)]
 
 
-async def require_admin(request: Request, token: TokenDep) -> None:
+def get_participant(participant_id: str, session: SessionDep, token: TokenDep) -> Participant:
+    """The participant the path names, if the bearer token is theirs (401 unknown, 403 someone else's).
+
+    Its row stays locked for the request, so one participant's answers are decided in turn."""
+    participant = find_by_token(session=session, token=token, lock=True) if token else None
+    if participant is None:
+        raise Unauthorized(BAD_TOKEN)
+    if participant.id != participant_id:
+        raise Forbidden(OTHER_PARTICIPANT)
+    return participant
+
+
+def require_admin(request: Request, token: TokenDep) -> None:
     if token is None or not secrets.compare_digest(token.encode(), request.app.state.admin_token.encode()):
         raise Unauthorized(ADMIN_ONLY)
+
+
+ParticipantDep = Annotated[Participant, Depends(get_participant)]

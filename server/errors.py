@@ -6,7 +6,6 @@ The detail strings are part of the public API: clients and tests match on them.
 
 class StudyError(Exception):
     status_code = 400
-    headers: dict[str, str] = {}
 
     def __init__(self, detail: str):
         super().__init__(detail)
@@ -29,17 +28,6 @@ class Conflict(StudyError):
     status_code = 409
 
 
-RETRY_AFTER_S = 2
-"""What a 503 asks the client to wait before trying again (the page adds jitter)."""
-
-
-class Unavailable(StudyError):
-    """Overloaded, or the database cannot take the request now: try again later."""
-
-    status_code = 503
-    headers = {"Retry-After": str(RETRY_AFTER_S)}
-
-
 ALREADY_PARTICIPATED = "already participated"
 OTHER_VALUE = "response already recorded with another value"
 NOT_CURRENT = "not the current trial"
@@ -47,14 +35,7 @@ STUDY_DONE = "study already completed"
 BAD_TOKEN = "missing or invalid token"
 OTHER_PARTICIPANT = "token belongs to another participant"
 ADMIN_ONLY = "admin token required"
-WEAK_TOKEN = "a new participant's token must be 32 to 128 random URL-safe characters"
-OVERLOADED = "server busy: retry after Retry-After seconds"
-DB_UNAVAILABLE = "database unavailable: retry after Retry-After seconds"
-DB_FILE_GONE = "the database file was deleted or replaced while serving: restore it from a backup and restart"
-DB_READ_ONLY = "the database file is not writable"
-TOO_LARGE = "request body over 64 KB"
-BAD_BODY = "There was an error parsing the body"
-INTERNAL = "internal server error"
+WEAK_TOKEN = "a new participant's token must be 32 to 128 URL-safe characters"
 
 
 def documented(*errors: tuple[int, str]) -> dict:

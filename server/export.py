@@ -9,8 +9,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
-import re
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from datetime import datetime
 
 from sqlalchemy import select
@@ -29,9 +28,7 @@ PARTICIPANT_COLUMNS = [
     "participant_id", "platform", "worker_hash", "assignment_id", "hit_id", "study_id", "session_id",
     "condition", "prior_label", "status", "started_at", "completed_at", "completion_code", "n_responses",
 ]
-FORMULA_STARTS = ("=", "+", "-", "@")
-BREAKING = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
-"""Characters that end a row for some reader (csv, str.splitlines, a spreadsheet) or corrupt a cell."""
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
 
 
 def _time(value: datetime | None) -> str:
@@ -104,15 +101,10 @@ def participant_rows(*, database_url: str) -> list[dict]:
 
 
 def _safe(value):
-    """A cell that can neither break its row nor run as a formula (numbers stay numbers).
-
-    Control characters and line separators (refused in new ids, but possibly in older
-    data) are written as visible escapes, e.g. "\\x0d"; text a spreadsheet would run as a
-    formula gets a leading apostrophe."""
-    if not isinstance(value, str):
-        return value
-    value = BREAKING.sub(lambda m: f"\\x{ord(m.group()):02x}" if ord(m.group()) < 256 else f"\\u{ord(m.group()):04x}", value)
-    return "'" + value if value.startswith(FORMULA_STARTS) else value
+    """Neutralise text a spreadsheet would run as a formula (numbers stay numbers)."""
+    if isinstance(value, str) and value.startswith(FORMULA_STARTS):
+        return "'" + value
+    return value
 
 
 def to_csv(rows: Iterable[dict], columns: list[str]) -> str:
@@ -122,8 +114,3 @@ def to_csv(rows: Iterable[dict], columns: list[str]) -> str:
     for row in rows:
         writer.writerow({k: _safe(row[k]) for k in columns})
     return buffer.getvalue()
-
-
-def csv_of(*, session: Session, rows: Callable[[Session], list[dict]], columns: list[str]) -> str:
-    """`rows(session)` as CSV text, built inside the transaction that read them."""
-    return to_csv(rows(session), columns)

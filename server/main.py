@@ -1,13 +1,7 @@
-"""The FastAPI app: `create_app(settings)` wires database, protocol, routes and error bodies.
-
-Every error is JSON `{"detail": ...}`: a database that cannot take the request now (a lock
-or connection that did not come in time, a server that went away) is 503 with
-Retry-After, anything unforeseen a JSON 500 (and a traceback in the log).
-"""
+"""The FastAPI app: `create_app(settings)` wires database, protocol and routes."""
 
 from __future__ import annotations
 
-import logging
 import random
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -16,23 +10,16 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, RedirectResponse
 from fastapi.staticfiles import StaticFiles
-from sqlalchemy.exc import OperationalError
-from sqlalchemy.exc import TimeoutError as PoolTimeout
-from starlette.exceptions import HTTPException
 
 from server.admin_token import resolve_admin_token
 from server.config import Settings, get_settings
-from server.db import make_engine
-from server.errors import (BAD_BODY, DB_UNAVAILABLE, INTERNAL, OVERLOADED, TOO_LARGE, StudyError, Unavailable,
-                           documented)
+from server.db import make_engine, make_session_factory, read_only
+from server.errors import StudyError
 from server.migrate import upgrade
 from server.routes import admin, dog, health, participants
-from server.transactions import Database
-from server.web import BodyLimit, SecurityHeaders, add_docs
 from study.protocol import load_protocol
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
-log = logging.getLogger("coachlab")
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -41,14 +28,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
-        engine = make_engine(settings.database_url, pool_size=settings.db_slots)
+        engine = make_engine(settings.database_url)
         upgrade(engine)
-        app.state.database = Database(engine, slots=settings.db_slots, wait_s=settings.db_wait_s)
+        app.state.session_factory = make_session_factory(engine)
+        app.state.read_session_factory = make_session_factory(read_only(engine))
         yield
         engine.dispose()
 
-    app = FastAPI(title="CoachLab", version="0.1.0", lifespan=lifespan, docs_url=None, redoc_url=None,
-                  responses=documented((503, OVERLOADED), (503, DB_UNAVAILABLE)),
+    app = FastAPI(title="CoachLab", version="0.1.0", lifespan=lifespan,
                   description="Crowd studies of human feedback after COACH (MacGlashan et al., ICML 2017).")
     app.state.settings = settings
     app.state.protocol = protocol
@@ -64,35 +51,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @app.exception_handler(StudyError)
     async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
-        return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=exc.headers)
-
-    @app.exception_handler(HTTPException)
-    async def _http_error(_request: Request, exc: HTTPException) -> JSONResponse:
-        detail = {413: TOO_LARGE, 400: BAD_BODY}.get(exc.status_code, exc.detail)
-        headers = {**(exc.headers or {}), **({"Connection": "close"} if exc.status_code == 413 else {})}
-        return JSONResponse({"detail": detail}, status_code=exc.status_code, headers=headers)
-
-    @app.exception_handler(OperationalError)
-    @app.exception_handler(PoolTimeout)
-    async def _database_unavailable(request: Request, exc: Exception) -> JSONResponse:
-        log.warning("%s %s: database unavailable: %s", request.method, request.url.path,
-                    str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
-        return await _study_error(request, Unavailable(DB_UNAVAILABLE))
-
-    @app.exception_handler(Exception)
-    async def _internal(_request: Request, _exc: Exception) -> JSONResponse:
-        return JSONResponse({"detail": INTERNAL}, status_code=500)
+        return JSONResponse({"detail": exc.detail}, status_code=exc.status_code)
 
     for module in (dog, participants, admin, health):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)
-    async def index(request: Request) -> RedirectResponse:
+    def index(request: Request) -> RedirectResponse:
         query = f"?{request.url.query}" if request.url.query else ""
         return RedirectResponse(f"/study/{query}")
 
-    app.add_middleware(BodyLimit)
-    app.add_middleware(SecurityHeaders, docs_paths=("/docs",), docs_policy=add_docs(app))  # outermost
     # The dog study's page lives in static/dog/; /study/ is its public URL (links already posted on platforms).
     app.mount("/study", StaticFiles(directory=STATIC / "dog", html=True), name="dog")
     app.mount("/", StaticFiles(directory=STATIC, html=True), name="static")

@@ -2,53 +2,22 @@
 
 from __future__ import annotations
 
-import re
-import unicodedata
 from typing import Annotated, Literal
 
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from study.protocol import SLIDER_LABELS, SLIDER_MAX, SLIDER_MIN, Cell, Layout
 
 Platform = Literal["mturk", "prolific", "direct"]
 Phase = Literal["tutorial", "training"]
-INT32_MAX = 2**31 - 1
-"""The largest value an INTEGER column holds on every backend."""
-WORKER_CASE = {"mturk": str.upper, "prolific": str.lower}
-"""Worker ids fold case where the platform's ids have one case: MTurk's are upper-case
-letters and digits, Prolific's lower-case hex; a direct link's id is kept as typed."""
-
-
-ID_PATTERN = r"^[^\u0000-\u001f\u007f-\u009f\u200b-\u200f\u2028-\u202e\u2060-\u2069\ufeff]*$"
-"""Ids hold no control characters, line or paragraph separators, zero-width or bidi controls."""
-
-
-def _printable(value: str | None) -> str | None:
-    """Refuse what ID_PATTERN excludes (and lone surrogates) anywhere, ends included; then trim,
-    and a blank id becomes None."""
-    if value is None:
-        return None
-    if not re.match(ID_PATTERN, value) or any(unicodedata.category(ch) == "Cs" for ch in value):
-        raise ValueError("ids may not contain control characters or line breaks")
-    return value.strip() or None
-
-
-PlatformId = Annotated[str | None, Field(max_length=128, json_schema_extra={"pattern": ID_PATTERN}),
-                       AfterValidator(_printable)]
+PlatformId = Annotated[str | None, Field(max_length=128)]
 
 
 class Registration(BaseModel):
-    """Ids are trimmed and blank ones dropped; worker ids fold case per platform (`WORKER_CASE`)."""
-
-    model_config = ConfigDict(extra="forbid", json_schema_extra={
-        "description": "worker_id is required (not blank) for platforms mturk and prolific; "
-                       "an MTurk preview (assignment_id ASSIGNMENT_ID_NOT_AVAILABLE) cannot register.",
-        "if": {"properties": {"platform": {"enum": ["mturk", "prolific"]}}, "required": ["platform"]},
-        "then": {"required": ["worker_id"], "properties": {"worker_id": {"type": "string", "pattern": "\\S"}}},
-    })
+    model_config = ConfigDict(extra="forbid")
 
     platform: Platform
-    worker_id: PlatformId = None
+    worker_id: str | None = Field(None, min_length=1, max_length=128)
     assignment_id: PlatformId = None
     hit_id: PlatformId = None
     study_id: PlatformId = None
@@ -58,8 +27,6 @@ class Registration(BaseModel):
     def _worker_for_platforms(self) -> Registration:
         if self.platform != "direct" and not self.worker_id:
             raise ValueError(f"worker_id is required for platform {self.platform}")
-        if self.worker_id and self.platform in WORKER_CASE:
-            self.worker_id = WORKER_CASE[self.platform](self.worker_id)
         if self.platform == "mturk" and self.assignment_id == "ASSIGNMENT_ID_NOT_AVAILABLE":
             raise ValueError("a Mechanical Turk preview cannot register: accept the HIT first")
         return self
@@ -91,24 +58,16 @@ class Done(BaseModel):
     redirect_url: str | None = Field(None, description="Prolific participants only: the study's completion link.")
 
 
-def _whole(value):
-    """JSON Schema counts 3.0 as an integer; so do we (true and "3" stay refused)."""
-    return int(value) if isinstance(value, float) and value.is_integer() else value
-
-
-WholeNumber = Annotated[int, Field(ge=0, le=INT32_MAX), BeforeValidator(_whole)]
-
-
 class Answer(BaseModel):
     """Strict: "10" or true is not a number; the slider sends numbers."""
 
     model_config = ConfigDict(extra="forbid", strict=True)
 
-    episode: WholeNumber
-    step: WholeNumber
+    episode: int = Field(ge=0)
+    step: int = Field(ge=0)
     value: float = Field(ge=SLIDER_MIN, le=SLIDER_MAX, allow_inf_nan=False)
     touched: bool = False
-    client_ms: float | None = Field(None, ge=0, le=1e12, allow_inf_nan=False)
+    client_ms: float | None = Field(None, ge=0, allow_inf_nan=False)
 
 
 class Recorded(BaseModel):
@@ -117,7 +76,6 @@ class Recorded(BaseModel):
     value: float
     answered_at: str
     remaining: int = Field(description="Trials still to answer after this one.")
-    next: TrialOut | Done = Field(description="What GET .../trial would answer now: the next trial or the completion code.")
 
 
 class StudyOut(BaseModel):

@@ -12,7 +12,7 @@ import math
 import importlib
 import sys
 
-COMMANDS = ("serve", "backup", "export", "report", "crowd", "power", "cliff", "robot")
+COMMANDS = ("serve", "export", "report", "crowd", "power", "cliff", "robot")
 
 
 class UsageError(Exception):

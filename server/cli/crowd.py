@@ -49,8 +49,6 @@ def run(args: argparse.Namespace) -> int:
           f"[{args.trainer}]")
     print(f"{result.responses} responses in {result.seconds:.1f} s: {result.responses_per_s:.1f} responses/s "
           f"at concurrency {args.concurrency}")
-    if result.busy:
-        print(f"coachlab crowd: the server was busy (503) {result.busy} times; those requests were retried", file=sys.stderr)
     for error in result.errors[:5]:
         print(f"coachlab crowd: {error}", file=sys.stderr)
     if result.errors:

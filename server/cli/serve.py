@@ -15,32 +15,24 @@ def register(subparsers) -> None:
     p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
     p.add_argument("--protocol", metavar="FILE", help="a JSON protocol instead of the paper's dog study")
     p.add_argument("--workers", type=int, default=1, help="worker processes (use PostgreSQL for more than a few)")
-    p.add_argument("--init", action="store_true",
-                   help="make a new, empty SQLite database even where a marker says one existed (it was deleted or moved)")
     p.set_defaults(handler=run)
 
 
 def settings_from(args):
     """Settings from COACHLAB_* variables, overridden by the flags given."""
-    from pydantic import ValidationError
-
     from server.config import Settings
 
     overrides = {"database_url": args.database_url, "protocol_file": getattr(args, "protocol", None)}
-    try:
-        return Settings(**{k: v for k, v in overrides.items() if v is not None})
-    except ValidationError as exc:
-        error = exc.errors()[0]
-        name = "COACHLAB_" + "_".join(str(p) for p in error["loc"]).upper()
-        raise UsageError(f"{name}: {error['msg']}") from None
+    return Settings(**{k: v for k, v in overrides.items() if v is not None})
 
 
 def run(args) -> int:
-    from server.admin_token import WeakAdminToken, resolve_admin_token
+    import uvicorn
+
+    from server.admin_token import resolve_admin_token
     from server.db import make_engine
     from server.main import create_app
-    from server.migrate import DatabaseMissing, mark_created, refuse_fresh, upgrade
-    from server.serving import serve
+    from server.migrate import upgrade
     from study.protocol import ProtocolError, load_protocol
 
     check_range(args.workers, "--workers", 1)
@@ -52,21 +44,15 @@ def run(args) -> int:
         raise UsageError(str(exc)) from None
     engine = None
     try:
-        refuse_fresh(settings.database_url, init=args.init)
         engine = make_engine(settings.database_url)
         upgrade(engine)
-    except DatabaseMissing as exc:
-        raise UsageError(str(exc)) from None
     except Exception as exc:  # a bad URL, an unreachable server or an unwritable file: say which, in one line
         raise UsageError(f"cannot open database {settings.database_url}: {str(exc).splitlines()[0]}") from None
     finally:
         if engine is not None:
             engine.dispose()
-    mark_created(settings.database_url, init=args.init)
     try:
         token, path = resolve_admin_token(settings)
-    except WeakAdminToken as exc:
-        raise UsageError(str(exc)) from None
     except OSError as exc:
         raise UsageError(f"cannot keep the admin token in {exc.filename}: {exc.strerror} (set COACHLAB_ADMIN_TOKEN or COACHLAB_DATA_DIR)") from None
     host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
@@ -74,13 +60,13 @@ def run(args) -> int:
     print(f"Database:          {settings.database_url}", flush=True)
     print(f"Admin token:       {token}" + (f"  (stored in {path})" if path else "  (from COACHLAB_ADMIN_TOKEN)"), flush=True)
     print(f"Progress:          curl -H 'Authorization: Bearer {token}' http://{host}:{args.port}/api/admin/summary", flush=True)
-    options = {"host": args.host, "port": args.port, "header_timeout": settings.header_timeout_s, "log_level": "info"}
     if args.workers == 1:
-        serve(create_app(settings), **options)
+        uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
     else:
         os.environ["COACHLAB_DATABASE_URL"] = settings.database_url
         os.environ["COACHLAB_ADMIN_TOKEN"] = token
         if settings.protocol_file:
             os.environ["COACHLAB_PROTOCOL_FILE"] = str(settings.protocol_file)
-        serve("server.main:app_from_env", workers=args.workers, **options)
+        uvicorn.run("server.main:app_from_env", factory=True, host=args.host, port=args.port,
+                    workers=args.workers, log_level="info")
     return 0

@@ -4,7 +4,7 @@ from fastapi import APIRouter, Depends
 from fastapi.responses import PlainTextResponse
 
 from server import export, participants
-from server.deps import DatabaseDep, ProtocolDep, SettingsDep, require_admin
+from server.deps import ProtocolDep, ReadSessionDep, SettingsDep, require_admin
 from server.errors import ADMIN_ONLY, documented
 from server.schemas import Summary
 
@@ -21,21 +21,18 @@ def _csv(body: str, filename: str) -> CSVResponse:
 
 
 @router.get("/summary", response_model=Summary)
-async def get_summary(db: DatabaseDep, protocol: ProtocolDep, settings: SettingsDep) -> Summary:
+def get_summary(session: ReadSessionDep, protocol: ProtocolDep, settings: SettingsDep) -> Summary:
     """Started, completed, active and abandoned participants per condition."""
-    return Summary(**await db.run(participants.summary, kind="read", protocol=protocol,
-                                  active_minutes=settings.active_minutes))
+    return Summary(**participants.summary(session=session, protocol=protocol, active_minutes=settings.active_minutes))
 
 
 @router.get("/export/responses.csv", response_class=CSVResponse)
-async def export_responses(db: DatabaseDep) -> CSVResponse:
+def export_responses(session: ReadSessionDep) -> CSVResponse:
     """Every response, one row each (long format)."""
-    return _csv(await db.run(export.csv_of, kind="read", rows=export.response_rows_from,
-                             columns=export.RESPONSE_COLUMNS), "responses.csv")
+    return _csv(export.to_csv(export.response_rows_from(session), export.RESPONSE_COLUMNS), "responses.csv")
 
 
 @router.get("/export/participants.csv", response_class=CSVResponse)
-async def export_participants(db: DatabaseDep) -> CSVResponse:
+def export_participants(session: ReadSessionDep) -> CSVResponse:
     """Every participant, worker ids replaced by a salted hash."""
-    return _csv(await db.run(export.csv_of, kind="read", rows=export.participant_rows_from,
-                             columns=export.PARTICIPANT_COLUMNS), "participants.csv")
+    return _csv(export.to_csv(export.participant_rows_from(session), export.PARTICIPANT_COLUMNS), "participants.csv")

@@ -9,7 +9,7 @@ router = APIRouter(prefix="/api/study", tags=["study"])
 
 
 @router.get("", response_model=StudyOut)
-async def get_study(protocol: ProtocolDep) -> StudyOut:
+def get_study(protocol: ProtocolDep) -> StudyOut:
     """The grid, the example behaviours and the slider the page renders."""
     return StudyOut(
         layout=protocol.layout,

@@ -1,7 +1,5 @@
-// The study API, with retries: an answer is never lost to a flaky network or a busy server.
+// The study API, with retries: an answer is never lost to a flaky network.
 // Retrying a POST is safe: the server stores one answer per trial and says 200 to a repeat.
-// A busy server answers 503 with Retry-After: wait at least that long, plus a random
-// share, so a crowd that was turned away does not come back all at the same moment.
 
 export class ApiError extends Error {
   constructor(status, detail) {
@@ -12,12 +10,6 @@ export class ApiError extends Error {
 }
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-
-export function retryDelay(attempt, response) {
-  const asked = Number(response?.headers.get("Retry-After")) * 1000 || 0;
-  const backoff = Math.min(500 * 2 ** attempt, 5000);
-  return Math.max(asked, backoff) * (1 + Math.random() / 2);
-}
 
 export async function call(method, path, { body, token, onRetry } = {}) {
   const headers = { Accept: "application/json" };
@@ -36,6 +28,6 @@ export async function call(method, path, { body, token, onRetry } = {}) {
       return { status: response.status, data };
     }
     onRetry?.(attempt);
-    await sleep(retryDelay(attempt, response));
+    await sleep(Math.min(500 * 2 ** attempt, 5000));
   }
 }

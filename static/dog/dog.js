@@ -152,9 +152,8 @@ function describe(t) {
   return `The dog moved ${t.action}${where}.`;
 }
 
-// `t`: the trial an answer's reply already carried; otherwise ask for it.
-async function nextTrial(t) {
-  if (!t) ({ data: t } = await call("GET", `/api/participants/${store.get().participant_id}/trial`, { token: store.get().token }));
+async function nextTrial() {
+  const { data: t } = await call("GET", `/api/participants/${store.get().participant_id}/trial`, { token: store.get().token });
   if (t.phase === "done") return finish(t);
   if (t.phase === "training" && !store.get().priorShown) {
     store.save({ screen: "prior" });
@@ -197,16 +196,15 @@ async function submitAnswer() {
   $("#submit").disabled = true;
   delete document.body.dataset.awaiting;
   $("#trial-status").textContent = "Saving…";
-  let next;
   try {
-    ({ data: { next } } = await call("POST", `/api/participants/${store.get().participant_id}/responses`, {
+    await call("POST", `/api/participants/${store.get().participant_id}/responses`, {
       body, token: store.get().token,
       onRetry: () => { $("#trial-status").textContent = "Connection problem: retrying, your answer is kept…"; },
-    }));
+    });
   } catch (err) {
     if (!(err instanceof ApiError && err.status === 409)) throw err; // 409: answered already (another tab); resync
   }
-  return nextTrial(next);
+  return nextTrial();
 }
 
 // ---------- the end ----------
@@ -290,7 +288,7 @@ async function main() {
   if (!participant_id) return show("consent");
   if (ctx.platform !== "direct") return guarded(register); // confirms the token (200) and resumes
   if (PRE_TRIAL.includes(screen)) return guarded(() => goTo(screen));
-  return guarded(() => nextTrial());
+  return guarded(nextTrial);
 }
 
 main().catch((err) => showError(`The study could not load: ${err.message}. Please reload the page.`));

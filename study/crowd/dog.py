@@ -1,8 +1,8 @@
 """A synthetic crowd: simulated participants driven through the real HTTP API.
 
 Each participant makes the calls the study page makes (register as "direct",
-fetch the first trial, then post an answer, whose reply carries the next trial,
-until the phase is "done", tutorial included), answering with a feedback model of
+then fetch the current trial and post an answer until the phase is "done",
+tutorial included), answering with a feedback model of
 `study.trainers.dog`. It loads a server the way a crowd would and fills the
 database with data whose expected pattern is known, for `coachlab report`.
 """
@@ -10,7 +10,6 @@ database with data whose expected pattern is known, for `coachlab report`.
 from __future__ import annotations
 
 import asyncio
-import random
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -24,8 +23,6 @@ from study.trainers.dog import FeedbackModel, SimulatedParticipant, model_for
 
 RETRIES = 3
 """Attempts per request on a network error; answers are safe to resend (the server stores one)."""
-BUSY_RETRIES = 8
-"""Attempts per request while the server answers 503 (waiting its Retry-After each time, as the page does)."""
 
 
 class CrowdError(RuntimeError):
@@ -40,8 +37,6 @@ class Outcome:
     responses: int
     completed: bool
     error: str = ""
-    busy: int = 0
-    """503 answers waited out and retried."""
 
 
 @dataclass(frozen=True)
@@ -55,8 +50,6 @@ class CrowdResult:
     by_condition: dict[str, int] = field(default_factory=dict)
     """Completed participants per condition."""
     errors: tuple[str, ...] = ()
-    busy: int = 0
-    """503 (server busy) answers the crowd waited out and retried."""
 
     @property
     def responses_per_s(self) -> float:
@@ -84,51 +77,42 @@ def study_view(study: dict[str, Any]) -> StudyView:
     return StudyView(layout, examples)
 
 
-async def _request(client: httpx.AsyncClient, method: str, url: str, busy: list[int], **kwargs) -> httpx.Response:
-    """The reply, after retrying network errors and waiting out 503s (counted in `busy`)."""
-    failures = 0
-    for _ in range(BUSY_RETRIES):
+async def _request(client: httpx.AsyncClient, method: str, url: str, **kwargs) -> httpx.Response:
+    for attempt in range(RETRIES):
         try:
-            reply = await client.request(method, url, **kwargs)
+            return await client.request(method, url, **kwargs)
         except httpx.TransportError:
-            failures += 1
-            if failures == RETRIES:
+            if attempt == RETRIES - 1:
                 raise
-            await asyncio.sleep(0.2 * failures)
-            continue
-        if reply.status_code != 503:
-            return reply
-        busy[0] += 1
-        await asyncio.sleep(float(reply.headers.get("Retry-After", "1")) * (1 + random.random() / 2))
-    return reply
+            await asyncio.sleep(0.2 * (attempt + 1))
+    raise AssertionError("unreachable")
 
 
 async def run_participant(client: httpx.AsyncClient, view: StudyView, model: FeedbackModel,
                           rng: np.random.Generator) -> Outcome:
     """One participant from registration to the completion code."""
-    busy = [0]
-    reply = await _request(client, "POST", "/api/participants", busy, json={"platform": "direct"})
+    reply = await _request(client, "POST", "/api/participants", json={"platform": "direct"})
     if reply.status_code != 201:
-        return Outcome(None, 0, False, f"register: HTTP {reply.status_code} {reply.text[:200]}", busy[0])
+        return Outcome(None, 0, False, f"register: HTTP {reply.status_code} {reply.text[:200]}")
     me = reply.json()
     base = f"/api/participants/{me['participant_id']}"
     headers = {"Authorization": f"Bearer {me['token']}"}
     person = SimulatedParticipant(rng, view.examples.get(me["prior_label"]) or (), view.layout, model)
     answered = 0
-    reply = await _request(client, "GET", f"{base}/trial", busy, headers=headers)
-    if reply.status_code != 200:
-        return Outcome(me["condition"], answered, False, f"trial: HTTP {reply.status_code} {reply.text[:200]}", busy[0])
-    trial = reply.json()
-    while trial["phase"] != "done":
+    while True:
+        reply = await _request(client, "GET", f"{base}/trial", headers=headers)
+        if reply.status_code != 200:
+            return Outcome(me["condition"], answered, False, f"trial: HTTP {reply.status_code} {reply.text[:200]}")
+        trial = reply.json()
+        if trial["phase"] == "done":
+            return Outcome(me["condition"], answered, True)
         answer = person.answer(trial)
         body = {"episode": trial["episode"], "step": trial["step"], "value": answer.value,
                 "touched": answer.touched, "client_ms": round(answer.client_ms, 1)}
-        reply = await _request(client, "POST", f"{base}/responses", busy, json=body, headers=headers)
+        reply = await _request(client, "POST", f"{base}/responses", json=body, headers=headers)
         if reply.status_code not in (200, 201):
-            return Outcome(me["condition"], answered, False, f"answer: HTTP {reply.status_code} {reply.text[:200]}", busy[0])
+            return Outcome(me["condition"], answered, False, f"answer: HTTP {reply.status_code} {reply.text[:200]}")
         answered += 1
-        trial = reply.json()["next"]
-    return Outcome(me["condition"], answered, True, busy=busy[0])
 
 
 async def run_crowd_async(url: str, participants: int, *, trainer: str = "policy-dependent",
@@ -141,7 +125,7 @@ async def run_crowd_async(url: str, participants: int, *, trainer: str = "policy
     limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
     async with httpx.AsyncClient(base_url=url, transport=transport, limits=limits, timeout=30.0) as client:
         try:
-            reply = await _request(client, "GET", "/api/study", [0])
+            reply = await _request(client, "GET", "/api/study")
         except httpx.TransportError as exc:
             raise CrowdError(f"cannot reach {url}: {exc or type(exc).__name__}") from None
         if reply.status_code != 200:
@@ -166,7 +150,7 @@ async def run_crowd_async(url: str, participants: int, *, trainer: str = "policy
     return CrowdResult(participants=participants, completed=len(done),
                        responses=sum(o.responses for o in outcomes), seconds=seconds,
                        by_condition=_in_study_order(Counter(o.condition for o in done)),
-                       errors=tuple(o.error for o in outcomes if o.error), busy=sum(o.busy for o in outcomes))
+                       errors=tuple(o.error for o in outcomes if o.error))
 
 
 def _in_study_order(counts: Counter) -> dict[str, int]:

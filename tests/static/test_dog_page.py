@@ -41,10 +41,7 @@ def new_page(browser):
 
     def make(**options):
         # reduced motion (a real setting people use) shortens each move's animation to 150 ms
-        # bypass_csp: Playwright's wait_for_function evaluates strings, which the page's CSP forbids
-        # (tests/static/test_page_under_load.py checks the page under its real policy)
-        context = browser.new_context(**{"viewport": {"width": 1100, "height": 900}, "reduced_motion": "reduce",
-                                         "bypass_csp": True, **options})
+        context = browser.new_context(**{"viewport": {"width": 1100, "height": 900}, "reduced_motion": "reduce", **options})
         contexts.append(context)
         page = context.new_page()
         page.on("pageerror", lambda e: errors.append(str(e)))

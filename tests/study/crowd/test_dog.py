@@ -24,7 +24,7 @@ from study.protocol import Protocol
 from study.trainers.dog import model_for, simulate_participant
 from tests.conftest import LiveServer
 
-ADMIN = "crowd-test-admin-token-0123456789abcdef"
+ADMIN = "secret"
 
 
 @pytest.fixture
