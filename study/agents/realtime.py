@@ -12,18 +12,26 @@ from study.agents.realtime_tamer import RealtimeTamer, RealtimeTamerConfig
 from study.checks import settings_from
 from study.features import N_FEATURES
 
-__all__ = ["ALGORITHMS", "make_agent", "save_agent", "load_agent"]
+__all__ = ["ALGORITHMS", "agent_config", "make_agent", "save_agent", "load_agent"]
 
 ALGORITHMS = ("coach", "tamer")
+CLASSES = {"coach": (RealtimeCoach, RealtimeCoachConfig), "tamer": (RealtimeTamer, RealtimeTamerConfig)}
 
 
-def make_agent(algorithm: str, rng: np.random.Generator, **config):
-    """A fresh learner on the camera features; `config` overrides fields of its settings class."""
-    if algorithm == "coach":
-        return RealtimeCoach(N_FEATURES, 5, settings_from(RealtimeCoachConfig, config), rng)
-    if algorithm == "tamer":
-        return RealtimeTamer(N_FEATURES, 5, settings_from(RealtimeTamerConfig, config), rng)
-    raise ValueError(f"unknown algorithm {algorithm!r}; known: {', '.join(ALGORITHMS)}")
+def agent_config(algorithm: str, **overrides):
+    """The learner's settings (RealtimeCoachConfig or RealtimeTamerConfig) with `overrides` changed."""
+    if algorithm not in CLASSES:
+        raise ValueError(f"unknown algorithm {algorithm!r}; known: {', '.join(ALGORITHMS)}")
+    return settings_from(CLASSES[algorithm][1], overrides)
+
+
+def make_agent(algorithm: str, rng: np.random.Generator, config=None, **overrides):
+    """A fresh learner on the camera features, with `config` (its settings) or the defaults with `overrides`."""
+    config = agent_config(algorithm, **overrides) if config is None else config
+    cls, config_class = CLASSES[algorithm]
+    if not isinstance(config, config_class):
+        raise ValueError(f"{algorithm} takes a {config_class.__name__}, not a {type(config).__name__}")
+    return cls(N_FEATURES, 5, config, rng)
 
 
 def save_agent(agent, path) -> None:

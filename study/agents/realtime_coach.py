@@ -40,10 +40,12 @@ default follows Algorithm 1 (how each setting fares: docs/notebook/robot.md).
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from study.agents.feedback import Credit, Press, flush_subnormal
 from study.agents.linear import LinearModel
 from study.agents.softmax import sample, softmax
 from study.checks import check_choice, check_flag, check_pair, check_range, settings_from
@@ -137,11 +139,13 @@ class RealtimeCoach:
         """Index of the trace the step's feedback asks for: long if any single value >= long_trace_at."""
         return 1 if any(v >= self.config.long_trace_at for v in values) else 0
 
-    def learn(self, feedback=(), now: float | None = None) -> None:
-        """One step of Algorithm 1 after a_t ran; `feedback` = values (or (time, value)) that arrived in it."""
-        values = [v[1] if isinstance(v, tuple) else v for v in feedback]
+    def learn(self, presses: Sequence[Press], now: float) -> Credit | None:
+        """One step of Algorithm 1 after a_t ran; `presses` (time, value) arrived during it.
+
+        Returns where the step's feedback went (None when no press arrived)."""
+        values = [value for _, value in presses]
         if len(self.history) <= self.config.delay:
-            return  # no decision d steps back yet
+            return Credit(float(sum(values)), None, None) if values else None  # no decision d steps back yet
         x, a = self.history[0]
         gW, gth = self.gradient(x, a)
         for k, lam in enumerate(self.config.lambdas):
@@ -155,14 +159,22 @@ class RealtimeCoach:
         if self.config.bias_trace == "replacing":
             self.etheta[:] = 0.0
         self.etheta += gth[None]
+        flush_subnormal(self.eW)
+        flush_subnormal(self.etheta)
+        if not values:
+            return None
         f = float(sum(values))
+        k = self.select_trace(values)
+        probs = tuple(self.probs(x))
         if f != 0.0:
-            k = self.select_trace(values)
             self.model.W += self.config.alpha * f * self.eW[k]
             self.model.theta += self.config.alpha * f * self.etheta[k]
+        return Credit(f, self.config.delay, probs, trace=self.config.lambdas[k])
 
-    def reset_traces(self) -> None:
-        """Pause / continue: forget the traces and the delay queue (the authors did so per episode)."""
+    def reset_traces(self, now: float | None = None) -> None:
+        """Pause / continue: forget the traces and the delay queue (the authors did so per episode).
+
+        `now` (when the next step starts) is TAMER's concern; COACH counts decisions, not seconds."""
         self.eW[:] = 0.0
         self.etheta[:] = 0.0
         self.history.clear()

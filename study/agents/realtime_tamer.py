@@ -29,14 +29,16 @@ of the last bout's action down (the unlearning scenario shows it; docs/notebook/
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from study.agents.feedback import Credit, Press
 from study.agents.linear import LinearModel
 from study.checks import check_choice, check_range, settings_from
 
-__all__ = ["RealtimeTamerConfig", "RealtimeTamer", "credit"]
+__all__ = ["RealtimeTamerConfig", "RealtimeTamer", "PendingStep", "credit"]
 
 
 def credit(t_feedback: float, ts: float, te: float, low: float = 0.2, high: float = 0.8) -> float:
@@ -68,6 +70,20 @@ class RealtimeTamerConfig:
         check_choice("at_pause", self.at_pause, ("discard", "fit"))
 
 
+@dataclass(slots=True)
+class PendingStep:
+    """A step shown over [start, end] (simulated seconds), still open to credit from later presses."""
+
+    x: np.ndarray
+    action: int
+    start: float
+    end: float
+    label: float = 0.0
+    """Sum over presses of credit x value."""
+    credited: float = 0.0
+    """Sum of the credit shares it received."""
+
+
 class RealtimeTamer:
     """TAMER with delay-weighted aggregate credit; see the module docstring."""
 
@@ -78,7 +94,7 @@ class RealtimeTamer:
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
         self.model = LinearModel(n_actions, n_features, self.rng, config.bias_init)
-        self.pending: list[list] = []  # [x, a, ts, te, label, credited]
+        self.pending: list[PendingStep] = []
         self.clock = 0.0               # start time of the step being shown
         self._x = None
         self._a = None
@@ -86,6 +102,12 @@ class RealtimeTamer:
 
     def values(self, x: np.ndarray) -> np.ndarray:
         return self.model.values(x)
+
+    def probs(self, x: np.ndarray) -> np.ndarray:
+        """The greedy policy's action probabilities: 1 on the best action, ties shared."""
+        r = self.values(x)
+        best = (r >= r.max() - 1e-12).astype(float)
+        return best / best.sum()
 
     def act(self, x: np.ndarray, greedy: bool | None = None) -> int:
         """argmax_a R(x, a), ties at random; TAMER is always greedy."""
@@ -95,25 +117,40 @@ class RealtimeTamer:
         self._x, self._a = np.asarray(x, dtype=float), a
         return a
 
-    def learn(self, feedback=(), now: float | None = None) -> None:
-        """Close the step just shown (it ran until `now`), credit feedback [(time, value)], fit final steps."""
-        now = self.clock + 0.033 if now is None else float(now)
+    def learn(self, presses: Sequence[Press], now: float) -> Credit | None:
+        """Close the step just shown (it ran until `now`), credit the presses (time, value), fit final steps.
+
+        Returns the credit the presses gave (None when no press arrived)."""
+        now = float(now)
         if self._x is not None:
-            self.pending.append([self._x, self._a, self.clock, now, 0.0, 0.0])
+            self.pending.append(PendingStep(self._x, self._a, self.clock, now))
             self._x = None
         self.clock = now
         lo, hi = self.config.delay_low, self.config.delay_high
-        for item in feedback:
-            t, h = item if isinstance(item, tuple) else (now, item)
-            for step in self.pending:
-                c = credit(t, step[2], step[3], lo, hi)
+        shares = np.zeros(len(self.pending)) if presses else None
+        for t, h in presses:
+            for i, step in enumerate(self.pending):
+                c = credit(t, step.start, step.end, lo, hi)
                 if c > 0.0:
-                    step[4] += c * h
-                    step[5] += c
-        while self.pending and now - self.pending[0][3] >= hi:
-            x, a, _, _, label, credited = self.pending.pop(0)
-            if credited > 0.0:
-                self.fit(x, a, label)
+                    step.label += c * h
+                    step.credited += c
+                    shares[i] += c
+        report = self._report(presses, shares) if presses else None
+        while self.pending and now - self.pending[0].end >= hi:
+            step = self.pending.pop(0)
+            if step.credited > 0.0:
+                self.fit(step.x, step.action, step.label)
+        return report
+
+    def _report(self, presses, shares: np.ndarray) -> Credit:
+        """The Credit of this step's presses: every decision credited, the largest share named."""
+        n = len(self.pending)
+        credited = tuple((n - 1 - i, float(c)) for i, c in enumerate(shares) if c > 0.0)
+        if not credited:
+            return Credit(float(sum(h for _, h in presses)), None, None)
+        i = n - 1 - int(np.argmax(shares[::-1]))  # the largest share, the latest on ties
+        return Credit(float(sum(h for _, h in presses)), n - 1 - i, tuple(self.probs(self.pending[i].x)),
+                      shares=credited[::-1])
 
     def fit(self, x: np.ndarray, a: int, label: float) -> None:
         """One gradient-descent step of R(x, a) towards label."""
@@ -122,14 +159,18 @@ class RealtimeTamer:
         self.model.theta[a] += self.config.alpha * err * self.model.bias_grad()[a]
         self.updates += 1
 
-    def reset_traces(self) -> None:
-        """Pause / continue: steps still inside their credit window are dropped (or fitted, at_pause="fit")."""
+    def reset_traces(self, now: float | None = None) -> None:
+        """Pause / continue: steps still inside their credit window are dropped (or fitted, at_pause="fit").
+
+        `now`: when the next step starts, if not where the last one ended (time passed unlearned)."""
         if self.config.at_pause == "fit":
-            for x, a, _, _, label, credited in self.pending:
-                if credited > 0.0:
-                    self.fit(x, a, label)
+            for step in self.pending:
+                if step.credited > 0.0:
+                    self.fit(step.x, step.action, step.label)
         self.pending.clear()
         self._x = None
+        if now is not None:
+            self.clock = float(now)
 
     @classmethod
     def from_arrays(cls, W, theta, config: dict, rng=None) -> "RealtimeTamer":

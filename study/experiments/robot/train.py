@@ -1,9 +1,10 @@
 """The robot case study: train a learner with a scripted trainer, then score it.
 
 `train(behavior, algorithm, seconds, seed)` runs the behaviour's curriculum
-(study.trainers.robot.CURRICULA) in simulated time: every 33 ms decision the agent
-acts, physics and camera advance, the trainer watches the ground truth and its
-presses land after a reaction delay; the agent learns from what landed in the step.
+(study.trainers.robot.CURRICULA) in simulated time on a live session (study.live): every
+33 ms decision the agent acts, physics and camera advance, the trainer watches the ground
+truth and its presses land after a reaction delay; the agent learns from what landed in
+the step.
 Then `evaluate` (study.scoring) scores the greedy policy on fresh
 placements. Everything is seeded from one integer.
 """
@@ -15,17 +16,17 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import numpy as np
-
-from study.agents.realtime import make_agent, save_agent
+from study.agents.realtime import agent_config, save_agent
 from study.checks import settings_from
 from study.envs.turtlebot import TurtleBotEnv
 from study.envs import scenes
+from study.live import Event, LiveSession
 from study.trainers.robot import BEHAVIORS, CURRICULA, TARGETS, Trainer, TrainerConfig, target_none
 
 __all__ = ["RunSettings", "TrainResult", "settings_changed", "train", "run", "format_train"]
 
 THRESHOLD = 0.5  # success share at or above which a behaviour counts as learned
+PAUSE, RESUME = Event("pause"), Event("resume")
 
 
 @dataclass(frozen=True)
@@ -111,45 +112,46 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, re
           trainer_class=Trainer) -> TrainResult:
     """Train an agent on the behaviour's curriculum for settings.seconds of simulated time.
 
-    The agent (unless given) and the trainer are built with the settings' overrides;
-    `trainer_class(config, rng)` builds the trainer (a journalling one for diagnostics)."""
+    A LiveSession (study.live) takes the decisions; the scripted trainer watches each
+    one, pauses the session between bouts to lay out the scene by hand, and its presses
+    reach the session as feedback events. The agent (unless given) and the trainer are
+    built with the settings' overrides; `trainer_class(config, rng)` builds the trainer
+    (a journalling one for diagnostics)."""
     if settings.behavior not in BEHAVIORS:
         raise ValueError(f"unknown behavior {settings.behavior!r}; known: {', '.join(BEHAVIORS)}")
-    seeds = np.random.SeedSequence(settings.seed).spawn(3)
-    rng_scene, rng_agent, rng_trainer = (np.random.default_rng(s) for s in seeds)
-    agent = agent if agent is not None else make_agent(settings.algorithm, rng_agent, **settings.agent)
-    env = env if env is not None else TurtleBotEnv()
-    env.reset(seed=int(rng_scene.integers(2**31)))
-    trainer = trainer_class(settings_from(TrainerConfig, settings.trainer), rng_trainer)
+    config = None if agent is not None else agent_config(settings.algorithm, **settings.agent)
+    session = LiveSession(settings.algorithm, settings.seed, config, agent=agent, env=env)
+    env = session.env
+    trainer = trainer_class(settings_from(TrainerConfig, settings.trainer), session.trainer_rng)
     phases = CURRICULA[settings.behavior]
     total = sum(p.seconds for p in phases)
     curve, trail = [], []
     bin_right = bin_n = 0
     bin_end = settings.curve_every
     t = 0.0
+    landed: list[Event] = []  # presses that landed during the step just run
     for phase in phases:
         phase_end = t + settings.seconds * phase.seconds / total
         target = TARGETS[phase.target] if phase.target != "none" else target_none
         while t < phase_end - 1e-9:
-            _setup_bout(env, phase, rng_scene)
-            agent.reset_traces()
+            session.tick([*landed, PAUSE])  # the bout's last presses land, then the robot stops
+            _setup_bout(env, phase, session.rng)
             trainer.pause()
+            landed = [RESUME]
             bout_end = min(phase_end, t + phase.bout)
             lure = _Lure(t) if phase.objects == "lure" else None
             while t < bout_end - 1e-9:
-                x = env.features()
                 gt = env.ground_truth()
-                a = agent.act(x)
-                right = trainer.watch(gt, a, t, env.dt, target)
+                frame = session.tick(landed)
+                right = trainer.watch(gt, frame.action, t, env.dt, target)
                 if right is not None:  # the curve counts only decisions with a right answer
                     bin_right += right
                     bin_n += 1
-                env.advance(a)
                 t += env.dt
-                if lure is not None and lure.bout_over(env, trainer, t):
-                    agent.learn(trainer.due(t), t)
+                over = lure is not None and lure.bout_over(env, trainer, t)
+                landed = [Event("feedback", value, t=when) for when, value in trainer.due(t)]
+                if over:
                     break
-                agent.learn(trainer.due(t), t)
                 if record_trail:
                     trail.append(tuple(env.robot.position))
                 if t >= bin_end:
@@ -157,9 +159,9 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, re
                                   "feedback": sum(trainer.counts.values())})
                     bin_end += settings.curve_every
                     bin_right = bin_n = 0
-    agent.reset_traces()
+    session.tick([*landed, PAUSE])
     feedback = {"+1": trainer.counts.get(1.0, 0), "+4": trainer.counts.get(4.0, 0), "-1": trainer.counts.get(-1.0, 0)}
-    return TrainResult(settings, agent, feedback, curve, trail, trainer)
+    return TrainResult(settings, session.agent, feedback, curve, trail, trainer)
 
 
 def run(settings: RunSettings, out: Path | None = None) -> dict:

@@ -25,10 +25,10 @@ def test_uniform_policy_at_start_and_preference_is_linear_plus_tanh_bias():
 def test_feedback_is_credited_d_steps_back_along_the_preference_gradient():
     a = agent()
     a.history.append((X0, 2))
-    a.learn([1.0])                      # nothing d = 1 steps back yet: no change
+    a.learn([(0.0, 1.0)], 0.0)  # nothing d = 1 steps back yet: no change
     assert not a.model.W.any()
     a.history.append((X1, 0))
-    a.learn([1.0])                      # credits (X0, a=2): W[2] += alpha f x0, theta[2] += alpha f sech^2(0)
+    a.learn([(0.0, 1.0)], 0.0)  # credits (X0, a=2): W[2] += alpha f x0, theta[2] += alpha f sech^2(0)
     np.testing.assert_allclose(a.model.W, [[0, 0], [0, 0], [0.5, 0.25]])
     np.testing.assert_allclose(a.model.theta, [0, 0, 0.5])
 
@@ -36,14 +36,14 @@ def test_feedback_is_credited_d_steps_back_along_the_preference_gradient():
 def test_reward_aggregation_sums_the_step_feedback():
     a = agent()
     a.history.extend([(X0, 2), (X1, 0)])
-    a.learn([1.0, 1.0, -1.0])           # f = +1
+    a.learn([(0.0, 1.0), (0.0, 1.0), (0.0, -1.0)], 0.0)  # f = +1
     np.testing.assert_allclose(a.model.W[2], [0.5, 0.25])
 
 
 def test_policy_gradient_option_is_grad_log_pi():
     a = agent(update="policy_gradient")
     a.history.extend([(X0, 2), (X1, 0)])
-    a.learn([1.0])
+    a.learn([(0.0, 1.0)], 0.0)
     # grad log pi(a=2) = (onehot - pi) x, pi uniform: +2/3 for a = 2, -1/3 for the others
     np.testing.assert_allclose(a.model.W, 0.5 * np.outer([-1 / 3, -1 / 3, 2 / 3], X0))
     np.testing.assert_allclose(a.model.theta, 0.5 * np.array([-1 / 3, -1 / 3, 2 / 3]))
@@ -52,10 +52,10 @@ def test_policy_gradient_option_is_grad_log_pi():
 def test_traces_decay_and_the_feedback_value_picks_the_trace():
     a = agent(trace="accumulating", lambdas=(0.5, 0.9))
     a.history.extend([(X0, 2), (X1, 0)])
-    a.learn([])                          # traces: e = g(X0, 2), no feedback
+    a.learn([], 0.0)  # traces: e = g(X0, 2), no feedback
     a.history.append((X1, 1))
     W0 = a.model.W.copy()
-    a.learn([4.0])                       # +4 -> long trace: e = 0.9 g(X0, 2) + g(X1, 0)
+    a.learn([(0.0, 4.0)], 0.0)  # +4 -> long trace: e = 0.9 g(X0, 2) + g(X1, 0)
     expect = np.zeros((3, 2))
     expect[2] = 0.9 * X0
     expect[0] = X1
@@ -66,9 +66,9 @@ def test_traces_decay_and_the_feedback_value_picks_the_trace():
 def test_replacing_trace_clears_other_actions_on_active_features():
     a = agent(trace="replacing", lambdas=(0.5, 0.5))
     a.history.extend([(np.array([1.0, 0.0]), 2), (X1, 0)])
-    a.learn([])
+    a.learn([], 0.0)
     a.history.append((X1, 1))
-    a.learn([])                          # second credited step: (X1, a=0)
+    a.learn([], 0.0)  # second credited step: (X1, a=0)
     # feature 0 untouched by X1: a=2's entry decays; feature 1 now belongs to a=0 only
     np.testing.assert_allclose(a.eW[0], [[0, 1], [0, 0], [0.5, 0]])
 
@@ -77,9 +77,9 @@ def test_replacing_bias_trace_holds_only_the_credited_decisions_bias_gradient():
     acc, rep = agent(trace="accumulating"), agent(trace="accumulating", bias_trace="replacing")
     for a in (acc, rep):
         a.history.extend([(X0, 2), (X1, 2)])
-        a.learn([])                      # credits (X0, 2): bias traces [0, 0, 1]
+        a.learn([], 0.0)  # credits (X0, 2): bias traces [0, 0, 1]
         a.history.append((X1, 2))
-        a.learn([1.0])                   # credits (X1, 2) and applies +1
+        a.learn([(0.0, 1.0)], 0.0)  # credits (X1, 2) and applies +1
     # accumulating: the bias trace is lambda * 1 + 1; replacing: just the newest 1
     np.testing.assert_allclose(acc.model.theta, [0, 0, 0.5 * (0.95 + 1.0)])
     np.testing.assert_allclose(rep.model.theta, [0, 0, 0.5])
@@ -107,3 +107,30 @@ def test_save_and_load_round_trip(tmp_path):
     np.testing.assert_allclose(b.model.W, a.model.W)
     np.testing.assert_allclose(b.model.theta, a.model.theta)
     assert b.config == a.config
+
+
+def test_learn_reports_the_trace_the_credited_decision_and_its_probabilities():
+    a = agent(lambdas=(0.5, 0.9))
+    a.history.append((X0, 2))
+    assert a.learn([], 0.0) is None                       # no press: nothing to report
+    nothing_back = a.learn([(0.0, 1.0)], 0.0)
+    assert nothing_back.feedback == 1.0 and nothing_back.back is None and nothing_back.probs is None
+    a.history.append((X1, 0))
+    before = a.probs(X0)
+    c = a.learn([(0.0, 1.0), (0.0, 4.0)], 0.0)
+    assert (c.feedback, c.back, c.trace) == (5.0, 1, 0.9)  # a +4 in the step picks the long trace
+    np.testing.assert_allclose(c.probs, before)            # at the credited decision, before the update
+    assert a.probs(X0)[2] > before[2]
+
+
+def test_decaying_traces_are_flushed_to_zero_before_they_turn_subnormal():
+    a = agent(trace="accumulating", lambdas=(0.5, 0.5))
+    a.history.extend([(X0, 2), (X1, 0)])
+    a.learn([], 0.0)
+    for _ in range(1040):               # 0.5 ** 1040 ~ 1e-313: a subnormal, were it kept
+        a.history.append((np.zeros(2), 1))
+        a.learn([], 0.0)
+    assert 0.0 < 0.5 ** 1040 < np.finfo(float).tiny
+    assert a.eW[0, 2, 0] == 0.0
+    for e in (a.eW, a.etheta):
+        assert not np.any((e != 0.0) & (np.abs(e) < np.finfo(float).tiny))

@@ -30,7 +30,7 @@ def test_a_step_is_fitted_once_final_towards_its_credited_label():
     a._x, a._a = X, 1
     a.learn([], now=0.1)                 # step shown over [0, 0.1]
     a.learn([(0.5, 1.0)], now=0.2)       # delay 0.4..0.5 -> credit 0.1 / 0.6
-    assert a.pending[0][4] == pytest.approx(1 / 6) and not a.model.W.any()
+    assert a.pending[0].label == pytest.approx(1 / 6) and not a.model.W.any()
     a.learn([], now=0.85)                # not final before 0.1 + 0.8
     assert not a.model.W.any()
     a.learn([], now=0.95)
@@ -55,7 +55,7 @@ def test_rapid_presses_aggregate_into_a_larger_label():
     a._x, a._a = X, 2
     a.learn([], now=0.1)
     a.learn([(0.4, 1.0), (0.55, 1.0), (0.7, 1.0)], now=0.2)
-    assert a.pending[0][4] == pytest.approx((0.1 + 0.1 + 0.1) / 0.6)
+    assert a.pending[0].label == pytest.approx((0.1 + 0.1 + 0.1) / 0.6)
 
 
 @pytest.mark.parametrize("at_pause, fitted", [("discard", 0), ("fit", 1)])
@@ -75,3 +75,18 @@ def test_greedy_on_the_reward_model():
     a = agent()
     a.model.W[2] = [0.0, 1.0]
     assert a.act(X) == 2
+
+
+def test_learn_reports_every_decision_credited_and_the_largest_share():
+    a = agent()
+    for now in (0.1, 0.2, 0.35):
+        a.act(X)
+        assert a.learn([], now=now) is None
+    a.act(X)
+    c = a.learn([(0.95, 1.0)], now=0.4)  # delays 0.2..0.8 back from 0.95: steps overlapping [0.15, 0.75]
+    assert c.trace is None and c.feedback == 1.0
+    # [0.35, 0.4] is the step just closed (0 back); [0.2, 0.35], 1 back, has the largest overlap
+    assert c.back == 1
+    assert [b for b, _ in c.shares] == [0, 1, 2]
+    np.testing.assert_allclose([s for _, s in c.shares], [0.05 / 0.6, 0.15 / 0.6, 0.05 / 0.6])
+    np.testing.assert_allclose(c.probs, a.probs(X))

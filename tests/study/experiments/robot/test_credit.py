@@ -29,10 +29,10 @@ class CreditRecordingCoach(RealtimeCoach):
         self.index_of[id(self.decisions[-1])] = len(self.decisions) - 1
         return a
 
-    def learn(self, feedback=(), now=None):
-        if feedback and len(self.history) > self.config.delay:
-            self.credited += [self.index_of[id(self.history[0][0])]] * len(feedback)
-        super().learn(feedback, now)
+    def learn(self, presses, now):
+        if presses and len(self.history) > self.config.delay:
+            self.credited += [self.index_of[id(self.history[0][0])]] * len(presses)
+        return super().learn(presses, now)
 
 
 def test_the_journal_credits_the_decision_realtime_coach_updates():

@@ -1,0 +1,288 @@
+"""A live training session: the TurtleBot scene, a real-time learner and their random streams.
+
+One synchronous, seeded object, without asyncio or a database, that the offline training
+(study.experiments.robot.train), the web runner (server/live/), `coachlab replay` and the
+scripted trainer over the socket all drive. `tick(events)` applies the events in order,
+then, unless paused, takes the next decision:
+
+    close the open step:  learner.learn(presses that arrived during it, now)    (train mode)
+    x = camera features;  a ~ pi(x)  (the argmax in test mode);  drive a for dt
+
+A press is applied to the decision the trainer was looking at (the open step, numbered
+`step`) and the learner reports what it did with it (`Outcome.credit`). Events at the
+same step give the same decisions, so a session is its seed, its learner's settings and
+its event log (`docs/live.md`). Placing and removing objects is checked (inside the
+walls, clear of the other bodies); the offline trainer's own hands (study.envs.scenes)
+work on `session.env` directly, as a person's between bouts.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+import zlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from study.agents.feedback import Credit, Press
+from study.agents.realtime import make_agent
+from study.envs import scenes
+from study.envs.turtlebot import TurtleBotEnv
+
+__all__ = ["LiveSession", "Event", "Outcome", "Frame", "Refused", "seed_streams", "KINDS", "FEEDBACK_VALUES"]
+
+KINDS = ("feedback", "pause", "resume", "place_ball", "remove_ball", "place_cylinder", "remove_cylinder",
+         "reset_robot", "mode")
+FEEDBACK_VALUES = (1.0, 4.0, -1.0)
+MODES = ("train", "test")
+WALL = 0.02  # the walls' half thickness, m
+
+
+class Refused(ValueError):
+    """An event the session will not apply; the message is a stable detail string."""
+
+
+@dataclass(frozen=True)
+class Event:
+    """One change a trainer asks for: `kind` is a message type of the live protocol."""
+
+    kind: str
+    value: float | None = None
+    """feedback: +1, +4 or -1."""
+    x: float | None = None
+    y: float | None = None
+    """place_ball / place_cylinder: where, in metres."""
+    mode: str | None = None
+    """mode: "train" or "test"."""
+    t: float | None = None
+    """feedback: when the press landed (simulated s); None: when the session takes it."""
+
+
+@dataclass
+class Outcome:
+    """What became of one event: applied, ignored (it would change nothing) or refused."""
+
+    event: Event
+    step: int
+    """The session's step when it was applied (feedback: the decision it was applied to)."""
+    status: str = "applied"
+    detail: str | None = None
+    credit: Credit | None = None
+    """feedback: what the learner did with it."""
+    pose: tuple[float, float, float] | None = None
+    """reset_robot: where the robot was put."""
+
+    @property
+    def credited_step(self) -> int | None:
+        """feedback: the decision the press was credited to (None: nothing to credit yet)."""
+        back = self.credit.back if self.credit is not None else None
+        return None if back is None else self.step - back
+
+
+@dataclass(frozen=True)
+class Frame:
+    """The session after a tick, as the page draws it."""
+
+    step: int
+    t: float
+    robot: tuple[float, float, float]
+    ball: tuple[float, float] | None
+    cylinder: tuple[float, float] | None
+    action: int | None
+    """The action of decision `step`; None while paused or before the first decision."""
+    probs: tuple[float, ...]
+    paused: bool
+    mode: str
+    outcomes: tuple[Outcome, ...] = field(default=())
+
+
+def seed_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:
+    """The scene's, the learner's and a scripted trainer's generators, all from one seed."""
+    return tuple(np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
+
+
+class LiveSession:
+    """A TurtleBot and a learner, one decision per `tick`; see the module docstring."""
+
+    def __init__(self, algorithm: str = "coach", seed: int = 0, agent_config=None, *, agent=None,
+                 env: TurtleBotEnv | None = None):
+        """`agent_config`: the learner's settings (RealtimeCoachConfig / RealtimeTamerConfig; None: defaults);
+        `agent` and `env` replace the learner and the scene outright (diagnostics, other readings)."""
+        self.seed = seed
+        self.rng, agent_rng, self.trainer_rng = seed_streams(seed)
+        if agent is None:
+            agent = make_agent(algorithm, agent_rng, agent_config)
+        self.agent = agent
+        self.algorithm = agent.kind
+        self.env = env if env is not None else TurtleBotEnv()
+        self.env.reset(seed=int(self.rng.integers(2**31)))
+        self.step = 0
+        self.paused = False
+        self.mode = "train"
+        self.action: int | None = None
+        self.probs: tuple[float, ...] = tuple(self.agent.probs(self.env.features()))
+        self.counts = dict.fromkeys(FEEDBACK_VALUES, 0)
+        self.version = 0  # bumped whenever the camera image changes
+        self._open = False  # a decision awaits its learning step
+        self._presses: list[Press] = []
+        self._waiting: list[Outcome] = []
+
+    @property
+    def t(self) -> float:
+        return self.env.time
+
+    # ----------------------------------------------------------------- driving
+    def tick(self, events=()) -> Frame:
+        """Apply `events` in order, then (unless paused) take one decision; the frame after it."""
+        outcomes = self.apply(events)
+        if not self.paused:
+            self._decide()
+        return self.frame(outcomes)
+
+    def apply(self, events) -> list[Outcome]:
+        """Apply events in order without deciding; each one's Outcome."""
+        outcomes = []
+        for event in events:
+            outcome = Outcome(event, self.step)
+            try:
+                changed = self._apply(event, outcome)
+                outcome.status = "applied" if changed else "ignored"
+            except Refused as exc:
+                outcome.status, outcome.detail = "refused", str(exc)
+            outcomes.append(outcome)
+        return outcomes
+
+    def frame(self, outcomes=()) -> Frame:
+        e = self.env
+        x, y = e.robot.position
+        heading = (e.robot.angle + math.pi) % (2 * math.pi) - math.pi
+        return Frame(step=self.step, t=e.time, robot=(x, y, heading),
+                     ball=tuple(e.ball.position) if e.ball_present else None,
+                     cylinder=tuple(e.cyl_body.position) if e.cylinder_present else None,
+                     action=None if self.paused else self.action,
+                     probs=tuple(self.agent.probs(e.features())) if self.paused else self.probs,
+                     paused=self.paused, mode=self.mode, outcomes=tuple(outcomes))
+
+    def _decide(self) -> None:
+        if self._open:
+            self._close()
+        x = self.env.features()
+        self.probs = tuple(self.agent.probs(x))
+        self.action = self.agent.act(x, greedy=True if self.mode == "test" else None)
+        self.env.advance(self.action)
+        self.step += 1
+        self.version += 1
+        self._open = self.mode == "train"
+
+    def _close(self) -> None:
+        """The open step's learning update, with the presses that arrived during it."""
+        credit = self.agent.learn(self._presses, self.env.time)
+        for outcome in self._waiting:
+            outcome.credit = credit
+        self._presses, self._waiting, self._open = [], [], False
+
+    def _new_bout(self) -> None:
+        """Pause, mode change: the open step is learned from, then the traces are forgotten."""
+        if self._open:
+            self._close()
+        self.agent.reset_traces(now=self.env.time)
+
+    # ------------------------------------------------------------------ events
+    def _apply(self, event: Event, outcome: Outcome) -> bool:
+        kind = event.kind
+        if kind == "feedback":
+            return self._feedback(event, outcome)
+        if kind == "pause" or kind == "resume":
+            if self.paused == (kind == "pause"):
+                return False
+            if kind == "pause":
+                self._new_bout()
+            self.paused = kind == "pause"
+            return True
+        if kind == "mode":
+            if event.mode not in MODES:
+                raise Refused("mode must be train or test")
+            if event.mode == self.mode:
+                return False
+            self._new_bout()
+            self.mode = event.mode
+            return True
+        if kind in ("place_ball", "place_cylinder"):
+            self._place(kind.removeprefix("place_"), event.x, event.y)
+            return True
+        if kind in ("remove_ball", "remove_cylinder"):
+            what = kind.removeprefix("remove_")
+            if not (self.env.ball_present if what == "ball" else self.env.cylinder_present):
+                return False
+            self.env.remove_ball() if what == "ball" else self.env.remove_cylinder()
+            self.version += 1
+            return True
+        if kind == "reset_robot":
+            outcome.pose = self._reset_robot()
+            return True
+        raise Refused("unknown message type")
+
+    def _feedback(self, event: Event, outcome: Outcome) -> bool:
+        if event.value not in FEEDBACK_VALUES or isinstance(event.value, bool):
+            raise Refused("feedback value must be 1, 4 or -1")
+        if self.paused:
+            raise Refused("session is paused")
+        if self.mode == "test":
+            raise Refused("learning is off in test mode")
+        value = float(event.value)
+        self.counts[value] += 1
+        if not self._open:  # just started or resumed: no decision to credit yet
+            outcome.credit = Credit(value, None, None)
+            return True
+        self._presses.append(Press(self.env.time if event.t is None else event.t, value))
+        self._waiting.append(outcome)
+        return True
+
+    def bodies(self, leave_out: str) -> list[tuple[tuple[float, float], float]]:
+        """(centre, radius) of the robot and the objects present, but `leave_out`."""
+        e = self.env
+        out = [] if leave_out == "robot" else [(tuple(e.robot.position), e.ROBOT_RADIUS)]
+        if e.ball_present and leave_out != "ball":
+            out.append((tuple(e.ball.position), e.BALL_RADIUS))
+        if e.cylinder_present and leave_out != "cylinder":
+            out.append((tuple(e.cyl_body.position), e.CYL_RADIUS))
+        return out
+
+    def _place(self, what: str, x, y) -> None:
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in (x, y)):
+            raise Refused("x and y must be numbers")
+        e = self.env
+        radius = e.BALL_RADIUS if what == "ball" else e.CYL_RADIUS
+        limit = e.ARENA / 2 - WALL - radius
+        if abs(x) > limit or abs(y) > limit:
+            raise Refused("outside the arena")
+        if any(math.dist((x, y), c) < radius + r for c, r in self.bodies(leave_out=what)):
+            raise Refused("inside another body")
+        (e.place_ball if what == "ball" else e.place_cylinder)(x, y)
+        self.version += 1
+
+    def _reset_robot(self) -> tuple[float, float, float]:
+        """Carry the robot to a random spot in the middle, clear of the objects (the scene's stream)."""
+        e = self.env
+        for _ in range(100):
+            scenes.random_robot(e, self.rng)
+            if all(math.dist(tuple(e.robot.position), c) >= e.ROBOT_RADIUS + r + 0.05
+                   for c, r in self.bodies(leave_out="robot")):
+                break
+        self.version += 1
+        return (*e.robot.position, e.robot.angle)
+
+    # ------------------------------------------------------------ snapshots
+    def snapshot(self) -> bytes:
+        """The whole session (scene, learner, generators, log position) as bytes; `restore` continues it exactly."""
+        return zlib.compress(pickle.dumps(self, protocol=pickle.HIGHEST_PROTOCOL), 6)
+
+    @staticmethod
+    def restore(blob: bytes) -> "LiveSession":
+        """A session from `snapshot` bytes. Pickle: load only snapshots this code wrote."""
+        session = pickle.loads(zlib.decompress(blob))
+        if not isinstance(session, LiveSession):
+            raise ValueError("not a live-session snapshot")
+        return session
+

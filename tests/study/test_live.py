@@ -1,0 +1,128 @@
+"""The live session: one decision per tick, checked scene edits, feedback credited and reported, exact snapshots."""
+
+import math
+
+import numpy as np
+import pytest
+
+from study.agents.realtime_coach import RealtimeCoachConfig
+from study.envs.turtlebot import ACTIONS
+from study.live import Event, LiveSession
+
+PAUSE, RESUME = Event("pause"), Event("resume")
+
+
+def run(session, ticks, events_at=None):
+    """Tick `ticks` times, handing events_at[k] to the k-th tick; the actions taken."""
+    actions = []
+    for k in range(ticks):
+        frame = session.tick((events_at or {}).get(k, ()))
+        actions.append(frame.action)
+    return actions
+
+
+def test_each_tick_takes_one_decision_and_reports_the_scene():
+    s = LiveSession("coach", seed=3)
+    start = tuple(s.env.robot.position)
+    frames = [s.tick() for _ in range(30)]
+    assert [f.step for f in frames] == list(range(1, 31))
+    assert frames[-1].t == pytest.approx(30 * 0.033)
+    assert all(f.action in range(len(ACTIONS)) and len(f.probs) == len(ACTIONS) for f in frames)
+    assert sum(frames[0].probs) == pytest.approx(1.0)
+    assert tuple(s.env.robot.position) != start and frames[-1].robot[:2] == tuple(s.env.robot.position)
+    assert -math.pi <= frames[-1].robot[2] <= math.pi and frames[-1].mode == "train" and not frames[-1].paused
+
+
+def test_pause_stops_the_clock_and_resume_continues():
+    s = LiveSession("coach", seed=1)
+    run(s, 5)
+    paused = s.tick([PAUSE])
+    assert paused.paused and paused.step == 5 and paused.action is None
+    assert [s.tick().step for _ in range(3)] == [5, 5, 5]
+    again = s.tick([PAUSE])  # redundant: ignored, not refused
+    assert again.outcomes[0].status == "ignored"
+    assert s.tick([RESUME]).step == 6
+
+
+def test_objects_are_placed_inside_the_walls_and_clear_of_other_bodies():
+    s = LiveSession("coach", seed=2)
+    rx, ry = s.env.robot.position
+    far = (-rx / abs(rx) * 1.2 if rx else 1.2, -ry / abs(ry) * 1.2 if ry else 1.2)
+    [ok, outside, on_robot, nan] = s.apply([Event("place_ball", x=far[0], y=far[1]),
+                                            Event("place_cylinder", x=1.95, y=0.0),
+                                            Event("place_cylinder", x=rx + 0.2, y=ry),
+                                            Event("place_cylinder", x=float("nan"), y=0.0)])
+    assert ok.status == "applied" and tuple(s.env.ball.position) == pytest.approx(far)
+    assert (outside.status, outside.detail) == ("refused", "outside the arena")
+    assert (on_robot.status, on_robot.detail) == ("refused", "inside another body")
+    assert nan.detail == "x and y must be numbers"
+    [gone, again] = s.apply([Event("remove_ball"), Event("remove_ball")])
+    assert (gone.status, again.status) == ("applied", "ignored") and not s.env.ball_present
+
+
+def test_reset_robot_carries_it_clear_of_the_objects():
+    s = LiveSession("coach", seed=4)
+    for _ in range(20):
+        [o] = s.apply([Event("reset_robot")])
+        x, y, _ = o.pose
+        assert abs(x) <= 1.1 and abs(y) <= 1.1
+        assert all(math.dist((x, y), c) >= s.env.ROBOT_RADIUS + r for c, r in s.bodies(leave_out="robot"))
+
+
+def test_feedback_lands_on_the_decision_shown_and_is_credited_d_back():
+    s = LiveSession("coach", seed=5)
+    run(s, 10)
+    frame = s.tick([Event("feedback", 1.0)])
+    [o] = frame.outcomes
+    assert o.status == "applied" and o.step == 10 and frame.step == 11
+    d = RealtimeCoachConfig().delay
+    assert o.credited_step == 10 - d and o.credit.trace == 0.95 and len(o.credit.probs) == 5
+    [four] = s.tick([Event("feedback", 4.0)]).outcomes
+    assert four.credit.trace == 0.9999
+    assert s.counts == {1.0: 1, 4.0: 1, -1.0: 0}
+    refused = s.apply([Event("feedback", 2.0), Event("feedback", True), PAUSE, Event("feedback", -1.0)])
+    assert [o.detail for o in refused] == ["feedback value must be 1, 4 or -1"] * 2 + [None, "session is paused"]
+
+
+def test_test_mode_acts_greedily_and_learns_nothing():
+    s = LiveSession("coach", seed=6)
+    run(s, 8)
+    s.tick([Event("mode", mode="test")])
+    W = s.agent.model.W.copy()
+    frames = [s.tick([Event("feedback", 1.0)] if k == 0 else []) for k in range(20)]
+    assert frames[0].outcomes[0].detail == "learning is off in test mode"
+    assert all(f.action == int(np.argmax(f.probs)) for f in frames)
+    np.testing.assert_array_equal(s.agent.model.W, W)
+    assert s.tick([Event("mode", mode="sideways")]).outcomes[0].detail == "mode must be train or test"
+
+
+@pytest.mark.parametrize("algorithm", ["coach", "tamer"])
+def test_the_same_events_at_the_same_steps_give_the_same_decisions_and_a_snapshot_continues_exactly(algorithm):
+    events = {5: [Event("feedback", 1.0)], 40: [Event("feedback", -1.0), Event("feedback", 1.0)],
+              60: [PAUSE], 61: [Event("place_ball", x=0.0, y=0.0), Event("reset_robot")], 62: [RESUME],
+              90: [Event("feedback", 4.0)], 120: [Event("mode", mode="test")], 150: [Event("mode", mode="train")]}
+    first = LiveSession(algorithm, seed=7)
+    actions = run(first, 200, events)
+    second = LiveSession(algorithm, seed=7)
+    assert run(second, 200, events) == actions
+    np.testing.assert_array_equal(first.agent.model.W, second.agent.model.W)
+    # a snapshot midway continues exactly as the session that was never interrupted
+    third = LiveSession(algorithm, seed=7)
+    head = run(third, 100, events)
+    resumed = LiveSession.restore(third.snapshot())
+    tail = run(resumed, 100, {k - 100: e for k, e in events.items() if k >= 100})
+    assert head + tail == actions
+    np.testing.assert_array_equal(resumed.agent.model.W, first.agent.model.W)
+    assert LiveSession(algorithm, seed=8).tick().probs is not None
+    assert run(LiveSession(algorithm, seed=8), 60) != actions[:60]
+
+
+def test_a_tamer_press_is_spread_over_the_decisions_its_delay_window_covers():
+    s = LiveSession("tamer", seed=9)
+    run(s, 30)
+    [o] = s.tick([Event("feedback", 1.0)]).outcomes
+    shares = o.credit.shares
+    assert o.credit.trace is None and sum(share for _, share in shares) == pytest.approx(1.0)
+    backs = [b for b, _ in shares]
+    assert min(backs) >= 5 and max(backs) <= 25  # 0.2..0.8 s back at 33 ms a decision
+    assert o.credited_step == 30 - o.credit.back
