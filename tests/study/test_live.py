@@ -7,7 +7,8 @@ import pytest
 
 from study.agents.realtime_coach import RealtimeCoachConfig
 from study.envs.turtlebot import ACTIONS
-from study.live import Event, LiveSession
+from study.live import Event, LiveSession, replay
+from study.live.replay import LoggedEvent
 
 PAUSE, RESUME = Event("pause"), Event("resume")
 
@@ -126,3 +127,41 @@ def test_a_tamer_press_is_spread_over_the_decisions_its_delay_window_covers():
     backs = [b for b, _ in shares]
     assert min(backs) >= 5 and max(backs) <= 25  # 0.2..0.8 s back at 33 ms a decision
     assert o.credited_step == 30 - o.credit.back
+
+
+def logged_run(algorithm, seed, ticks, events_at):
+    """A session run with events, and its log as the server stores it: applied events with their steps, actions."""
+    s = LiveSession(algorithm, seed=seed)
+    log, actions = [], []
+    for k in range(ticks):
+        frame = s.tick(events_at.get(k, ()))
+        log += [LoggedEvent(o.step, o.event, o.credited_step) for o in frame.outcomes if o.status == "applied"]
+        if frame.action is not None:
+            actions.append(frame.action)
+    return s, log, actions
+
+
+EVENTS = {3: [Event("feedback", 1.0)], 20: [Event("feedback", -1.0)], 30: [PAUSE],
+          31: [Event("place_ball", x=0.5, y=0.5), Event("reset_robot")], 35: [RESUME],
+          50: [Event("feedback", 4.0), Event("mode", mode="test")], 70: [Event("mode", mode="train")],
+          90: [Event("feedback", 1.0), PAUSE]}
+
+
+@pytest.mark.parametrize("algorithm", ["coach", "tamer"])
+def test_replay_reproduces_a_logged_session_and_names_the_first_mismatch(algorithm):
+    s, log, actions = logged_run(algorithm, 11, 100, EVENTS)
+    again = LiveSession(algorithm, seed=11)
+    assert replay(again, log, actions, upto=s.step) is None
+    assert again.step == s.step and again.paused
+    np.testing.assert_array_equal(again.agent.model.W, s.agent.model.W)
+    wrong = list(actions)
+    wrong[40] = (wrong[40] + 1) % 5
+    bad = replay(LiveSession(algorithm, seed=11), log, wrong, upto=s.step)
+    assert bad.step == 41 and bad.what == "action"
+    assert replay(LiveSession(algorithm, seed=12), log, actions, upto=s.step) is not None  # another seed
+    # from a checkpoint: restore, then the rest of the log
+    head, head_log, head_actions = logged_run(algorithm, 11, 60, EVENTS)
+    rest = [e for e in log if e not in head_log]
+    resumed = LiveSession.restore(head.snapshot())
+    assert replay(resumed, rest, actions[len(head_actions):], upto=s.step) is None
+    np.testing.assert_array_equal(resumed.agent.model.W, s.agent.model.W)

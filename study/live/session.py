@@ -30,7 +30,7 @@ from study.agents.realtime import make_agent
 from study.envs import scenes
 from study.envs.turtlebot import TurtleBotEnv
 
-__all__ = ["LiveSession", "Event", "Outcome", "Frame", "Refused", "seed_streams", "KINDS", "FEEDBACK_VALUES"]
+__all__ = ["LiveSession", "Event", "Outcome", "Frame", "Refused", "seed_streams", "KINDS", "FEEDBACK_VALUES", "MODES"]
 
 KINDS = ("feedback", "pause", "resume", "place_ball", "remove_ball", "place_cylinder", "remove_cylinder",
          "reset_robot", "mode")
