@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -23,6 +24,10 @@ class Settings(BaseSettings):
     active_minutes: float = Field(30.0, gt=0, description="A started, unfinished participant counts towards balance for this long.")
     prolific_completion_url: str | None = Field(None, description="Where Prolific participants are sent at the end (your study's completion link).")
     data_dir: Path = Field(Path("data"), description="Where the generated admin token is kept for a non-SQLite database.")
+    live_max_sessions: int = Field(30, ge=1, le=1000, description="Live sessions one worker ticks at once; more connections are closed with 4503.")
+    live_create: Literal["auto", "token", "admin", "open"] = Field(
+        "auto", description="Who may create live sessions: auto (open on loopback, else a token), token (admin or a "
+                            "participant's), admin, or open (docs/live.md).")
 
 
 @lru_cache

@@ -28,6 +28,10 @@ class Conflict(StudyError):
     status_code = 409
 
 
+class NotFound(StudyError):
+    status_code = 404
+
+
 ALREADY_PARTICIPATED = "already participated"
 OTHER_VALUE = "response already recorded with another value"
 NOT_CURRENT = "not the current trial"

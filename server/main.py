@@ -15,8 +15,9 @@ from server.admin_token import resolve_admin_token
 from server.config import Settings, get_settings
 from server.db import make_engine, make_session_factory, read_only
 from server.errors import StudyError
+from server.live.runner import LiveRunner
 from server.migrate import upgrade
-from server.routes import admin, dog, health, participants
+from server.routes import admin, dog, health, live, live_admin, participants
 from study.protocol import load_protocol
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
@@ -32,7 +33,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         upgrade(engine)
         app.state.session_factory = make_session_factory(engine)
         app.state.read_session_factory = make_session_factory(read_only(engine))
+        app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
+        await app.state.live.start()
         yield
+        await app.state.live.stop()
         engine.dispose()
 
     app = FastAPI(title="CoachLab", version="0.1.0", lifespan=lifespan,
@@ -53,7 +57,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
         return JSONResponse({"detail": exc.detail}, status_code=exc.status_code)
 
-    for module in (dog, participants, admin, health):
+    for module in (dog, participants, admin, health, live, live_admin):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)

@@ -1,4 +1,7 @@
-"""Bring a database to the newest schema (Alembic), safely from several processes."""
+"""Bring a database to the newest schema (Alembic), safely from several processes.
+
+Every head: the live sessions' tables are a branch of their own off the first revision.
+"""
 
 from __future__ import annotations
 
@@ -18,4 +21,4 @@ def upgrade(engine: Engine) -> None:
         if connection.dialect.name == "postgresql":
             connection.execute(text("SELECT pg_advisory_xact_lock(20170805)"))
         config.attributes["connection"] = connection
-        command.upgrade(config, "head")
+        command.upgrade(config, "heads")

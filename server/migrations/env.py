@@ -2,6 +2,7 @@
 
 from alembic import context
 
+import server.live.models  # noqa: F401  (the live tables join Base.metadata)
 from server.models import Base
 
 connection = context.config.attributes["connection"]

@@ -97,6 +97,16 @@ class Frame:
     outcomes: tuple[Outcome, ...] = field(default=())
 
 
+def _finite(v) -> bool:
+    """A JSON number that is a finite float (not a bool, a string, NaN or an int too large for a float)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
 def seed_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:
     """The scene's, the learner's and a scripted trainer's generators, all from one seed."""
     return tuple(np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
@@ -224,7 +234,7 @@ class LiveSession:
         raise Refused("unknown message type")
 
     def _feedback(self, event: Event, outcome: Outcome) -> bool:
-        if event.value not in FEEDBACK_VALUES or isinstance(event.value, bool):
+        if not _finite(event.value) or float(event.value) not in FEEDBACK_VALUES:
             raise Refused("feedback value must be 1, 4 or -1")
         if self.paused:
             raise Refused("session is paused")
@@ -250,9 +260,9 @@ class LiveSession:
         return out
 
     def _place(self, what: str, x, y) -> None:
-        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in (x, y)):
+        if not (_finite(x) and _finite(y)):
             raise Refused("x and y must be numbers")
-        e = self.env
+        x, y, e = float(x), float(y), self.env
         radius = e.BALL_RADIUS if what == "ball" else e.CYL_RADIUS
         limit = e.ARENA / 2 - WALL - radius
         if abs(x) > limit or abs(y) > limit:

@@ -1,0 +1,225 @@
+"""One driven live session: the deadline clock, the socket's reader and sender, the batches.
+
+Tick n runs at start + n x 33.3 ms (not "sleep after the work"): the messages received
+since the last tick are applied and one decision is taken. The frame goes to a one-slot
+mailbox that the sender drains, so a slow page gets fewer frames and the robot never
+waits for it; acks and errors queue apart and are never dropped. Applied events, the
+decisions taken and the counters go to the writer at once when something was applied
+and otherwise once a second (which also renews the lease); a snapshot goes with them
+every ten seconds and when the driver stops. Each feedback is acknowledged after its
+batch is committed.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from collections import deque
+
+from starlette.websockets import WebSocket, WebSocketDisconnect
+
+from server.live import store
+from server.live.protocol import BadMessage, ack_json, error_json, frame_json, parse, png_data_url
+from study.live import LiveSession
+
+PERIOD = 1 / 30           # wall-clock seconds per tick
+FLUSH_TICKS = 30          # a batch at least once a second
+CHECKPOINT_TICKS = 300    # a snapshot every ten seconds of running
+CAMERA_TICKS = 6          # the camera image at most every sixth frame (5 Hz)
+PAUSED_FRAME_TICKS = 6    # a paused session's frame rate: 5 Hz
+MAX_PER_TICK = 20         # messages one tick takes; more are refused
+SKIP_AFTER = 5            # ticks behind after which the clock skips ahead instead of bursting
+LEASE_SECONDS = 5.0
+
+
+class Driver:
+    """The socket and the ticking of one session on this worker (see the module docstring)."""
+
+    def __init__(self, runner, websocket: WebSocket, session_id: str):
+        self.runner, self.ws, self.session_id = runner, websocket, session_id
+        self.closing = False
+        self.done = asyncio.Event()
+        self.close_code: tuple[int, str] | None = None
+        self.live: LiveSession | None = None
+        self.inbox: list = []
+        self.control: deque[str] = deque()
+        self.frame: tuple | None = None  # (Frame, camera data URL or None), not yet sent
+        self.wake = asyncio.Event()
+        self.pending: set[asyncio.Future] = set()
+
+    # ----------------------------------------------------------------- life
+    async def run(self, live: LiveSession, seq: int, start: float) -> None:
+        self.live, self.seq = live, seq
+        self.stored_step, self.actions = live.step, []
+        self.events: list = []
+        self.since_flush = self.since_checkpoint = self.ticks = 0
+        self.camera_version, self.since_camera = None, CAMERA_TICKS
+        reader = asyncio.create_task(self._receive())
+        sender = asyncio.create_task(self._send())
+        try:
+            self._post_frame(live.frame(), force=True)
+            await self._ticks(start)
+        finally:
+            self.closing = True
+            reader.cancel()
+            with contextlib.suppress(Exception):
+                await self._flush(final=True)
+                await asyncio.gather(*self.pending, return_exceptions=True)
+            await self._drain(sender)
+            if self.close_code is not None:
+                with contextlib.suppress(Exception):
+                    await self.ws.close(*self.close_code)
+
+    def stop(self, code: int | None = None, reason: str = "") -> None:
+        self.closing = True
+        if code is not None and self.close_code is None:
+            self.close_code = (code, reason)
+
+    async def _ticks(self, start: float) -> None:
+        loop = asyncio.get_running_loop()
+        n = 0
+        while not self.closing:
+            n += 1
+            deadline = start + n * PERIOD
+            wait = deadline - loop.time()
+            if wait > 0:
+                await asyncio.sleep(wait)
+            late = loop.time() - deadline
+            if late > SKIP_AFTER * PERIOD:  # fell far behind (a stalled machine): skip, never burst
+                n += int(late / PERIOD)
+                self.runner.stats.skipped += int(late / PERIOD)
+            self.runner.stats.lateness.append(late)
+            if not self.closing:
+                self._tick()
+
+    def _tick(self) -> None:
+        live = self.live
+        before = live.step
+        events, self.inbox = self.inbox, []
+        frame = live.tick(events)
+        if live.step > before:
+            self.actions.append(str(frame.action))
+        applied = False
+        for outcome in frame.outcomes:
+            if outcome.status == "refused":
+                self._post(error_json(outcome.detail))
+            elif outcome.status == "applied":
+                self.seq += 1
+                self.events.append((self.seq, outcome))
+                applied = True
+        self.ticks += 1
+        self.since_flush += 1
+        self.since_checkpoint += live.step > before
+        if applied or self.since_flush >= FLUSH_TICKS:
+            self._flush_soon()
+        self.since_camera += 1
+        if not live.paused or applied or self.ticks % PAUSED_FRAME_TICKS == 0:
+            self._post_frame(frame)
+
+    # -------------------------------------------------------------- storing
+    def _batch(self, final: bool) -> store.Batch:
+        live = self.live
+        checkpoint = None
+        if final or self.since_checkpoint >= CHECKPOINT_TICKS:
+            checkpoint, self.since_checkpoint = (live.step, self.seq, live.snapshot()), 0
+        counts = live.counts
+        batch = store.Batch(self.session_id, self.runner.owner, self.events, self.stored_step + 1, "".join(self.actions),
+                            {"step": live.step, "t": live.t, "paused": live.paused, "mode": live.mode,
+                             "n_plus1": counts[1.0], "n_plus4": counts[4.0], "n_minus1": counts[-1.0],
+                             "n_events": self.seq},
+                            lease_seconds=None if final else LEASE_SECONDS, checkpoint=checkpoint)
+        self.events, self.actions, self.stored_step, self.since_flush = [], [], live.step, 0
+        return batch
+
+    def _flush_soon(self) -> None:
+        batch = self._batch(final=False)
+        acks = [ack_json(o.event.value, o.step) for _, o in batch.events if o.event.kind == "feedback"]
+        future = self.runner.writer.submit(batch)
+        self.pending.add(future)
+        future.add_done_callback(lambda f: self._committed(f, acks))
+
+    def _committed(self, future: asyncio.Future, acks: list[str]) -> None:
+        self.pending.discard(future)
+        exc = future.exception()
+        if exc is None:
+            for ack in acks:
+                self._post(ack)
+        elif isinstance(exc, store.LeaseLost):
+            self.stop(4409, "session already driven from another connection")
+        else:
+            self.stop(1011, "database unavailable")
+
+    async def _flush(self, final: bool) -> None:
+        if self.live is not None:
+            await self.runner.writer.submit(self._batch(final))
+
+    # --------------------------------------------------------------- socket
+    def _post(self, message: str) -> None:
+        self.control.append(message)
+        self.wake.set()
+
+    def _post_frame(self, frame, force: bool = False) -> None:
+        """Put the newest frame in the mailbox (an unsent one is dropped, but not its camera image)."""
+        camera = None
+        if force or (self.since_camera >= CAMERA_TICKS and self.live.version != self.camera_version):
+            camera = png_data_url(self.live.env.image)
+            self.camera_version, self.since_camera = self.live.version, 0
+        if self.frame is not None:
+            self.runner.stats.dropped += 1
+            camera = camera or self.frame[1]
+        self.frame = (frame, camera)
+        self.wake.set()
+
+    async def _send(self) -> None:
+        try:
+            while True:
+                await self.wake.wait()
+                self.wake.clear()
+                while self.control or self.frame is not None:
+                    if self.control:
+                        message = self.control.popleft()
+                    else:
+                        (frame, camera), self.frame = self.frame, None
+                        message = frame_json(frame, camera)
+                        self.runner.stats.frames += 1
+                    await self.ws.send_text(message)
+                    self.runner.stats.bytes += len(message)
+        except (WebSocketDisconnect, RuntimeError, OSError):
+            self.closing = True  # the page is gone; the reader sees it too
+        except Exception as exc:  # the websockets library's own ConnectionClosed
+            if type(exc).__name__.startswith("ConnectionClosed"):
+                self.closing = True
+            else:
+                raise
+
+    async def _drain(self, sender: asyncio.Task) -> None:
+        """Let the sender deliver the acks already due (briefly), then stop it."""
+        self.frame = None
+        with contextlib.suppress(Exception):
+            for _ in range(20):
+                if not self.control or sender.done():
+                    break
+                await asyncio.sleep(0.005)
+        sender.cancel()
+        with contextlib.suppress(BaseException):
+            await sender
+
+    async def _receive(self) -> None:
+        try:
+            while not self.closing:
+                message = await self.ws.receive()
+                if message["type"] == "websocket.disconnect":
+                    break
+                try:
+                    event = parse(message.get("text"))
+                except BadMessage as exc:
+                    self._post(error_json(str(exc)))
+                    continue
+                if len(self.inbox) >= MAX_PER_TICK:
+                    self._post(error_json("too many messages"))
+                    continue
+                self.inbox.append(event)
+        except (WebSocketDisconnect, RuntimeError):
+            pass
+        finally:
+            self.closing = True

@@ -1,0 +1,58 @@
+"""The live sessions as the researcher's tidy rows (admin API, `coachlab export`); columns: docs/live.md."""
+
+from __future__ import annotations
+
+import json
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from server.db import utcnow
+from server.export import _time
+from server.live.models import LiveEventRow, LiveSessionRow
+
+SESSION_COLUMNS = ["session_id", "algorithm", "seed", "label", "created_at", "updated_at", "step", "t", "paused",
+                   "mode", "feedback_plus1", "feedback_plus4", "feedback_minus1", "events", "agent_config"]
+EVENT_COLUMNS = ["session_id", "seq", "step", "t", "kind", "value", "x", "y", "heading", "mode", "credited_step",
+                 "trace", "probs", "shares", "received_at"]
+DT = 0.033  # simulated seconds per decision (TurtleBotEnv's default)
+
+
+def _blank(v):
+    return "" if v is None else v
+
+
+def session_rows_from(session: Session) -> list[dict]:
+    rows = []
+    for s in session.scalars(select(LiveSessionRow).order_by(LiveSessionRow.created_at, LiveSessionRow.id)):
+        rows.append({"session_id": s.id, "algorithm": s.algorithm, "seed": s.seed, "label": s.label or "",
+                     "created_at": _time(s.created_at), "updated_at": _time(s.updated_at), "step": s.step,
+                     "t": round(s.t, 3), "paused": int(s.paused), "mode": s.mode, "feedback_plus1": s.n_plus1,
+                     "feedback_plus4": s.n_plus4, "feedback_minus1": s.n_minus1, "events": s.n_events,
+                     "agent_config": json.dumps(s.agent_config, sort_keys=True)})
+    return rows
+
+
+def event_rows_from(session: Session) -> list[dict]:
+    rows = []
+    for e in session.scalars(select(LiveEventRow).order_by(LiveEventRow.session_id, LiveEventRow.seq)):
+        rows.append({"session_id": e.session_id, "seq": e.seq, "step": e.step, "t": round(e.step * DT, 3),
+                     "kind": e.kind, "value": "" if e.value is None else int(e.value), "x": _blank(e.x),
+                     "y": _blank(e.y), "heading": _blank(e.heading), "mode": e.mode or "",
+                     "credited_step": _blank(e.credited_step), "trace": _blank(e.trace),
+                     "probs": "" if e.probs is None else json.dumps(e.probs),
+                     "shares": "" if e.shares is None else json.dumps(e.shares), "received_at": _time(e.received_at)})
+    return rows
+
+
+def summaries_from(session: Session) -> list[dict]:
+    """Every session for the admin listing, newest first."""
+    now = utcnow()
+    out = []
+    for s in session.scalars(select(LiveSessionRow).order_by(LiveSessionRow.created_at.desc())):
+        out.append({"session_id": s.id, "algorithm": s.algorithm, "step": s.step, "t": round(s.t, 3),
+                    "paused": s.paused, "mode": s.mode,
+                    "feedback": {"+1": s.n_plus1, "+4": s.n_plus4, "-1": s.n_minus1}, "seed": s.seed,
+                    "label": s.label, "created_at": _time(s.created_at), "updated_at": _time(s.updated_at),
+                    "events": s.n_events, "driven": s.lease_until is not None and s.lease_until > now})
+    return out

@@ -1,0 +1,84 @@
+"""The live socket's messages as JSON text (docs/live.md): parsing what the page sends, writing frames.
+
+`parse` turns one client message into a study.live Event or raises BadMessage with a
+stable detail (not JSON, too large, unknown type, unexpected field); the values
+themselves (a feedback of 1, 4 or -1, finite coordinates inside the arena, a known mode)
+are the session's own checks, the same for every driver. `frame_json` writes a frame, with the camera image as a PNG
+data URL when given.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import struct
+import zlib
+
+import numpy as np
+
+from study.envs.turtlebot import ACTIONS
+from study.live import Event, Frame
+
+__all__ = ["BadMessage", "parse", "frame_json", "ack_json", "error_json", "png_data_url", "MAX_BYTES"]
+
+MAX_BYTES = 512
+FIELDS = {"feedback": {"value"}, "pause": set(), "resume": set(), "place_ball": {"x", "y"}, "remove_ball": set(),
+          "place_cylinder": {"x", "y"}, "remove_cylinder": set(), "reset_robot": set(), "mode": {"mode"}}
+
+
+class BadMessage(ValueError):
+    """A message the socket refuses before the session sees it; str() is the stable detail."""
+
+
+def parse(text: str | None) -> Event:
+    """One client message (a JSON text frame; None for a binary one) as an Event."""
+    if text is None:
+        raise BadMessage("message is not JSON")
+    if len(text) > MAX_BYTES or len(text.encode()) > MAX_BYTES:
+        raise BadMessage("message too large")
+    try:
+        msg = json.loads(text)
+    except ValueError:
+        raise BadMessage("message is not JSON") from None
+    kind = msg.get("type") if isinstance(msg, dict) else None
+    if not isinstance(kind, str) or kind not in FIELDS:
+        raise BadMessage("unknown message type")
+    if set(msg) - {"type"} - FIELDS[kind]:
+        raise BadMessage("unexpected field")
+    return Event(kind, value=msg.get("value"), x=msg.get("x"), y=msg.get("y"), mode=msg.get("mode"))
+
+
+def _xy(p) -> dict | None:
+    return None if p is None else {"x": round(p[0], 4), "y": round(p[1], 4)}
+
+
+def frame_json(frame: Frame, camera: str | None = None) -> str:
+    out = {"type": "frame", "step": frame.step, "t": round(frame.t, 3),
+           "robot": {"x": round(frame.robot[0], 4), "y": round(frame.robot[1], 4), "heading": round(frame.robot[2], 4)},
+           "ball": _xy(frame.ball), "cylinder": _xy(frame.cylinder),
+           "action": None if frame.action is None else ACTIONS[frame.action],
+           "probs": [round(float(p), 4) for p in frame.probs], "paused": frame.paused, "mode": frame.mode}
+    if camera is not None:
+        out["camera"] = camera
+    return json.dumps(out, separators=(",", ":"))
+
+
+def ack_json(value: float, step: int) -> str:
+    return json.dumps({"type": "ack", "value": int(value), "step": step}, separators=(",", ":"))
+
+
+def error_json(detail: str) -> str:
+    return json.dumps({"type": "error", "detail": detail}, separators=(",", ":"))
+
+
+def _chunk(tag: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+
+def png_data_url(image: np.ndarray) -> str:
+    """An (H, W, 3) uint8 image as a data:image/png;base64 URL (8-bit RGB, no filtering: flat colours pack well)."""
+    h, w, _ = image.shape
+    rows = np.concatenate([np.zeros((h, 1), np.uint8), image.reshape(h, w * 3)], axis=1)  # filter byte 0 per row
+    png = (b"\x89PNG\r\n\x1a\n" + _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+           + _chunk(b"IDAT", zlib.compress(rows.tobytes(), 6)) + _chunk(b"IEND", b""))
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")

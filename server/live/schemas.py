@@ -1,0 +1,47 @@
+"""Request and response bodies of the live-session API (docs/live.md), and its stable error details."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+UNKNOWN_LIVE = "unknown live session"
+LIVE_CREATE = "live sessions need the admin token or a participant's token"
+LIVE_CREATE_ADMIN = "live sessions need the admin token"
+
+
+class LiveCreate(BaseModel):
+    """Strict: "coach" or "tamer", an integer seed, a short label; nothing else."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    algorithm: Literal["coach", "tamer"]
+    seed: int | None = Field(None, ge=0, lt=2**31, description="Seeds the scene and the learner; the server picks one if absent.")
+    label: str | None = Field(None, max_length=128, description="A name for the researcher's records.")
+
+
+class LiveCreated(BaseModel):
+    session_id: str
+    token: str = Field(description="Bearer token for this session's GET and its socket (?token=).")
+
+
+class LiveStatus(BaseModel):
+    session_id: str
+    algorithm: str
+    step: int = Field(description="Decisions taken so far.")
+    t: float = Field(description="Simulated seconds.")
+    paused: bool
+    mode: Literal["train", "test"]
+    feedback: dict[str, int] = Field(description='Acknowledged presses: {"+1": n, "+4": n, "-1": n}.')
+
+
+class LiveSessionSummary(LiveStatus):
+    """The researcher's row: the status plus how the session was made and whether a worker runs it."""
+
+    seed: int
+    label: str | None
+    created_at: str
+    updated_at: str
+    events: int
+    driven: bool = Field(description="A worker holds the session's lease now.")

@@ -1,0 +1,193 @@
+"""Live sessions in the database: create, find, recover (checkpoint + replay), write batches, leases.
+
+Plain functions with keyword-only arguments; the runner calls them from worker threads.
+A Batch is what one driver hands the writer at once: the events applied since the last
+batch (each with its sequence number), the actions decided since then, the session's
+counters, the lease renewal (or its release) and, now and then, a checkpoint. A batch
+commits only while its driver still holds the lease, so two workers never both write
+one session.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import secrets
+import socket
+from dataclasses import asdict, dataclass, field
+from datetime import datetime, timedelta
+
+from sqlalchemy import select, update
+from sqlalchemy.orm import Session
+
+from server.db import utcnow
+from server.live.models import LiveActionsRow, LiveCheckpointRow, LiveEventRow, LiveSessionRow
+from study.agents.realtime import agent_config
+from study.checks import settings_from
+from study.live import Event, LiveSession, Mismatch, Outcome, replay
+from study.live.replay import LoggedEvent
+
+__all__ = ["Batch", "LeaseLost", "new_session", "find", "token_matches", "build", "recover", "stored_log",
+           "write", "take_lease", "worker_name", "status"]
+
+HOST = socket.gethostname()
+
+
+class LeaseLost(Exception):
+    """Another worker holds the session now: this driver must stop."""
+
+
+@dataclass
+class Batch:
+    session_id: str
+    owner: str
+    events: list[tuple[int, Outcome]] = field(default_factory=list)
+    first_step: int = 1
+    actions: str = ""
+    state: dict = field(default_factory=dict)
+    lease_seconds: float | None = None
+    """Renew the lease for this long; None releases it."""
+    checkpoint: tuple[int, int, bytes] | None = None
+    """(step, last event seq, snapshot)."""
+    at: datetime = field(default_factory=utcnow)
+
+
+def worker_name() -> str:
+    """This process as a lease holder: host, pid and a nonce (a restarted pid is another holder)."""
+    return f"{HOST}:{os.getpid()}:{secrets.token_hex(4)}"
+
+
+def _holder_alive(owner: str) -> bool:
+    host, _, rest = owner.partition(":")
+    pid = rest.partition(":")[0]
+    if host != HOST or not pid.isdigit():
+        return True  # another machine: trust its lease until it runs out
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _hash(token: str) -> str:
+    return hashlib.sha256(token.encode()).hexdigest()
+
+
+def new_session(*, session: Session, algorithm: str, seed: int | None, label: str | None) -> tuple[LiveSessionRow, str]:
+    token = secrets.token_urlsafe(32)
+    now = utcnow()
+    row = LiveSessionRow(id=secrets.token_hex(8), token_hash=_hash(token), algorithm=algorithm,
+                         seed=secrets.randbelow(2**31) if seed is None else seed, label=label,
+                         agent_config=asdict(agent_config(algorithm)), created_at=now, updated_at=now,
+                         step=0, t=0.0, paused=False, mode="train", n_plus1=0, n_plus4=0, n_minus1=0, n_events=0)
+    session.add(row)
+    session.flush()
+    return row, token
+
+
+def find(*, session: Session, session_id: str) -> LiveSessionRow | None:
+    return session.get(LiveSessionRow, session_id) if len(session_id) <= 32 else None
+
+
+def token_matches(row: LiveSessionRow, token: str | None) -> bool:
+    return token is not None and secrets.compare_digest(row.token_hash, _hash(token))
+
+
+def status(row: LiveSessionRow) -> dict:
+    """The API's view of a stored session."""
+    return {"session_id": row.id, "algorithm": row.algorithm, "step": row.step, "t": round(row.t, 3),
+            "paused": row.paused, "mode": row.mode,
+            "feedback": {"+1": row.n_plus1, "+4": row.n_plus4, "-1": row.n_minus1}}
+
+
+def build(row: LiveSessionRow) -> LiveSession:
+    """The session as it was created: its seed and its stored learner settings."""
+    config = settings_from(type(agent_config(row.algorithm)), row.agent_config)
+    return LiveSession(row.algorithm, row.seed, config)
+
+
+def stored_log(*, session: Session, row: LiveSessionRow, after_seq: int = 0, from_step: int = 1
+               ) -> tuple[list[LoggedEvent], list[int]]:
+    """Events after `after_seq` in order, and the actions of decisions from_step..row.step."""
+    events = [LoggedEvent(e.step, _event(e), e.credited_step) for e in session.scalars(
+        select(LiveEventRow).where(LiveEventRow.session_id == row.id, LiveEventRow.seq > after_seq)
+        .order_by(LiveEventRow.seq))]
+    log, end = [], 1
+    for chunk in session.scalars(select(LiveActionsRow).where(LiveActionsRow.session_id == row.id)
+                                 .order_by(LiveActionsRow.first_step)):
+        if chunk.first_step != end:
+            raise ValueError(f"the action log of {row.id} has a gap at step {end}")
+        log.append(chunk.actions)
+        end += len(chunk.actions)
+    actions = "".join(log)[from_step - 1:row.step]
+    return events, [int(a) for a in actions]
+
+
+def _event(e: LiveEventRow) -> Event:
+    if e.kind.startswith("place_"):
+        return Event(e.kind, x=e.x, y=e.y)
+    return Event(e.kind, value=e.value, mode=e.mode)
+
+
+def recover(*, session: Session, row: LiveSessionRow) -> tuple[LiveSession, int, Mismatch | None]:
+    """The session at its stored step: the latest checkpoint (if it loads) plus the events and
+    decisions stored after it. Returns (session, last event seq applied, first mismatch or None)."""
+    live, after = None, 0
+    checkpoint = session.get(LiveCheckpointRow, row.id)
+    if checkpoint is not None:
+        try:
+            live, after = LiveSession.restore(checkpoint.data), checkpoint.seq
+        except Exception:  # written by other code: fall back on the seed and the whole log
+            live, after = None, 0
+    if live is None:
+        live = build(row)
+    events, actions = stored_log(session=session, row=row, after_seq=after, from_step=live.step + 1)
+    mismatch = replay(live, events, actions, upto=row.step)
+    return live, row.n_events, mismatch
+
+
+def _row(session_id: str, seq: int, o: Outcome, at: datetime) -> LiveEventRow:
+    e, c = o.event, o.credit
+    row = LiveEventRow(session_id=session_id, seq=seq, step=o.step, kind=e.kind, mode=e.mode, received_at=at)
+    if e.kind == "feedback":
+        row.value = float(e.value)
+        row.credited_step = o.credited_step
+        if c is not None:
+            row.trace, row.probs = c.trace, None if c.probs is None else [round(float(p), 6) for p in c.probs]
+            row.shares = [[o.step - back, round(share, 6)] for back, share in c.shares] or None
+    elif e.kind.startswith("place_"):
+        row.x, row.y = float(e.x), float(e.y)
+    elif e.kind == "reset_robot":
+        row.x, row.y, row.heading = o.pose
+    return row
+
+
+def write(*, session: Session, batch: Batch) -> None:
+    """Store one batch, if its driver still holds the lease (LeaseLost otherwise)."""
+    values = dict(batch.state, updated_at=batch.at,
+                  lease_owner=batch.owner if batch.lease_seconds is not None else None,
+                  lease_until=batch.at + timedelta(seconds=batch.lease_seconds) if batch.lease_seconds is not None else None)
+    done = session.execute(update(LiveSessionRow).where(LiveSessionRow.id == batch.session_id,
+                                                        LiveSessionRow.lease_owner == batch.owner).values(**values))
+    if done.rowcount != 1:
+        raise LeaseLost(batch.session_id)
+    session.add_all([_row(batch.session_id, seq, o, batch.at) for seq, o in batch.events])
+    if batch.actions:
+        session.add(LiveActionsRow(session_id=batch.session_id, first_step=batch.first_step, actions=batch.actions))
+    if batch.checkpoint is not None:
+        step, seq, data = batch.checkpoint
+        session.merge(LiveCheckpointRow(session_id=batch.session_id, step=step, seq=seq, data=data, created_at=batch.at))
+    session.flush()
+
+
+def take_lease(*, session: Session, session_id: str, owner: str, seconds: float) -> str | None:
+    """Hold the session for `owner`; the holder's name instead if another live process holds it."""
+    row = session.scalar(select(LiveSessionRow).where(LiveSessionRow.id == session_id).with_for_update())
+    now = utcnow()
+    if (row.lease_owner not in (None, owner) and row.lease_until is not None and row.lease_until > now
+            and _holder_alive(row.lease_owner)):
+        return row.lease_owner
+    row.lease_owner, row.lease_until = owner, now + timedelta(seconds=seconds)
+    return None
