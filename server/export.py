@@ -72,8 +72,8 @@ class UnreadableDatabase(ValueError):
     """A database URL that names nothing to read; the message says why, in one line."""
 
 
-def _read(database_url: str, reader) -> list[dict]:
-    """Rows from an existing database, read without a write lock; never creates a file."""
+def read_database(database_url: str, reader):
+    """reader(session) on an existing database, read without a write lock; never creates a file."""
     try:
         path = sqlite_path(database_url)
     except (SQLAlchemyError, ValueError) as exc:
@@ -93,11 +93,11 @@ def _read(database_url: str, reader) -> list[dict]:
 
 
 def response_rows(*, database_url: str) -> list[dict]:
-    return _read(database_url, response_rows_from)
+    return read_database(database_url, response_rows_from)
 
 
 def participant_rows(*, database_url: str) -> list[dict]:
-    return _read(database_url, participant_rows_from)
+    return read_database(database_url, participant_rows_from)
 
 
 def _safe(value):

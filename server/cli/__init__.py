@@ -12,7 +12,7 @@ import math
 import importlib
 import sys
 
-COMMANDS = ("serve", "export", "report", "crowd", "cliff", "robot")
+COMMANDS = ("serve", "export", "report", "crowd", "cliff", "robot", "replay")
 
 
 class UsageError(Exception):

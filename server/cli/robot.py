@@ -1,4 +1,4 @@
-"""`coachlab robot train|unlearning|bench|table|credit`: the simulated TurtleBot case study.
+"""`coachlab robot train|unlearning|bench|table|credit|live|evaluate`: the simulated TurtleBot case study.
 
 Thin wrappers over study.experiments.robot.train*; all figures are simulated seconds of a
 seeded run, so the same command prints the same numbers (wall_seconds aside).
@@ -65,6 +65,25 @@ def register(subparsers) -> None:
     c.add_argument("--coach-config", metavar="JSON", help="COACH's settings to change (RealtimeCoachConfig fields)")
     _trainer_flag(c)
     c.set_defaults(handler=run_credit)
+
+    lv = sub.add_parser("live", help="train a live session over its WebSocket with the scripted trainer (docs/live.md)")
+    lv.add_argument("--url", required=True, help="the server, e.g. http://127.0.0.1:8000")
+    lv.add_argument("--behavior", required=True, choices=BEHAVIORS)
+    lv.add_argument("--algorithm", choices=ALGORITHMS, default="coach", help="for a new session (default coach)")
+    lv.add_argument("--seed", type=int, default=0, help="the new session's seed and the trainer's (default 0)")
+    lv.add_argument("--seconds", type=float, default=120.0, help="wall-clock seconds of training (default 120)")
+    lv.add_argument("--session", metavar="SESSION_ID", help="drive this existing session (with its --token)")
+    lv.add_argument("--token", help="the session's token with --session; otherwise a token allowed to create one")
+    lv.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
+    lv.set_defaults(handler=run_live)
+
+    ev = sub.add_parser("evaluate", help="score a live session's robot as it is now (greedy, fresh placements)")
+    ev.add_argument("session_id", metavar="SESSION_ID")
+    ev.add_argument("--behavior", required=True, choices=BEHAVIORS)
+    ev.add_argument("--episodes", type=int, default=8, help="greedy evaluation episodes (default 8)")
+    ev.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    ev.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
+    ev.set_defaults(handler=run_evaluate)
 
 
 def _trainer_flag(parser) -> None:
@@ -187,4 +206,58 @@ def run_credit(args) -> int:
         print(f"COACH, {args.seeds} seeds, {args.seconds:g} simulated s each; settings changed: "
               f"{settings_changed({'coach': agent, 'trainer': trainer})}.\n")
         print(format_credit(results))
+    return 0
+
+
+def run_live(args) -> int:
+    from study.crowd.robot import LiveError, create_session, drive
+
+    _seconds(args.seconds)
+    check_range(args.seed, "--seed", 0, 2**31 - 1)
+    if args.session is not None and args.token is None:
+        raise UsageError("--session needs the session's --token")
+    try:
+        if args.session is None:
+            made = create_session(args.url, args.algorithm, args.seed, token=args.token, label=f"robot live {args.behavior}")
+            session_id, token = made["session_id"], made["token"]
+        else:
+            session_id, token = args.session, args.token
+        r = drive(args.url, session_id, token, args.behavior, args.seconds, args.seed)
+    except (LiveError, OSError) as exc:  # httpx's and websockets' errors are OSErrors or say why
+        raise UsageError(f"live session at {args.url}: {exc}") from None
+    except Exception as exc:
+        if type(exc).__module__.split(".")[0] not in ("websockets", "httpx"):
+            raise
+        raise UsageError(f"live session at {args.url}: {exc}") from None
+    out = vars(r)
+    if args.format == "json":
+        print(json.dumps(out))
+    else:
+        print(f"# robot live: {args.behavior} on session {r.session_id}\n\n"
+              f"- {r.wall_seconds:g} s of wall time, {r.sim_seconds:g} simulated s, {r.frames} frames received\n"
+              f"- presses sent {r.sent}, acknowledged {r.acked}; refused messages: {len(r.errors)}\n"
+              f"- score it: coachlab robot evaluate {r.session_id} --behavior {args.behavior}")
+    return 0
+
+
+def run_evaluate(args) -> int:
+    from server.cli.replay import load
+    from server.cli.serve import settings_from
+    from server.live import store
+    from study import scoring
+
+    _count(args.episodes, "episodes")
+    live, row = load(settings_from(args).database_url, args.session_id,
+                     lambda session, row: (store.recover(session=session, row=row)[0], store.status(row) | {"seed": row.seed}))
+    score = scoring.evaluate(live.agent, args.behavior, args.episodes, seed=row["seed"] + 10_000)
+    out = {"session_id": args.session_id, "behavior": args.behavior, "algorithm": row["algorithm"], "seed": row["seed"],
+           "step": row["step"], "t": row["t"], "feedback": row["feedback"], **score}
+    if args.format == "json":
+        print(json.dumps(out))
+    else:
+        ok = sum(score["episodes"])
+        print(f"# robot evaluate: {args.behavior}, live session {args.session_id} ({row['algorithm']}, seed {row['seed']})\n\n"
+              f"- trained for {row['step']} decisions ({row['t']:g} simulated s); feedback {row['feedback']}\n"
+              f"- success: {score['success']:.2f} ({ok}/{len(score['episodes'])} greedy evaluation episodes, "
+              f"the placements `coachlab robot train --seed {row['seed']}` is scored on)")
     return 0

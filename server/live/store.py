@@ -28,7 +28,7 @@ from study.live import Event, LiveSession, Mismatch, Outcome, replay
 from study.live.replay import LoggedEvent
 
 __all__ = ["Batch", "LeaseLost", "new_session", "find", "token_matches", "build", "recover", "stored_log",
-           "write", "take_lease", "worker_name", "status"]
+           "write", "take_lease", "worker_name", "status", "replay_from_seed"]
 
 HOST = socket.gethostname()
 
@@ -146,6 +146,12 @@ def recover(*, session: Session, row: LiveSessionRow) -> tuple[LiveSession, int,
     events, actions = stored_log(session=session, row=row, after_seq=after, from_step=live.step + 1)
     mismatch = replay(live, events, actions, upto=row.step)
     return live, row.n_events, mismatch
+
+
+def replay_from_seed(*, session: Session, row: LiveSessionRow) -> tuple[int, int, Mismatch | None]:
+    """Re-run the whole stored session from its seed, checkpoints ignored: (decisions, events, first mismatch)."""
+    events, actions = stored_log(session=session, row=row)
+    return len(actions), len(events), replay(build(row), events, actions, upto=row.step)
 
 
 def _row(session_id: str, seq: int, o: Outcome, at: datetime) -> LiveEventRow:

@@ -19,8 +19,8 @@ from pathlib import Path
 from study.agents.realtime import agent_config, save_agent
 from study.checks import settings_from
 from study.envs.turtlebot import TurtleBotEnv
-from study.envs import scenes
 from study.live import Event, LiveSession
+from study.trainers.bouts import Lure, setup_bout
 from study.trainers.robot import BEHAVIORS, CURRICULA, TARGETS, Trainer, TrainerConfig, target_none
 
 __all__ = ["RunSettings", "TrainResult", "settings_changed", "train", "run", "format_train"]
@@ -69,45 +69,6 @@ def settings_changed(configs: dict) -> str:
 
 
 
-def _setup_bout(env, phase, rng) -> None:
-    """What the trainer does by hand between bouts: move the robot if stuck, lay out the objects."""
-    scenes.carry_robot_if_stuck(env, rng)
-    near = rng.random() < phase.near_starts
-    if phase.objects in ("ball", "both"):
-        if phase.objects == "ball":
-            env.remove_cylinder()
-        dist = (0.35, 0.55) if near else (0.9, 2.0)
-        scenes.place_in_view(env, rng, "ball", dist, bearing=0.45)
-    if phase.objects in ("cylinder", "both"):
-        if phase.objects == "cylinder":
-            env.remove_ball()
-        dist = (0.45, 0.6) if near else (0.9, 2.0)
-        scenes.place_in_view(env, rng, "cylinder", dist, bearing=0.45)
-    if phase.objects == "lure":
-        env.remove_ball()
-        scenes.place_in_view(env, rng, "cylinder", (1.4, 2.4), bearing=1.2)
-        env.place_ball(*scenes.lure_point(env))
-
-
-class _Lure:
-    """Lure training within one bout: the trainer moves the ball ahead every 0.5 s until the
-    robot reaches the cylinder, then gives +4 and ends the bout once the press has landed."""
-
-    def __init__(self, t: float):
-        self.next_move = t + 0.5
-        self.arrived_at = None
-
-    def bout_over(self, env, trainer, t: float) -> bool:
-        if self.arrived_at is None:
-            if t >= self.next_move:
-                self.next_move = t + 0.5
-                env.place_ball(*scenes.lure_point(env))
-            if env.ground_truth()["cylinder"]["distance"] < 0.9:
-                self.arrived_at = t
-                trainer.react(t, 4.0)
-        return self.arrived_at is not None and t > self.arrived_at + 0.9
-
-
 def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, record_trail: bool = False,
           trainer_class=Trainer) -> TrainResult:
     """Train an agent on the behaviour's curriculum for settings.seconds of simulated time.
@@ -135,11 +96,11 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, re
         target = TARGETS[phase.target] if phase.target != "none" else target_none
         while t < phase_end - 1e-9:
             session.tick([*landed, PAUSE])  # the bout's last presses land, then the robot stops
-            _setup_bout(env, phase, session.rng)
+            setup_bout(env, phase, session.rng)
             trainer.pause()
             landed = [RESUME]
             bout_end = min(phase_end, t + phase.bout)
-            lure = _Lure(t) if phase.objects == "lure" else None
+            lure = Lure(t) if phase.objects == "lure" else None
             while t < bout_end - 1e-9:
                 gt = env.ground_truth()
                 frame = session.tick(landed)
