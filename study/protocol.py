@@ -157,10 +157,11 @@ class Protocol(BaseModel):
         return trials
 
 
-def load_protocol(path: Path | str | None) -> Protocol:
-    """The protocol in a JSON file, or the paper's when `path` is None."""
+def load_protocol(path: Path | str | None, model: type[BaseModel] = Protocol):
+    """The protocol in a JSON file, or the paper's when `path` is None; `model` is its
+    class (the robot study's: study.robot_study.protocol.RobotProtocol)."""
     if path is None:
-        return Protocol()
+        return model()
     try:
         data = json.loads(Path(path).read_text())
     except OSError as exc:
@@ -168,7 +169,7 @@ def load_protocol(path: Path | str | None) -> Protocol:
     except json.JSONDecodeError as exc:
         raise ProtocolError(f"protocol {path} is not JSON: {exc.msg} at line {exc.lineno}") from None
     try:
-        return Protocol.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"])

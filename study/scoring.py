@@ -66,10 +66,14 @@ LIMITS = {"follow": 30.0, "push-pull": 20.0, "hide": 15.0, "alternate": 60.0, "c
 
 
 def episode(agent, behavior: str, k: int, rng: np.random.Generator, env: TurtleBotEnv | None = None,
-            trail: list | None = None) -> bool:
-    """One greedy rollout; True if it did the behaviour (see the module docstring)."""
+            trail: list | None = None, on_step=None) -> bool:
+    """One greedy rollout; True if it did the behaviour (see the module docstring).
+
+    `on_step(env)`, if given, sees the scene once set up and after every decision (a watcher's view)."""
     env = env if env is not None else TurtleBotEnv()
     _setup(env, behavior, k, rng)
+    if on_step is not None:
+        on_step(env)
     steps = int(round(LIMITS[behavior] / env.dt))
     ball0 = tuple(env.ball.position) if env.ball_present else None
     dists, hidden, touched = [], [], False
@@ -78,6 +82,8 @@ def episode(agent, behavior: str, k: int, rng: np.random.Generator, env: TurtleB
     for step in range(steps):
         a = agent.act(env.features(), greedy=True)
         env.advance(a)
+        if on_step is not None:
+            on_step(env)
         gt = env.ground_truth()
         if trail is not None:
             trail.append(tuple(env.robot.position))

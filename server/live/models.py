@@ -26,6 +26,8 @@ class LiveSessionRow(Base):
     seed: Mapped[int] = mapped_column(Integer)
     label: Mapped[str | None] = mapped_column(String(128))
     agent_config: Mapped[dict] = mapped_column(JSON)
+    limit_step: Mapped[int | None] = mapped_column(Integer)
+    """The session's last decision (a time budget, e.g. the robot study's); None: no end."""
     created_at: Mapped[datetime] = mapped_column()
     updated_at: Mapped[datetime] = mapped_column()
     step: Mapped[int] = mapped_column(Integer, default=0)

@@ -75,12 +75,15 @@ def _hash(token: str) -> str:
     return hashlib.sha256(token.encode()).hexdigest()
 
 
-def new_session(*, session: Session, algorithm: str, seed: int | None, label: str | None) -> tuple[LiveSessionRow, str]:
+def new_session(*, session: Session, algorithm: str, seed: int | None, label: str | None,
+                agent_overrides: dict | None = None, limit_step: int | None = None) -> tuple[LiveSessionRow, str]:
+    """A new session row and its token; `agent_overrides` change the learner's default settings."""
     token = secrets.token_urlsafe(32)
     now = utcnow()
     row = LiveSessionRow(id=secrets.token_hex(8), token_hash=_hash(token), algorithm=algorithm,
                          seed=secrets.randbelow(2**31) if seed is None else seed, label=label,
-                         agent_config=asdict(agent_config(algorithm)), created_at=now, updated_at=now,
+                         agent_config=asdict(agent_config(algorithm, **(agent_overrides or {}))),
+                         limit_step=limit_step, created_at=now, updated_at=now,
                          step=0, t=0.0, paused=False, mode="train", n_plus1=0, n_plus4=0, n_minus1=0, n_events=0)
     session.add(row)
     session.flush()
@@ -105,7 +108,7 @@ def status(row: LiveSessionRow) -> dict:
 def build(row: LiveSessionRow) -> LiveSession:
     """The session as it was created: its seed and its stored learner settings."""
     config = settings_from(type(agent_config(row.algorithm)), row.agent_config)
-    return LiveSession(row.algorithm, row.seed, config)
+    return LiveSession(row.algorithm, row.seed, config, limit_step=row.limit_step)
 
 
 def stored_log(*, session: Session, row: LiveSessionRow, after_seq: int = 0, from_step: int = 1

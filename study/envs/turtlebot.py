@@ -30,6 +30,7 @@ __all__ = ["TurtleBotEnv", "ACTIONS", "FORWARD", "BACKWARD", "ROTATE_CW", "ROTAT
 
 FORWARD, BACKWARD, ROTATE_CW, ROTATE_CCW, NOTHING = range(5)
 ACTIONS = ("forward", "backward", "rotate_cw", "rotate_ccw", "nothing")
+DT = 0.033  # simulated seconds per decision, the paper's 33 ms
 
 
 class TurtleBotEnv(gym.Env):
@@ -45,7 +46,7 @@ class TurtleBotEnv(gym.Env):
     CYL_TOP_FROM = 0.40  # orange from here up (a 10 cm band)
 
     def __init__(self, render_mode: str | None = None, *, ball: bool = True, cylinder: bool = True,
-                 observation: str = "features", dt: float = 0.033, substeps: int = 3,
+                 observation: str = "features", dt: float = DT, substeps: int = 3,
                  forward_speed: float = 0.2, turn_speed: float = 0.5,
                  camera: CameraSpec = CameraSpec()):
         if observation not in ("features", "image"):

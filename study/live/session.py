@@ -11,7 +11,9 @@ then, unless paused, takes the next decision:
 A press is applied to the decision the trainer was looking at (the open step, numbered
 `step`) and the learner reports what it did with it (`Outcome.credit`). Events at the
 same step give the same decisions, so a session is its seed, its learner's settings and
-its event log (`docs/live.md`). Placing and removing objects is checked (inside the
+its event log (`docs/live.md`). A session may have a time budget (`limit_step`, its last
+decision; simulated time runs only while it decides, so pauses do not count): once spent,
+the session pauses itself for good and refuses feedback and resuming ("time is up"). Placing and removing objects is checked (inside the
 walls, clear of the other bodies); the offline trainer's own hands (study.envs.scenes)
 work on `session.env` directly, as a person's between bouts.
 """
@@ -116,10 +118,14 @@ class LiveSession:
     """A TurtleBot and a learner, one decision per `tick`; see the module docstring."""
 
     def __init__(self, algorithm: str = "coach", seed: int = 0, agent_config=None, *, agent=None,
-                 env: TurtleBotEnv | None = None):
+                 env: TurtleBotEnv | None = None, limit_step: int | None = None):
         """`agent_config`: the learner's settings (RealtimeCoachConfig / RealtimeTamerConfig; None: defaults);
-        `agent` and `env` replace the learner and the scene outright (diagnostics, other readings)."""
+        `agent` and `env` replace the learner and the scene outright (diagnostics, other readings);
+        `limit_step`: the session's last decision (a time budget): after it the session pauses itself for good."""
+        if limit_step is not None and limit_step < 1:
+            raise ValueError("limit_step must be at least 1")
         self.seed = seed
+        self.limit_step = limit_step
         self.rng, agent_rng, self.trainer_rng = seed_streams(seed)
         if agent is None:
             agent = make_agent(algorithm, agent_rng, agent_config)
@@ -141,6 +147,11 @@ class LiveSession:
     @property
     def t(self) -> float:
         return self.env.time
+
+    @property
+    def finished(self) -> bool:
+        """The time budget is used up: no more decisions, feedback or resuming."""
+        return self.limit_step is not None and self.step >= self.limit_step
 
     # ----------------------------------------------------------------- driving
     def tick(self, events=()) -> Frame:
@@ -184,6 +195,9 @@ class LiveSession:
         self.step += 1
         self.version += 1
         self._open = self.mode == "train"
+        if self.finished:  # the budget's last decision: learn from it as from a pause, and stop
+            self._new_bout()
+            self.paused = True
 
     def _close(self) -> None:
         """The open step's learning update, with the presses that arrived during it."""
@@ -206,6 +220,8 @@ class LiveSession:
         if kind == "pause" or kind == "resume":
             if self.paused == (kind == "pause"):
                 return False
+            if self.finished:
+                raise Refused("time is up")
             if kind == "pause":
                 self._new_bout()
             self.paused = kind == "pause"
@@ -236,6 +252,8 @@ class LiveSession:
     def _feedback(self, event: Event, outcome: Outcome) -> bool:
         if not _finite(event.value) or float(event.value) not in FEEDBACK_VALUES:
             raise Refused("feedback value must be 1, 4 or -1")
+        if self.finished:
+            raise Refused("time is up")
         if self.paused:
             raise Refused("session is paused")
         if self.mode == "test":
