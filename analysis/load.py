@@ -3,28 +3,30 @@
 The paper's measure is each participant's feedback on one trial (by default the
 first step of the final training episode). Rows come from `responses.csv` /
 `participants.csv` (or the same rows read from the database) and are checked
-before anything is computed: a missing column, a value outside [-50, 50], or a
-condition left without participants raises `DataError` with a one-line reason.
+against the study's facts (`analysis.facts`: its conditions, slider range and final
+episode) before anything is computed: a missing column, a value outside the slider's
+range, or a condition left without participants raises `DataError` with a one-line
+reason. Only one cohort is analysed (live by default): pilot and synthetic
+participants are counted and left out.
 """
 
 from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-CONDITIONS = ("improving", "steady", "degrading")
+from analysis.facts import DataError, StudyFacts, infer_facts, read_facts
+
 RESPONSE_COLUMNS = ("participant_id", "condition", "phase", "episode", "step", "value")
 PARTICIPANT_COLUMNS = ("participant_id", "status")
-VALUE_RANGE = (-50.0, 50.0)
+STUDY_JSON = "study.json"
 
-
-class DataError(ValueError):
-    """Input rows that cannot be analysed; the message is one line naming the cause."""
+__all__ = ["DataError", "Measure", "Sample", "StudyFacts", "load_csv", "measure_sample", "participant_status", "read_csv"]
 
 
 @dataclass(frozen=True)
@@ -38,7 +40,7 @@ class Measure:
 
 @dataclass(frozen=True)
 class Sample:
-    """The measure per condition, in `CONDITIONS` order, ready for `analysis.stats`."""
+    """The measure per condition, in the study's order (that of `values`), ready for `analysis.stats`."""
 
     measure: Measure
     values: Mapping[str, np.ndarray]
@@ -47,6 +49,16 @@ class Sample:
     """The participant status kept (e.g. "completed"); None when status was unknown or ignored."""
     excluded: int = 0
     """Participants with an answer for the trial who were dropped by the status filter."""
+    alternatives: Mapping[str, str] = field(default_factory=dict)
+    """The planned signed-rank alternative per condition (two-sided where absent)."""
+    cohort: str | None = None
+    """The cohort kept (e.g. "live"); None when the rows carry no cohort or every cohort was kept."""
+    left_out: Mapping[str, int] = field(default_factory=dict)
+    """Participants with an answer for the trial in each other cohort, left out."""
+
+    @property
+    def conditions(self) -> tuple[str, ...]:
+        return tuple(self.values)
 
 
 def read_csv(path: str | Path) -> list[dict[str, str]]:
@@ -108,24 +120,30 @@ def participant_status(rows: list[Mapping[str, Any]], source: str = "participant
 def measure_sample(
     responses: list[Mapping[str, Any]],
     *,
-    measure: Measure = Measure(),
+    facts: StudyFacts | None = None,
+    measure: Measure | None = None,
     statuses: Mapping[str, str] | None = None,
     keep_status: str | None = "completed",
+    keep_cohort: str | None = "live",
     source: str = "responses.csv",
     first_line: int = 2,
 ) -> Sample:
     """Validate every response row and pick each participant's answer for `measure`.
 
-    `statuses` (from `participant_status`) enables the status filter; `keep_status`
-    None keeps every participant. `first_line` numbers rows in messages (2 for a
-    CSV with a header, as a spreadsheet shows it).
+    `facts` (None: inferred from the rows) give the conditions, the slider range and the
+    default measure. `statuses` (from `participant_status`) enables the status filter;
+    `keep_status` None keeps every participant; `keep_cohort` None keeps every cohort.
+    `first_line` numbers rows in messages (2 for a CSV with a header, as a spreadsheet shows it).
     """
     _require_columns(responses, RESPONSE_COLUMNS, source)
-    chosen: dict[str, tuple[str, float]] = {}
+    facts = facts or infer_facts(responses, _text, _integer)
+    measure = measure or Measure(episode=facts.final_episode, step=facts.first_step)
+    has_cohort = "cohort" in responses[0]
+    chosen: dict[str, tuple[str, float, str]] = {}
     for index, row in enumerate(responses):
         where = f"{source} line {index + first_line}"
         value = _number(row["value"], "value", where)
-        low, high = VALUE_RANGE
+        low, high = facts.slider_min, facts.slider_max
         if not low <= value <= high:
             raise DataError(f"{where}: value {value:g} outside [{low:g}, {high:g}]")
         if _text(row["phase"]) != measure.phase:
@@ -135,18 +153,23 @@ def measure_sample(
         if _integer(row["step"], "step", where) != measure.step:
             continue
         condition = _text(row["condition"])
-        if condition not in CONDITIONS:
-            raise DataError(f"{where}: unknown condition {condition!r} (expected {', '.join(CONDITIONS)})")
+        if condition not in facts.conditions:
+            raise DataError(f"{where}: unknown condition {condition!r} (expected {', '.join(facts.conditions)})")
         pid = _text(row["participant_id"])
         if pid in chosen and chosen[pid][1] != value:
             raise DataError(f"{where}: participant {pid} has two different answers for the measured trial")
-        chosen[pid] = (condition, value)
+        chosen[pid] = (condition, value, _text(row["cohort"]) if has_cohort else "")
 
     use_status = statuses is not None and keep_status is not None
+    use_cohort = has_cohort and keep_cohort is not None
     excluded = 0
-    values: dict[str, list[float]] = {c: [] for c in CONDITIONS}
-    ids: dict[str, list[str]] = {c: [] for c in CONDITIONS}
-    for pid, (condition, value) in chosen.items():
+    left_out: dict[str, int] = {}
+    values: dict[str, list[float]] = {c: [] for c in facts.conditions}
+    ids: dict[str, list[str]] = {c: [] for c in facts.conditions}
+    for pid, (condition, value, cohort) in chosen.items():
+        if use_cohort and cohort != keep_cohort:
+            left_out[cohort] = left_out.get(cohort, 0) + 1
+            continue
         if use_status and statuses.get(pid) != keep_status:
             excluded += 1
             continue
@@ -154,16 +177,19 @@ def measure_sample(
         ids[condition].append(pid)
 
     trial = f"{measure.phase} episode {measure.episode} step {measure.step}"
-    kept = f"{keep_status} " if use_status else ""
-    for condition in CONDITIONS:
+    kept = " ".join(filter(None, [keep_status if use_status else "", keep_cohort if use_cohort else ""]))
+    for condition in facts.conditions:
         if not values[condition]:
-            raise DataError(f"no {kept}participant in condition {condition!r} answered {trial}")
+            raise DataError(f"no {kept + ' ' if kept else ''}participant in condition {condition!r} answered {trial}")
     return Sample(
         measure=measure,
-        values={c: np.asarray(values[c], dtype=float) for c in CONDITIONS},
-        participants={c: tuple(ids[c]) for c in CONDITIONS},
+        values={c: np.asarray(values[c], dtype=float) for c in facts.conditions},
+        participants={c: tuple(ids[c]) for c in facts.conditions},
         status=keep_status if use_status else None,
         excluded=excluded,
+        alternatives={c: facts.alternative(c) for c in facts.conditions},
+        cohort=keep_cohort if use_cohort else None,
+        left_out=dict(sorted(left_out.items())),
     )
 
 
@@ -171,13 +197,21 @@ def load_csv(
     responses_csv: str | Path,
     participants_csv: str | Path | None = None,
     *,
-    measure: Measure = Measure(),
+    study_json: str | Path | None = None,
+    measure: Measure | None = None,
     keep_status: str | None = "completed",
+    keep_cohort: str | None = "live",
 ) -> Sample:
-    """`responses.csv` (and optionally `participants.csv`) to a validated Sample."""
+    """`responses.csv` (and optionally `participants.csv`) to a validated Sample.
+
+    The facts come from `study_json`, else from the `study.json` beside `responses_csv`,
+    else they are inferred from the rows."""
     responses = read_csv(responses_csv)
+    beside = Path(responses_csv).with_name(STUDY_JSON)
+    path = study_json if study_json is not None else (beside if beside.exists() else None)
+    facts = read_facts(path) if path is not None else None
     statuses = None
     if participants_csv is not None:
         statuses = participant_status(read_csv(participants_csv), Path(participants_csv).name)
-    return measure_sample(responses, measure=measure, statuses=statuses,
-                          keep_status=keep_status, source=Path(responses_csv).name)
+    return measure_sample(responses, facts=facts, measure=measure, statuses=statuses, keep_status=keep_status,
+                          keep_cohort=keep_cohort, source=Path(responses_csv).name)

@@ -1,9 +1,11 @@
 """The paper's analysis of the dog study as one object, and its three renderings.
 
-`build_report` runs every test on a `Sample`; `to_json`, `to_markdown` and
-`to_html` only format. The markdown ends with one sentence per finding in the
-paper's wording ("... slightly positive (Mean = 9.8, Median = 24, S.D. = 22.2;
-one-sided Wilcoxon signed-rank: Z = 1.71, p < .05)").
+`build_report` runs every test on a `Sample`, for any number of conditions (pairwise
+tests over every pair); `to_json`, `to_markdown` and `to_html` only format. The
+markdown ends with one sentence per finding in the seed's wording ("... positive
+(Mean = 9.8, Median = 24, S.D. = 22.2; one-sided Wilcoxon signed-rank: Z = 1.71,
+p < .05)"), and a direction is stated only where the test rejects at `alpha`;
+otherwise the sentence says there is no evidence of one, with the numbers.
 """
 
 from __future__ import annotations
@@ -12,17 +14,17 @@ import base64
 import html
 import math
 from dataclasses import dataclass
+from itertools import combinations
 from typing import Any, Mapping
 
 import numpy as np
 
-from analysis.load import CONDITIONS, Sample
+from analysis.load import Sample
 from analysis.stats import (KruskalResult, MannWhitneyResult, WilcoxonResult, bonferroni,
                             kruskal_wallis, mann_whitney, wilcoxon_signed_rank)
 
-DEFAULT_ALTERNATIVES = {"improving": "greater", "steady": "two-sided", "degrading": "less"}
-"""The paper's planned tests: one-sided where it predicted a sign, two-sided for steady."""
-PAIRS = (("improving", "steady"), ("improving", "degrading"), ("steady", "degrading"))
+ALPHA = 0.05
+NUMBERS = {2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
 
 
 @dataclass(frozen=True)
@@ -57,23 +59,27 @@ class Report:
     conditions: tuple[ConditionSummary, ...]
     kruskal: KruskalResult
     pairwise: tuple[PairResult, ...]
+    alpha: float = ALPHA
+    """The level at which a test's direction is claimed."""
 
 
-def build_report(sample: Sample, alternatives: Mapping[str, str] | None = None) -> Report:
-    """Descriptives, a signed-rank test per condition, Kruskal-Wallis and the pairwise tests."""
-    alt = {**DEFAULT_ALTERNATIVES, **(alternatives or {})}
+def build_report(sample: Sample, alternatives: Mapping[str, str] | None = None, alpha: float = ALPHA) -> Report:
+    """Descriptives, a signed-rank test per condition (the study's planned alternatives unless
+    overridden), Kruskal-Wallis and Mann-Whitney over every pair, in the study's order."""
+    alt = {**sample.alternatives, **(alternatives or {})}
     summaries = []
-    for name in CONDITIONS:
+    for name in sample.conditions:
         x = sample.values[name]
         summaries.append(ConditionSummary(
             name=name, n=int(x.size), mean=float(np.mean(x)), median=float(np.median(x)),
             sd=float(np.std(x, ddof=1)) if x.size > 1 else math.nan,
-            zeros=int(np.sum(x == 0)), wilcoxon=wilcoxon_signed_rank(x, alt[name])))
-    kruskal = kruskal_wallis([sample.values[c] for c in CONDITIONS])
-    tests = [mann_whitney(sample.values[a], sample.values[b]) for a, b in PAIRS]
+            zeros=int(np.sum(x == 0)), wilcoxon=wilcoxon_signed_rank(x, alt.get(name, "two-sided"))))
+    kruskal = kruskal_wallis([sample.values[c] for c in sample.conditions])
+    pairs = list(combinations(sample.conditions, 2))
+    tests = [mann_whitney(sample.values[a], sample.values[b]) for a, b in pairs]
     adjusted = bonferroni([t.pvalue for t in tests])
-    pairwise = tuple(PairResult(a, b, t, p) for (a, b), t, p in zip(PAIRS, tests, adjusted))
-    return Report(sample, tuple(summaries), kruskal, pairwise)
+    pairwise = tuple(PairResult(a, b, t, p) for (a, b), t, p in zip(pairs, tests, adjusted))
+    return Report(sample, tuple(summaries), kruskal, pairwise, alpha)
 
 
 def _num(value: float) -> float | None:
@@ -97,8 +103,10 @@ def to_json(report: Report) -> dict[str, Any]:
     k = report.kruskal
     return {
         "measure": {"episode": m.episode, "step": m.step, "phase": m.phase},
+        "alpha": report.alpha,
         "participants": {"status": report.sample.status, "excluded": report.sample.excluded,
-                         "n": sum(c.n for c in report.conditions)},
+                         "n": sum(c.n for c in report.conditions), "cohort": report.sample.cohort,
+                         "left_out": dict(report.sample.left_out)},
         "conditions": conditions,
         "kruskal_wallis": {"statistic": _num(k.statistic), "df": k.df, "pvalue": _num(k.pvalue),
                            "computable": k.computable, "method": k.method},
@@ -136,38 +144,52 @@ def _p_text(p: float) -> str:
     return f"p = {p:.2f}".replace("0.", ".", 1)
 
 
-def _sign_word(c: ConditionSummary) -> str:
-    if c.mean > 0 and c.median > 0:
-        return "positive"
-    if c.mean < 0 and c.median < 0:
-        return "negative"
-    return "mixed in sign"
+def _rejects(p: float, alpha: float) -> bool:
+    return not math.isnan(p) and p < alpha
+
+
+def _condition_finding(c: ConditionSummary, alpha: float) -> str:
+    w = c.wilcoxon
+    numbers = f"Mean = {_short(c.mean)}, Median = {_short(c.median)}, S.D. = {_short(c.sd)}"
+    if not w.computable:
+        return f"The feedback under the {c.name} condition cannot be tested against 0 ({numbers}; Wilcoxon signed-rank not computable: {w.reason})."
+    sided = "two-sided" if w.alternative == "two-sided" else "one-sided"
+    test = f"{sided} Wilcoxon signed-rank: Z = {w.z:.2f}, {_p_text(w.pvalue)}"
+    if _rejects(w.pvalue, alpha):
+        sign = {"greater": "positive", "less": "negative"}.get(w.alternative, "positive" if w.z > 0 else "negative")
+        return f"The feedback under the {c.name} condition is {sign} ({numbers}; {test})."
+    claim = {"greater": "is positive", "less": "is negative"}.get(w.alternative, "differs from 0")
+    return f"There is no evidence that the feedback under the {c.name} condition {claim} ({numbers}; {test})."
+
+
+def _pair_finding(p: PairResult, alpha: float) -> str:
+    if not p.test.computable:
+        return f"{p.a} and {p.b} cannot be compared ({p.test.reason})"
+    if _rejects(p.pvalue_bonferroni, alpha):
+        higher, lower = (p.a, p.b) if p.test.z > 0 else (p.b, p.a)
+        return f"the feedback under {higher} was higher than under {lower} ({_p_text(p.pvalue_bonferroni)})"
+    return f"no evidence that {p.a} and {p.b} differ ({_p_text(p.pvalue_bonferroni)})"
 
 
 def findings(report: Report) -> list[str]:
-    """One sentence per finding, in the paper's style."""
-    lines = []
-    for c in report.conditions:
-        w = c.wilcoxon
-        sided = "two-sided" if w.alternative == "two-sided" else "one-sided"
-        test = (f"{sided} Wilcoxon signed-rank: Z = {w.z:.2f}, {_p_text(w.pvalue)}" if w.computable
-                else f"Wilcoxon signed-rank not computable: {w.reason}")
-        lines.append(f"The feedback under the {c.name} condition is {_sign_word(c)} (Mean = {_short(c.mean)}, "
-                     f"Median = {_short(c.median)}, S.D. = {_short(c.sd)}; {test}).")
+    """One sentence per finding, in the seed's style; directions only where a test rejects at alpha."""
+    alpha = report.alpha
+    lines = [_condition_finding(c, alpha) for c in report.conditions]
     k = report.kruskal
+    count = NUMBERS.get(len(report.conditions), str(len(report.conditions)))
     if not k.computable:
         lines.append(f"The Kruskal-Wallis test is not computable ({k.reason}).")
     else:
-        effect = "a main effect" if k.pvalue < 0.05 else "no main effect"
-        lines.append(f"There was {effect} across the three conditions "
-                     f"(H({k.df}) = {k.statistic:.2f}, {_p_text(k.pvalue)}, Kruskal-Wallis test).")
-    differ = [p for p in report.pairwise if p.test.computable and p.pvalue_bonferroni < 0.05]
-    same = [p for p in report.pairwise if p not in differ]
-    parts = [f"{p.a} differed from {p.b} ({_p_text(p.pvalue_bonferroni)})" for p in differ]
-    parts += [f"{p.a} and {p.b} did not differ ({_p_text(p.pvalue_bonferroni)})" for p in same]
-    lines.append("Pairwise comparisons (Mann-Whitney, Bonferroni-corrected) indicated that "
-                 + "; ".join(parts) + ".")
+        numbers = f"H({k.df}) = {k.statistic:.2f}, {_p_text(k.pvalue)}, Kruskal-Wallis test"
+        lines.append(f"There was a main effect across the {count} conditions ({numbers})." if _rejects(k.pvalue, alpha)
+                     else f"There is no evidence of a difference across the {count} conditions ({numbers}).")
+    lines.append(f"Pairwise comparisons (Mann-Whitney, Bonferroni-corrected, alpha = {_alpha(alpha)}): "
+                 + "; ".join(_pair_finding(p, alpha) for p in report.pairwise) + ".")
     return lines
+
+
+def _alpha(alpha: float) -> str:
+    return f"{alpha:g}".lstrip("0") if alpha < 1 else f"{alpha:g}"
 
 
 @dataclass(frozen=True)
@@ -204,10 +226,15 @@ def _title(report: Report) -> tuple[str, str]:
     s = report.sample
     m = s.measure
     title = f"Feedback on {m.phase} episode {m.episode}, step {m.step}"
-    who = (f"{s.status} participants only ({s.excluded} others excluded)" if s.status
-           else "every participant with an answer (status unknown or ignored)")
+    kept = " ".join(filter(None, [s.status, s.cohort]))
+    who = (f"{kept} participants only" if kept else "every participant with an answer")
+    notes = [f"{s.excluded} others excluded" if s.status else "status unknown or ignored"]
+    if s.cohort:
+        notes.append("left out: " + (", ".join(f"{n} {c}" for c, n in s.left_out.items()) or "no other cohort"))
+    else:
+        notes.append("every cohort kept")
     n = sum(c.n for c in report.conditions)
-    return title, f"N = {n}: {who}."
+    return title, f"N = {n}: {who} ({'; '.join(notes)}). Claims at alpha = {_alpha(report.alpha)}."
 
 
 def to_markdown(report: Report) -> str:

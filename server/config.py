@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -22,6 +23,7 @@ class Settings(BaseSettings):
     protocol_file: Path | None = Field(None, description="A JSON protocol replacing the paper's dog study layout.")
     active_minutes: float = Field(30.0, gt=0, description="A started, unfinished participant counts towards balance for this long.")
     prolific_completion_url: str | None = Field(None, description="Where Prolific participants are sent at the end (your study's completion link).")
+    cohort: Literal["live", "pilot"] = Field("live", description="pilot: every participant this server registers is marked pilot.")
     data_dir: Path = Field(Path("data"), description="Where the generated admin token is kept for a non-SQLite database.")
 
 

@@ -28,6 +28,10 @@ class Conflict(StudyError):
     status_code = 409
 
 
+class NotFound(StudyError):
+    status_code = 404
+
+
 ALREADY_PARTICIPATED = "already participated"
 OTHER_VALUE = "response already recorded with another value"
 NOT_CURRENT = "not the current trial"
@@ -35,6 +39,12 @@ STUDY_DONE = "study already completed"
 BAD_TOKEN = "missing or invalid token"
 OTHER_PARTICIPANT = "token belongs to another participant"
 ADMIN_ONLY = "admin token required"
+NO_FACTS = "no study facts stored yet"
+NO_CHECK = "this study has no comprehension check"
+NO_QUESTIONNAIRE = "this study has no questionnaire"
+NOT_CURRENT_ATTEMPT = "not the next attempt"
+OTHER_ANSWERS = "already answered with other answers"
+TRIALS_FIRST = "the questionnaire comes after the last trial"
 WEAK_TOKEN = "a new participant's token must be 32 to 128 URL-safe characters"
 
 

@@ -1,7 +1,9 @@
 """The researcher's exports: tidy rows and spreadsheet-safe CSV.
 
 `response_rows` and `participant_rows` are also what `coachlab report --database-url`
-reads, so the analysis sees exactly what a CSV export holds.
+reads, so the analysis sees exactly what a CSV export holds. The study's facts (its
+conditions, measured trial, slider range and planned tests: `Protocol.facts()`) are
+kept in the database by the server at start-up and exported as `study.json`.
 """
 
 from __future__ import annotations
@@ -9,25 +11,30 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
+import json
 from collections.abc import Iterable
 from datetime import datetime
 
 from sqlalchemy import select
 from sqlalchemy.exc import SQLAlchemyError
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, sessionmaker
 
-from server.db import make_engine, make_session_factory, read_only, sqlite_path
+from server.db import lock_assignment, make_engine, make_session_factory, read_only, sqlite_path
+from server.forms import CHECK, QUESTIONNAIRE, answer_rows_from, check_attempts
 from server.models import Participant, Response, StudyMeta
 
 RESPONSE_COLUMNS = [
     "participant_id", "platform", "condition", "prior_label", "phase", "episode", "step",
     "state_x", "state_y", "action", "next_x", "next_y", "value", "touched",
-    "shown_at", "answered_at", "latency_ms", "trial_index",
+    "shown_at", "answered_at", "latency_ms", "trial_index", "cohort",
 ]
 PARTICIPANT_COLUMNS = [
     "participant_id", "platform", "worker_hash", "assignment_id", "hit_id", "study_id", "session_id",
     "condition", "prior_label", "status", "started_at", "completed_at", "completion_code", "n_responses",
+    "cohort", "comprehension_attempts",
 ]
+FORM_COLUMNS = ["participant_id", "cohort", "condition", "attempt", "item", "answer", "correct", "answered_at"]
+STUDY_KEY = "study"
 FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
 
 
@@ -45,7 +52,7 @@ def response_rows_from(session: Session) -> list[dict]:
     rows = []
     for r, p in session.execute(query):
         rows.append({
-            "participant_id": p.id, "platform": p.platform, "condition": r.condition, "prior_label": p.prior_label,
+            "participant_id": p.id, "platform": p.platform, "cohort": p.cohort, "condition": r.condition, "prior_label": p.prior_label,
             "phase": r.phase, "episode": r.episode, "step": r.step, "state_x": r.state[0], "state_y": r.state[1],
             "action": r.action, "next_x": r.next_state[0], "next_y": r.next_state[1], "value": r.value,
             "touched": int(r.touched), "shown_at": _time(r.shown_at), "answered_at": _time(r.answered_at),
@@ -56,16 +63,40 @@ def response_rows_from(session: Session) -> list[dict]:
 
 def participant_rows_from(session: Session) -> list[dict]:
     salt = session.get(StudyMeta, "export_salt").value
+    attempts = check_attempts(session)
     rows = []
     for p in session.scalars(select(Participant).order_by(Participant.started_at, Participant.id)):
         rows.append({
-            "participant_id": p.id, "platform": p.platform, "worker_hash": worker_hash(p.worker_id, salt),
+            "participant_id": p.id, "platform": p.platform, "cohort": p.cohort,
+            "worker_hash": worker_hash(p.worker_id, salt),
             "assignment_id": p.assignment_id or "", "hit_id": p.hit_id or "", "study_id": p.study_id or "",
             "session_id": p.session_id or "", "condition": p.condition, "prior_label": p.prior_label,
             "status": p.status, "started_at": _time(p.started_at), "completed_at": _time(p.completed_at),
             "completion_code": p.completion_code, "n_responses": p.n_responses,
+            "comprehension_attempts": attempts.get(p.id, 0),
         })
     return rows
+
+
+def questionnaire_rows_from(session: Session) -> list[dict]:
+    return answer_rows_from(session, QUESTIONNAIRE)
+
+
+def comprehension_rows_from(session: Session) -> list[dict]:
+    return answer_rows_from(session, CHECK)
+
+
+def save_study_facts(session_factory: sessionmaker[Session], facts: dict) -> None:
+    """Keep the served protocol's facts in the database (each worker writes the same, one at a time)."""
+    with session_factory() as session, session.begin():
+        lock_assignment(session)
+        session.merge(StudyMeta(key=STUDY_KEY, value=json.dumps(facts, sort_keys=True)))
+
+
+def study_facts_from(session: Session) -> dict | None:
+    """The facts the server stored, or None for a database no server of this version has served."""
+    row = session.get(StudyMeta, STUDY_KEY)
+    return json.loads(row.value) if row is not None else None
 
 
 class UnreadableDatabase(ValueError):
@@ -98,6 +129,33 @@ def response_rows(*, database_url: str) -> list[dict]:
 
 def participant_rows(*, database_url: str) -> list[dict]:
     return _read(database_url, participant_rows_from)
+
+
+def study_facts(*, database_url: str) -> dict | None:
+    return _read(database_url, study_facts_from)
+
+
+EXPORTS = {  # file name -> (rows from a session, columns)
+    "responses.csv": (response_rows_from, RESPONSE_COLUMNS),
+    "participants.csv": (participant_rows_from, PARTICIPANT_COLUMNS),
+    "questionnaire.csv": (questionnaire_rows_from, FORM_COLUMNS),
+    "comprehension.csv": (comprehension_rows_from, FORM_COLUMNS),
+}
+
+
+def export_files(*, database_url: str) -> dict[str, tuple[str, int]]:
+    """Every export file's text and its row count, `study.json` included (rows: 0), read in one transaction."""
+    def read(session: Session) -> dict[str, tuple[str, int]]:
+        files = {}
+        for name, (rows_from, columns) in EXPORTS.items():
+            rows = rows_from(session)
+            files[name] = (to_csv(rows, columns), len(rows))
+        facts = study_facts_from(session)
+        if facts is not None:
+            files["study.json"] = (json.dumps(facts, indent=2, sort_keys=True) + "\n", 0)
+        return files
+
+    return _read(database_url, read)
 
 
 def _safe(value):

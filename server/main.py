@@ -16,7 +16,8 @@ from server.config import Settings, get_settings
 from server.db import make_engine, make_session_factory, read_only
 from server.errors import StudyError
 from server.migrate import upgrade
-from server.routes import admin, dog, health, participants
+from server.export import save_study_facts
+from server.routes import admin, dog, forms, health, participants
 from study.protocol import load_protocol
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
@@ -31,6 +32,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         engine = make_engine(settings.database_url)
         upgrade(engine)
         app.state.session_factory = make_session_factory(engine)
+        save_study_facts(app.state.session_factory, protocol.facts())
         app.state.read_session_factory = make_session_factory(read_only(engine))
         yield
         engine.dispose()
@@ -53,7 +55,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
         return JSONResponse({"detail": exc.detail}, status_code=exc.status_code)
 
-    for module in (dog, participants, admin, health):
+    for module in (dog, participants, forms, admin, health):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)

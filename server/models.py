@@ -1,10 +1,10 @@
-"""The two tables of a study: who took part, and every answer they gave."""
+"""The tables of a study: who took part, every answer they gave, their check and questionnaire answers."""
 
 from __future__ import annotations
 
 from datetime import datetime
 
-from sqlalchemy import JSON, Boolean, Float, ForeignKey, Integer, String, UniqueConstraint
+from sqlalchemy import JSON, Boolean, Float, ForeignKey, Integer, String, Text, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
 from server.db import Base
@@ -23,6 +23,8 @@ class Participant(Base):
     study_id: Mapped[str | None] = mapped_column(String(128))
     session_id: Mapped[str | None] = mapped_column(String(128))
     condition: Mapped[str] = mapped_column(String(32), index=True)
+    cohort: Mapped[str] = mapped_column(String(16), default="live", index=True)
+    """live, pilot (a trial run) or synthetic (simulated by `coachlab crowd`)."""
     prior_label: Mapped[str] = mapped_column(String(32))
     status: Mapped[str] = mapped_column(String(16), default="active", index=True)
     started_at: Mapped[datetime] = mapped_column()
@@ -58,10 +60,29 @@ class Response(Base):
     participant: Mapped[Participant] = relationship(back_populates="responses")
 
 
+class FormAnswer(Base):
+    """One answer to a comprehension-check question (per attempt) or a questionnaire item."""
+
+    __tablename__ = "form_answers"
+    __table_args__ = (UniqueConstraint("participant_id", "form", "attempt", "item", name="uq_form_answers_item"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    participant_id: Mapped[str] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"), index=True)
+    form: Mapped[str] = mapped_column(String(16))
+    """"comprehension" or "questionnaire"."""
+    attempt: Mapped[int] = mapped_column(Integer)
+    """1, 2, ... for the check; always 1 for the questionnaire."""
+    item: Mapped[str] = mapped_column(String(64))
+    answer: Mapped[str] = mapped_column(Text)
+    correct: Mapped[bool | None] = mapped_column(Boolean)
+    """The check's questions only."""
+    answered_at: Mapped[datetime] = mapped_column()
+
+
 class StudyMeta(Base):
-    """Per-database secrets and facts, e.g. the salt for exported worker-id hashes."""
+    """Per-database secrets and facts: the salt for exported worker-id hashes, the study's facts (JSON)."""
 
     __tablename__ = "study_meta"
 
     key: Mapped[str] = mapped_column(String(64), primary_key=True)
-    value: Mapped[str] = mapped_column(String(256))
+    value: Mapped[str] = mapped_column(Text)

@@ -33,17 +33,53 @@ def _counting(active_minutes: float):
     return or_(Participant.status == "completed", (Participant.status == "active") & (Participant.started_at >= cutoff))
 
 
-def balance_counts(*, session: Session, protocol: Protocol, active_minutes: float) -> dict[str, int]:
-    """Completed plus recently started participants per condition (the balance target)."""
-    rows = session.execute(select(Participant.condition, func.count()).where(_counting(active_minutes))
+COHORTS = ("live", "pilot", "synthetic")
+"""In order of marking: a participant gets the more marked of the link's and the server's cohort."""
+
+
+def cohort_of(requested: str | None, server_default: str) -> str:
+    """The link may mark a participant pilot or synthetic, never unmark a pilot server's."""
+    return max(requested or "live", server_default, key=COHORTS.index)
+
+
+def same_place(participant: Participant, body: Registration) -> bool:
+    """Whether a registration comes from where the participant took part: the same platform and
+    worker and, on MTurk the same assignment, on Prolific the same session. Only then may a
+    stored token resume (a worker on a new assignment must not get the old completion code)."""
+    if (participant.platform, participant.worker_id) != (body.platform, body.worker_id):
+        return False
+    if body.platform == "mturk":
+        return participant.assignment_id == body.assignment_id
+    if body.platform == "prolific":
+        return participant.session_id == body.session_id
+    return True
+
+
+def balance_counts(*, session: Session, protocol: Protocol, active_minutes: float, cohort: str = "live") -> dict[str, int]:
+    """Completed plus recently started participants per condition (the balance target), within a cohort:
+    a pilot run leaves the live study's balance alone."""
+    rows = session.execute(select(Participant.condition, func.count())
+                           .where(_counting(active_minutes), Participant.cohort == cohort)
                            .group_by(Participant.condition))
     counts = dict.fromkeys(protocol.conditions, 0)
     counts.update({c: n for c, n in rows if c in counts})
     return counts
 
 
+def eligibility(*, session: Session, body: Registration, token: str | None) -> str:
+    """Asked before consent: "resume" (the token's own participant, same place), "new", or
+    Conflict(ALREADY_PARTICIPATED) for a worker who took part already (e.g. on another assignment)."""
+    mine = find_by_token(session=session, token=token) if token else None
+    if mine is not None and same_place(mine, body):
+        return "resume"
+    if body.worker_id is not None and session.scalar(select(Participant.id).where(
+            Participant.platform == body.platform, Participant.worker_id == body.worker_id)) is not None:
+        raise Conflict(ALREADY_PARTICIPATED)
+    return "new"
+
+
 def register(*, session: Session, body: Registration, token: str | None, protocol: Protocol,
-             active_minutes: float, rng: random.Random) -> tuple[Participant, str, bool]:
+             active_minutes: float, rng: random.Random, cohort: str = "live") -> tuple[Participant, str, bool]:
     """A new participant (created=True), or the one this token already belongs to.
 
     The page makes its token itself and stores it before the first request, so a
@@ -52,7 +88,7 @@ def register(*, session: Session, body: Registration, token: str | None, protoco
     """
     lock_assignment(session)
     mine = find_by_token(session=session, token=token) if token else None
-    if mine is not None and (mine.platform, mine.worker_id) == (body.platform, body.worker_id):
+    if mine is not None and same_place(mine, body):
         return mine, token, False
     if body.worker_id is not None:
         existing = session.scalar(select(Participant).where(Participant.platform == body.platform, Participant.worker_id == body.worker_id))
@@ -62,7 +98,8 @@ def register(*, session: Session, body: Registration, token: str | None, protoco
         raise Forbidden(OTHER_PARTICIPANT)
     if token is not None and not TOKEN_RE.fullmatch(token):
         raise Invalid(WEAK_TOKEN)
-    counts = balance_counts(session=session, protocol=protocol, active_minutes=active_minutes)
+    cohort = cohort_of(body.cohort, cohort)
+    counts = balance_counts(session=session, protocol=protocol, active_minutes=active_minutes, cohort=cohort)
     fewest = min(counts.values())
     condition = rng.choice(sorted(c for c, n in counts.items() if n == fewest))
     token = token or secrets.token_urlsafe(32)
@@ -76,6 +113,7 @@ def register(*, session: Session, body: Registration, token: str | None, protoco
         study_id=body.study_id,
         session_id=body.session_id,
         condition=condition,
+        cohort=cohort,
         prior_label=protocol.conditions[condition].prior_label,
         status="active",
         started_at=utcnow(),
@@ -107,4 +145,7 @@ def summary(*, session: Session, protocol: Protocol, active_minutes: float) -> d
     for condition, started, completed, active in rows:
         out[condition] = {"started": started, "completed": completed, "active": active,
                           "abandoned": started - completed - active}
-    return {"conditions": out, "responses": session.scalar(select(func.count()).select_from(Response))}
+    cohorts = dict.fromkeys(COHORTS, 0)
+    cohorts.update(session.execute(select(Participant.cohort, func.count()).group_by(Participant.cohort)).all())
+    return {"conditions": out, "responses": session.scalar(select(func.count()).select_from(Response)),
+            "cohorts": cohorts}

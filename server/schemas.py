@@ -7,8 +7,10 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from study.protocol import SLIDER_LABELS, SLIDER_MAX, SLIDER_MIN, Cell, Layout
+from study.texts import Texts
 
 Platform = Literal["mturk", "prolific", "direct"]
+Cohort = Literal["live", "pilot", "synthetic"]
 Phase = Literal["tutorial", "training"]
 PlatformId = Annotated[str | None, Field(max_length=128)]
 
@@ -22,6 +24,7 @@ class Registration(BaseModel):
     hit_id: PlatformId = None
     study_id: PlatformId = None
     session_id: PlatformId = None
+    cohort: Cohort | None = Field(None, description="pilot (a trial link) or synthetic (simulated); default the server's.")
 
     @model_validator(mode="after")
     def _worker_for_platforms(self) -> Registration:
@@ -37,6 +40,11 @@ class Registered(BaseModel):
     token: str
     condition: str
     prior_label: str
+    cohort: Cohort
+
+
+class Eligibility(BaseModel):
+    status: Literal["new", "resume"] = Field(description="new: may register; resume: the token's own participant.")
 
 
 class TrialOut(BaseModel):
@@ -56,6 +64,34 @@ class Done(BaseModel):
     phase: Literal["done"] = "done"
     completion_code: str
     redirect_url: str | None = Field(None, description="Prolific participants only: the study's completion link.")
+    assignment_id: str | None = Field(None, description="MTurk participants only: the assignment that completed.")
+
+
+class QuestionnaireDue(BaseModel):
+    phase: Literal["questionnaire"] = "questionnaire"
+
+
+class CheckAttempt(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    attempt: int = Field(ge=1, le=100, description="1 for the first try; a repeat of a stored attempt is a retry.")
+    answers: dict[str, str] = Field(description="Question id -> the chosen choice, every question.")
+
+
+class CheckResult(BaseModel):
+    attempt: int
+    passed: bool
+
+
+class QuestionnaireAnswers(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    answers: dict[str, Annotated[str, Field(max_length=2000)] | int] = Field(
+        description="Item id -> text, a choice, or a whole number on the scale; optional items may be left out.")
+
+
+class QuestionnaireStored(BaseModel):
+    items: int
 
 
 class Answer(BaseModel):
@@ -88,6 +124,7 @@ class StudyOut(BaseModel):
     slider_max: int = SLIDER_MAX
     slider_labels: dict[int, str] = SLIDER_LABELS
     final_episode: int
+    texts: Texts = Field(description="Every text of the page (the check's right answers left out).")
 
 
 class ConditionSummary(BaseModel):
@@ -100,6 +137,7 @@ class ConditionSummary(BaseModel):
 class Summary(BaseModel):
     conditions: dict[str, ConditionSummary]
     responses: int
+    cohorts: dict[str, int] = Field(description="Participants started per cohort (live, pilot, synthetic).")
 
 
 class Health(BaseModel):

@@ -19,6 +19,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from study.envs.grid import MOVES, GridLayout
+from study.texts import Texts
 
 Action = Literal["up", "down", "left", "right"]
 Cell = tuple[int, int]
@@ -58,6 +59,8 @@ class Condition(BaseModel):
 
     prior_label: str = Field(description="What the participant is told the dog already is.")
     episodes: list[str] = Field(min_length=1, description="Behaviour names, one per training episode.")
+    alternative: Literal["two-sided", "greater", "less"] = Field(
+        "two-sided", description="The planned signed-rank test of the measured trial's feedback against 0.")
 
 
 class Trial(BaseModel):
@@ -95,10 +98,12 @@ class Protocol(BaseModel):
     examples: list[str] = Field(["bad", "alright", "good"], description="Behaviours shown before training, in order.")
     tutorial: list[Action] = ["up", "right", "down"]
     conditions: dict[str, Condition] = {
-        "improving": Condition(prior_label="bad", episodes=["bad", "bad", "alright"]),
+        "improving": Condition(prior_label="bad", episodes=["bad", "bad", "alright"], alternative="greater"),
         "steady": Condition(prior_label="alright", episodes=["alright"] * 3),
-        "degrading": Condition(prior_label="good", episodes=["good", "good", "alright"]),
+        "degrading": Condition(prior_label="good", episodes=["good", "good", "alright"], alternative="less"),
     }
+    texts: Texts = Texts()
+
     @model_validator(mode="after")
     def _runnable(self) -> Protocol:
         for name, actions in self.behaviours.items():
@@ -141,6 +146,22 @@ class Protocol(BaseModel):
     @property
     def final_episode(self) -> int:
         return len(next(iter(self.conditions.values())).episodes)
+
+    def facts(self) -> dict:
+        """What an analysis needs to know of this study (exported as study.json)."""
+        final = self.conditions[next(iter(self.conditions))].episodes[-1]
+        first = self.trials(next(iter(self.conditions)))
+        first = next(t for t in first if (t.phase, t.episode, t.step) == ("training", self.final_episode, 0))
+        return {
+            "conditions": list(self.conditions),
+            "prior_labels": {c: k.prior_label for c, k in self.conditions.items()},
+            "alternatives": {c: k.alternative for c, k in self.conditions.items()},
+            "final_episode": self.final_episode,
+            "measure": {"phase": "training", "episode": self.final_episode, "step": 0,
+                        "behaviour": final, "state": list(first.state), "action": first.action},
+            "slider": {"min": SLIDER_MIN, "max": SLIDER_MAX, "labels": {str(k): v for k, v in SLIDER_LABELS.items()}},
+            "trials": {c: len(self.trials(c)) for c in self.conditions},
+        }
 
     def trials(self, condition: str) -> list[Trial]:
         """Every trial a participant in `condition` answers, tutorial first."""

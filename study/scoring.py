@@ -124,10 +124,13 @@ def evaluate(agent, behavior: str, episodes: int = 8, seed: int = 0) -> dict:
 
 def plot_trajectory(agent, behavior: str, path, seed: int = 0) -> None:
     """PNG: a top-down map with the greedy robot's path over one evaluation episode."""
-    import matplotlib
+    trajectory_figure(agent, behavior, seed).savefig(path, dpi=90)
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def trajectory_figure(agent, behavior: str, seed: int = 0):
+    """The figure `plot_trajectory` saves: the start, and the end with the path, start and end marked."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     rng = np.random.default_rng(seed)
     env = TurtleBotEnv()
@@ -136,15 +139,20 @@ def plot_trajectory(agent, behavior: str, path, seed: int = 0) -> None:
     start = env.render_top_down(300)
     rng = np.random.default_rng(seed)
     ok = episode(agent, behavior, 0, rng, env, trail)
-    fig, axes = plt.subplots(1, 2, figsize=(8, 4.2))
+    fig = Figure(figsize=(8, 4.6), layout="constrained")  # constrained: the labels and the legend fit
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, 2)
     h = env.ARENA / 2
     for ax, img, title in ((axes[0], start, "start"), (axes[1], env.render_top_down(300, trail), "end")):
         ax.imshow(img, extent=(-h, h, -h, h))
         ax.set_title(f"{behavior}: {title}")
         ax.set_xlabel("x (m)")
+    axes[0].set_ylabel("y (m)")
     xs, ys = zip(*trail) if trail else ((), ())
-    axes[1].plot(xs, ys, color="tab:blue", linewidth=1.2)
+    axes[1].plot(xs, ys, color="tab:blue", linewidth=1.2, label="robot's path")
+    if trail:
+        axes[1].plot(*trail[0], "o", color="tab:blue", markersize=5, label="start")
+        axes[1].plot(*trail[-1], "s", color="tab:red", markersize=5, label="end")
     fig.suptitle(f"{agent.kind}, greedy, {'success' if ok else 'no success'}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    fig.legend(loc="outside lower center", ncols=3, frameon=False)
+    return fig

@@ -27,10 +27,23 @@ def answer(client: httpx.Client, participant: dict, trial: dict, value: float, *
                        headers=bearer(participant["token"]))
 
 
+QUESTIONNAIRE = {"learning": 5, "change": "got worse", "dog_owner": "no", "strategy": "=praise good moves"}
+"""Answers to the default protocol's questionnaire (the formula-like text checks the export's neutralising)."""
+
+
+def submit_questionnaire(client: httpx.Client, participant: dict, answers: dict | None = None) -> httpx.Response:
+    return client.post(f"/api/participants/{participant['participant_id']}/questionnaire",
+                       json={"answers": QUESTIONNAIRE if answers is None else answers}, headers=bearer(participant["token"]))
+
+
 def answer_all(client: httpx.Client, participant: dict, value=lambda trial: 10.0) -> list[tuple[dict, float]]:
-    """Answer every remaining trial; returns (trial, value) in order."""
+    """Answer every remaining trial (and the default questionnaire); returns (trial, value) in order."""
     answered = []
     while (trial := current_trial(client, participant))["phase"] != "done":
+        if trial["phase"] == "questionnaire":
+            response = submit_questionnaire(client, participant)
+            assert response.status_code == 201, response.text
+            continue
         v = value(trial)
         response = answer(client, participant, trial, v)
         assert response.status_code == 201, response.text

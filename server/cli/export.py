@@ -1,4 +1,4 @@
-"""`coachlab export`: write responses.csv and participants.csv from a study database."""
+"""`coachlab export`: write the study's CSV files and study.json from its database."""
 
 from __future__ import annotations
 
@@ -10,9 +10,10 @@ from server.cli import UsageError
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("export", help="export the study data as CSV",
-                              description="Write responses.csv (one row per answer) and participants.csv.")
+                              description="Write responses.csv (one row per answer), participants.csv, questionnaire.csv, "
+                                          "comprehension.csv and study.json (the study's facts, read by `coachlab report`).")
     p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
-    p.add_argument("--out", default="export", metavar="DIR", help="folder for the two files (default ./export; - prints responses.csv)")
+    p.add_argument("--out", default="export", metavar="DIR", help="folder for the files (default ./export; - prints responses.csv)")
     p.set_defaults(handler=run)
 
 
@@ -22,16 +23,22 @@ def run(args) -> int:
 
     settings = settings_from(args)
     try:
-        responses = export.response_rows(database_url=settings.database_url)
-        participants = export.participant_rows(database_url=settings.database_url)
+        files = export.export_files(database_url=settings.database_url)
     except export.UnreadableDatabase as exc:
         raise UsageError(str(exc)) from None
     if args.out == "-":
-        sys.stdout.write(export.to_csv(responses, export.RESPONSE_COLUMNS))
+        sys.stdout.write(files["responses.csv"][0])
         return 0
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "responses.csv").write_text(export.to_csv(responses, export.RESPONSE_COLUMNS), encoding="utf-8")
-    (out / "participants.csv").write_text(export.to_csv(participants, export.PARTICIPANT_COLUMNS), encoding="utf-8")
-    print(f"wrote {out / 'responses.csv'} ({len(responses)} responses) and {out / 'participants.csv'} ({len(participants)} participants)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for name, (text, _) in files.items():
+            (out / name).write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise UsageError(f"cannot write to {out}: {exc.strerror}") from None
+    counts = {name: n for name, (_, n) in files.items()}
+    print(f"wrote {out / 'responses.csv'} ({counts['responses.csv']} responses), participants.csv "
+          f"({counts['participants.csv']} participants), questionnaire.csv ({counts['questionnaire.csv']} answers), "
+          f"comprehension.csv ({counts['comprehension.csv']} answers)"
+          + (" and study.json" if "study.json" in files else " (no study.json: no server has served this database yet)"))
     return 0

@@ -13,14 +13,24 @@ from server.cli import UsageError, check_range
 
 BEHAVIORS = ("push-pull", "hide", "follow", "alternate", "cylinder")
 ALGORITHMS = ("coach", "tamer")
+BEHAVIOR_HELP = {  # the paper's five behaviours, as the scripted trainer rewards them
+    "push-pull": "drive to the ball when it is far, back away when it is near",
+    "hide": "back away from the ball when it is near, turn away when it is far, then stay hidden",
+    "follow": "drive to the ball and stay with it",
+    "alternate": "drive to whichever object is ahead, turning on (ccw) at each: ball, cylinder, ball, ...",
+    "cylinder": "drive to the cylinder, taught by luring: the ball leads the robot there (+4 on arrival)",
+}
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("robot", help="train and score the simulated TurtleBot (the paper's case study)")
     sub = p.add_subparsers(dest="robot_command", required=True, metavar="ACTION")
 
-    t = sub.add_parser("train", help="train one behaviour with a scripted trainer, then score the greedy policy")
-    t.add_argument("--behavior", required=True, choices=BEHAVIORS)
+    t = sub.add_parser("train", help="train one behaviour with a scripted trainer, then score the greedy policy",
+                       description="Train one behaviour with a scripted trainer in simulated time, then score the "
+                                   "greedy policy. Behaviours: " + "; ".join(f"{b}: {h}" for b, h in BEHAVIOR_HELP.items()) + ".")
+    t.add_argument("--behavior", required=True, choices=BEHAVIORS,
+                   help="; ".join(f"{b}: {h}" for b, h in BEHAVIOR_HELP.items()))
     t.add_argument("--algorithm", required=True, choices=ALGORITHMS)
     t.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds (default 120)")
     t.add_argument("--seed", type=int, default=0, help="seeds scene, agent, trainer and evaluation (default 0)")
@@ -29,6 +39,7 @@ def register(subparsers) -> None:
     t.add_argument("--out", type=Path, help="folder for agent.npz, result.json and trajectory.png")
     t.add_argument("--agent-config", metavar="JSON",
                    help="the learner's settings to change, as JSON (e.g. '{\"alpha\": 0.3}')")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     _trainer_flag(t)
     t.set_defaults(handler=run_train)
 
@@ -111,6 +122,10 @@ def _count(value: int, name: str) -> None:
 
 
 def run_train(args) -> int:
+    import sys
+
+    from tqdm import tqdm
+
     from study.experiments.robot.train import RunSettings, format_train, run, settings_changed
 
     _seconds(args.seconds)
@@ -120,8 +135,11 @@ def run_train(args) -> int:
         raise UsageError(f"--out {args.out} exists and is not a folder")
     agent = _agent_overrides(args.agent_config, args.algorithm, "--agent-config")
     trainer = _trainer_overrides(args.trainer_config)
-    r = run(RunSettings(behavior=args.behavior, algorithm=args.algorithm, seconds=args.seconds,
-                        seed=args.seed, eval_episodes=args.episodes, agent=agent, trainer=trainer), out=args.out)
+    settings = RunSettings(behavior=args.behavior, algorithm=args.algorithm, seconds=args.seconds,
+                           seed=args.seed, eval_episodes=args.episodes, agent=agent, trainer=trainer)
+    with tqdm(total=args.seconds, unit="sim s", file=sys.stderr, disable=args.no_progress, desc="train",
+              bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} simulated s [{elapsed}<{remaining}]") as bar:
+        r = run(settings, out=args.out, progress=lambda s: bar.update(min(s, bar.total - bar.n)))  # the last step may overshoot
     print(json.dumps(r) if args.format == "json" else
           format_train(r, settings_changed({args.algorithm: agent, "trainer": trainer}), args.out))
     return 0

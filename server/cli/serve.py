@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import errno
 import os
+import socket
 
 from server.cli import UsageError, check_range
 
@@ -15,6 +17,8 @@ def register(subparsers) -> None:
     p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
     p.add_argument("--protocol", metavar="FILE", help="a JSON protocol instead of the paper's dog study")
     p.add_argument("--workers", type=int, default=1, help="worker processes (use PostgreSQL for more than a few)")
+    p.add_argument("--cohort", choices=("live", "pilot"),
+                   help="pilot: mark every participant of this server as a pilot (default $COACHLAB_COHORT or live)")
     p.set_defaults(handler=run)
 
 
@@ -22,8 +26,22 @@ def settings_from(args):
     """Settings from COACHLAB_* variables, overridden by the flags given."""
     from server.config import Settings
 
-    overrides = {"database_url": args.database_url, "protocol_file": getattr(args, "protocol", None)}
+    overrides = {"database_url": args.database_url, "protocol_file": getattr(args, "protocol", None),
+                 "cohort": getattr(args, "cohort", None)}
     return Settings(**{k: v for k, v in overrides.items() if v is not None})
+
+
+def check_port_free(host: str, port: int) -> None:
+    """Refuse a port another server holds before anything is printed, written or migrated."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn binds: TIME_WAIT is no obstacle
+        try:
+            probe.bind((host, port))
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                raise UsageError(f"port {port} on {host} is in use (another coachlab serve?): choose another with --port") from None
+            raise UsageError(f"cannot listen on {host}:{port}: {exc.strerror}") from None
 
 
 def run(args) -> int:
@@ -42,6 +60,7 @@ def run(args) -> int:
         load_protocol(settings.protocol_file)
     except ProtocolError as exc:
         raise UsageError(str(exc)) from None
+    check_port_free(args.host, args.port)
     engine = None
     try:
         engine = make_engine(settings.database_url)
@@ -58,6 +77,8 @@ def run(args) -> int:
     host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
     print(f"CoachLab study:    http://{host}:{args.port}/study/", flush=True)
     print(f"Database:          {settings.database_url}", flush=True)
+    if settings.cohort != "live":
+        print(f"Cohort:            every participant is marked {settings.cohort}", flush=True)
     print(f"Admin token:       {token}" + (f"  (stored in {path})" if path else "  (from COACHLAB_ADMIN_TOKEN)"), flush=True)
     print(f"Progress:          curl -H 'Authorization: Bearer {token}' http://{host}:{args.port}/api/admin/summary", flush=True)
     if args.workers == 1:
@@ -65,6 +86,7 @@ def run(args) -> int:
     else:
         os.environ["COACHLAB_DATABASE_URL"] = settings.database_url
         os.environ["COACHLAB_ADMIN_TOKEN"] = token
+        os.environ["COACHLAB_COHORT"] = settings.cohort
         if settings.protocol_file:
             os.environ["COACHLAB_PROTOCOL_FILE"] = str(settings.protocol_file)
         uvicorn.run("server.main:app_from_env", factory=True, host=args.host, port=args.port,

@@ -1,11 +1,11 @@
 """The researcher's side: progress per condition and the CSV exports."""
 
 from fastapi import APIRouter, Depends
-from fastapi.responses import PlainTextResponse
+from fastapi.responses import JSONResponse, PlainTextResponse
 
 from server import export, participants
 from server.deps import ProtocolDep, ReadSessionDep, SettingsDep, require_admin
-from server.errors import ADMIN_ONLY, documented
+from server.errors import ADMIN_ONLY, NO_FACTS, NotFound, documented
 from server.schemas import Summary
 
 router = APIRouter(prefix="/api/admin", tags=["admin"], dependencies=[Depends(require_admin)],
@@ -36,3 +36,24 @@ def export_responses(session: ReadSessionDep) -> CSVResponse:
 def export_participants(session: ReadSessionDep) -> CSVResponse:
     """Every participant, worker ids replaced by a salted hash."""
     return _csv(export.to_csv(export.participant_rows_from(session), export.PARTICIPANT_COLUMNS), "participants.csv")
+
+
+@router.get("/export/questionnaire.csv", response_class=CSVResponse)
+def export_questionnaire(session: ReadSessionDep) -> CSVResponse:
+    """Every questionnaire answer, one row each."""
+    return _csv(export.to_csv(export.questionnaire_rows_from(session), export.FORM_COLUMNS), "questionnaire.csv")
+
+
+@router.get("/export/comprehension.csv", response_class=CSVResponse)
+def export_comprehension(session: ReadSessionDep) -> CSVResponse:
+    """Every answer to the comprehension check, one row per question and attempt."""
+    return _csv(export.to_csv(export.comprehension_rows_from(session), export.FORM_COLUMNS), "comprehension.csv")
+
+
+@router.get("/export/study.json", responses=documented((404, NO_FACTS)))
+def export_study(session: ReadSessionDep) -> JSONResponse:
+    """The study's facts an analysis needs: conditions, the measured trial, the slider range, the planned tests."""
+    facts = export.study_facts_from(session)
+    if facts is None:
+        raise NotFound(NO_FACTS)
+    return JSONResponse(facts, headers={"Content-Disposition": 'attachment; filename="study.json"'})

@@ -10,10 +10,11 @@ router = APIRouter(prefix="/api/study", tags=["study"])
 
 @router.get("", response_model=StudyOut)
 def get_study(protocol: ProtocolDep) -> StudyOut:
-    """The grid, the example behaviours and the slider the page renders."""
+    """The grid, the example behaviours, the slider and the texts the page renders."""
     return StudyOut(
         layout=protocol.layout,
         examples={name: protocol.path(name) for name in protocol.examples},
         example_order=protocol.examples,
         final_episode=protocol.final_episode,
+        texts=protocol.texts,
     )

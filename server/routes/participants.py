@@ -3,10 +3,13 @@
 from fastapi import APIRouter, Response, status
 
 from server import participants, responses
-from server.deps import ParticipantDep, ProtocolDep, RngDep, SessionDep, SettingsDep, TokenDep, TrialsDep
+from server import forms
+from server.deps import (ParticipantDep, ProtocolDep, ReadSessionDep, RngDep, SessionDep, SettingsDep, TokenDep,
+                         TrialsDep)
 from server.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NOT_CURRENT, OTHER_PARTICIPANT, OTHER_VALUE, STUDY_DONE,
                            WEAK_TOKEN, documented)
-from server.schemas import Answer, Done, Recorded, Registered, Registration, TrialOut
+from server.schemas import (Answer, Done, Eligibility, QuestionnaireDue, Recorded, Registered, Registration,
+                            TrialOut)
 
 router = APIRouter(prefix="/api/participants", tags=["participants"])
 AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT))
@@ -19,21 +22,33 @@ def register(body: Registration, session: SessionDep, protocol: ProtocolDep, tok
              settings: SettingsDep, rng: RngDep, response: Response) -> Registered:
     """Start a participant in the least-filled condition, or resume one (200) with its token."""
     participant, token, created = participants.register(
-        session=session, body=body, token=token, protocol=protocol, active_minutes=settings.active_minutes, rng=rng)
+        session=session, body=body, token=token, protocol=protocol, active_minutes=settings.active_minutes, rng=rng,
+        cohort=settings.cohort)
     if not created:
         response.status_code = status.HTTP_200_OK
     return Registered(participant_id=participant.id, token=token, condition=participant.condition,
-                      prior_label=participant.prior_label)
+                      prior_label=participant.prior_label, cohort=participant.cohort)
 
 
-@router.get("/{participant_id}/trial", response_model=TrialOut | Done, responses=documented(*AUTH))
-def get_trial(participant: ParticipantDep, trials: TrialsDep, settings: SettingsDep) -> TrialOut | Done:
-    """The move to answer now, or the completion code once every trial is answered."""
+@router.post("/eligibility", response_model=Eligibility,
+             responses=documented((409, ALREADY_PARTICIPATED), (422, "a Mechanical Turk preview cannot register")))
+def check_eligibility(body: Registration, session: ReadSessionDep, token: TokenDep) -> Eligibility:
+    """Before consent: may these platform ids (and this stored token) take part, or resume?"""
+    return Eligibility(status=participants.eligibility(session=session, body=body, token=token))
+
+
+@router.get("/{participant_id}/trial", response_model=TrialOut | QuestionnaireDue | Done, responses=documented(*AUTH))
+def get_trial(participant: ParticipantDep, trials: TrialsDep, settings: SettingsDep, protocol: ProtocolDep,
+              session: SessionDep) -> TrialOut | QuestionnaireDue | Done:
+    """The move to answer now, then the questionnaire (if the protocol has one), then the completion code."""
     mine = trials[participant.condition]
     current = responses.current_trial(participant=participant, trials=mine)
     if current is None:
+        if protocol.texts.questionnaire is not None and not forms.questionnaire_done(session=session, participant=participant):
+            return QuestionnaireDue()
         redirect = settings.prolific_completion_url if participant.platform == "prolific" else None
-        return Done(completion_code=participant.completion_code, redirect_url=redirect)
+        assignment = participant.assignment_id if participant.platform == "mturk" else None
+        return Done(completion_code=participant.completion_code, redirect_url=redirect, assignment_id=assignment)
     index, trial = current
     return TrialOut(**trial.model_dump(), index=index, total=len(mine))
 

@@ -1,5 +1,7 @@
-// The dog's grid: cells, the dog, its trail, and one-move animations.
-// y counts upwards (the protocol's coordinates), so row 0 is drawn at the bottom.
+// The dog's grid: cells of one size, the dog, its trail, the judged move's arrow, one-move animations.
+// y counts upwards (the protocol's coordinates), so row 0 is drawn at the bottom. The dog is
+// placed by the same row and column arithmetic as the CSS grid's equal tracks, so it always
+// sits exactly on the cell that `data-at` names.
 
 const DOG_SVG = `
 <svg viewBox="0 0 64 64" aria-hidden="true">
@@ -12,8 +14,16 @@ const DOG_SVG = `
   <ellipse cx="32" cy="29" rx="3.5" ry="2.6" fill="#1b1b1b"/>
 </svg>`;
 
+const SVG_NS = "http://www.w3.org/2000/svg";
 const REDUCED = window.matchMedia("(prefers-reduced-motion: reduce)").matches;
 export const MOVE_MS = REDUCED ? 150 : 650;
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+function svg(tag, attrs) {
+  const el = document.createElementNS(SVG_NS, tag);
+  for (const [k, v] of Object.entries(attrs)) el.setAttribute(k, v);
+  return el;
+}
 
 export class Grid {
   constructor(container, layout, label) {
@@ -36,13 +46,43 @@ export class Grid {
         this.root.append(cell);
       }
     }
+    this.arrow = this.makeArrow();
     this.dog = document.createElement("div");
     this.dog.className = "dog";
     this.dog.innerHTML = DOG_SVG;
-    this.root.append(this.dog);
+    this.root.append(this.arrow, this.dog);
     container.replaceChildren(this.root);
     this.place(layout.start, { instant: true });
   }
+
+  makeArrow() {
+    const { width, height } = this.layout;
+    const box = svg("svg", { class: "move-arrow", viewBox: `0 0 ${width} ${height}`, "aria-hidden": "true" });
+    const id = `head-${Math.random().toString(36).slice(2)}`;
+    const marker = svg("marker", { id, viewBox: "0 0 10 10", refX: "5", refY: "5", markerWidth: "3", markerHeight: "3", orient: "auto" });
+    marker.append(svg("path", { d: "M0,0 L10,5 L0,10 z", class: "arrow-head" }));
+    const defs = svg("defs", {});
+    defs.append(marker);
+    this.fromRing = svg("rect", { class: "arrow-from", width: "0.8", height: "0.8", rx: "0.12" });
+    this.halo = svg("line", { class: "arrow-halo" });
+    this.line = svg("line", { class: "arrow-line", "marker-end": `url(#${id})` });
+    box.append(defs, this.fromRing, this.halo, this.line);
+    box.setAttribute("hidden", "");  // an SVG element has no .hidden property
+    return box;
+  }
+
+  /** A contrasting arrow from the old cell's centre into the new cell, kept until `hideArrow`. */
+  showArrow([fx, fy], [tx, ty]) {
+    const row = (y) => this.layout.height - 1 - y;
+    const [x1, y1, x2, y2] = [fx + 0.5, row(fy) + 0.5, tx + 0.5, row(ty) + 0.5];
+    const ends = { x1: x1 + (x2 - x1) * 0.1, y1: y1 + (y2 - y1) * 0.1, x2: x1 + (x2 - x1) * 0.72, y2: y1 + (y2 - y1) * 0.72 };
+    for (const l of [this.halo, this.line]) for (const [k, v] of Object.entries(ends)) l.setAttribute(k, v);
+    this.fromRing.setAttribute("x", fx + 0.1);
+    this.fromRing.setAttribute("y", row(fy) + 0.1);
+    this.arrow.removeAttribute("hidden");
+  }
+
+  hideArrow() { this.arrow.setAttribute("hidden", ""); }
 
   place([x, y], { instant = false } = {}) {
     if (instant) this.dog.style.transition = "none";
@@ -63,22 +103,25 @@ export class Grid {
     this.root.querySelector(`[data-cell="${x},${y}"]`)?.classList.add("visited");
   }
 
-  /** Show the dog at `from`, then walk it to `to`; resolves when the move has been seen. */
-  move(from, to) {
+  /** Show the dog at `from`, walk it to `to`, then leave the arrow; resolves when the move has been seen. */
+  async move(from, to) {
+    this.hideArrow();
     this.place(from, { instant: true });
     this.markVisited(from);
-    return new Promise((resolve) => {
-      requestAnimationFrame(() => {
-        this.place(to);
-        setTimeout(() => { this.markVisited(to); resolve(); }, MOVE_MS);
-      });
-    });
+    this.root.dataset.moving = "";
+    await new Promise((r) => requestAnimationFrame(r));
+    this.place(to);
+    await sleep(MOVE_MS);
+    this.markVisited(to);
+    delete this.root.dataset.moving;
+    this.showArrow(from, to);
   }
 
-  /** Walk a whole path (the example behaviours). */
-  async walk(path) {
+  /** Walk a whole path (the example behaviours); `signal` stops it between moves. */
+  async walk(path, signal) {
     this.clearTrail();
+    this.hideArrow();
     this.place(path[0], { instant: true });
-    for (let i = 1; i < path.length; i++) await this.move(path[i - 1], path[i]);
+    for (let i = 1; i < path.length && !signal?.aborted; i++) await this.move(path[i - 1], path[i]);
   }
 }

@@ -1,8 +1,8 @@
 """A synthetic crowd: simulated participants driven through the real HTTP API.
 
-Each participant makes the calls the study page makes (register as "direct",
-then fetch the current trial and post an answer until the phase is "done",
-tutorial included), answering with a feedback model of
+Each participant makes the calls the study page makes (register as "direct" in
+the "synthetic" cohort, then fetch the current trial and post an answer until the
+phase is "done", tutorial and questionnaire included), answering with a feedback model of
 `study.trainers.dog`. It loads a server the way a crowd would and fills the
 database with data whose expected pattern is known, for `coachlab report`.
 """
@@ -62,6 +62,8 @@ class StudyView:
 
     layout: GridLayout
     examples: dict[str, list[tuple[int, int]]]
+    questionnaire: tuple[dict, ...] = ()
+    """The questionnaire's items (empty: none)."""
 
 
 def study_view(study: dict[str, Any]) -> StudyView:
@@ -72,9 +74,21 @@ def study_view(study: dict[str, Any]) -> StudyView:
                             start=tuple(lay["start"]), goal=tuple(lay["goal"]),
                             avoid=tuple(tuple(c) for c in lay["green"]))
         examples = {k: [tuple(c) for c in v] for k, v in study.get("examples", {}).items()}
-    except (KeyError, TypeError, ValueError) as exc:
+        questionnaire = tuple((study.get("texts", {}).get("questionnaire") or {}).get("items", ()))
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise CrowdError(f"/api/study is not a CoachLab study ({type(exc).__name__}: {exc})") from None
-    return StudyView(layout, examples)
+    return StudyView(layout, examples, questionnaire)
+
+
+def questionnaire_answers(items: tuple[dict, ...], rng: np.random.Generator) -> dict[str, str | int]:
+    """A simulated person's answers: a random choice or scale point for each, no free text."""
+    answers: dict[str, str | int] = {}
+    for item in items:
+        if item["kind"] == "choice":
+            answers[item["id"]] = item["choices"][int(rng.integers(len(item["choices"])))]
+        elif item["kind"] == "scale":
+            answers[item["id"]] = int(rng.integers(item["scale_min"], item["scale_max"] + 1))
+    return answers
 
 
 async def _request(client: httpx.AsyncClient, method: str, url: str, **kwargs) -> httpx.Response:
@@ -91,7 +105,7 @@ async def _request(client: httpx.AsyncClient, method: str, url: str, **kwargs) -
 async def run_participant(client: httpx.AsyncClient, view: StudyView, model: FeedbackModel,
                           rng: np.random.Generator) -> Outcome:
     """One participant from registration to the completion code."""
-    reply = await _request(client, "POST", "/api/participants", json={"platform": "direct"})
+    reply = await _request(client, "POST", "/api/participants", json={"platform": "direct", "cohort": "synthetic"})
     if reply.status_code != 201:
         return Outcome(None, 0, False, f"register: HTTP {reply.status_code} {reply.text[:200]}")
     me = reply.json()
@@ -106,6 +120,12 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
         trial = reply.json()
         if trial["phase"] == "done":
             return Outcome(me["condition"], answered, True)
+        if trial["phase"] == "questionnaire":
+            body = {"answers": questionnaire_answers(view.questionnaire, rng)}
+            reply = await _request(client, "POST", f"{base}/questionnaire", json=body, headers=headers)
+            if reply.status_code not in (200, 201):
+                return Outcome(me["condition"], answered, False, f"questionnaire: HTTP {reply.status_code} {reply.text[:200]}")
+            continue
         answer = person.answer(trial)
         body = {"episode": trial["episode"], "step": trial["step"], "value": answer.value,
                 "touched": answer.touched, "client_ms": round(answer.client_ms, 1)}

@@ -1,8 +1,12 @@
 """analysis.load: the measured trial per participant, and one-line reasons for bad input."""
 
+import json
+
 import numpy as np
 import pytest
 
+from tests.analysis.conftest import SEED_STUDY
+from analysis.facts import facts_from
 from analysis.load import DataError, Measure, load_csv, measure_sample, participant_status
 
 
@@ -66,6 +70,7 @@ def test_value_outside_slider_is_refused_with_its_line(tmp_path, seed_like, bad,
 
 def test_condition_without_participants_is_named(tmp_path, seed_like, response_rows, write_csv):
     path = write_csv(tmp_path / "responses.csv", response_rows({**seed_like, "steady": []}))
+    (tmp_path / "study.json").write_text(json.dumps(SEED_STUDY))  # the study's conditions, beside the export
     with pytest.raises(DataError, match="no participant in condition 'steady' answered training episode 3 step 0"):
         load_csv(path)
 
@@ -82,7 +87,7 @@ def test_status_filter_can_empty_a_condition(tmp_path, seed_like, response_rows,
 def test_unknown_condition_and_conflicting_answers(seed_like, response_rows):
     rows = response_rows({**seed_like, "sideways": [3]})
     with pytest.raises(DataError, match="unknown condition 'sideways'"):
-        measure_sample(rows)
+        measure_sample(rows, facts=facts_from(SEED_STUDY))
     rows = response_rows(seed_like)
     rows.append({**rows[2], "value": 49})
     with pytest.raises(DataError, match="two different answers"):

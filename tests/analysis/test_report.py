@@ -7,13 +7,15 @@ import numpy as np
 import pytest
 
 from analysis.load import Measure, Sample
+from tests.analysis.conftest import SEED_STUDY
 from analysis.report import build_report, findings, to_html, to_json, to_markdown
 from analysis.stats import kruskal_wallis, wilcoxon_signed_rank
 
 
 def _sample(values):
     return Sample(measure=Measure(), values={c: np.asarray(v, dtype=float) for c, v in values.items()},
-                  participants={c: tuple(f"{c}{i}" for i in range(len(v))) for c, v in values.items()})
+                  participants={c: tuple(f"{c}{i}" for i in range(len(v))) for c, v in values.items()},
+                  alternatives=SEED_STUDY["alternatives"])
 
 
 def test_json_has_the_documented_shape(seed_like):
@@ -58,8 +60,40 @@ def test_markdown_has_tables_and_seed_style_sentences(seed_like):
     assert "one-sided Wilcoxon signed-rank: Z = 2.35, p < .01)" in sentences[0]
     assert "two-sided Wilcoxon signed-rank: Z = -2.79, p < .01)" in sentences[1]
     assert sentences[3].startswith("There was a main effect across the three conditions (H(2) = 16.02, p < .001")
-    assert "improving differed from steady (p < .01)" in sentences[4]
-    assert "steady and degrading did not differ (p = .92)" in sentences[4]
+    assert "the feedback under improving was higher than under steady (p < .01)" in sentences[4]
+    assert "no evidence that steady and degrading differ (p = .92)" in sentences[4]
+
+
+OUTCOMES = {  # made so that each kind of finding occurs at alpha = .05
+    "up": [20, 25, 30, 35, 40, 45, 15, 22, 28, 33],        # clearly positive
+    "down": [-20, -25, -30, -35, -40, -45, -15, -22, -28, -33],
+    "unclear": [10, -5, 12, -8, 3, 15, -12, 6, -2, 9],       # mean 2.8, no evidence either way
+}
+
+
+def test_a_direction_is_claimed_only_where_the_test_rejects():
+    sample = Sample(measure=Measure(), values={c: np.asarray(v, dtype=float) for c, v in OUTCOMES.items()},
+                    participants={c: tuple(map(str, range(10))) for c in OUTCOMES},
+                    alternatives={"up": "greater", "down": "two-sided", "unclear": "greater"})
+    up, down, unclear, across, pairs = findings(build_report(sample))
+    assert up.startswith("The feedback under the up condition is positive (") and "one-sided" in up
+    assert down.startswith("The feedback under the down condition is negative (") and "two-sided" in down
+    assert unclear.startswith("There is no evidence that the feedback under the unclear condition is positive "
+                              "(Mean = 2.8, Median = 4.5, S.D. = 9.2; one-sided Wilcoxon signed-rank: Z = 1.02, p = .15).")
+    assert across.startswith("There was a main effect across the three conditions (H(2) = ")
+    assert "the feedback under up was higher than under down (p < .001)" in pairs
+    assert "the feedback under unclear was higher than under down (p < .001)" in pairs
+    # a two-sided test that does not reject, a stricter alpha, a Kruskal-Wallis without an effect
+    calm = Sample(measure=Measure(), values={"a": np.asarray(OUTCOMES["unclear"], dtype=float),
+                                              "b": np.asarray(OUTCOMES["unclear"][::-1], dtype=float) + 1},
+                  participants={"a": ("1",), "b": ("2",)})
+    a, b, across, pairs = findings(build_report(calm, alpha=0.01))
+    assert a.startswith("There is no evidence that the feedback under the a condition differs from 0 (")
+    assert across.startswith("There is no evidence of a difference across the two conditions (H(1) = ")
+    assert pairs == ("Pairwise comparisons (Mann-Whitney, Bonferroni-corrected, alpha = .01): "
+                     f"no evidence that a and b differ (p = {pairs.split('p = ')[1]}")
+    strict = findings(build_report(sample, alpha=1e-9))
+    assert strict[0].startswith("There is no evidence that the feedback under the up condition is positive")
 
 
 def test_not_computable_tests_are_reported_not_raised():

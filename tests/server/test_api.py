@@ -32,7 +32,7 @@ def test_health_and_study(api):
 
 def test_register_direct(api):
     body = register(api)
-    assert set(body) == {"participant_id", "token", "condition", "prior_label"}
+    assert set(body) == {"participant_id", "token", "condition", "prior_label", "cohort"}
     assert CONDITIONS[body["condition"]] == body["prior_label"]
 
 
@@ -57,7 +57,8 @@ def test_same_worker_twice_is_refused_unless_resuming(api):
     other = register(api, "mturk", worker_id="W2")
     wrong = api.post("/api/participants", json={"platform": "mturk", "worker_id": "W1"}, headers=bearer(other["token"]))
     assert (wrong.status_code, wrong.json()["detail"]) == (409, "already participated")
-    resumed = api.post("/api/participants", json={"platform": "mturk", "worker_id": "W1"}, headers=bearer(first["token"]))
+    resumed = api.post("/api/participants", json={"platform": "mturk", "worker_id": "W1", "assignment_id": "A1"},
+                       headers=bearer(first["token"]))
     assert resumed.status_code == 200
     assert resumed.json() == first
     # the same id on another platform is another person
@@ -154,7 +155,7 @@ def test_exports_hide_worker_ids_and_neutralise_formulas(api, admin):
     assert rows[0]["assignment_id"].startswith("'=") and rows[0]["hit_id"] == "'+SUM(1)"
     assert list(rows[0]) == ["participant_id", "platform", "worker_hash", "assignment_id", "hit_id", "study_id",
                              "session_id", "condition", "prior_label", "status", "started_at", "completed_at",
-                             "completion_code", "n_responses"]
+                             "completion_code", "n_responses", "cohort", "comprehension_attempts"]
 
 
 def test_summary_counts_started_completed_and_abandoned(api, admin, live_server):

@@ -2,113 +2,16 @@
 
 from __future__ import annotations
 
-import csv
-import io
-from pathlib import Path
-
 import httpx
 import pytest
 
 from server.config import Settings
-from tests.conftest import ADMIN_TOKEN, CHROMIUM_FLAGS, LiveServer
+from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import bearer
+from tests.static.pages import (answer_everything, exported, fill_questionnaire, pass_check, saved_participant,
+                                set_by_keyboard, shot, start, wait_for_turn)
 
-ARTIFACTS = Path("test-artifacts")
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
-
-
-@pytest.fixture(scope="module")
-def site(tmp_path_factory):
-    url = f"sqlite:///{tmp_path_factory.mktemp('page') / 'page.db'}"
-    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server:
-        yield server
-
-
-@pytest.fixture(scope="module")
-def browser(chromium):
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=chromium, args=CHROMIUM_FLAGS)
-        yield b
-        b.close()
-
-
-@pytest.fixture
-def new_page(browser):
-    """Pages in fresh browser contexts; any uncaught page error fails the test."""
-    contexts, errors = [], []
-
-    def make(**options):
-        # reduced motion (a real setting people use) shortens each move's animation to 150 ms
-        context = browser.new_context(**{"viewport": {"width": 1100, "height": 900}, "reduced_motion": "reduce", **options})
-        contexts.append(context)
-        page = context.new_page()
-        page.on("pageerror", lambda e: errors.append(str(e)))
-        return page
-
-    yield make
-    for context in contexts:
-        context.close()
-    assert errors == [], errors
-
-
-@pytest.fixture
-def page(new_page):
-    return new_page()
-
-
-@pytest.fixture
-def animated_page(new_page):
-    return new_page(reduced_motion="no-preference")
-
-
-def exported(site, name: str, participant_id: str | None = None) -> list[dict]:
-    text = httpx.get(f"{site.url}/api/admin/export/{name}.csv", headers=bearer(ADMIN_TOKEN)).text
-    return [r for r in csv.DictReader(io.StringIO(text)) if participant_id in (None, r["participant_id"])]
-
-
-def saved_participant(page, key: str = "coachlab:direct:direct") -> str:
-    return page.evaluate(f"JSON.parse(localStorage.getItem('{key}')).participant_id")
-
-
-def start(page) -> None:
-    """From consent to the first practice trial."""
-    page.click("#consent")
-    page.click("#screen-instructions [data-next]")
-    page.click("#screen-examples [data-next]")
-    page.click("#screen-tutorial-intro [data-next]")
-
-
-def answer_everything(page, move=lambda page: None) -> None:
-    while (turn := wait_for_turn(page)) != "done":
-        if turn == "prior":
-            page.click("#screen-prior [data-next]")
-            page.wait_for_function("document.body.dataset.screen === 'trial'")
-            continue
-        move(page)
-        page.keyboard.press("Enter")
-
-
-def wait_for_turn(page) -> str:
-    """Wait until the page asks for an answer, or shows the prior or the debrief; say which."""
-    page.wait_for_function("document.body.dataset.awaiting === 'answer' || ['prior', 'done'].includes(document.body.dataset.screen)")
-    return "answer" if page.evaluate("document.body.dataset.awaiting") == "answer" else page.evaluate("document.body.dataset.screen")
-
-
-def set_by_keyboard(page, value: int) -> None:
-    page.focus("#slider")
-    page.keyboard.press("Home")
-    tens, ones = divmod(value + 50, 10)
-    for _ in range(tens):
-        page.keyboard.press("PageUp")
-    for _ in range(ones):
-        page.keyboard.press("ArrowRight")
-
-
-def shot(page, name: str) -> None:
-    ARTIFACTS.mkdir(exist_ok=True)
-    page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
 
 
 def test_a_participant_completes_the_study_through_the_page(site, animated_page):
@@ -118,7 +21,8 @@ def test_a_participant_completes_the_study_through_the_page(site, animated_page)
     page.click("#consent")
     page.wait_for_selector("#screen-instructions:not([hidden])")
     shot(page, "instructions")
-    page.click("#screen-instructions [data-next]")
+    page.click("#instructions-next")
+    pass_check(page)
     page.wait_for_timeout(1500)
     shot(page, "examples")
     page.click("#screen-examples [data-next]")
@@ -133,6 +37,10 @@ def test_a_participant_completes_the_study_through_the_page(site, animated_page)
             shot(page, "prior")
             page.click("#screen-prior [data-next]")
             page.wait_for_function("document.body.dataset.screen === 'trial'")
+            continue
+        if turn == "questionnaire":
+            shot(page, "questionnaire")
+            fill_questionnaire(page)
             continue
         title = page.inner_text("#trial-title")
         if training_answered == 4 and not reloaded:  # a reload mid-episode resumes at this very trial
@@ -228,7 +136,6 @@ def test_mturk_worker_submits_the_hit_and_cannot_return(site, new_page):
     # the same worker in a fresh browser is told they already took part
     again = new_page()
     again.goto(f"{site.url}/study/?{query}")
-    again.click("#consent")
     again.wait_for_selector("#screen-blocked:not([hidden])")
     assert "already taken part" in again.inner_text("#blocked-title")
 
@@ -257,11 +164,12 @@ def test_prolific_participants_return_to_prolific(tmp_path, new_page):
 def test_reload_on_every_introductory_screen_stays_there(site, page):
     page.goto(f"{site.url}/study/")
     page.click("#consent")
-    for screen, button in (("instructions", "#screen-instructions [data-next]"),
-                           ("examples", "#screen-examples [data-next]"),
-                           ("tutorial-intro", None)):
+    for screen, act in (("instructions", lambda: page.click("#instructions-next")),
+                        ("comprehension", lambda: pass_check(page)),
+                        ("examples", lambda: page.click("#screen-examples [data-next]")),
+                        ("tutorial-intro", None)):
         page.wait_for_selector(f"#screen-{screen}:not([hidden])")
         page.reload()
         page.wait_for_selector(f"#screen-{screen}:not([hidden])")
-        if button:
-            page.click(button)
+        if act:
+            act()

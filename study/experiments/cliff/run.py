@@ -106,9 +106,10 @@ def parse_agent(name: str) -> tuple[str, dict]:
         try:
             lam = float(option) if option else 0.0
         except ValueError:
-            lam = -1.0
-        if 0.0 <= lam <= 1.0:
-            return "coach", {"lam": lam}
+            raise ValueError(f"agent {name!r}: lambda {option!r} is not a number (use e.g. coach-0.9)") from None
+        if not 0.0 <= lam < 1.0:
+            raise ValueError(f"agent {name!r}: lambda must be in [0, 1), not {option}")
+        return "coach", {"lam": lam}
     raise ValueError(f"unknown agent {name!r}; use q, tamer, tamer-text, tamer-regression, coach or coach-<lambda>")
 
 

@@ -108,11 +108,12 @@ class _Lure:
 
 
 def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, record_trail: bool = False,
-          trainer_class=Trainer) -> TrainResult:
+          trainer_class=Trainer, progress=None) -> TrainResult:
     """Train an agent on the behaviour's curriculum for settings.seconds of simulated time.
 
     The agent (unless given) and the trainer are built with the settings' overrides;
-    `trainer_class(config, rng)` builds the trainer (a journalling one for diagnostics)."""
+    `trainer_class(config, rng)` builds the trainer (a journalling one for diagnostics);
+    `progress(seconds)` (optional) hears of each bout's simulated seconds as it ends."""
     if settings.behavior not in BEHAVIORS:
         raise ValueError(f"unknown behavior {settings.behavior!r}; known: {', '.join(BEHAVIORS)}")
     seeds = np.random.SeedSequence(settings.seed).spawn(3)
@@ -126,11 +127,14 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, re
     curve, trail = [], []
     bin_right = bin_n = 0
     bin_end = settings.curve_every
-    t = 0.0
+    t = reported = 0.0
     for phase in phases:
         phase_end = t + settings.seconds * phase.seconds / total
         target = TARGETS[phase.target] if phase.target != "none" else target_none
         while t < phase_end - 1e-9:
+            if progress is not None:
+                progress(t - reported)
+                reported = t
             _setup_bout(env, phase, rng_scene)
             agent.reset_traces()
             trainer.pause()
@@ -158,16 +162,18 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, re
                     bin_end += settings.curve_every
                     bin_right = bin_n = 0
     agent.reset_traces()
+    if progress is not None:
+        progress(t - reported)
     feedback = {"+1": trainer.counts.get(1.0, 0), "+4": trainer.counts.get(4.0, 0), "-1": trainer.counts.get(-1.0, 0)}
     return TrainResult(settings, agent, feedback, curve, trail, trainer)
 
 
-def run(settings: RunSettings, out: Path | None = None) -> dict:
+def run(settings: RunSettings, out: Path | None = None, progress=None) -> dict:
     """Train, evaluate, and (with `out`) save the agent, the result JSON and a trajectory plot."""
     from study import scoring
 
     t0 = time.perf_counter()
-    result = train(settings)
+    result = train(settings, progress=progress)
     score = scoring.evaluate(result.agent, settings.behavior, settings.eval_episodes, seed=settings.seed + 10_000)
     report = {"behavior": settings.behavior, "algorithm": settings.algorithm, "seed": settings.seed,
               "success": score["success"], "learned": score["success"] >= THRESHOLD,

@@ -83,6 +83,13 @@ def test_agent_names():
             parse_agent(bad)
 
 
+def test_a_trace_decay_outside_0_1_says_so(tmp_path, capsys):
+    assert main(["cliff", "--agents", "coach-1.5", "--out", str(tmp_path), "--no-progress"]) == 2
+    assert capsys.readouterr().err == "coachlab: error: agent 'coach-1.5': lambda must be in [0, 1), not 1.5\n"
+    with pytest.raises(ValueError, match=r"lambda must be in \[0, 1\), not 1$"):
+        parse_agent("coach-1")
+
+
 @pytest.mark.parametrize("argv", [["--agents", "q,sarsa"], ["--strategies", "demo"], ["--runs", "0"], ["--agents", ","],
                                   ["--agents", "q,q"], ["--q-epsilon", "2"], ["--workers", "0"]])
 def test_bad_input_exits_2_with_one_line(argv, tmp_path, capsys):

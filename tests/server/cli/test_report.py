@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from server.cli import main
+from tests.analysis.conftest import SEED_STUDY
 
 VALUES = {  # data set A of tests/analysis/test_stats.py (R-checked there)
     "improving": [24, 30, -10, 0, 50, 25, 24, -25, 10, 0, 35, 24, -5, 40, 15],
@@ -69,7 +70,7 @@ def test_measure_participants_and_alternative_flags(tmp_path, capsys):
     assert main(args) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["measure"]["step"] == 1
-    assert data["participants"] == {"status": "completed", "excluded": 3, "n": 39}
+    assert data["participants"] == {"status": "completed", "excluded": 3, "n": 39, "cohort": None, "left_out": {}}
     assert data["conditions"]["steady"]["mean"] == 6 and data["conditions"]["improving"]["mean"] == 5
     assert data["conditions"]["steady"]["wilcoxon"]["alternative"] == "greater"
     assert main(args + ["--all-participants"]) == 0
@@ -85,6 +86,7 @@ def _out_of_range(path):
 
 
 def _no_degrading(path):
+    path.with_name("study.json").write_text(json.dumps(SEED_STUDY))  # the export says which conditions there are
     return _write(path, values={**VALUES, "degrading": []})
 
 

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import csv
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 from server.cli import main
 from server.config import Settings
-from tests.conftest import ADMIN_TOKEN, LiveServer
+from tests.conftest import ADMIN_TOKEN, LiveServer, free_port
 from tests.factories import answer_all, register
 
 import httpx
@@ -59,7 +60,8 @@ def test_serve_refuses_a_bad_protocol_in_one_line(tmp_path):
     (["--database-url", "not-a-url"], "coachlab: error: cannot open database not-a-url: "),
 ])
 def test_serve_refuses_bad_flags_in_one_line(argv, reason, capsys):
-    assert main(["serve", *argv]) == 2
+    port = [] if "--port" in argv else ["--port", str(free_port())]
+    assert main(["serve", *port, *argv]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and reason in err
 
@@ -73,3 +75,17 @@ def test_serve_makes_and_keeps_an_admin_token(tmp_path):
     assert path == tmp_path / "study.db.admin-token" and len(token) >= 24
     assert oct(path.stat().st_mode & 0o777) == "0o600"
     assert resolve_admin_token(settings) == (token, path)
+
+
+def test_serve_on_a_port_in_use_changes_nothing_and_exits_2(tmp_path):
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        run = subprocess.run([COACHLAB, "serve", "--port", str(port), "--database-url", f"sqlite:///{tmp_path / 's.db'}"],
+                             capture_output=True, text=True, timeout=60, env={**os.environ, "COACHLAB_ADMIN_TOKEN": ""})
+    assert run.returncode == 2 and run.stdout == ""  # no banner
+    assert run.stderr == f"coachlab: error: port {port} on 127.0.0.1 is in use (another coachlab serve?): choose another with --port\n"
+    assert list(tmp_path.iterdir()) == []  # no database, no admin-token file

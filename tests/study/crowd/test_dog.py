@@ -10,8 +10,12 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import socket
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import httpx
 import numpy as np
@@ -22,7 +26,7 @@ from server.config import Settings
 from study.crowd.dog import run_crowd
 from study.protocol import Protocol
 from study.trainers.dog import model_for, simulate_participant
-from tests.conftest import LiveServer
+from tests.conftest import LiveServer, free_port
 
 ADMIN = "secret"
 
@@ -71,12 +75,15 @@ def test_crowd_answers_as_the_model_and_report_reads_the_database(server, tmp_pa
     csv_path = tmp_path / "responses.csv"
     csv_path.write_text(httpx.get(f"{url}/api/admin/export/responses.csv",
                                   headers={"Authorization": f"Bearer {ADMIN}"}).text)
-    assert main(["report", "--database-url", database_url, "--format", "json"]) == 0
+    assert {r["cohort"] for r in rows} == {"synthetic"}  # a simulation never passes for live data
+    assert main(["report", "--database-url", database_url, "--format", "json"]) == 2
+    assert "no completed live participant in condition 'improving'" in capsys.readouterr().err
+    assert main(["report", "--database-url", database_url, "--format", "json", "--cohort", "synthetic"]) == 0
     from_db = json.loads(capsys.readouterr().out)
-    assert main(["report", "--csv", str(csv_path), "--format", "json"]) == 0
+    assert main(["report", "--csv", str(csv_path), "--format", "json", "--cohort", "synthetic"]) == 0
     from_csv = json.loads(capsys.readouterr().out)
     assert from_db["conditions"] == from_csv["conditions"]
-    assert from_db["participants"] == {"status": "completed", "excluded": 0, "n": 6}
+    assert from_db["participants"] == {"status": "completed", "excluded": 0, "n": 6, "cohort": "synthetic", "left_out": {}}
 
 
 @pytest.mark.slow
@@ -100,49 +107,69 @@ def test_crowd_on_a_dead_url_exits_2(capsys):
     assert capsys.readouterr().err.startswith(f"coachlab: error: cannot reach http://127.0.0.1:{port}")
 
 
-@pytest.mark.slow
-def test_serve_crowd_export_report_chain(tmp_path):
-    """The researcher's commands, each its own process: serve, crowd, export, report."""
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
+README_EXAMPLE = {  # the README's "Your own protocol" example (docs/dog-study.md), verbatim
+    "layout": {"width": 4, "height": 2, "start": [0, 0], "goal": [3, 0], "green": [[1, 0], [2, 0]]},
+    "behaviours": {"bad": ["right", "right", "right"], "good": ["up", "right", "right", "right", "down"],
+                   "alright": ["up", "right", "right", "right", "down"]},
+    "tutorial": ["up"],
+    "conditions": {"improving": {"prior_label": "bad", "episodes": ["bad", "alright"]},
+                   "steady": {"prior_label": "alright", "episodes": ["alright", "alright"]}}}
 
+
+def _serve(coachlab: str, port: int, db: str, protocol: list[str]) -> subprocess.Popen:
+    serve = subprocess.Popen([coachlab, "serve", "--port", str(port), "--database-url", db, *protocol],
+                             env={**os.environ, "COACHLAB_ADMIN_TOKEN": ADMIN}, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    for _ in range(200):
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}/healthz").status_code == 200:
+                return serve
+        except httpx.TransportError:
+            time.sleep(0.1)
+    serve.kill()
+    raise RuntimeError("coachlab serve did not start")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("protocol", [None, README_EXAMPLE], ids=["seed", "readme-example"])
+def test_serve_crowd_export_report_chain(tmp_path, protocol):
+    """The researcher's commands, each its own process: serve, crowd, export, report."""
     coachlab = str(Path(sys.executable).with_name("coachlab"))
-    sock = socket.socket()
-    sock.bind(("127.0.0.1", 0))
-    port = sock.getsockname()[1]
-    sock.close()
+    flags = []
+    if protocol is not None:
+        (tmp_path / "protocol.json").write_text(json.dumps(protocol))
+        flags = ["--protocol", str(tmp_path / "protocol.json")]
     db = f"sqlite:///{tmp_path / 'study.db'}"
-    env = {**os.environ, "COACHLAB_ADMIN_TOKEN": ADMIN}
-    serve = subprocess.Popen([coachlab, "serve", "--port", str(port), "--database-url", db], env=env,
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    conditions = list((protocol or {}).get("conditions", Protocol().conditions))
+    per = 3
+    port = free_port()
+    serve = _serve(coachlab, port, db, flags)
     try:
-        url = f"http://127.0.0.1:{port}"
-        for _ in range(100):
-            try:
-                if httpx.get(f"{url}/healthz").status_code == 200:
-                    break
-            except httpx.TransportError:
-                time.sleep(0.1)
-        crowd = subprocess.run([coachlab, "crowd", "--url", url, "--participants", "9", "--concurrency", "3"],
-                               capture_output=True, text=True, env=env)
+        crowd = subprocess.run([coachlab, "crowd", "--url", f"http://127.0.0.1:{port}", "--participants",
+                                str(per * len(conditions)), "--concurrency", "3", "--no-progress"], capture_output=True, text=True)
         assert crowd.returncode == 0, crowd.stderr
-        assert crowd.stdout.startswith("completed 9/9 participants (improving 3, steady 3, degrading 3)")
     finally:
         serve.terminate()
         serve.wait(timeout=10)
+    assert crowd.stdout.startswith(f"completed {per * len(conditions)}/{per * len(conditions)} participants")
     export = subprocess.run([coachlab, "export", "--database-url", db, "--out", str(tmp_path / "export")],
                             capture_output=True, text=True)
     assert export.returncode == 0, export.stderr
+    facts = json.loads((tmp_path / "export" / "study.json").read_text())
+    assert facts["conditions"] == conditions and facts["final_episode"] == (2 if protocol else 3)
     out = tmp_path / "report"
     report = subprocess.run([coachlab, "report", "--csv", str(tmp_path / "export" / "responses.csv"),
-                             "--participants", str(tmp_path / "export" / "participants.csv"), "--out", str(out)],
-                            capture_output=True, text=True)
+                             "--participants", str(tmp_path / "export" / "participants.csv"), "--cohort", "synthetic",
+                             "--out", str(out)], capture_output=True, text=True)
     assert report.returncode == 0, report.stderr
-    assert "N = 9: completed participants only" in report.stdout
-    assert "| improving | 3 |" in report.stdout and "## Findings" in report.stdout
+    n = per * len(conditions)
+    assert f"# Feedback on training episode {facts['final_episode']}, step 0" in report.stdout
+    assert f"N = {n}: completed synthetic participants only (0 others excluded; left out: no other cohort)." in report.stdout
+    assert f"| {conditions[0]} | {per} |" in report.stdout and "## Findings" in report.stdout
+    assert f"across the {'two' if protocol else 'three'} conditions" in report.stdout
     assert (out / "feedback_first_step.png").read_bytes().startswith(b"\x89PNG")
+    live = subprocess.run([coachlab, "report", "--database-url", db], capture_output=True, text=True)
+    assert live.returncode == 2 and "no completed live participant" in live.stderr  # the default: live data only
 
 
 def test_command_offers_every_feedback_model():
