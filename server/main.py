@@ -17,7 +17,8 @@ from server.db import make_engine, make_session_factory, read_only
 from server.errors import StudyError
 from server.live.runner import LiveRunner
 from server.migrate import upgrade
-from server.routes import admin, dog, health, live, live_admin, participants
+from server.export import save_study_facts
+from server.routes import admin, dog, forms, health, live, live_admin, participants
 from study.protocol import load_protocol
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
@@ -32,6 +33,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         engine = make_engine(settings.database_url)
         upgrade(engine)
         app.state.session_factory = make_session_factory(engine)
+        save_study_facts(app.state.session_factory, protocol.facts())
         app.state.read_session_factory = make_session_factory(read_only(engine))
         app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
         await app.state.live.start()
@@ -57,7 +59,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
         return JSONResponse({"detail": exc.detail}, status_code=exc.status_code)
 
-    for module in (dog, participants, admin, health, live, live_admin):
+    for module in (dog, participants, forms, admin, health, live, live_admin):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)

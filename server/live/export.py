@@ -45,6 +45,9 @@ def event_rows_from(session: Session) -> list[dict]:
     return rows
 
 
+EXPORTS = {"live_sessions.csv": (session_rows_from, SESSION_COLUMNS), "live_events.csv": (event_rows_from, EVENT_COLUMNS)}
+
+
 def summaries_from(session: Session) -> list[dict]:
     """Every session for the admin listing, newest first."""
     now = utcnow()

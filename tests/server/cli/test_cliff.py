@@ -35,7 +35,7 @@ def test_small_run_writes_all_outputs(small_run):
 
 
 @pytest.mark.slow
-def test_small_run_shows_the_seeds_q_learning_contrast(small_run):
+def test_small_run_shows_the_papers_q_learning_contrast(small_run):
     summary = json.loads((small_run / "summary.json").read_text())
     task_q, action_q = summary["task/q"], summary["action/q"]
     assert 9 <= task_q["median_last"] <= 13  # a few steps from the 9-step optimum
@@ -83,6 +83,13 @@ def test_agent_names():
             parse_agent(bad)
 
 
+def test_a_trace_decay_outside_0_1_says_so(tmp_path, capsys):
+    assert main(["cliff", "--agents", "coach-1.5", "--out", str(tmp_path), "--no-progress"]) == 2
+    assert capsys.readouterr().err == "coachlab: error: agent 'coach-1.5': lambda must be in [0, 1), not 1.5\n"
+    with pytest.raises(ValueError, match=r"lambda must be in \[0, 1\), not 1$"):
+        parse_agent("coach-1")
+
+
 @pytest.mark.parametrize("argv", [["--agents", "q,sarsa"], ["--strategies", "demo"], ["--runs", "0"], ["--agents", ","],
                                   ["--agents", "q,q"], ["--q-epsilon", "2"], ["--workers", "0"]])
 def test_bad_input_exits_2_with_one_line(argv, tmp_path, capsys):
@@ -91,6 +98,7 @@ def test_bad_input_exits_2_with_one_line(argv, tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith("coachlab: error:")
 
 
+@pytest.mark.slow
 def test_markdown_summary_on_stdout(tmp_path, capsys):
     argv = ["cliff", "--runs", "2", "--episodes", "3", "--cap", "30", "--agents", "q", "--strategies", "task",
             "--out", str(tmp_path), "--no-progress", "--workers", "1"]

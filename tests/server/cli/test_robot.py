@@ -2,9 +2,12 @@
 
 import json
 
+import pytest
+
 from server.cli import main
 
 
+@pytest.mark.slow
 def test_cli_train_json_and_bad_input(capsys):
     assert main(["robot", "train", "--behavior", "hide", "--algorithm", "coach", "--seconds", "5",
                  "--episodes", "1", "--format", "json"]) == 0
@@ -21,6 +24,7 @@ def test_cli_train_json_and_bad_input(capsys):
         assert err.count("\n") == 1 and reason in err
 
 
+@pytest.mark.slow
 def test_cli_unlearning_and_bench_json(capsys):
     assert main(["robot", "unlearning", "--algorithm", "tamer", "--format", "json"]) == 0
     u = json.loads(capsys.readouterr().out)
@@ -31,7 +35,7 @@ def test_cli_unlearning_and_bench_json(capsys):
     assert b["realtime_factor"] > 0
 
 
-def test_cli_config_flags_are_checked_and_recorded(capsys):
+def test_cli_config_flags_are_checked(capsys):
     bad = [(["table", "--coach-config", "{"], "--coach-config: not JSON"),
            (["table", "--coach-config", "[1]"], "--coach-config: must be a JSON object of settings, not a JSON array"),
            (["table", "--coach-config", '{"alpha": 1, "alpha": 2}'], "--coach-config: setting 'alpha' is given twice"),
@@ -56,6 +60,10 @@ def test_cli_config_flags_are_checked_and_recorded(capsys):
         assert main(["robot", *argv]) == 2, argv
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and reason in err, (argv, err)
+
+
+@pytest.mark.slow
+def test_cli_table_records_the_settings_it_changed(capsys):
     assert main(["robot", "table", "--seeds", "1", "--seconds", "2", "--behavior", "follow", "--algorithm", "coach",
                  "--workers", "1", "--coach-config", '{"alpha": 0.3}', "--trainer-config", '{"p_negative": 0.5}',
                  "--format", "json"]) == 0
@@ -63,3 +71,37 @@ def test_cli_config_flags_are_checked_and_recorded(capsys):
     assert out["agent_configs"] == {"coach": {"alpha": 0.3}} and out["trainer_config"] == {"p_negative": 0.5}
     assert [(r["behavior"], r["algorithm"]) for r in out["runs"]] == [("follow", "coach")]
     assert set(out["ceiling"]) == {"follow"}
+
+
+def test_train_shows_progress_and_describes_each_behaviour(capsys):
+    from server.cli.robot import BEHAVIOR_HELP
+    from study.trainers.robot import BEHAVIORS
+
+    assert main(["robot", "train", "--behavior", "follow", "--algorithm", "tamer", "--seconds", "4",
+                 "--episodes", "1", "--format", "json"]) == 0
+    err = capsys.readouterr().err
+    assert "train:" in err and "4/4 simulated s" in err  # tqdm on stderr
+    with pytest.raises(SystemExit):
+        main(["robot", "train", "--help"])
+    helptext = " ".join(capsys.readouterr().out.split())
+    assert set(BEHAVIOR_HELP) == set(BEHAVIORS)
+    for behavior, description in BEHAVIOR_HELP.items():
+        assert f"{behavior}: {description}" in helptext
+
+
+def test_the_trajectory_figure_has_a_legend_and_keeps_its_labels_inside():
+    from study.experiments.robot import make_agent
+
+    agent = make_agent("coach", np.random.default_rng(0))
+    fig = robot_eval.trajectory_figure(agent, "follow", seed=1)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    box = fig.bbox
+    labels = [ax.xaxis.label for ax in fig.axes] + [fig.axes[0].yaxis.label]
+    for label in labels:
+        extent = label.get_window_extent(renderer)
+        assert box.x0 <= extent.x0 and extent.x1 <= box.x1 and box.y0 <= extent.y0 and extent.y1 <= box.y1, label.get_text()
+    (legend,) = fig.legends
+    assert [t.get_text() for t in legend.get_texts()] == ["robot's path", "start", "end"]
+    extent = legend.get_window_extent(renderer)
+    assert box.y0 <= extent.y0 and extent.y1 <= box.y1
