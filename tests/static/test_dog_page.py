@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import csv
 import io
-from pathlib import Path
 
 import httpx
 import pytest
 
 from server.config import Settings
-from tests.conftest import ADMIN_TOKEN, CHROMIUM_FLAGS, LiveServer
+from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import bearer
+from tests.static.conftest import shot
 
-ARTIFACTS = Path("test-artifacts")
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
@@ -22,35 +21,6 @@ def site(tmp_path_factory):
     url = f"sqlite:///{tmp_path_factory.mktemp('page') / 'page.db'}"
     with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server:
         yield server
-
-
-@pytest.fixture(scope="module")
-def browser(chromium):
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=chromium, args=CHROMIUM_FLAGS)
-        yield b
-        b.close()
-
-
-@pytest.fixture
-def new_page(browser):
-    """Pages in fresh browser contexts; any uncaught page error fails the test."""
-    contexts, errors = [], []
-
-    def make(**options):
-        # reduced motion (a real setting people use) shortens each move's animation to 150 ms
-        context = browser.new_context(**{"viewport": {"width": 1100, "height": 900}, "reduced_motion": "reduce", **options})
-        contexts.append(context)
-        page = context.new_page()
-        page.on("pageerror", lambda e: errors.append(str(e)))
-        return page
-
-    yield make
-    for context in contexts:
-        context.close()
-    assert errors == [], errors
 
 
 @pytest.fixture
@@ -104,11 +74,6 @@ def set_by_keyboard(page, value: int) -> None:
         page.keyboard.press("PageUp")
     for _ in range(ones):
         page.keyboard.press("ArrowRight")
-
-
-def shot(page, name: str) -> None:
-    ARTIFACTS.mkdir(exist_ok=True)
-    page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
 
 
 def test_a_participant_completes_the_study_through_the_page(site, animated_page):
