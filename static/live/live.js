@@ -22,7 +22,7 @@ let socket = null;
 let frame = null;       // the latest frame from the server
 let pending = {};       // {paused | mode: {value, until}}: what we asked for and have not yet seen
 let drawn = -1;         // the step of the frame last drawn
-let synced = false;     // after (re)connecting: has the person's pause choice been restored?
+let unconfirmed = 0;    // feedback sent on this connection and not yet acknowledged
 
 // ---------------------------------------------------------------- the session
 function query() {
@@ -47,7 +47,7 @@ async function session() {
     }
   }
   const { data } = await call("POST", "/api/live-sessions", { body: { algorithm: "coach", ...body }, token });
-  store.save({ session_id: data.session_id, token: data.token, algorithm: body.algorithm ?? "coach", paused: null });
+  store.save({ session_id: data.session_id, token: data.token, algorithm: body.algorithm ?? "coach" });
   const { data: state } = await call("GET", `/api/live-sessions/${data.session_id}`, { token: data.token });
   return { ...store.get(), ...state };
 }
@@ -87,35 +87,34 @@ function onStatus(status) {
   panel.showConnection(CONNECTION_TEXT[status.state](status), status.state);
   if (status.state === "connected") {
     panel.banner(null);
-    synced = false;
     if (status.reconnected) {
       panel.showReconnected(socket.connections - 1);
-      refreshCounts();
+      refreshCounts(); // the server's counts settle any press whose ack was lost
     }
   } else if (status.state === "refused") {
-    panel.banner("This session is no longer valid (its token was refused).",
+    panel.banner(status.code === 4404 ? "The server no longer knows this session." : "This session is no longer valid (its token was refused).",
                  { label: "Start a new session", run: startOver });
+  }
+  if (status.state !== "connected" && unconfirmed) {
+    // not resent: a late copy would reward another moment (docs/live.md)
+    panel.say(`${unconfirmed} press${unconfirmed > 1 ? "es" : ""} not confirmed: the connection dropped before the server answered.`, true);
+    unconfirmed = 0;
   }
 }
 
+const REFUSED_FEEDBACK = ["session is paused", "learning is off in test mode", "feedback value must be 1, 4 or -1"];
 
 function onMessage(message) {
   if (message.type === "frame") {
     frame = message;
-    if (!synced) restoreChoice(message);
+    panel.showCamera(message.camera);
   } else if (message.type === "ack") {
+    unconfirmed = Math.max(0, unconfirmed - 1);
     panel.acked(message);
   } else if (message.type === "error") {
+    if (REFUSED_FEEDBACK.includes(message.detail)) unconfirmed = Math.max(0, unconfirmed - 1);
     panel.say(`Refused: ${message.detail}`, true);
   }
-}
-
-/** A session pauses while nobody drives it; on (re)connecting, carry on as the person left it. */
-function restoreChoice(first) {
-  synced = true;
-  const { paused } = store.get();
-  if (paused === null || paused === undefined) store.save({ paused: first.paused });
-  else if (paused !== first.paused) send({ type: paused ? "pause" : "resume" }, { paused });
 }
 
 /** Send a message; `expect` is what it changes, shown at once and kept until a frame agrees. */
@@ -142,7 +141,7 @@ function shown(f) {
 
 // ---------------------------------------------------------------- commands
 function feedback(value) {
-  send({ type: "feedback", value });
+  if (send({ type: "feedback", value })) unconfirmed += 1;
 }
 
 function place(what, x, y) {
@@ -169,7 +168,7 @@ const COMMANDS = {
   pause: () => {
     if (!frame) return;
     const paused = !shown(frame).paused;
-    if (send({ type: paused ? "pause" : "resume" }, { paused })) store.save({ paused });
+    send({ type: paused ? "pause" : "resume" }, { paused });
   },
   mode: () => {
     if (!frame) return;
@@ -239,7 +238,7 @@ async function main() {
   if (state.arena) arena.side = state.arena;
   panel.setCounts(state.feedback);
   socket = new LiveSocket(wsUrl(state.session_id, state.token), {
-    onMessage, onStatus, onBinary: (data) => panel.showCamera(data).catch(() => {}),
+    onMessage, onStatus,
   });
   socket.open();
 }

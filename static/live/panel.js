@@ -9,7 +9,6 @@ const sign = (v) => (v > 0 ? `+${v}` : `−${-v}`);
 
 export class Panel {
   constructor() {
-    this.camera = $("#camera").getContext("2d");
     this.counts = { 1: 0, 4: 0, "-1": 0 };
     this.bars = ACTIONS.map((action, i) => {
       const li = document.createElement("li");
@@ -35,7 +34,7 @@ export class Panel {
       bar.fill.style.width = `${(p * 100).toFixed(1)}%`;
       bar.value.textContent = `${percent}%`;
       bar.track.setAttribute("aria-valuenow", String(percent));
-      bar.li.classList.toggle("chosen", i === frame.action);
+      bar.li.classList.toggle("chosen", ACTIONS[i] === frame.action);
     });
     this.showRun(frame);
   }
@@ -49,6 +48,8 @@ export class Panel {
     $("#pause").setAttribute("aria-pressed", String(paused));
     $("#mode").textContent = mode === "test" ? "Train" : "Test";
     $("#mode").setAttribute("aria-pressed", String(mode === "test"));
+    const off = paused || mode === "test"; // the server refuses feedback then, and says why
+    document.querySelectorAll("[data-feedback]").forEach((b) => b.setAttribute("aria-disabled", String(off)));
     const overlay = $("#overlay");
     overlay.hidden = !paused && mode !== "test";
     overlay.textContent = [paused && "Paused", mode === "test" && "Testing: learning off"].filter(Boolean).join(" · ");
@@ -72,15 +73,9 @@ export class Panel {
     document.body.dataset.reconnects = String(times);
   }
 
-  async showCamera(data) {
-    const bitmap = await createImageBitmap(new Blob([data]));
-    const canvas = this.camera.canvas;
-    if (canvas.width !== bitmap.width || canvas.height !== bitmap.height) {
-      canvas.width = bitmap.width;
-      canvas.height = bitmap.height;
-    }
-    this.camera.drawImage(bitmap, 0, 0);
-    bitmap.close();
+  /** A frame's camera image (a PNG data URL, on some frames only; the last one stays up). */
+  showCamera(url) {
+    if (url) $("#camera").src = url;
   }
 
   setCounts(counts) {
