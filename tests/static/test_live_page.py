@@ -1,0 +1,316 @@
+"""The live training page in Debian's Chromium, driven by Playwright, against a real server.
+
+What the page shows is checked against what the server sent, read off the real socket
+(Playwright's view of the page's WebSocket), and against the screen's pixels: the robot
+and the ball are drawn where the frames say they are, with metres mapped to pixels from
+the canvas's box and TurtleBotEnv's arena, independently of the page's own code.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import time
+
+import httpx
+import pytest
+from PIL import Image
+
+from server.config import Settings
+from study.envs.turtlebot import ACTIONS, TurtleBotEnv
+from tests.conftest import ADMIN_TOKEN, LiveServer
+from tests.factories import bearer
+from tests.static.conftest import Blip, shot
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+PINK, BLUE, ORANGE = (255, 60, 170), (30, 60, 160), (255, 130, 0)  # as study/envs/topdown.py draws them
+SIZES = {"desktop": (1280, 800), "tablet": (1024, 768), "tablet-portrait": (768, 1024)}
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    url = f"sqlite:///{tmp_path_factory.mktemp('live') / 'live.db'}"
+    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server:
+        yield server
+
+
+class Socket:
+    """Every message the page gets from the server, as read off its real WebSocket."""
+
+    def __init__(self, page):
+        self.page = page
+        self.messages: list[dict] = []
+        page.on("websocket", self._watch)
+
+    def _watch(self, ws) -> None:
+        if "/ws/live/" in ws.url:
+            ws.on("framereceived", lambda payload: self.messages.append(json.loads(payload)))
+
+    def of(self, kind: str) -> list[dict]:
+        return [m for m in self.messages if m["type"] == kind]
+
+    def frame(self) -> dict:
+        return self.of("frame")[-1]
+
+    def wait(self, predicate, what: str, seconds: float = 15) -> None:
+        deadline = time.monotonic() + seconds
+        while not predicate():
+            assert time.monotonic() < deadline, f"timed out waiting for {what}"
+            self.page.wait_for_timeout(40)  # Playwright delivers socket events while it waits
+
+
+def open_live(new_page, size="desktop", **options):
+    width, height = SIZES[size]
+    page = new_page(viewport={"width": width, "height": height}, **options)
+    socket = Socket(page)
+    return page, socket
+
+
+def start(page, socket, site, path="/live/") -> None:
+    page.goto(f"{site.url}{path}")
+    page.wait_for_selector("body[data-connection=connected]")
+    socket.wait(lambda: socket.of("frame") and socket.frame()["step"] > 0, "frames")
+
+
+def to_screen(page, x: float, y: float) -> tuple[float, float]:
+    """Where the arena point (x, y) metres is on the screen: the canvas box and the env's arena."""
+    box = page.locator("#arena").bounding_box()
+    half = TurtleBotEnv.ARENA / 2
+    return box["x"] + (x + half) / TurtleBotEnv.ARENA * box["width"], box["y"] + (half - y) / TurtleBotEnv.ARENA * box["height"]
+
+
+def to_arena(page, px: float, py: float) -> tuple[float, float]:
+    box = page.locator("#arena").bounding_box()
+    half = TurtleBotEnv.ARENA / 2
+    return (px - box["x"]) / box["width"] * TurtleBotEnv.ARENA - half, half - (py - box["y"]) / box["height"] * TurtleBotEnv.ARENA
+
+
+def pixel(page, px: float, py: float) -> tuple[int, int, int]:
+    png = page.screenshot(clip={"x": px - 1, "y": py - 1, "width": 3, "height": 3})
+    return Image.open(io.BytesIO(png)).convert("RGB").getpixel((1, 1))
+
+
+def near(colour, expected, tolerance=40) -> bool:
+    return all(abs(a - b) <= tolerance for a, b in zip(colour, expected))
+
+
+def free_spot(frame: dict, away_from: dict) -> tuple[float, float]:
+    """A point in the arena well clear of the robot, the cylinder and the ball's present place."""
+    others = [frame["robot"], frame["cylinder"], away_from]
+    spots = [(sx * 1.2, sy * 1.2) for sx in (-1, 0, 1) for sy in (-1, 0, 1)]
+    return max(spots, key=lambda s: min(math.hypot(s[0] - o["x"], s[1] - o["y"]) for o in others if o))
+
+
+def stored_events(site, session_id: str) -> list[dict]:
+    """The session's stored events, from the admin API's live_events.csv, numbers as numbers."""
+    text = httpx.get(f"{site.url}/api/admin/export/live_events.csv", headers=bearer(ADMIN_TOKEN)).text
+    rows = [r for r in csv.DictReader(io.StringIO(text)) if r["session_id"] == session_id]
+    number = lambda v: float(v) if v not in ("", None) else None  # noqa: E731
+    return [{**r, "step": int(r["step"]), "value": int(r["value"]) if r["value"] else None,
+             "x": number(r["x"]), "y": number(r["y"])} for r in rows]
+
+
+def counts(page) -> dict[str, int]:
+    return {v: int(page.inner_text(f"[data-count='{v}']")) for v in ("1", "4", "-1")}
+
+
+def press_and_see_ack(page, socket, key: str, value: int) -> dict:
+    before, shown = len(socket.of("ack")), counts(page)[str(value)]
+    page.keyboard.press(key)
+    socket.wait(lambda: len(socket.of("ack")) > before, f"the ack of {key}")
+    ack = socket.of("ack")[-1]
+    assert ack["value"] == value
+    page.wait_for_function(f"document.querySelector(\"[data-count='{value}']\").textContent === '{shown + 1}'")
+    assert page.inner_text("#ack") == f"{'+' if value > 0 else '−'}{abs(value)} acknowledged at step {ack['step']}"
+    return ack
+
+
+def pause(page, socket, key_or_click) -> int:
+    key_or_click()
+    socket.wait(lambda: socket.frame()["paused"], "a paused frame")
+    page.wait_for_selector("body[data-paused=true]")
+    return socket.frame()["step"]
+
+
+def test_a_person_trains_the_robot_from_the_page(site, new_page):
+    page, socket = open_live(new_page)
+    start(page, socket, site)
+    # the page's copy of the arena and the action order is the environment's
+    scene = page.evaluate("import('/live/scene.js').then((m) => ({arena: m.ARENA, radius: m.RADIUS, actions: m.ACTIONS}))")
+    assert scene == {"arena": TurtleBotEnv.ARENA, "actions": list(ACTIONS), "radius": {
+        "robot": TurtleBotEnv.ROBOT_RADIUS, "ball": TurtleBotEnv.BALL_RADIUS, "cylinder": TurtleBotEnv.CYL_RADIUS}}
+    session_id = page.get_attribute("body", "data-session")
+
+    # frames arrive and the robot moves; the page shows the server's step and camera
+    first = socket.frame()
+    socket.wait(lambda: socket.frame()["robot"] != first["robot"], "the robot to move")
+    assert socket.frame()["step"] > first["step"]
+    page.wait_for_function("document.querySelector('#camera').naturalWidth === 80")
+    names = page.eval_on_selector_all("#probs li", "lis => lis.map((li) => li.dataset.action)")
+    assert names == list(ACTIONS)
+
+    # each feedback key, acknowledged by the server and counted on the page
+    pressed = [(key, value, press_and_see_ack(page, socket, key, value)["step"])
+               for key, value in (("1", 1), ("ArrowUp", 1), ("4", 4), ("-", -1), ("ArrowDown", -1))]
+    assert counts(page) == {"1": 2, "4": 1, "-1": 2}
+
+    # drag the ball to a free spot: it is placed where it was dropped
+    frame = socket.frame()
+    ball = frame["ball"]
+    target = free_spot(frame, ball)
+    start_px, end_px = to_screen(page, ball["x"], ball["y"]), to_screen(page, *target)
+    page.mouse.move(*start_px)
+    page.mouse.down()
+    page.mouse.move(*end_px, steps=12)
+    page.mouse.up()
+    dropped = to_arena(page, *end_px)
+    socket.wait(lambda: socket.frame()["ball"] and math.dist((socket.frame()["ball"]["x"], socket.frame()["ball"]["y"]), dropped) < 0.02,
+                "the ball where it was dropped")
+
+    # pause: the step stops advancing, and the robot and ball are drawn where the server says
+    paused_at = pause(page, socket, lambda: page.keyboard.press(" "))
+    seen = len(socket.of("frame"))
+    page.wait_for_timeout(1000)
+    assert len(socket.of("frame")) > seen  # frames still come, slower
+    assert {f["step"] for f in socket.of("frame")[seen:]} == {paused_at}
+    assert page.inner_text("#step") == f"step {paused_at}" and page.inner_text("#run-state") == "paused"
+    frame = socket.frame()
+    robot = frame["robot"]
+    behind = (robot["x"] - 0.1 * math.cos(robot["heading"]), robot["y"] - 0.1 * math.sin(robot["heading"]))
+    assert near(pixel(page, *to_screen(page, *behind)), BLUE)
+    assert near(pixel(page, *to_screen(page, frame["ball"]["x"], frame["ball"]["y"])), PINK)
+    assert near(pixel(page, *end_px), PINK)
+    if frame["cylinder"]:
+        assert near(pixel(page, *to_screen(page, frame["cylinder"]["x"], frame["cylinder"]["y"])), ORANGE)
+    shot(page, "live-desktop-paused", full_page=False)
+    page.keyboard.press(" ")
+    socket.wait(lambda: socket.frame()["step"] > paused_at, "the robot to continue")
+    page.wait_for_selector("body[data-paused=false]")
+
+    # a reload finds the same session, continuing where it was
+    before_reload = socket.frame()["step"]
+    page.reload()
+    page.wait_for_selector("body[data-connection=connected]")
+    assert page.get_attribute("body", "data-session") == session_id
+    socket.wait(lambda: socket.frame()["step"] > before_reload, "the session to continue after the reload")
+    page.wait_for_function("document.querySelector(\"[data-count='1']\").textContent === '2'")
+    assert counts(page) == {"1": 2, "4": 1, "-1": 2}
+    shot(page, "live-desktop", full_page=False)
+
+    # what the database holds is what was pressed, at the steps the acks named
+    events = stored_events(site, session_id)
+    assert [(e["value"], e["step"]) for e in events if e["kind"] == "feedback"] == [(v, s) for _, v, s in pressed]
+    placed = [e for e in events if e["kind"] == "place_ball"]  # as the ball was dragged, and where it was dropped
+    assert len(placed) >= 1 and math.dist((placed[-1]["x"], placed[-1]["y"]), dropped) < 0.02
+    assert [e["kind"] for e in events if e["kind"] in ("pause", "resume")] == ["pause", "resume"]
+
+
+def test_on_a_tablet_the_buttons_work_by_tap_and_a_finger_drags(site, new_page):
+    page, socket = open_live(new_page, "tablet", has_touch=True, is_mobile=True)
+    start(page, socket, site)
+    for value in (1, 4, -1):
+        before = len(socket.of("ack"))
+        page.tap(f"[data-feedback='{value}']")
+        socket.wait(lambda: len(socket.of("ack")) > before, f"the ack of the {value} button")
+        assert socket.of("ack")[-1]["value"] == value
+    page.wait_for_function("document.querySelector(\"[data-count='-1']\").textContent === '1'")
+    assert counts(page) == {"1": 1, "4": 1, "-1": 1}
+    paused_at = pause(page, socket, lambda: page.tap("#pause"))
+    assert page.inner_text("#pause") == "Continue"
+    # a finger drags the cylinder (real touch input through the DevTools protocol)
+    frame = socket.frame()
+    cylinder = frame["cylinder"]
+    target = free_spot(frame, cylinder)
+    (x0, y0), (x1, y1) = to_screen(page, cylinder["x"], cylinder["y"]), to_screen(page, *target)
+    touch = page.context.new_cdp_session(page)
+    touch.send("Input.dispatchTouchEvent", {"type": "touchStart", "touchPoints": [{"x": x0, "y": y0}]})
+    for i in range(1, 11):
+        touch.send("Input.dispatchTouchEvent", {"type": "touchMove", "touchPoints": [{"x": x0 + (x1 - x0) * i / 10, "y": y0 + (y1 - y0) * i / 10}]})
+    touch.send("Input.dispatchTouchEvent", {"type": "touchEnd", "touchPoints": []})
+    dropped = to_arena(page, x1, y1)
+    socket.wait(lambda: socket.frame()["cylinder"] and math.dist((socket.frame()["cylinder"]["x"], socket.frame()["cylinder"]["y"]), dropped) < 0.02,
+                "the cylinder where the finger lifted")
+    assert socket.frame()["step"] == paused_at  # objects move while paused; the robot does not
+    page.wait_for_timeout(300)
+    assert near(pixel(page, x1, y1), ORANGE)
+    shot(page, "live-tablet", full_page=False)
+    page.tap("#pause")
+    socket.wait(lambda: socket.frame()["step"] > paused_at, "the robot to continue")
+
+
+@pytest.mark.parametrize("size", SIZES)
+def test_the_page_fits_the_screen_without_scrolling(site, new_page, size):
+    page, socket = open_live(new_page, size, has_touch=size != "desktop")
+    start(page, socket, site)
+    width, height = SIZES[size]
+    assert page.evaluate("[document.documentElement.scrollWidth, document.documentElement.scrollHeight]") == [width, height]
+    boxes = {sel: page.locator(sel).bounding_box() for sel in ("#arena", "#camera", "#probs", "#ack", "#help")}
+    boxes.update({f"button {i}": b.bounding_box() for i, b in enumerate(page.locator("button:visible").all())})
+    for name, box in boxes.items():
+        assert box["x"] >= 0 and box["y"] >= 0 and box["x"] + box["width"] <= width and box["y"] + box["height"] <= height, name
+    arena = boxes["#arena"]
+    assert abs(arena["width"] - arena["height"]) < 1 and arena["width"] >= 0.5 * min(width, height)
+    for name, box in boxes.items():  # nothing lies on the arena
+        if name != "#arena":
+            assert (box["x"] >= arena["x"] + arena["width"] or box["y"] >= arena["y"] + arena["height"]
+                    or box["x"] + box["width"] <= arena["x"] or box["y"] + box["height"] <= arena["y"]), name
+    assert all(b["height"] >= 44 for n, b in boxes.items() if n.startswith("button") and size != "desktop")
+    shot(page, f"live-{size}", full_page=False)
+
+
+def test_after_a_network_blip_the_page_reconnects_by_itself(site, new_page):
+    with Blip(site.port) as blip:
+        page, socket = open_live(new_page)
+        page.goto(f"{blip.url}/live/")
+        page.wait_for_selector("body[data-connection=connected]")
+        socket.wait(lambda: socket.of("frame") and socket.frame()["step"] > 0, "frames")
+        press_and_see_ack(page, socket, "1", 1)
+        blip.cut()
+        page.wait_for_selector("body[data-connection=reconnecting]")
+        page.wait_for_selector("body[data-connection=connected]")
+        assert page.get_attribute("body", "data-reconnects") == "1"
+        assert page.inner_text("#reconnected").startswith("reconnected by itself")
+        step = socket.frame()["step"]
+        socket.wait(lambda: socket.frame()["step"] > step, "the robot to carry on")
+        press_and_see_ack(page, socket, "4", 4)
+        assert counts(page) == {"1": 1, "4": 1, "-1": 0}
+
+
+def test_a_second_tab_waits_while_the_first_drives(site, new_page):
+    page, socket = open_live(new_page)
+    start(page, socket, site)
+    second = page.context.new_page()  # same browser profile, so the same stored session
+    second.goto(f"{site.url}/live/")
+    second.wait_for_selector("body[data-connection=elsewhere]")
+    assert "another window" in second.inner_text("#connection-state")
+    assert socket.frame()["step"] > 0 and page.get_attribute("body", "data-connection") == "connected"
+    page.close()
+    second.wait_for_selector("body[data-connection=connected]", timeout=20000)
+    assert second.get_attribute("body", "data-session") == page_session(second)
+
+
+def page_session(page) -> str:
+    return page.evaluate("JSON.parse(localStorage.getItem('coachlab:live')).session_id")
+
+
+def test_a_gamepad_gives_feedback_like_the_wii_remote(site, new_page):
+    page, socket = open_live(new_page)
+    # a standard-mapping gamepad the test presses (headless Chromium has no real one)
+    page.add_init_script("""
+      window.pad = {index: 0, id: 'test pad', connected: true, mapping: 'standard',
+                    buttons: Array.from({length: 17}, () => ({pressed: false, value: 0})), axes: [0, 0, 0, 0]};
+      navigator.getGamepads = () => [window.pad];
+    """)
+    start(page, socket, site)
+    page.wait_for_selector("#gamepad-state:has-text('gamepad connected')")
+    for button, value in ((0, 1), (3, 4), (1, -1), (12, 1), (7, -1)):
+        before = len(socket.of("ack"))
+        page.evaluate(f"window.pad.buttons[{button}].pressed = true")
+        socket.wait(lambda: len(socket.of("ack")) > before, f"the ack of button {button}")
+        page.evaluate(f"window.pad.buttons[{button}].pressed = false")
+        page.wait_for_timeout(100)
+        assert [a["value"] for a in socket.of("ack")[before:]] == [value]  # held = one press
+    pause(page, socket, lambda: page.evaluate("window.pad.buttons[9].pressed = true"))
