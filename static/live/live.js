@@ -21,7 +21,7 @@ const arena = new ArenaView($("#arena"), { onPlace: place });
 let socket = null;
 let frame = null;       // the latest frame from the server
 let pending = {};       // {paused | mode: {value, until}}: what we asked for and have not yet seen
-let drawn = -1;         // the step of the frame last drawn
+let drawn = null;       // the frame last shown in the panel
 let unconfirmed = 0;    // feedback sent on this connection and not yet acknowledged
 
 // ---------------------------------------------------------------- the session
@@ -35,20 +35,22 @@ function query() {
 }
 
 /** The stored session if the server still knows it, else a new one. */
+const retrying = () => panel.showConnection("the server is not answering: retrying…", "reconnecting");
+
 async function session() {
   const { body, token } = query();
   const saved = store.get();
   if (saved.session_id && (!body.algorithm || body.algorithm === saved.algorithm)) {
     try {
-      const { data } = await call("GET", `/api/live-sessions/${saved.session_id}`, { token: saved.token });
+      const { data } = await call("GET", `/api/live-sessions/${saved.session_id}`, { token: saved.token, onRetry: retrying });
       return { ...saved, ...data };
     } catch (err) {
       if (!(err instanceof ApiError) || ![401, 403, 404].includes(err.status)) throw err;
     }
   }
-  const { data } = await call("POST", "/api/live-sessions", { body: { algorithm: "coach", ...body }, token });
+  const { data } = await call("POST", "/api/live-sessions", { body: { algorithm: "coach", ...body }, token, onRetry: retrying });
   store.save({ session_id: data.session_id, token: data.token, algorithm: body.algorithm ?? "coach" });
-  const { data: state } = await call("GET", `/api/live-sessions/${data.session_id}`, { token: data.token });
+  const { data: state } = await call("GET", `/api/live-sessions/${data.session_id}`, { token: data.token, onRetry: retrying });
   return { ...store.get(), ...state };
 }
 
@@ -113,7 +115,7 @@ function onMessage(message) {
     panel.acked(message);
   } else if (message.type === "error") {
     if (REFUSED_FEEDBACK.includes(message.detail)) unconfirmed = Math.max(0, unconfirmed - 1);
-    panel.say(`Refused: ${message.detail}`, true);
+    panel.refused(message.detail);
   }
 }
 
@@ -191,7 +193,6 @@ function wireControls() {
   const slot = $(".arena-slot");
   new ResizeObserver(() => {
     arena.resize(Math.max(100, Math.floor(Math.min(slot.clientWidth, slot.clientHeight))));
-    drawn = -1;
   }).observe(slot);
 }
 
@@ -206,14 +207,14 @@ function loop() {
     $("#gamepad-state").textContent = connected ? " · gamepad connected" : "";
   }
   if (frame) {
+    const expecting = Object.keys(pending).length > 0; // before shown() lets expired wishes go
     const view = shown(frame);
     arena.setFrame(view);
-    if (view.step !== drawn || arena.drag || Object.keys(pending).length) {
+    if (frame !== drawn || expecting) {
       panel.showFrame(view);
       panel.showObjects(view);
-      drawn = view.step;
+      drawn = frame;
     }
-    panel.showRun(view);
   }
   arena.draw();
   requestAnimationFrame(loop);

@@ -6,6 +6,19 @@ import { ACTIONS, ACTION_LABELS } from "./scene.js";
 const $ = (sel) => document.querySelector(sel);
 const FEEDBACK_NAMES = { 1: "+1: good", 4: "+4: very good", "-1": "−1: bad" };
 const sign = (v) => (v > 0 ? `+${v}` : `−${-v}`);
+// the server's refusals (docs/live.md) in the person's words; others are shown as they come
+const REFUSALS = {
+  "session is paused": "Paused: feedback counts only while the robot runs.",
+  "learning is off in test mode": "Testing: learning is off, so feedback is not taken (t trains again).",
+  "outside the arena": "That does not fit inside the walls.",
+  "inside another body": "Something is in the way there.",
+};
+
+/** Set an element's text only when it changes (a live region would otherwise repeat itself). */
+function text(sel, value) {
+  const el = typeof sel === "string" ? $(sel) : sel;
+  if (el.textContent !== value) el.textContent = value;
+}
 
 export class Panel {
   constructor() {
@@ -26,13 +39,13 @@ export class Panel {
   showFrame(frame) {
     const t = frame.t;
     const minutes = Math.floor(t / 60);
-    $("#clock").textContent = `${minutes}:${(t - minutes * 60).toFixed(1).padStart(4, "0")}`;
-    $("#step").textContent = `step ${frame.step}`;
+    text("#clock", `${minutes}:${(t - minutes * 60).toFixed(1).padStart(4, "0")}`);
+    text("#step", `step ${frame.step}`);
     frame.probs.forEach((p, i) => {
       const bar = this.bars[i];
       const percent = Math.round(p * 100);
       bar.fill.style.width = `${(p * 100).toFixed(1)}%`;
-      bar.value.textContent = `${percent}%`;
+      text(bar.value, `${percent}%`);
       bar.track.setAttribute("aria-valuenow", String(percent));
       bar.li.classList.toggle("chosen", ACTIONS[i] === frame.action);
     });
@@ -42,27 +55,27 @@ export class Panel {
   showRun({ paused, mode }) {
     document.body.dataset.paused = String(paused);
     document.body.dataset.mode = mode;
-    $("#run-state").textContent = paused ? "paused" : "running";
-    $("#mode-state").textContent = mode === "test" ? "Testing (learning off)" : "Training";
-    $("#pause").textContent = paused ? "Continue" : "Pause";
+    text("#run-state", paused ? "paused" : "running");
+    text("#mode-state", mode === "test" ? "Testing (learning off)" : "Training");
+    text("#pause", paused ? "Continue" : "Pause");
     $("#pause").setAttribute("aria-pressed", String(paused));
-    $("#mode").textContent = mode === "test" ? "Train" : "Test";
+    text("#mode", mode === "test" ? "Train" : "Test");
     $("#mode").setAttribute("aria-pressed", String(mode === "test"));
     const off = paused || mode === "test"; // the server refuses feedback then, and says why
     document.querySelectorAll("[data-feedback]").forEach((b) => b.setAttribute("aria-disabled", String(off)));
     const overlay = $("#overlay");
     overlay.hidden = !paused && mode !== "test";
-    overlay.textContent = [paused && "Paused", mode === "test" && "Testing: learning off"].filter(Boolean).join(" · ");
+    text(overlay, [paused && "Paused", mode === "test" && "Testing: learning off"].filter(Boolean).join(" · "));
   }
 
   showObjects(frame) {
-    $("#ball").textContent = frame.ball ? "Remove ball" : "Add ball";
-    $("#cylinder").textContent = frame.cylinder ? "Remove cylinder" : "Add cylinder";
+    text("#ball", frame.ball ? "Remove ball" : "Add ball");
+    text("#cylinder", frame.cylinder ? "Remove cylinder" : "Add cylinder");
   }
 
-  showConnection(text, state) {
+  showConnection(words, state) {
     document.body.dataset.connection = state;
-    $("#connection-state").textContent = text;
+    text("#connection-state", words);
   }
 
   /** Say, until the next blip, that the page reconnected by itself. */
@@ -86,7 +99,7 @@ export class Panel {
   renderCounts() {
     document.querySelectorAll("[data-feedback]").forEach((button) => {
       const value = button.dataset.feedback;
-      button.querySelector(".count").textContent = String(this.counts[value]);
+      text(button.querySelector(".count"), String(this.counts[value]));
       button.setAttribute("aria-label", `${FEEDBACK_NAMES[value]}, ${this.counts[value]} given`);
     });
   }
@@ -100,15 +113,20 @@ export class Panel {
     setTimeout(() => button.classList.remove("acked"), 250);
   }
 
-  say(text, refused = false) {
+  say(words, refused = false) {
     const ack = $("#ack");
-    ack.textContent = text;
+    ack.textContent = words;
     ack.classList.toggle("refused", refused);
   }
 
-  banner(text, action) {
-    $("#banner").hidden = !text;
-    $("#banner-text").textContent = text || "";
+  /** The server refused a message: say why. */
+  refused(detail) {
+    this.say(REFUSALS[detail] ?? `Refused: ${detail}`, true);
+  }
+
+  banner(words, action) {
+    $("#banner").hidden = !words;
+    $("#banner-text").textContent = words || "";
     const button = $("#banner-action");
     button.hidden = !action;
     if (action) {

@@ -113,6 +113,13 @@ def stored_events(site, session_id: str) -> list[dict]:
              "x": number(r["x"]), "y": number(r["y"])} for r in rows]
 
 
+def jumped(a: dict, b: dict) -> bool:
+    """Whether the robot moved between two frames a few steps apart more than it can drive."""
+    ra, rb = a["robot"], b["robot"]
+    turn = abs((rb["heading"] - ra["heading"] + math.pi) % (2 * math.pi) - math.pi)
+    return b["step"] - a["step"] <= 3 and (math.dist((ra["x"], ra["y"]), (rb["x"], rb["y"])) > 0.1 or turn > 0.3)
+
+
 def counts(page) -> dict[str, int]:
     return {v: int(page.inner_text(f"[data-count='{v}']")) for v in ("1", "4", "-1")}
 
@@ -157,6 +164,21 @@ def test_a_person_trains_the_robot_from_the_page(site, new_page):
                for key, value in (("1", 1), ("ArrowUp", 1), ("4", 4), ("-", -1), ("ArrowDown", -1))]
     assert counts(page) == {"1": 2, "4": 1, "-1": 2}
 
+    # t tests what the robot learned (learning off, so feedback is refused and not counted), t trains again
+    page.keyboard.press("t")
+    socket.wait(lambda: socket.frame()["mode"] == "test", "test mode")
+    page.keyboard.press("1")
+    socket.wait(lambda: socket.of("error"), "the refusal")
+    assert socket.of("error")[-1]["detail"] == "learning is off in test mode"
+    assert "learning is off" in page.inner_text("#ack") and page.inner_text("#mode-state") == "Testing (learning off)"
+    page.keyboard.press("t")
+    socket.wait(lambda: socket.frame()["mode"] == "train", "train mode")
+    assert counts(page) == {"1": 2, "4": 1, "-1": 2}
+    # r carries the robot somewhere else: it jumps between one frame and the next
+    seen = len(socket.of("frame"))
+    page.keyboard.press("r")
+    socket.wait(lambda: any(jumped(a, b) for a, b in zip(socket.of("frame")[seen:], socket.of("frame")[seen + 1:])), "the robot to be carried")
+
     # drag the ball to a free spot: it is placed where it was dropped
     frame = socket.frame()
     ball = frame["ball"]
@@ -170,8 +192,11 @@ def test_a_person_trains_the_robot_from_the_page(site, new_page):
     socket.wait(lambda: socket.frame()["ball"] and math.dist((socket.frame()["ball"]["x"], socket.frame()["ball"]["y"]), dropped) < 0.02,
                 "the ball where it was dropped")
 
-    # pause: the step stops advancing, and the robot and ball are drawn where the server says
+    # pause (with a button focused: space pauses and does not press it): the step stops
+    # advancing, and the robot and the ball are drawn where the server says they are
+    page.focus("#mode")
     paused_at = pause(page, socket, lambda: page.keyboard.press(" "))
+    assert socket.frame()["mode"] == "train"
     seen = len(socket.of("frame"))
     page.wait_for_timeout(1000)
     assert len(socket.of("frame")) > seen  # frames still come, slower
@@ -205,7 +230,8 @@ def test_a_person_trains_the_robot_from_the_page(site, new_page):
     assert [(e["value"], e["step"]) for e in events if e["kind"] == "feedback"] == [(v, s) for _, v, s in pressed]
     placed = [e for e in events if e["kind"] == "place_ball"]  # as the ball was dragged, and where it was dropped
     assert len(placed) >= 1 and math.dist((placed[-1]["x"], placed[-1]["y"]), dropped) < 0.02
-    assert [e["kind"] for e in events if e["kind"] in ("pause", "resume")] == ["pause", "resume"]
+    assert [e["kind"] for e in events if e["kind"] in ("pause", "resume", "mode", "reset_robot")] == [
+        "mode", "mode", "reset_robot", "pause", "resume"]
 
 
 def test_on_a_tablet_the_buttons_work_by_tap_and_a_finger_drags(site, new_page):
@@ -220,6 +246,11 @@ def test_on_a_tablet_the_buttons_work_by_tap_and_a_finger_drags(site, new_page):
     assert counts(page) == {"1": 1, "4": 1, "-1": 1}
     paused_at = pause(page, socket, lambda: page.tap("#pause"))
     assert page.inner_text("#pause") == "Continue"
+    page.tap("#ball")  # take the ball away and put it back
+    socket.wait(lambda: socket.frame()["ball"] is None, "the ball to go")
+    page.wait_for_selector("#ball:has-text('Add ball')")
+    page.tap("#ball")
+    socket.wait(lambda: socket.frame()["ball"] is not None, "the ball to come back")
     # a finger drags the cylinder (real touch input through the DevTools protocol)
     frame = socket.frame()
     cylinder = frame["cylinder"]
