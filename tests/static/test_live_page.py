@@ -289,6 +289,12 @@ def test_the_page_fits_the_screen_without_scrolling(site, new_page, size):
             assert (box["x"] >= arena["x"] + arena["width"] or box["y"] >= arena["y"] + arena["height"]
                     or box["x"] + box["width"] <= arena["x"] or box["y"] + box["height"] <= arena["y"]), name
     assert all(b["height"] >= 44 for n, b in boxes.items() if n.startswith("button") and size != "desktop")
+    # what a screen reader announces: named images, meters, buttons
+    assert page.get_by_role("img", name="The arena from above").count() == 1
+    assert page.get_by_role("img", name="What the robot's camera sees").count() == 1
+    assert page.get_by_role("meter", name="Probability of").count() == len(ACTIONS)
+    for name in ("+1: good, 0 given", "+4: very good, 0 given", "−1: bad, 0 given", "Pause", "Test", "Reset robot"):
+        assert page.get_by_role("button", name=name, exact=True).count() == 1, name
     shot(page, f"live-{size}", full_page=False)
 
 
