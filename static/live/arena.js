@@ -6,6 +6,7 @@
 import { COLOURS, HFOV, RADIUS, geometry } from "./scene.js";
 
 const TRAIL_SECONDS = 6;
+const CARRIED = 0.25; // m from one frame to the next: more than the robot drives in a second, so it was carried
 const MOVE_EVERY_MS = 150;   // while dragging, at most this often a place message
 const GRAB = { mouse: 0.08, pen: 0.08, touch: 0.22 }; // how far outside an object a press still grabs it, m
 
@@ -38,6 +39,7 @@ export class ArenaView {
     if (this.frame && frame.step < this.frame.step) this.trail = []; // another session
     this.frame = frame;
     const last = this.trail[this.trail.length - 1];
+    if (last && Math.hypot(last.x - frame.robot.x, last.y - frame.robot.y) > CARRIED) this.trail = [];
     if (!last || last.x !== frame.robot.x || last.y !== frame.robot.y) this.trail.push({ ...frame.robot, t: frame.t });
     while (this.trail.length && this.trail[0].t < frame.t - TRAIL_SECONDS) this.trail.shift();
   }

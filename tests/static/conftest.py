@@ -54,7 +54,8 @@ class Blip:
     """A TCP proxy in front of a server whose connections can be cut: a network blip.
 
     The page is opened through `url`; `cut()` drops every connection open at that moment
-    (the browser sees them close, as when Wi-Fi drops), while new ones go through.
+    (the browser sees them close, as when Wi-Fi drops), while new ones go through, to
+    `target` (a port, which may change: a restarted server).
     """
 
     def __init__(self, port: int):
@@ -78,7 +79,11 @@ class Blip:
                 client, _ = self.listener.accept()
             except OSError:
                 return
-            upstream = socket.create_connection(("127.0.0.1", self.target))
+            try:
+                upstream = socket.create_connection(("127.0.0.1", self.target))
+            except OSError:  # nothing listens there (a server restarting): refuse this one
+                client.close()
+                continue
             with self.lock:
                 self.open += [client, upstream]
             for a, b in ((client, upstream), (upstream, client)):

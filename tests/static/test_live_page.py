@@ -1,33 +1,23 @@
 """The live training page in Debian's Chromium, driven by Playwright, against a real server.
 
-What the page shows is checked against what the server sent, read off the real socket
-(Playwright's view of the page's WebSocket), and against the screen's pixels: the robot
-and the ball are drawn where the frames say they are, with metres mapped to pixels from
-the canvas's box and TurtleBotEnv's arena, independently of the page's own code.
+Each check reads what the server sent off the page's real socket and what the page drew
+off the screen's pixels (tests/static/live_helpers.py).
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
-import time
 
-import httpx
 import pytest
-from PIL import Image
 
 from server.config import Settings
 from study.envs.turtlebot import ACTIONS, TurtleBotEnv
 from tests.conftest import ADMIN_TOKEN, LiveServer
-from tests.factories import bearer
 from tests.static.conftest import Blip, shot
+from tests.static.live_helpers import (BLUE, ORANGE, PINK, SIZES, counts, free_spot, jumped, near, open_live, pause,
+                                       pixel, press_and_see_ack, start, stored_events, to_arena, to_screen)
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
-
-PINK, BLUE, ORANGE = (255, 60, 170), (30, 60, 160), (255, 130, 0)  # as study/envs/topdown.py draws them
-SIZES = {"desktop": (1280, 800), "tablet": (1024, 768), "tablet-portrait": (768, 1024)}
 
 
 @pytest.fixture(scope="module")
@@ -35,111 +25,6 @@ def site(tmp_path_factory):
     url = f"sqlite:///{tmp_path_factory.mktemp('live') / 'live.db'}"
     with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server:
         yield server
-
-
-class Socket:
-    """Every message the page gets from the server, as read off its real WebSocket."""
-
-    def __init__(self, page):
-        self.page = page
-        self.messages: list[dict] = []
-        page.on("websocket", self._watch)
-
-    def _watch(self, ws) -> None:
-        if "/ws/live/" in ws.url:
-            ws.on("framereceived", lambda payload: self.messages.append(json.loads(payload)))
-
-    def of(self, kind: str) -> list[dict]:
-        return [m for m in self.messages if m["type"] == kind]
-
-    def frame(self) -> dict:
-        return self.of("frame")[-1]
-
-    def wait(self, predicate, what: str, seconds: float = 15) -> None:
-        deadline = time.monotonic() + seconds
-        while not predicate():
-            assert time.monotonic() < deadline, f"timed out waiting for {what}"
-            self.page.wait_for_timeout(40)  # Playwright delivers socket events while it waits
-
-
-def open_live(new_page, size="desktop", **options):
-    width, height = SIZES[size]
-    page = new_page(viewport={"width": width, "height": height}, **options)
-    socket = Socket(page)
-    return page, socket
-
-
-def start(page, socket, site, path="/live/") -> None:
-    page.goto(f"{site.url}{path}")
-    page.wait_for_selector("body[data-connection=connected]")
-    socket.wait(lambda: socket.of("frame") and socket.frame()["step"] > 0, "frames")
-
-
-def to_screen(page, x: float, y: float) -> tuple[float, float]:
-    """Where the arena point (x, y) metres is on the screen: the canvas box and the env's arena."""
-    box = page.locator("#arena").bounding_box()
-    half = TurtleBotEnv.ARENA / 2
-    return box["x"] + (x + half) / TurtleBotEnv.ARENA * box["width"], box["y"] + (half - y) / TurtleBotEnv.ARENA * box["height"]
-
-
-def to_arena(page, px: float, py: float) -> tuple[float, float]:
-    box = page.locator("#arena").bounding_box()
-    half = TurtleBotEnv.ARENA / 2
-    return (px - box["x"]) / box["width"] * TurtleBotEnv.ARENA - half, half - (py - box["y"]) / box["height"] * TurtleBotEnv.ARENA
-
-
-def pixel(page, px: float, py: float) -> tuple[int, int, int]:
-    png = page.screenshot(clip={"x": px - 1, "y": py - 1, "width": 3, "height": 3})
-    return Image.open(io.BytesIO(png)).convert("RGB").getpixel((1, 1))
-
-
-def near(colour, expected, tolerance=40) -> bool:
-    return all(abs(a - b) <= tolerance for a, b in zip(colour, expected))
-
-
-def free_spot(frame: dict, away_from: dict) -> tuple[float, float]:
-    """A point in the arena well clear of the robot, the cylinder and the ball's present place."""
-    others = [frame["robot"], frame["cylinder"], away_from]
-    spots = [(sx * 1.2, sy * 1.2) for sx in (-1, 0, 1) for sy in (-1, 0, 1)]
-    return max(spots, key=lambda s: min(math.hypot(s[0] - o["x"], s[1] - o["y"]) for o in others if o))
-
-
-def stored_events(site, session_id: str) -> list[dict]:
-    """The session's stored events, from the admin API's live_events.csv, numbers as numbers."""
-    text = httpx.get(f"{site.url}/api/admin/export/live_events.csv", headers=bearer(ADMIN_TOKEN)).text
-    rows = [r for r in csv.DictReader(io.StringIO(text)) if r["session_id"] == session_id]
-    number = lambda v: float(v) if v not in ("", None) else None  # noqa: E731
-    return [{**r, "step": int(r["step"]), "value": int(r["value"]) if r["value"] else None,
-             "x": number(r["x"]), "y": number(r["y"])} for r in rows]
-
-
-def jumped(a: dict, b: dict) -> bool:
-    """Whether the robot moved between two frames a few steps apart more than it can drive."""
-    ra, rb = a["robot"], b["robot"]
-    turn = abs((rb["heading"] - ra["heading"] + math.pi) % (2 * math.pi) - math.pi)
-    return b["step"] - a["step"] <= 3 and (math.dist((ra["x"], ra["y"]), (rb["x"], rb["y"])) > 0.1 or turn > 0.3)
-
-
-def counts(page) -> dict[str, int]:
-    return {v: int(page.inner_text(f"[data-count='{v}']")) for v in ("1", "4", "-1")}
-
-
-def press_and_see_ack(page, socket, key: str, value: int) -> dict:
-    before, shown = len(socket.of("ack")), counts(page)[str(value)]
-    page.keyboard.press(key)
-    socket.wait(lambda: len(socket.of("ack")) > before, f"the ack of {key}")
-    ack = socket.of("ack")[-1]
-    assert ack["value"] == value
-    page.wait_for_function(f"document.querySelector(\"[data-count='{value}']\").textContent === '{shown + 1}'")
-    assert page.inner_text("#ack") == f"{'+' if value > 0 else '−'}{abs(value)} acknowledged at step {ack['step']}"
-    return ack
-
-
-def pause(page, socket, key_or_click) -> int:
-    key_or_click()
-    socket.wait(lambda: socket.frame()["paused"], "a paused frame")
-    page.wait_for_selector("body[data-paused=true]")
-    return socket.frame()["step"]
 
 
 def test_a_person_trains_the_robot_from_the_page(site, new_page):
@@ -227,7 +112,9 @@ def test_a_person_trains_the_robot_from_the_page(site, new_page):
 
     # what the database holds is what was pressed, at the steps the acks named
     events = stored_events(site, session_id)
-    assert [(e["value"], e["step"]) for e in events if e["kind"] == "feedback"] == [(v, s) for _, v, s in pressed]
+    feedback = [e for e in events if e["kind"] == "feedback"]
+    assert [(e["value"], e["step"]) for e in feedback] == [(v, s) for _, v, s in pressed]
+    assert all(e["credited_step"] is not None and len(e["probs"]) == len(ACTIONS) for e in feedback)  # with its credit
     placed = [e for e in events if e["kind"] == "place_ball"]  # as the ball was dragged, and where it was dropped
     assert len(placed) >= 1 and math.dist((placed[-1]["x"], placed[-1]["y"]), dropped) < 0.02
     assert [e["kind"] for e in events if e["kind"] in ("pause", "resume", "mode", "reset_robot")] == [
@@ -295,15 +182,13 @@ def test_the_page_fits_the_screen_without_scrolling(site, new_page, size):
     assert page.get_by_role("meter", name="Probability of").count() == len(ACTIONS)
     for name in ("+1: good, 0 given", "+4: very good, 0 given", "−1: bad, 0 given", "Pause", "Test", "Reset robot"):
         assert page.get_by_role("button", name=name, exact=True).count() == 1, name
-    shot(page, f"live-{size}", full_page=False)
+    shot(page, f"live-fit-{size}", full_page=False)
 
 
 def test_after_a_network_blip_the_page_reconnects_by_itself(site, new_page):
     with Blip(site.port) as blip:
         page, socket = open_live(new_page)
-        page.goto(f"{blip.url}/live/")
-        page.wait_for_selector("body[data-connection=connected]")
-        socket.wait(lambda: socket.of("frame") and socket.frame()["step"] > 0, "frames")
+        start(page, socket, blip)
         press_and_see_ack(page, socket, "1", 1)
         blip.cut()
         page.wait_for_selector("body[data-connection=reconnecting]")
@@ -314,6 +199,29 @@ def test_after_a_network_blip_the_page_reconnects_by_itself(site, new_page):
         socket.wait(lambda: socket.frame()["step"] > step, "the robot to carry on")
         press_and_see_ack(page, socket, "4", 4)
         assert counts(page) == {"1": 1, "4": 1, "-1": 0}
+
+
+def test_the_page_carries_on_through_a_server_restart(tmp_path, new_page):
+    """The server stops (its sockets close) and a new one starts on the same database and address."""
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'restart.db'}", admin_token=ADMIN_TOKEN)
+    first = LiveServer(settings)
+    with first, Blip(first.port) as blip:
+        page, socket = open_live(new_page)
+        start(page, socket, blip)
+        acked = press_and_see_ack(page, socket, "4", 4)["step"]
+        first.__exit__(None, None, None)
+        page.wait_for_selector("body[data-connection=reconnecting]")
+        stopped = len(socket.of("frame"))
+        with LiveServer(settings) as second:
+            blip.target = second.port
+            page.wait_for_selector("body[data-connection=connected]", timeout=30000)
+            socket.wait(lambda: len(socket.of("frame")) > stopped + 30, "frames from the new server")
+            after = socket.of("frame")[stopped:]
+            assert after[0]["step"] >= acked and after[-1]["step"] > after[0]["step"]  # it continues, not from 0
+            assert counts(page) == {"1": 0, "4": 1, "-1": 0}
+            press_and_see_ack(page, socket, "1", 1)
+            assert [e["value"] for e in stored_events(second, page.get_attribute("body", "data-session"))
+                    if e["kind"] == "feedback"] == [4, 1]
 
 
 def test_a_second_tab_waits_while_the_first_drives(site, new_page):
