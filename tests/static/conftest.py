@@ -1,6 +1,9 @@
-"""Fixtures of the page tests: a live server, Chromium, and pages at the three sizes a participant uses."""
+"""Fixtures of the page tests: a live server, Chromium, pages at the three sizes a participant uses, a network blip."""
 
 from __future__ import annotations
+
+import socket
+import threading
 
 import pytest
 
@@ -67,3 +70,66 @@ def sized_page(request, new_page):
     page = new_page(**SIZES[request.param])
     page.size = request.param
     return page
+
+
+class Blip:
+    """A TCP proxy in front of a server whose connections can be cut: a network blip.
+
+    The page is opened through `url`; `cut()` drops every connection open at that moment
+    (the browser sees them close, as when Wi-Fi drops), while new ones go through, to
+    `target` (a port, which may change: a restarted server).
+    """
+
+    def __init__(self, port: int):
+        self.target = port
+        self.listener = socket.create_server(("127.0.0.1", 0))
+        self.url = f"http://127.0.0.1:{self.listener.getsockname()[1]}"
+        self.open: list[socket.socket] = []
+        self.lock = threading.Lock()
+
+    def __enter__(self) -> Blip:
+        threading.Thread(target=self._accept, daemon=True).start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.listener.close()
+        self.cut()
+
+    def _accept(self) -> None:
+        while True:
+            try:
+                client, _ = self.listener.accept()
+            except OSError:
+                return
+            try:
+                upstream = socket.create_connection(("127.0.0.1", self.target))
+            except OSError:  # nothing listens there (a server restarting): refuse this one
+                client.close()
+                continue
+            with self.lock:
+                self.open += [client, upstream]
+            for a, b in ((client, upstream), (upstream, client)):
+                threading.Thread(target=self._pump, args=(a, b), daemon=True).start()
+
+    @staticmethod
+    def _pump(source: socket.socket, sink: socket.socket) -> None:
+        try:
+            while data := source.recv(65536):
+                sink.sendall(data)
+        except OSError:
+            pass
+        for s in (source, sink):
+            try:
+                s.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+
+    def cut(self) -> None:
+        with self.lock:
+            dropped, self.open = self.open, []
+        for s in dropped:
+            try:
+                s.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            s.close()

@@ -1,0 +1,137 @@
+// Everything beside the arena: the camera image, the action probabilities, the feedback
+// counters and acknowledgements, the session clock and the state line.
+
+import { ACTIONS, ACTION_LABELS } from "./scene.js";
+
+const $ = (sel) => document.querySelector(sel);
+const FEEDBACK_NAMES = { 1: "+1: good", 4: "+4: very good", "-1": "−1: bad" };
+const sign = (v) => (v > 0 ? `+${v}` : `−${-v}`);
+// the server's refusals (docs/live.md) in the person's words; others are shown as they come
+const REFUSALS = {
+  "session is paused": "Paused: feedback counts only while the robot runs.",
+  "learning is off in test mode": "Testing: learning is off, so feedback is not taken (t trains again).",
+  "outside the arena": "That does not fit inside the walls.",
+  "inside another body": "Something is in the way there.",
+};
+
+/** Set an element's text only when it changes (a live region would otherwise repeat itself). */
+function text(sel, value) {
+  const el = typeof sel === "string" ? $(sel) : sel;
+  if (el.textContent !== value) el.textContent = value;
+}
+
+export class Panel {
+  constructor() {
+    this.counts = { 1: 0, 4: 0, "-1": 0 };
+    this.bars = ACTIONS.map((action, i) => {
+      const li = document.createElement("li");
+      li.dataset.action = action;
+      li.innerHTML = `<span class="name"></span><span class="track" role="meter" aria-valuemin="0" aria-valuemax="100"><span class="fill"></span></span><span class="value"></span>`;
+      li.querySelector(".name").textContent = ACTION_LABELS[i];
+      li.querySelector(".track").setAttribute("aria-label", `Probability of ${ACTION_LABELS[i].toLowerCase()}`);
+      $("#probs").append(li);
+      return { li, fill: li.querySelector(".fill"), value: li.querySelector(".value"), track: li.querySelector(".track") };
+    });
+    this.ackTimer = null;
+  }
+
+  /** The latest frame's numbers: clock, step, probabilities, the state words. */
+  showFrame(frame) {
+    const t = frame.t;
+    const minutes = Math.floor(t / 60);
+    text("#clock", `${minutes}:${(t - minutes * 60).toFixed(1).padStart(4, "0")}`);
+    text("#step", `step ${frame.step}`);
+    frame.probs.forEach((p, i) => {
+      const bar = this.bars[i];
+      const percent = Math.round(p * 100);
+      bar.fill.style.width = `${(p * 100).toFixed(1)}%`;
+      text(bar.value, `${percent}%`);
+      bar.track.setAttribute("aria-valuenow", String(percent));
+      bar.li.classList.toggle("chosen", ACTIONS[i] === frame.action);
+    });
+    this.showRun(frame);
+  }
+
+  showRun({ paused, mode }) {
+    document.body.dataset.paused = String(paused);
+    document.body.dataset.mode = mode;
+    text("#run-state", paused ? "paused" : "running");
+    text("#mode-state", mode === "test" ? "Testing (learning off)" : "Training");
+    text("#pause", paused ? "Continue" : "Pause");
+    $("#pause").setAttribute("aria-pressed", String(paused));
+    text("#mode", mode === "test" ? "Train" : "Test");
+    $("#mode").setAttribute("aria-pressed", String(mode === "test"));
+    const off = paused || mode === "test"; // the server refuses feedback then, and says why
+    document.querySelectorAll("[data-feedback]").forEach((b) => b.setAttribute("aria-disabled", String(off)));
+    const overlay = $("#overlay");
+    overlay.hidden = !paused && mode !== "test";
+    text(overlay, [paused && "Paused", mode === "test" && "Testing: learning off"].filter(Boolean).join(" · "));
+  }
+
+  showObjects(frame) {
+    text("#ball", frame.ball ? "Remove ball" : "Add ball");
+    text("#cylinder", frame.cylinder ? "Remove cylinder" : "Add cylinder");
+  }
+
+  showConnection(words, state) {
+    document.body.dataset.connection = state;
+    text("#connection-state", words);
+  }
+
+  /** Say, until the next blip, that the page reconnected by itself. */
+  showReconnected(times) {
+    const note = $("#reconnected");
+    note.hidden = false;
+    note.textContent = `reconnected by itself at ${new Date().toLocaleTimeString()}${times > 1 ? ` (${times}×)` : ""}`;
+    document.body.dataset.reconnects = String(times);
+  }
+
+  /** A frame's camera image (a PNG data URL, on some frames only; the last one stays up). */
+  showCamera(url) {
+    if (url) $("#camera").src = url;
+  }
+
+  setCounts(counts) {
+    for (const value of [1, 4, -1]) this.counts[value] = counts[value > 0 ? `+${value}` : `${value}`] ?? 0;
+    this.renderCounts();
+  }
+
+  renderCounts() {
+    document.querySelectorAll("[data-feedback]").forEach((button) => {
+      const value = button.dataset.feedback;
+      text(button.querySelector(".count"), String(this.counts[value]));
+      button.setAttribute("aria-label", `${FEEDBACK_NAMES[value]}, ${this.counts[value]} given`);
+    });
+  }
+
+  acked({ value, step }) {
+    this.counts[value] += 1;
+    this.renderCounts();
+    this.say(`${sign(value)} acknowledged at step ${step}`);
+    const button = document.querySelector(`[data-feedback="${value}"]`);
+    button.classList.add("acked");
+    setTimeout(() => button.classList.remove("acked"), 250);
+  }
+
+  say(words, refused = false) {
+    const ack = $("#ack");
+    ack.textContent = words;
+    ack.classList.toggle("refused", refused);
+  }
+
+  /** The server refused a message: say why. */
+  refused(detail) {
+    this.say(REFUSALS[detail] ?? `Refused: ${detail}`, true);
+  }
+
+  banner(words, action) {
+    $("#banner").hidden = !words;
+    $("#banner-text").textContent = words || "";
+    const button = $("#banner-action");
+    button.hidden = !action;
+    if (action) {
+      button.textContent = action.label;
+      button.onclick = action.run;
+    }
+  }
+}
