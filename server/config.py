@@ -21,6 +21,10 @@ class Settings(BaseSettings):
     database_url: str = Field(DEFAULT_DATABASE_URL, description="Any SQLAlchemy URL; SQLite paths are relative to the working directory.")
     admin_token: str | None = Field(None, description="Bearer token for /api/admin; `serve` makes and stores one when unset.")
     protocol_file: Path | None = Field(None, description="A JSON protocol replacing the paper's dog study layout.")
+    robot_protocol_file: Path | None = Field(None, description="A JSON robot-study protocol (docs/robot-study.md); "
+                                                               "default: follow, COACH against TAMER, 3 minutes.")
+    robot_workers: int = Field(1, ge=1, le=16, description="Processes per server worker that test robot-study "
+                                                           "robots and measure their training curves.")
     active_minutes: float = Field(30.0, gt=0, description="A started, unfinished participant counts towards balance for this long.")
     prolific_completion_url: str | None = Field(None, description="Where Prolific participants are sent at the end (your study's completion link).")
     cohort: Literal["live", "pilot"] = Field("live", description="pilot: every participant this server registers is marked pilot.")

@@ -12,10 +12,11 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
 from server.config import Settings
-from server.errors import ADMIN_ONLY, BAD_TOKEN, OTHER_PARTICIPANT, Forbidden, Unauthorized
+from server.errors import ADMIN_ONLY, BAD_TOKEN, OTHER_PARTICIPANT, OTHER_STUDY, Forbidden, Unauthorized
 from server.models import Participant
 from server.participants import find_by_token
 from study.protocol import Protocol, Trial
+from study.robot_study.protocol import RobotProtocol
 
 bearer = HTTPBearer(auto_error=False)
 
@@ -41,6 +42,10 @@ def get_protocol(request: Request) -> Protocol:
     return request.app.state.protocol
 
 
+def get_robot_protocol(request: Request) -> RobotProtocol:
+    return request.app.state.robot_protocol
+
+
 def get_trials(request: Request) -> dict[str, list[Trial]]:
     """Each condition's trials, computed once per app."""
     return request.app.state.trials
@@ -58,21 +63,34 @@ SessionDep = Annotated[Session, Depends(get_session, scope="function")]
 ReadSessionDep = Annotated[Session, Depends(get_read_session, scope="function")]
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 ProtocolDep = Annotated[Protocol, Depends(get_protocol)]
+RobotProtocolDep = Annotated[RobotProtocol, Depends(get_robot_protocol)]
 TrialsDep = Annotated[dict[str, list[Trial]], Depends(get_trials)]
 RngDep = Annotated[random.Random, Depends(get_rng)]
 TokenDep = Annotated[str | None, Depends(get_token)]
 
 
-def get_participant(participant_id: str, session: SessionDep, token: TokenDep) -> Participant:
-    """The participant the path names, if the bearer token is theirs (401 unknown, 403 someone else's).
-
-    Its row stays locked for the request, so one participant's answers are decided in turn."""
+def _participant(participant_id: str, session: Session, token: str | None, study: str) -> Participant:
     participant = find_by_token(session=session, token=token, lock=True) if token else None
     if participant is None:
         raise Unauthorized(BAD_TOKEN)
     if participant.id != participant_id:
         raise Forbidden(OTHER_PARTICIPANT)
+    if participant.study != study:
+        raise Forbidden(OTHER_STUDY)
     return participant
+
+
+def get_participant(participant_id: str, session: SessionDep, token: TokenDep) -> Participant:
+    """The dog study's participant the path names, if the bearer token is theirs (401 unknown, 403 someone
+    else's or the robot study's).
+
+    Its row stays locked for the request, so one participant's answers are decided in turn."""
+    return _participant(participant_id, session, token, "dog")
+
+
+def get_robot_participant(participant_id: str, session: SessionDep, token: TokenDep) -> Participant:
+    """The robot study's participant the path names, as get_participant does for the dog study's."""
+    return _participant(participant_id, session, token, "robot")
 
 
 def require_admin(request: Request, token: TokenDep) -> None:
@@ -81,3 +99,4 @@ def require_admin(request: Request, token: TokenDep) -> None:
 
 
 ParticipantDep = Annotated[Participant, Depends(get_participant)]
+RobotParticipantDep = Annotated[Participant, Depends(get_robot_participant)]

@@ -65,7 +65,8 @@ def participant_rows_from(session: Session) -> list[dict]:
     salt = session.get(StudyMeta, "export_salt").value
     attempts = check_attempts(session)
     rows = []
-    for p in session.scalars(select(Participant).order_by(Participant.started_at, Participant.id)):
+    for p in session.scalars(select(Participant).where(Participant.study == "dog")
+                             .order_by(Participant.started_at, Participant.id)):
         rows.append({
             "participant_id": p.id, "platform": p.platform, "cohort": p.cohort,
             "worker_hash": worker_hash(p.worker_id, salt),

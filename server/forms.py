@@ -6,7 +6,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from server.db import utcnow
-from server.errors import (NO_CHECK, NO_QUESTIONNAIRE, NOT_CURRENT_ATTEMPT, OTHER_ANSWERS, TRIALS_FIRST, Conflict,
+from server.errors import (NO_CHECK, NO_QUESTIONNAIRE, NOT_CURRENT_ATTEMPT, OTHER_ANSWERS, Conflict,
                            Invalid, NotFound)
 from server.models import FormAnswer, Participant
 from server.schemas import CheckAttempt, QuestionnaireAnswers
@@ -67,12 +67,14 @@ def _checked(item: QuestionnaireItem, value: str | int) -> str:
 
 
 def record_questionnaire(*, session: Session, participant: Participant, body: QuestionnaireAnswers,
-                         questionnaire: Questionnaire | None, total_trials: int) -> tuple[int, bool]:
-    """Store the questionnaire after the last trial: (items stored, created). The same answers again are a retry."""
+                         questionnaire: Questionnaire | None, not_yet: str | None = None) -> tuple[int, bool]:
+    """Store the questionnaire once its time has come: (items stored, created). The same answers again are a retry.
+
+    `not_yet`: why it is too early (the Conflict's detail, e.g. trials still to answer); None when it is time."""
     if questionnaire is None:
         raise NotFound(NO_QUESTIONNAIRE)
-    if participant.n_responses < total_trials:
-        raise Conflict(TRIALS_FIRST)
+    if not_yet is not None:
+        raise Conflict(not_yet)
     items = {i.id: i for i in questionnaire.items}
     unknown = sorted(set(body.answers) - set(items))
     if unknown:
@@ -107,10 +109,10 @@ def check_attempts(session: Session) -> dict[str, int]:
                                 .where(FormAnswer.form == CHECK).group_by(FormAnswer.participant_id)).all())
 
 
-def answer_rows_from(session: Session, form: str) -> list[dict]:
-    """One row per stored answer of `form`, in the order given."""
+def answer_rows_from(session: Session, form: str, study: str = "dog") -> list[dict]:
+    """One row per stored answer of `form` by the study's participants, in the order given."""
     query = (select(FormAnswer, Participant.cohort, Participant.condition).join(Participant)
-             .where(FormAnswer.form == form, FormAnswer.item != DONE_ITEM)
+             .where(FormAnswer.form == form, FormAnswer.item != DONE_ITEM, Participant.study == study)
              .order_by(FormAnswer.participant_id, FormAnswer.attempt, FormAnswer.id))
     return [{"participant_id": a.participant_id, "cohort": cohort, "condition": condition, "attempt": a.attempt,
              "item": a.item, "answer": a.answer, "correct": "" if a.correct is None else int(a.correct),

@@ -18,8 +18,10 @@ from server.errors import StudyError
 from server.live.runner import LiveRunner
 from server.migrate import upgrade
 from server.export import save_study_facts
-from server.routes import admin, dog, forms, health, live, live_admin, participants
+from server.robot.jobs import RobotJobs
+from server.routes import admin, dog, forms, health, live, live_admin, participants, robot, robot_admin
 from study.protocol import load_protocol
+from study.robot_study.protocol import RobotProtocol
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
 
@@ -27,6 +29,7 @@ STATIC = Path(__file__).resolve().parent.parent / "static"
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     protocol = load_protocol(settings.protocol_file)
+    robot_protocol = load_protocol(settings.robot_protocol_file, RobotProtocol)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -37,7 +40,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.read_session_factory = make_session_factory(read_only(engine))
         app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
         await app.state.live.start()
+        app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, robot_protocol,
+                                         settings.robot_workers)
+        await app.state.robot_jobs.start()
         yield
+        await app.state.robot_jobs.stop()
         await app.state.live.stop()
         engine.dispose()
 
@@ -45,6 +52,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   description="Crowd studies of human feedback after COACH (MacGlashan et al., ICML 2017).")
     app.state.settings = settings
     app.state.protocol = protocol
+    app.state.robot_protocol = robot_protocol
     app.state.trials = {c: protocol.trials(c) for c in protocol.conditions}
     app.state.admin_token, _ = resolve_admin_token(settings)
     app.state.rng = random.Random()
@@ -59,7 +67,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
         return JSONResponse({"detail": exc.detail}, status_code=exc.status_code)
 
-    for module in (dog, participants, forms, admin, health, live, live_admin):
+    for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)
@@ -69,6 +77,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     # The dog study's page lives in static/dog/; /study/ is its public URL (links already posted on platforms).
     app.mount("/study", StaticFiles(directory=STATIC / "dog", html=True), name="dog")
+    app.mount("/robot-study", StaticFiles(directory=STATIC / "robot", html=True), name="robot")
     app.mount("/", StaticFiles(directory=STATIC, html=True), name="static")
     return app
 

@@ -22,7 +22,10 @@ class Participant(Base):
     hit_id: Mapped[str | None] = mapped_column(String(128))
     study_id: Mapped[str | None] = mapped_column(String(128))
     session_id: Mapped[str | None] = mapped_column(String(128))
+    study: Mapped[str] = mapped_column(String(8), default="dog", index=True)
+    """dog or robot: one table, so a worker takes part once across both studies."""
     condition: Mapped[str] = mapped_column(String(32), index=True)
+    """The dog study's condition, or the robot study's algorithm."""
     cohort: Mapped[str] = mapped_column(String(16), default="live", index=True)
     """live, pilot (a trial run) or synthetic (simulated by `coachlab crowd`)."""
     prior_label: Mapped[str] = mapped_column(String(32))

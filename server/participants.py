@@ -1,4 +1,8 @@
-"""Registering participants: balanced, race-safe condition assignment and resume."""
+"""Registering participants: balanced, race-safe condition assignment and resume.
+
+Both studies' participants share one table (`study`: "dog" or "robot"), so the rules
+about who may take part hold across them: a worker takes part once, in one study.
+Balance is counted within a study and a cohort."""
 
 from __future__ import annotations
 
@@ -6,6 +10,7 @@ import hashlib
 import random
 import re
 import secrets
+from collections.abc import Iterable, Mapping
 from datetime import timedelta
 
 from sqlalchemy import func, or_, select
@@ -14,8 +19,7 @@ from sqlalchemy.orm import Session
 from server.db import lock_assignment, utcnow
 from server.errors import ALREADY_PARTICIPATED, OTHER_PARTICIPANT, WEAK_TOKEN, Conflict, Forbidden, Invalid
 from server.models import Participant, Response
-from server.schemas import Registration
-from study.protocol import Protocol
+from server.schemas import Done, Registration
 
 CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"  # no 0/O, 1/I: codes get typed by hand
 
@@ -55,13 +59,14 @@ def same_place(participant: Participant, body: Registration) -> bool:
     return True
 
 
-def balance_counts(*, session: Session, protocol: Protocol, active_minutes: float, cohort: str = "live") -> dict[str, int]:
-    """Completed plus recently started participants per condition (the balance target), within a cohort:
-    a pilot run leaves the live study's balance alone."""
+def balance_counts(*, session: Session, conditions: Iterable[str], active_minutes: float, cohort: str = "live",
+                   study: str = "dog") -> dict[str, int]:
+    """Completed plus recently started participants per condition (the balance target), within a study
+    and a cohort: a pilot run leaves the live study's balance alone."""
     rows = session.execute(select(Participant.condition, func.count())
-                           .where(_counting(active_minutes), Participant.cohort == cohort)
+                           .where(_counting(active_minutes), Participant.cohort == cohort, Participant.study == study)
                            .group_by(Participant.condition))
-    counts = dict.fromkeys(protocol.conditions, 0)
+    counts = dict.fromkeys(conditions, 0)
     counts.update({c: n for c, n in rows if c in counts})
     return counts
 
@@ -78,9 +83,12 @@ def eligibility(*, session: Session, body: Registration, token: str | None) -> s
     return "new"
 
 
-def register(*, session: Session, body: Registration, token: str | None, protocol: Protocol,
-             active_minutes: float, rng: random.Random, cohort: str = "live") -> tuple[Participant, str, bool]:
+def register(*, session: Session, body: Registration, token: str | None, conditions: Mapping[str, str],
+             active_minutes: float, rng: random.Random, cohort: str = "live", study: str = "dog",
+             ) -> tuple[Participant, str, bool]:
     """A new participant (created=True), or the one this token already belongs to.
+
+    `conditions`: the study's conditions and what each participant is told (the dog's prior label).
 
     The page makes its token itself and stores it before the first request, so a
     registration whose answer was lost can be retried and lands on the same row.
@@ -88,7 +96,7 @@ def register(*, session: Session, body: Registration, token: str | None, protoco
     """
     lock_assignment(session)
     mine = find_by_token(session=session, token=token) if token else None
-    if mine is not None and same_place(mine, body):
+    if mine is not None and same_place(mine, body) and mine.study == study:
         return mine, token, False
     if body.worker_id is not None:
         existing = session.scalar(select(Participant).where(Participant.platform == body.platform, Participant.worker_id == body.worker_id))
@@ -99,7 +107,8 @@ def register(*, session: Session, body: Registration, token: str | None, protoco
     if token is not None and not TOKEN_RE.fullmatch(token):
         raise Invalid(WEAK_TOKEN)
     cohort = cohort_of(body.cohort, cohort)
-    counts = balance_counts(session=session, protocol=protocol, active_minutes=active_minutes, cohort=cohort)
+    counts = balance_counts(session=session, conditions=conditions, active_minutes=active_minutes, cohort=cohort,
+                            study=study)
     fewest = min(counts.values())
     condition = rng.choice(sorted(c for c, n in counts.items() if n == fewest))
     token = token or secrets.token_urlsafe(32)
@@ -112,9 +121,10 @@ def register(*, session: Session, body: Registration, token: str | None, protoco
         hit_id=body.hit_id,
         study_id=body.study_id,
         session_id=body.session_id,
+        study=study,
         condition=condition,
         cohort=cohort,
-        prior_label=protocol.conditions[condition].prior_label,
+        prior_label=conditions[condition],
         status="active",
         started_at=utcnow(),
         completion_code="".join(secrets.choice(CODE_ALPHABET) for _ in range(10)),
@@ -125,27 +135,35 @@ def register(*, session: Session, body: Registration, token: str | None, protoco
     return participant, token, True
 
 
+def completion(participant: Participant, prolific_completion_url: str | None) -> Done:
+    """The end of the path: the completion code, and where the platform takes it (Prolific's link, MTurk's assignment)."""
+    return Done(completion_code=participant.completion_code,
+                redirect_url=prolific_completion_url if participant.platform == "prolific" else None,
+                assignment_id=participant.assignment_id if participant.platform == "mturk" else None)
+
+
 def find_by_token(*, session: Session, token: str, lock: bool = False) -> Participant | None:
     """The token's participant; `lock` holds its row until commit (PostgreSQL: FOR UPDATE)."""
     query = select(Participant).where(Participant.token_hash == hash_token(token))
     return session.scalar(query.with_for_update() if lock else query)
 
 
-def summary(*, session: Session, protocol: Protocol, active_minutes: float) -> dict:
-    """Per condition: started, completed, active (holding a place) and abandoned (the rest);
-    and the number of responses stored."""
+def summary(*, session: Session, conditions: Iterable[str], active_minutes: float, study: str = "dog") -> dict:
+    """Per condition of a study: started, completed, active (holding a place) and abandoned (the rest);
+    the number of responses stored, and the study's participants per cohort."""
     holding = _counting(active_minutes)
     rows = session.execute(select(
         Participant.condition,
         func.count(),
         func.count().filter(Participant.status == "completed"),
         func.count().filter(holding & (Participant.status != "completed")),
-    ).group_by(Participant.condition))
-    out = {c: {"started": 0, "completed": 0, "active": 0, "abandoned": 0} for c in protocol.conditions}
+    ).where(Participant.study == study).group_by(Participant.condition))
+    out = {c: {"started": 0, "completed": 0, "active": 0, "abandoned": 0} for c in conditions}
     for condition, started, completed, active in rows:
         out[condition] = {"started": started, "completed": completed, "active": active,
                           "abandoned": started - completed - active}
     cohorts = dict.fromkeys(COHORTS, 0)
-    cohorts.update(session.execute(select(Participant.cohort, func.count()).group_by(Participant.cohort)).all())
+    cohorts.update(session.execute(select(Participant.cohort, func.count()).where(Participant.study == study)
+                                   .group_by(Participant.cohort)).all())
     return {"conditions": out, "responses": session.scalar(select(func.count()).select_from(Response)),
             "cohorts": cohorts}

@@ -147,6 +147,11 @@ class Protocol(BaseModel):
     def final_episode(self) -> int:
         return len(next(iter(self.conditions.values())).episodes)
 
+    @property
+    def prior_labels(self) -> dict[str, str]:
+        """Each condition and what its participants are told the dog already is."""
+        return {c: k.prior_label for c, k in self.conditions.items()}
+
     def facts(self) -> dict:
         """What an analysis needs to know of this study (exported as study.json)."""
         final = self.conditions[next(iter(self.conditions))].episodes[-1]
@@ -154,7 +159,7 @@ class Protocol(BaseModel):
         first = next(t for t in first if (t.phase, t.episode, t.step) == ("training", self.final_episode, 0))
         return {
             "conditions": list(self.conditions),
-            "prior_labels": {c: k.prior_label for c, k in self.conditions.items()},
+            "prior_labels": self.prior_labels,
             "alternatives": {c: k.alternative for c, k in self.conditions.items()},
             "final_episode": self.final_episode,
             "measure": {"phase": "training", "episode": self.final_episode, "step": 0,

@@ -76,9 +76,11 @@ def _hash(token: str) -> str:
 
 
 def new_session(*, session: Session, algorithm: str, seed: int | None, label: str | None,
-                agent_overrides: dict | None = None, limit_step: int | None = None) -> tuple[LiveSessionRow, str]:
-    """A new session row and its token; `agent_overrides` change the learner's default settings."""
-    token = secrets.token_urlsafe(32)
+                agent_overrides: dict | None = None, limit_step: int | None = None,
+                token: str | None = None) -> tuple[LiveSessionRow, str]:
+    """A new session row and its token (`token`, or a fresh one); `agent_overrides` change the
+    learner's default settings, `limit_step` ends the session after that decision."""
+    token = token or secrets.token_urlsafe(32)
     now = utcnow()
     row = LiveSessionRow(id=secrets.token_hex(8), token_hash=_hash(token), algorithm=algorithm,
                          seed=secrets.randbelow(2**31) if seed is None else seed, label=label,

@@ -3,6 +3,7 @@
 from alembic import context
 
 import server.live.models  # noqa: F401  (the live tables join Base.metadata)
+import server.robot.models  # noqa: F401  (and the robot study's)
 from server.models import Base
 
 connection = context.config.attributes["connection"]

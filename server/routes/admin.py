@@ -23,7 +23,7 @@ def _csv(body: str, filename: str) -> CSVResponse:
 @router.get("/summary", response_model=Summary)
 def get_summary(session: ReadSessionDep, protocol: ProtocolDep, settings: SettingsDep) -> Summary:
     """Started, completed, active and abandoned participants per condition."""
-    return Summary(**participants.summary(session=session, protocol=protocol, active_minutes=settings.active_minutes))
+    return Summary(**participants.summary(session=session, conditions=protocol.conditions, active_minutes=settings.active_minutes))
 
 
 @router.get("/export/responses.csv", response_class=CSVResponse)

@@ -34,7 +34,8 @@ def post_questionnaire(body: QuestionnaireAnswers, participant: ParticipantDep, 
     """Store the questionnaire's answers (after the last trial); then the trial call gives the completion code."""
     items, created = forms.record_questionnaire(session=session, participant=participant, body=body,
                                                 questionnaire=protocol.texts.questionnaire,
-                                                total_trials=len(trials[participant.condition]))
+                                                not_yet=TRIALS_FIRST if participant.n_responses < len(trials[participant.condition])
+                                                else None)
     if not created:
         response.status_code = status.HTTP_200_OK
     return QuestionnaireStored(items=items)

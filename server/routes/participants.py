@@ -22,7 +22,7 @@ def register(body: Registration, session: SessionDep, protocol: ProtocolDep, tok
              settings: SettingsDep, rng: RngDep, response: Response) -> Registered:
     """Start a participant in the least-filled condition, or resume one (200) with its token."""
     participant, token, created = participants.register(
-        session=session, body=body, token=token, protocol=protocol, active_minutes=settings.active_minutes, rng=rng,
+        session=session, body=body, token=token, conditions=protocol.prior_labels, active_minutes=settings.active_minutes, rng=rng,
         cohort=settings.cohort)
     if not created:
         response.status_code = status.HTTP_200_OK
@@ -46,9 +46,7 @@ def get_trial(participant: ParticipantDep, trials: TrialsDep, settings: Settings
     if current is None:
         if protocol.texts.questionnaire is not None and not forms.questionnaire_done(session=session, participant=participant):
             return QuestionnaireDue()
-        redirect = settings.prolific_completion_url if participant.platform == "prolific" else None
-        assignment = participant.assignment_id if participant.platform == "mturk" else None
-        return Done(completion_code=participant.completion_code, redirect_url=redirect, assignment_id=assignment)
+        return participants.completion(participant, settings.prolific_completion_url)
     index, trial = current
     return TrialOut(**trial.model_dump(), index=index, total=len(mine))
 

@@ -20,10 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DOUBLE_GAP", "FeedbackSummary", "summarize"]
+__all__ = ["DOUBLE_GAP", "BIN_SECONDS", "FeedbackSummary", "summarize"]
 
 DOUBLE_GAP = 0.5
 """Seconds within which a second press of the same value makes a double press."""
+BIN_SECONDS = 15.0
+"""About how wide the bins of the rate over time are (the training curve's default spacing)."""
 
 
 @dataclass(frozen=True)
@@ -45,7 +47,8 @@ class FeedbackSummary:
         return self.plus1 + self.plus4 + self.minus1
 
 
-def summarize(presses: Sequence[tuple[int, float]], *, dt: float, limit_step: int, bin_seconds: float) -> FeedbackSummary:
+def summarize(presses: Sequence[tuple[int, float]], *, dt: float, limit_step: int,
+              bin_seconds: float = BIN_SECONDS) -> FeedbackSummary:
     """`presses`: (step, value) in the order given, those after `limit_step` left out."""
     presses = [(s, float(v)) for s, v in presses if s <= limit_step]
     values = [v for _, v in presses]
