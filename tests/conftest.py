@@ -96,11 +96,11 @@ def fresh_database_url(request, tmp_path) -> Iterator[str]:
 class LiveServer:
     """create_app() under a real uvicorn on a free port, in a background thread."""
 
-    def __init__(self, settings: Settings):
+    def __init__(self, settings: Settings, host: str = "127.0.0.1"):
         self.settings = settings
         self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
-        config = uvicorn.Config(create_app(settings), host="127.0.0.1", port=self.port, log_level="warning")
+        self.url = f"http://{host}:{self.port}"
+        config = uvicorn.Config(create_app(settings), host=host, port=self.port, log_level="warning")
         self.server = uvicorn.Server(config)
         self.thread = threading.Thread(target=self.server.run, daemon=True)
 

@@ -98,7 +98,7 @@ class LiveRunner:
     def _first_deadline(self, session_id: str) -> float:
         """Start of the new driver's clock: the free phase slot farthest from the slots in use."""
         used = set(self.slots.values())
-        free = [s for s in range(self.max_sessions) if s not in used]
+        free = [s for s in range(self.max_sessions) if s not in used] or list(range(self.max_sessions))
         n = self.max_sessions
 
         def gap(s: int) -> int:
@@ -121,7 +121,7 @@ class LiveRunner:
             if not existing.closing:
                 return await ws.close(*DRIVEN)
             await existing.done.wait()  # a reload: the old socket is still storing its last batch
-        if len(self.drivers) >= self.max_sessions:
+        if sum(not d.closing for d in self.drivers.values()) >= self.max_sessions:  # the closing ones no longer tick
             return await ws.close(*FULL)
         driver = self.drivers[session_id] = Driver(self, ws, session_id)
         try:
