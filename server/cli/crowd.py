@@ -14,13 +14,21 @@ TRAINERS = ("policy-dependent", "policy-independent")
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "crowd", help="simulated participants through the real HTTP API",
-        description="Register N simulated participants (platform 'direct') and answer every trial, "
-                    "tutorial included, with a policy-dependent or policy-independent feedback model.")
+        description="Register N simulated participants (platform 'direct', cohort synthetic) and take them through "
+                    "the whole path. The dog study: every trial, tutorial included, with a policy-dependent or "
+                    "policy-independent feedback model. The robot study (--study robot): practice, training over "
+                    "the live socket with the scripted trainer (a person-like variation each), the test and the "
+                    "questionnaire.")
     p.add_argument("--url", required=True, help="the study server, e.g. http://127.0.0.1:8000")
+    p.add_argument("--study", choices=("dog", "robot"), default="dog", help="which study (default dog)")
     p.add_argument("--participants", type=int, required=True, metavar="N", help="how many to run")
     p.add_argument("--trainer", choices=TRAINERS, default="policy-dependent",
                    help="feedback model (default policy-dependent)")
-    p.add_argument("--concurrency", type=int, default=10, metavar="C", help="participants at once (default 10)")
+    p.add_argument("--concurrency", type=int, metavar="C", help="participants at once (default: dog 10, robot 4)")
+    p.add_argument("--budget-seconds", type=float, metavar="S",
+                   help="robot: each participant's training time, simulated s (default: the server's protocol)")
+    p.add_argument("--practice-seconds", type=float, default=3.0, metavar="S",
+                   help="robot: each participant's practice time (default 3)")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated people (default 0)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(handler=run)
@@ -29,13 +37,17 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from study.crowd.dog import CrowdError, run_crowd
-
     check_range(args.participants, "--participants", 1)
+    if args.concurrency is None:
+        args.concurrency = 10 if args.study == "dog" else 4
     check_range(args.concurrency, "--concurrency", 1)
     url = args.url.rstrip("/")
     if not url.startswith(("http://", "https://")):
         raise UsageError(f"--url {args.url!r} must start with http:// or https://")
+    if args.study == "robot":
+        return _robot(args, url, tqdm)
+    from study.crowd.dog import CrowdError, run_crowd
+
     bar = tqdm(total=args.participants, unit="participant", file=sys.stderr, disable=args.no_progress or None)
     try:
         result = run_crowd(url, args.participants, trainer=args.trainer, concurrency=args.concurrency,
@@ -49,6 +61,35 @@ def run(args: argparse.Namespace) -> int:
           f"[{args.trainer}]")
     print(f"{result.responses} responses in {result.seconds:.1f} s: {result.responses_per_s:.1f} responses/s "
           f"at concurrency {args.concurrency}")
+    for error in result.errors[:5]:
+        print(f"coachlab crowd: {error}", file=sys.stderr)
+    if result.errors:
+        print(f"coachlab crowd: {len(result.errors)} participants failed", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _robot(args: argparse.Namespace, url: str, tqdm) -> int:
+    from study.crowd.dog import CrowdError
+    from study.crowd.robot_study import run_crowd
+
+    if args.budget_seconds is not None:
+        check_range(args.budget_seconds, "--budget-seconds", 5, 3600)
+    check_range(args.practice_seconds, "--practice-seconds", 1, 600)
+    bar = tqdm(total=args.participants, unit="participant", file=sys.stderr, disable=args.no_progress or None)
+    try:
+        result = run_crowd(url, args.participants, concurrency=args.concurrency, seed=args.seed,
+                           budget_seconds=args.budget_seconds, practice_seconds=args.practice_seconds,
+                           on_done=lambda _outcome: bar.update())
+    except CrowdError as exc:
+        raise UsageError(str(exc)) from None
+    finally:
+        bar.close()
+    split = ", ".join(f"{a} {n}" for a, n in result.by_algorithm.items())
+    print(f"completed {result.completed}/{result.participants} robot-study participants ({split}) "
+          f"in {result.seconds:.1f} s at concurrency {args.concurrency}")
+    for algorithm, scores in sorted(result.scores.items()):
+        print(f"{algorithm}: mean test score {sum(scores) / len(scores):.3f} over {len(scores)}")
     for error in result.errors[:5]:
         print(f"coachlab crowd: {error}", file=sys.stderr)
     if result.errors:

@@ -149,8 +149,15 @@ class RemoteScene:
 
 
 def drive(url: str, session_id: str, token: str, behavior: str, seconds: float, seed: int,
-          trainer_config: TrainerConfig = TrainerConfig()) -> LiveDriveResult:
-    """Train `behavior` on the live session for `seconds` of wall-clock time (see the module docstring)."""
+          trainer_config: TrainerConfig = TrainerConfig(), clock: str = "wall",
+          limit_step: int | None = None) -> LiveDriveResult:
+    """Train `behavior` on the live session for `seconds` (see the module docstring).
+
+    `clock`: "wall" counts wall-clock seconds, pauses included; "session" counts the session's
+    simulated seconds, which run only while the robot runs (a time budget such as the robot
+    study's). `limit_step`: the session's last decision, if it has a budget: the drive ends there."""
+    if clock not in ("wall", "session"):
+        raise ValueError(f"clock must be 'wall' or 'session', not {clock!r}")
     ws_url = url.replace("http://", "ws://").replace("https://", "wss://").rstrip("/")
     trainer = Trainer(trainer_config, seed_streams(seed)[2])
     hands = np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
@@ -159,6 +166,11 @@ def drive(url: str, session_id: str, token: str, behavior: str, seconds: float, 
         scene = RemoteScene(ws)
         frame = scene.next_frame(30.0)
         t0 = frame["t"]
+        spent = lambda: limit_step is not None and scene.frame["step"] >= limit_step  # noqa: E731
+        if clock == "wall":
+            elapsed = lambda: time.monotonic() - start  # noqa: E731
+        else:
+            elapsed = lambda: scene.frame["t"] - t0  # noqa: E731
         phases = CURRICULA[behavior]
         total = sum(p.seconds for p in phases)
         sent: dict = {}
@@ -166,17 +178,17 @@ def drive(url: str, session_id: str, token: str, behavior: str, seconds: float, 
         for phase in phases:
             phase_end += seconds * phase.seconds / total
             target = TARGETS[phase.target] if phase.target != "none" else target_none
-            while time.monotonic() - start < phase_end:
+            while elapsed() < phase_end and not spent():
                 scene.send(type="pause")
                 scene.wait_for(lambda f: f["paused"])
                 setup_bout(scene, phase, hands)
                 trainer.pause()
                 scene.send(type="resume")
                 frame = scene.wait_for(lambda f: not f["paused"])
-                bout_end = min(phase_end, time.monotonic() - start + phase.bout)
+                bout_end = min(phase_end, elapsed() + phase.bout)
                 lure = Lure(frame["t"] - t0) if phase.objects == "lure" else None
                 gt, t = scene.env.ground_truth(), frame["t"] - t0
-                while time.monotonic() - start < bout_end:
+                while elapsed() < bout_end and not spent():
                     frame = scene.next_frame()
                     now = frame["t"] - t0
                     if frame["action"] is not None and now > t:

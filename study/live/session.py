@@ -157,9 +157,10 @@ class LiveSession:
     def tick(self, events=()) -> Frame:
         """Apply `events` in order, then (unless paused) take one decision; the frame after it."""
         outcomes = self.apply(events)
-        if not self.paused:
+        decided = not self.paused
+        if decided:
             self._decide()
-        return self.frame(outcomes)
+        return self.frame(outcomes, decided)
 
     def apply(self, events) -> list[Outcome]:
         """Apply events in order without deciding; each one's Outcome."""
@@ -174,15 +175,18 @@ class LiveSession:
             outcomes.append(outcome)
         return outcomes
 
-    def frame(self, outcomes=()) -> Frame:
+    def frame(self, outcomes=(), decided: bool = False) -> Frame:
+        """The session now; `decided`: a decision was just taken (its action is shown even if the
+        session then paused itself at the end of its budget)."""
         e = self.env
         x, y = e.robot.position
         heading = (e.robot.angle + math.pi) % (2 * math.pi) - math.pi
+        idle = self.paused and not decided
         return Frame(step=self.step, t=e.time, robot=(x, y, heading),
                      ball=tuple(e.ball.position) if e.ball_present else None,
                      cylinder=tuple(e.cyl_body.position) if e.cylinder_present else None,
-                     action=None if self.paused else self.action,
-                     probs=tuple(self.agent.probs(e.features())) if self.paused else self.probs,
+                     action=None if idle else self.action,
+                     probs=tuple(self.agent.probs(e.features())) if idle else self.probs,
                      paused=self.paused, mode=self.mode, outcomes=tuple(outcomes))
 
     def _decide(self) -> None:
