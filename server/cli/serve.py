@@ -11,11 +11,14 @@ from server.cli import UsageError, check_range
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("serve", help="run the study web server",
-                              description="Serve the dog study and its API. Settings also come from COACHLAB_* variables.")
+                              description="Serve the dog study, the robot study and their API. Settings also come "
+                                          "from COACHLAB_* variables.")
     p.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1; 0.0.0.0 in Docker)")
     p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
     p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
     p.add_argument("--protocol", metavar="FILE", help="a JSON protocol instead of the paper's dog study")
+    p.add_argument("--robot-protocol", metavar="FILE",
+                   help="a JSON robot-study protocol (docs/robot-study.md) instead of the defaults")
     p.add_argument("--workers", type=int, default=1, help="worker processes (use PostgreSQL for more than a few)")
     p.add_argument("--cohort", choices=("live", "pilot"),
                    help="pilot: mark every participant of this server as a pilot (default $COACHLAB_COHORT or live)")
@@ -27,6 +30,7 @@ def settings_from(args):
     from server.config import Settings
 
     overrides = {"database_url": args.database_url, "protocol_file": getattr(args, "protocol", None),
+                 "robot_protocol_file": getattr(args, "robot_protocol", None),
                  "cohort": getattr(args, "cohort", None)}
     return Settings(**{k: v for k, v in overrides.items() if v is not None})
 
@@ -52,12 +56,14 @@ def run(args) -> int:
     from server.main import create_app
     from server.migrate import upgrade
     from study.protocol import ProtocolError, load_protocol
+    from study.robot_study.protocol import RobotProtocol
 
     check_range(args.workers, "--workers", 1)
     check_range(args.port, "--port", 1, 65535)
     settings = settings_from(args)
     try:
         load_protocol(settings.protocol_file)
+        load_protocol(settings.robot_protocol_file, RobotProtocol)
     except ProtocolError as exc:
         raise UsageError(str(exc)) from None
     check_port_free(args.host, args.port)
@@ -76,6 +82,7 @@ def run(args) -> int:
         raise UsageError(f"cannot keep the admin token in {exc.filename}: {exc.strerror} (set COACHLAB_ADMIN_TOKEN or COACHLAB_DATA_DIR)") from None
     host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
     print(f"CoachLab study:    http://{host}:{args.port}/study/", flush=True)
+    print(f"Robot study:       http://{host}:{args.port}/robot-study/", flush=True)
     print(f"Database:          {settings.database_url}", flush=True)
     if settings.cohort != "live":
         print(f"Cohort:            every participant is marked {settings.cohort}", flush=True)
@@ -89,6 +96,8 @@ def run(args) -> int:
         os.environ["COACHLAB_COHORT"] = settings.cohort
         if settings.protocol_file:
             os.environ["COACHLAB_PROTOCOL_FILE"] = str(settings.protocol_file)
+        if settings.robot_protocol_file:
+            os.environ["COACHLAB_ROBOT_PROTOCOL_FILE"] = str(settings.robot_protocol_file)
         uvicorn.run("server.main:app_from_env", factory=True, host=args.host, port=args.port,
                     workers=args.workers, log_level="info")
     return 0

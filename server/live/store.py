@@ -14,6 +14,7 @@ import hashlib
 import os
 import secrets
 import socket
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timedelta
 
@@ -77,18 +78,21 @@ def _hash(token: str) -> str:
 
 def new_session(*, session: Session, algorithm: str, seed: int | None, label: str | None,
                 agent_overrides: dict | None = None, limit_step: int | None = None,
-                token: str | None = None) -> tuple[LiveSessionRow, str]:
+                token: str | None = None, setup: Sequence[Event] = ()) -> tuple[LiveSessionRow, str]:
     """A new session row and its token (`token`, or a fresh one); `agent_overrides` change the
-    learner's default settings, `limit_step` ends the session after that decision."""
+    learner's default settings, `limit_step` ends the session after that decision, `setup`
+    are its first events (stored at step 0, applied when it first runs: e.g. no cylinder)."""
     token = token or secrets.token_urlsafe(32)
     now = utcnow()
     row = LiveSessionRow(id=secrets.token_hex(8), token_hash=_hash(token), algorithm=algorithm,
                          seed=secrets.randbelow(2**31) if seed is None else seed, label=label,
                          agent_config=asdict(agent_config(algorithm, **(agent_overrides or {}))),
                          limit_step=limit_step, created_at=now, updated_at=now,
-                         step=0, t=0.0, paused=False, mode="train", n_plus1=0, n_plus4=0, n_minus1=0, n_events=0)
+                         step=0, t=0.0, paused=False, mode="train", n_plus1=0, n_plus4=0, n_minus1=0,
+                         n_events=len(setup))
     session.add(row)
     session.flush()
+    session.add_all([_row(row.id, seq, Outcome(event, 0), now) for seq, event in enumerate(setup, 1)])
     return row, token
 
 

@@ -30,6 +30,7 @@ from server.live import store
 from server.live.models import LiveSessionRow
 from server.models import Participant
 from server.robot.models import RobotRun, RobotTestEpisode
+from study.live import Event
 from study.robot_study.protocol import PRACTICE_LEARNER, RobotProtocol, steps
 from study.robot_study.evaluation import curve_steps
 
@@ -50,6 +51,11 @@ def _run(session: Session, participant: Participant, lock: bool = False) -> Robo
     return session.scalar(query.with_for_update() if lock else query)
 
 
+def _setup(behavior: str) -> list[Event]:
+    """The scene a participant starts from: only the objects the behaviour uses."""
+    return [] if behavior == "cylinder" else [Event("remove_cylinder")]
+
+
 def register(*, session: Session, body, token: str | None, protocol: RobotProtocol, active_minutes: float,
              rng: random.Random, cohort: str) -> tuple[Participant, str, bool]:
     """A new robot-study participant with their practice session, or the token's own (created=False).
@@ -67,7 +73,8 @@ def register(*, session: Session, body, token: str | None, protocol: RobotProtoc
         algorithm, overrides = PRACTICE_LEARNER
         practice, _ = store.new_session(session=session, algorithm=algorithm, seed=None,
                                         label=f"robot study {participant.id} practice", agent_overrides=overrides,
-                                        limit_step=practice_step, token=live_token(token, "practice"))
+                                        limit_step=practice_step, token=live_token(token, "practice"),
+                                        setup=_setup(protocol.behavior))
         now = utcnow()
         session.add(RobotRun(participant_id=participant.id, behavior=protocol.behavior, phase="practice",
                              practice_step=practice_step,
@@ -119,7 +126,7 @@ def start_training(*, session: Session, participant: Participant, token: str) ->
         raise Conflict(PRACTICE_NOT_OVER)
     training, _ = store.new_session(session=session, algorithm=participant.condition, seed=None,
                                     label=f"robot study {participant.id} training", limit_step=run.budget_step,
-                                    token=live_token(token, "training"))
+                                    token=live_token(token, "training"), setup=_setup(run.behavior))
     run.training_session_id, run.phase, run.updated_at = training.id, "training", utcnow()
     return True
 

@@ -4,8 +4,8 @@
 
 import { ApiError, call } from "./api.js";
 import { Grid } from "./grid.js";
-import { alreadyTookPart, codeAdvice, explain, missingIds, mturkSubmitUrl, notFromPlatform, platformFromUrl,
-         registration } from "./platform.js";
+import { alreadyTookPart, explain, missingIds, notFromPlatform, platformFromUrl, registration,
+         showCompletion } from "./platform.js";
 import { Slider } from "./slider.js";
 import { storage } from "./storage.js";
 import { buildCheck, buildQuestionnaire, checkAnswers, fillTexts, questionnaireAnswers } from "./texts.js";
@@ -236,24 +236,8 @@ async function submitQuestionnaire() {
 function finish(done) {
   store.save({ screen: "done" });
   $("#progress").hidden = true;
-  $("#completion-code").textContent = done.completion_code;
   show("done");
-  const action = ctx.platform === "mturk" ? mturkSubmitUrl(ctx) : null;
-  if (action && done.assignment_id === ctx.assignment_id) {  // only ever the assignment that completed
-    const form = $("#mturk-form");
-    form.action = action;
-    form.assignmentId.value = done.assignment_id;
-    form.completion_code.value = done.completion_code;
-    form.hidden = false;
-    setTimeout(() => form.requestSubmit(), 3000);
-  } else if (done.redirect_url) {
-    $("#prolific-link").href = done.redirect_url;
-    $("#prolific-note").hidden = false;
-    setTimeout(() => location.assign(done.redirect_url), 3000);
-  } else {
-    $("#code-note").textContent = codeAdvice(ctx, done, study.texts.debrief.code_note);
-    $("#code-note").hidden = false;
-  }
+  showCompletion(ctx, done, study.texts.debrief.code_note);
 }
 
 // ---------- wiring ----------

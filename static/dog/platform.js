@@ -76,3 +76,26 @@ export function explain(err, { contact, saved }) {
   if (err instanceof ApiError && err.status === 422) return `This study link is not valid. Please open the study again from where you found it; if that does not help, contact the researcher. Contact: ${contact}`;
   return `Something went wrong on our side. Reload the page to try again; if it happens again, contact the researcher.${kept} Contact: ${contact}`;
 }
+
+/** The completion code on the done screen (#completion-code), and its way to the platform: MTurk's form
+ *  (only ever for the assignment that completed), Prolific's link, or advice on what to do with it. */
+export function showCompletion(ctx, done, codeNote) {
+  const $ = (sel) => document.querySelector(sel);
+  $("#completion-code").textContent = done.completion_code;
+  const action = ctx.platform === "mturk" ? mturkSubmitUrl(ctx) : null;
+  if (action && done.assignment_id === ctx.assignment_id) {  // only ever the assignment that completed
+    const form = $("#mturk-form");
+    form.action = action;
+    form.assignmentId.value = done.assignment_id;
+    form.completion_code.value = done.completion_code;
+    form.hidden = false;
+    setTimeout(() => form.requestSubmit(), 3000);
+  } else if (done.redirect_url) {
+    $("#prolific-link").href = done.redirect_url;
+    $("#prolific-note").hidden = false;
+    setTimeout(() => location.assign(done.redirect_url), 3000);
+  } else {
+    $("#code-note").textContent = codeAdvice(ctx, done, codeNote);
+    $("#code-note").hidden = false;
+  }
+}
