@@ -1,4 +1,5 @@
-"""The paper's Figure 2: per condition a box plot with every response drawn over it.
+"""The paper's Figure 2 (per condition a box plot with every response drawn over it), and the robot
+study's figure (training curves by algorithm beside the final scores over box plots).
 
 Uses matplotlib's object API with the Agg canvas (no pyplot, no global state,
 no display). Jitter comes from an injected Generator so the figure is
@@ -17,7 +18,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 SLIDER_TICKS = {-50: "-50\nshock", -25: "-25\nscold", 0: "0\nnothing", 25: "+25\npraise", 50: "+50\ntreat"}
-COLOURS = {"improving": "#1b9e77", "steady": "#7570b3", "degrading": "#d95f02"}
+COLOURS = {"improving": "#1b9e77", "steady": "#7570b3", "degrading": "#d95f02", "coach": "#1f5fbf", "tamer": "#c0392b"}
+LABELS = {"coach": "COACH", "tamer": "TAMER"}
 
 
 def feedback_figure(
@@ -33,8 +35,19 @@ def feedback_figure(
     fig = Figure(figsize=(6.4, 4.8), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    positions = np.arange(1, len(names) + 1)
     ax.axhline(0, color="#999", linewidth=0.8, zorder=0)
+    _box_points(ax, names, data, rng, jitter)
+    ax.set_yticks(list(SLIDER_TICKS), list(SLIDER_TICKS.values()), fontsize=8)
+    ax.set_ylim(-55, 55)
+    ax.set_ylabel("Feedback")
+    ax.set_title(title)
+    ax.grid(axis="y", color="#eee")
+    return fig
+
+
+def _box_points(ax, names: list[str], data: list[np.ndarray], rng: np.random.Generator, jitter: float) -> None:
+    """Box plots (quartiles, 1.5 IQR whiskers) at 1..k with every value jittered over them, n under each name."""
+    positions = np.arange(1, len(names) + 1)
     ax.boxplot(data, positions=positions, widths=0.5, showfliers=False,
                medianprops={"color": "black", "linewidth": 1.5},
                boxprops={"color": "#444"}, whiskerprops={"color": "#444"}, capprops={"color": "#444"})
@@ -42,13 +55,41 @@ def feedback_figure(
         xs = pos + rng.uniform(-jitter, jitter, size=x.size)
         ax.scatter(xs, x, s=18, alpha=0.7, color=COLOURS.get(name, "#555"),
                    edgecolor="white", linewidth=0.4, zorder=3)
-    ax.set_xticks(positions, [f"{n}\n(n = {x.size})" for n, x in zip(names, data)])
-    ax.set_yticks(list(SLIDER_TICKS), list(SLIDER_TICKS.values()), fontsize=8)
-    ax.set_ylim(-55, 55)
+    ax.set_xticks(positions, [f"{LABELS.get(n, n)}\n(n = {x.size})" for n, x in zip(names, data)])
     ax.set_xlim(0.4, len(names) + 0.6)
-    ax.set_ylabel("Feedback")
-    ax.set_title(title)
-    ax.grid(axis="y", color="#eee")
+
+
+def robot_figure(curves: Mapping[str, Sequence[dict]], scores: Mapping[str, Sequence[float]], *,
+                 rng: np.random.Generator, title: str) -> Figure:
+    """The robot study's figure: left, each algorithm's training curve (the probe-set success share,
+    median line and quartile band over participants, against training time); right, the final
+    test scores as points over box plots. `curves[a]`: [{"t", "median", "q1", "q3"}, ...]."""
+    fig = Figure(figsize=(9.6, 4.4), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    left, right = fig.subplots(1, 2, width_ratios=(1.6, 1))
+    for name, points in curves.items():
+        if not points:
+            continue
+        t = [p["t"] for p in points]
+        colour = COLOURS.get(name, "#555")
+        left.fill_between(t, [p["q1"] for p in points], [p["q3"] for p in points], color=colour, alpha=0.2, linewidth=0)
+        left.plot(t, [p["median"] for p in points], color=colour, linewidth=2, label=f"{LABELS.get(name, name)} (median)")
+    left.set_xlabel("Training time (simulated s, pauses not counted)")
+    left.set_ylabel("Success share on the probe set")
+    left.set_ylim(-0.03, 1.03)
+    left.set_title("Training curves (median, quartile band)")
+    left.grid(color="#eee")
+    if any(curves.values()):
+        left.legend(loc="upper left", frameon=False)
+    else:
+        left.text(0.5, 0.5, "no training curves measured yet", ha="center", va="center", transform=left.transAxes)
+    names = list(scores)
+    _box_points(right, names, [np.asarray(scores[n], dtype=float) for n in names], rng, 0.12)
+    right.set_ylim(-0.03, 1.03)
+    right.set_ylabel("Final test score (share of test episodes done)")
+    right.set_title("Final scores")
+    right.grid(axis="y", color="#eee")
+    fig.suptitle(title)
     return fig
 
 

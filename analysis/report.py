@@ -239,13 +239,17 @@ def _title(report: Report) -> tuple[str, str]:
 
 def to_markdown(report: Report) -> str:
     """Tables a researcher can paste into a paper, then the findings."""
-    title, who = _title(report)
-    parts = [f"# {title}", who]
-    for t in tables(report):
-        lines = ["| " + " | ".join(t.head) + " |", "|" + "|".join("---" for _ in t.head) + "|"]
-        parts += [f"## {t.title}", "\n".join(lines + ["| " + " | ".join(r) + " |" for r in t.rows])]
-    parts += ["## Findings", "\n".join(f"- {line}" for line in findings(report))]
-    return "\n\n".join(parts) + "\n"
+    return markdown_page(*_title(report), tables(report), findings(report))
+
+
+def markdown_page(title: str, who: str, parts: tuple[Table, ...], lines: list[str]) -> str:
+    """A report in markdown: the title, who was analysed, the tables, then the findings (any report)."""
+    out = [f"# {title}", who]
+    for t in parts:
+        rows = ["| " + " | ".join(t.head) + " |", "|" + "|".join("---" for _ in t.head) + "|"]
+        out += [f"## {t.title}", "\n".join(rows + ["| " + " | ".join(r) + " |" for r in t.rows])]
+    out += ["## Findings", "\n".join(f"- {line}" for line in lines)]
+    return "\n\n".join(out) + "\n"
 
 
 _CSS = """body{font-family:system-ui,sans-serif;max-width:60rem;margin:2rem auto;padding:0 1rem;color:#222}
@@ -267,18 +271,24 @@ def _html_table(t: Table) -> str:
 
 def to_html(report: Report, figure_png: bytes | None = None) -> str:
     """One self-contained page: the tables, the findings and the figure inline."""
-    title, who = _title(report)
+    return html_page(*_title(report), tables(report), findings(report), figure_png,
+                     "Box plots of the feedback per condition with every response",
+                     "The feedback distribution for the measured trial in each condition; dots are individual responses.")
+
+
+def html_page(title: str, who: str, parts: tuple[Table, ...], lines: list[str], figure_png: bytes | None,
+              alt: str, caption: str) -> str:
+    """A report as one self-contained HTML page, the figure inline (any report)."""
     e = html.escape
     figure = ""
     if figure_png is not None:
         data = base64.b64encode(figure_png).decode("ascii")
-        figure = (f'<figure><img alt="Box plots of the feedback per condition with every response" '
-                  f'src="data:image/png;base64,{data}"><figcaption>The feedback distribution for the '
-                  f'measured trial in each condition; dots are individual responses.</figcaption></figure>')
-    items = "".join(f"<li>{e(line)}</li>" for line in findings(report))
+        figure = (f'<figure><img alt="{e(alt)}" src="data:image/png;base64,{data}">'
+                  f'<figcaption>{e(caption)}</figcaption></figure>')
+    items = "".join(f"<li>{e(line)}</li>" for line in lines)
     return (f'<!doctype html><html lang="en"><head><meta charset="utf-8">'
             f'<meta name="viewport" content="width=device-width, initial-scale=1">'
             f"<title>{e(title)}</title><style>{_CSS}</style></head><body>"
             f'<h1>{e(title)}</h1><p class="who">{e(who)}</p>{figure}'
-            + "".join(_html_table(t) for t in tables(report))
+            + "".join(_html_table(t) for t in parts)
             + f"<h2>Findings</h2><ul>{items}</ul></body></html>\n")

@@ -12,7 +12,8 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("export", help="export the study data as CSV",
                               description="Write responses.csv (one row per answer), participants.csv, questionnaire.csv, "
                                           "comprehension.csv, the live sessions' live_sessions.csv and live_events.csv "
-                                          "(docs/live.md) and study.json (the study's facts, read by `coachlab report`).")
+                                          "(docs/live.md), the robot study's robot_participants.csv, robot_curves.csv "
+                                          "and robot_questionnaire.csv (docs/robot-study.md) and study.json (the study's facts, read by `coachlab report`).")
     p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
     p.add_argument("--out", default="export", metavar="DIR", help="folder for the files (default ./export; - prints responses.csv)")
     p.set_defaults(handler=run)
@@ -22,11 +23,12 @@ def run(args) -> int:
     from server import export
     from server.cli.serve import settings_from
     from server.live import export as live_export
+    from server.robot import export as robot_export
 
     settings = settings_from(args)
     try:
         files = export.export_files(database_url=settings.database_url,
-                                    exports={**export.EXPORTS, **live_export.EXPORTS})
+                                    exports={**export.EXPORTS, **live_export.EXPORTS, **robot_export.EXPORTS})
     except export.UnreadableDatabase as exc:
         raise UsageError(str(exc)) from None
     if args.out == "-":
@@ -43,6 +45,8 @@ def run(args) -> int:
     print(f"wrote {out / 'responses.csv'} ({counts['responses.csv']} responses), participants.csv "
           f"({counts['participants.csv']} participants), questionnaire.csv ({counts['questionnaire.csv']} answers), "
           f"comprehension.csv ({counts['comprehension.csv']} answers), live_sessions.csv "
-          f"({counts['live_sessions.csv']} live sessions), live_events.csv ({counts['live_events.csv']} events)"
+          f"({counts['live_sessions.csv']} live sessions), live_events.csv ({counts['live_events.csv']} events), "
+          f"robot_participants.csv ({counts['robot_participants.csv']} robot-study participants), robot_curves.csv, "
+          f"robot_questionnaire.csv"
           + (" and study.json" if "study.json" in files else " (no study.json: no server has served this database yet)"))
     return 0

@@ -1,4 +1,5 @@
-"""`coachlab report`: the paper's analysis of the dog study from a CSV export or the database."""
+"""`coachlab report`: the paper's analysis of the dog study (or, with --study robot, the robot study's:
+server/cli/robot_report.py) from a CSV export or the database."""
 
 from __future__ import annotations
 
@@ -21,17 +22,24 @@ FIGURE_STEM = "feedback_first_step"
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "report", help="the paper's statistics and Figure 2 from exported responses",
-        description="Per condition n/mean/median/SD and a Wilcoxon signed-rank test against 0, "
-                    "Kruskal-Wallis across conditions, pairwise Mann-Whitney with Bonferroni; "
-                    "numbers as R's wilcox.test(exact = FALSE, correct = FALSE) and kruskal.test.")
+        "report", help="the paper's statistics and Figure 2 from exported responses (or the robot study's)",
+        description="The dog study: per condition n/mean/median/SD and a Wilcoxon signed-rank test against 0, "
+                    "Kruskal-Wallis across conditions, pairwise Mann-Whitney with Bonferroni; numbers as R's "
+                    "wilcox.test(exact = FALSE, correct = FALSE) and kruskal.test. The robot study (--study robot): "
+                    "per algorithm n and the final score's mean/median/SD, COACH against TAMER by Mann-Whitney, "
+                    "feedback per minute and its trend, the training curves beside the final scores.")
+    p.add_argument("--study", choices=("dog", "robot"), default="dog", help="which study (default dog)")
     source = p.add_mutually_exclusive_group(required=True)
-    source.add_argument("--csv", metavar="FILE", help="responses.csv from `coachlab export`")
+    source.add_argument("--csv", metavar="FILE",
+                        help="responses.csv from `coachlab export` (robot: robot_participants.csv)")
     source.add_argument("--database-url", metavar="URL", help="read the study database directly")
     p.add_argument("--participants", metavar="FILE",
                    help="participants.csv: keep only participants with --status (with --csv)")
-    p.add_argument("--study", metavar="FILE",
-                   help="study.json, the study's facts (with --csv; default: the study.json beside the CSV, if any)")
+    p.add_argument("--study-json", metavar="FILE",
+                   help="study.json, the dog study's facts (with --csv; default: the study.json beside the CSV, if any)")
+    p.add_argument("--curves", metavar="FILE",
+                   help="robot: robot_curves.csv (with --csv; default: the one beside the CSV, if any)")
+    p.add_argument("--behavior", help="robot: the behaviour to analyse (default: the only one in the data)")
     p.add_argument("--format", choices=("md", "json", "html"), default="md", help="what to print (default md)")
     p.add_argument("--out", metavar="DIR", help="also write report.md/.json/.html and the figure (PNG, SVG) here")
     p.add_argument("--episode", type=int, metavar="N",
@@ -86,10 +94,16 @@ def _sample_from_database(url: str, measure: Measure | None, keep_status: str | 
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.study == "robot":
+        from server.cli.robot_report import run_robot
+
+        return run_robot(args)
+    if args.curves or args.behavior:
+        raise UsageError("--curves and --behavior go with --study robot")
     import numpy as np
 
     from analysis.load import DataError, Measure, load_csv
-    from analysis.plots import feedback_figure, figure_bytes, save_figure
+    from analysis.plots import feedback_figure
     from analysis.report import build_report, to_html, to_json, to_markdown
 
     if not 0 < args.alpha < 1:
@@ -103,24 +117,33 @@ def run(args: argparse.Namespace) -> int:
     keep_cohort = None if args.cohort == "all" else args.cohort
     try:
         if args.csv:
-            sample = load_csv(args.csv, args.participants, study_json=args.study, measure=measure,
+            sample = load_csv(args.csv, args.participants, study_json=args.study_json, measure=measure,
                               keep_status=keep_status, keep_cohort=keep_cohort)
         else:
-            if args.participants or args.study:
-                raise UsageError("--participants and --study go with --csv; the database knows both")
+            if args.participants or args.study_json:
+                raise UsageError("--participants and --study-json go with --csv; the database knows both")
             sample = _sample_from_database(args.database_url, measure, keep_status, keep_cohort)
     except DataError as exc:
         raise UsageError(str(exc)) from None
     measure = sample.measure
 
     report = build_report(sample, _alternatives(args.alternative, sample.conditions), alpha=args.alpha)
+    make_figure = lambda: feedback_figure(  # noqa: E731
+        sample.values, rng=np.random.default_rng(args.seed),
+        title=f"Feedback on {measure.phase} episode {measure.episode}, step {measure.step}")
+    return write_report(args, report, make_figure, FIGURE_STEM, to_markdown, to_json, to_html)
+
+
+def write_report(args: argparse.Namespace, report, make_figure, stem: str, to_markdown, to_json, to_html) -> int:
+    """Print the report in --format and, with --out, write all three formats and the figure (PNG, SVG)."""
+    from analysis.plots import figure_bytes, save_figure
+
     png = None
     if args.out or args.format == "html":
-        fig = feedback_figure(sample.values, rng=np.random.default_rng(args.seed),
-                              title=f"Feedback on {measure.phase} episode {measure.episode}, step {measure.step}")
+        fig = make_figure()
         if args.out:
             try:
-                png = save_figure(fig, args.out, FIGURE_STEM)[0].read_bytes()
+                png = save_figure(fig, args.out, stem)[0].read_bytes()
             except OSError as exc:
                 raise UsageError(f"cannot write to {args.out}: {exc.strerror}") from None
         else:
@@ -135,6 +158,5 @@ def run(args: argparse.Namespace) -> int:
             (Path(args.out) / f"report.{fmt}").write_text(rendered[fmt](), encoding="utf-8")
     sys.stdout.write(rendered[args.format]())
     if args.out:
-        print(f"wrote report.md, report.json, report.html, {FIGURE_STEM}.png and .svg to {args.out}",
-              file=sys.stderr)
+        print(f"wrote report.md, report.json, report.html, {stem}.png and .svg to {args.out}", file=sys.stderr)
     return 0

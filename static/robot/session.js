@@ -55,6 +55,8 @@ export class LiveView {
     this.onSpent = onSpent;
     this.spent = false;
     this.frame = null;
+    delete document.body.dataset.step;
+    document.body.dataset.session = live.session_id;
     $("#cylinder").hidden = !objects.includes("cylinder");
     const { data } = await call("GET", `/api/live-sessions/${live.session_id}`, { token: live.token });
     this.setCounts(data.feedback);
