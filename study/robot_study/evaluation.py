@@ -87,11 +87,13 @@ def curve_steps(limit_step: int, every_steps: int) -> list[int]:
 
 def learners_at(session: LiveSession, events: Sequence[LoggedEvent], actions: Sequence[int],
                 steps: Sequence[int]) -> tuple[list, Mismatch | None]:
-    """Copies of the session's learner at each of `steps` (ascending), replaying its log from its
-    current step; stops at the first disagreement with the log (returned with the copies made so far)."""
+    """Copies of the session's learner right after decision `step`, for each of `steps` (ascending),
+    replaying its log from its current step; stops at the first disagreement with the log
+    (returned with the copies made so far). Events after the last step are not replayed."""
     learners, pending = [], list(events)  # in the stored order: by step, then as applied
     for step in steps:
-        cut = next((i for i, e in enumerate(pending) if e.step > step), len(pending))
+        # events stored at the mark itself wait for the next stretch: they were applied with decision step + 1
+        cut = next((i for i, e in enumerate(pending) if e.step >= step), len(pending))
         batch, pending = pending[:cut], pending[cut:]
         start = session.step
         mismatch = replay(session, batch, actions[start:step], upto=step)

@@ -165,3 +165,20 @@ def test_replay_reproduces_a_logged_session_and_names_the_first_mismatch(algorit
     resumed = LiveSession.restore(head.snapshot())
     assert replay(resumed, rest, actions[len(head_actions):], upto=s.step) is None
     np.testing.assert_array_equal(resumed.agent.model.W, s.agent.model.W)
+
+
+def test_a_time_budget_ends_the_session_after_its_last_decision_learning_from_it():
+    s = LiveSession("coach", seed=10, limit_step=20)
+    run(s, 19)
+    W = s.agent.model.W.copy()
+    last = s.tick([Event("feedback", 1.0)])  # a press on decision 19, credited when decision 20 closes it
+    assert last.step == 20 and last.action is not None and last.paused and s.finished
+    assert not np.array_equal(s.agent.model.W, W), "the budget's last press was learned from"
+    after = [s.tick(e) for e in ([RESUME], [Event("feedback", 1.0)], [PAUSE], [])]
+    assert [f.step for f in after] == [20] * 4 and all(f.action is None for f in after)
+    assert [o.detail for o in after[0].outcomes + after[1].outcomes] == ["time is up", "time is up"]
+    assert after[2].outcomes[0].status == "ignored"
+    assert s.apply([Event("place_ball", x=1.5, y=1.5)])[0].status == "applied"  # the scene can still be tidied
+    assert LiveSession.restore(s.snapshot()).finished
+    with pytest.raises(ValueError):
+        LiveSession("coach", seed=10, limit_step=0)
