@@ -69,8 +69,8 @@ RngDep = Annotated[random.Random, Depends(get_rng)]
 TokenDep = Annotated[str | None, Depends(get_token)]
 
 
-def _participant(participant_id: str, session: Session, token: str | None, study: str) -> Participant:
-    participant = find_by_token(session=session, token=token, lock=True) if token else None
+def _participant(participant_id: str, session: Session, token: str | None, study: str, lock: bool = True) -> Participant:
+    participant = find_by_token(session=session, token=token, lock=lock) if token else None
     if participant is None:
         raise Unauthorized(BAD_TOKEN)
     if participant.id != participant_id:
@@ -93,6 +93,11 @@ def get_robot_participant(participant_id: str, session: SessionDep, token: Token
     return _participant(participant_id, session, token, "robot")
 
 
+def get_robot_reader(participant_id: str, session: ReadSessionDep, token: TokenDep) -> Participant:
+    """The same participant for a request that only reads (no write lock: the page polls its test)."""
+    return _participant(participant_id, session, token, "robot", lock=False)
+
+
 def require_admin(request: Request, token: TokenDep) -> None:
     if token is None or not secrets.compare_digest(token.encode(), request.app.state.admin_token.encode()):
         raise Unauthorized(ADMIN_ONLY)
@@ -100,3 +105,4 @@ def require_admin(request: Request, token: TokenDep) -> None:
 
 ParticipantDep = Annotated[Participant, Depends(get_participant)]
 RobotParticipantDep = Annotated[Participant, Depends(get_robot_participant)]
+RobotReaderDep = Annotated[Participant, Depends(get_robot_reader)]

@@ -127,6 +127,8 @@ def live_server(database_url) -> Iterator[LiveServer]:
 def wipe(database_url: str) -> None:
     engine = create_engine(database_url)
     with engine.begin() as conn:
+        conn.execute(text("DELETE FROM robot_test_episodes"))
+        conn.execute(text("DELETE FROM robot_runs"))
         conn.execute(text("DELETE FROM form_answers"))
         conn.execute(text("DELETE FROM responses"))
         conn.execute(text("DELETE FROM participants"))

@@ -12,8 +12,8 @@ from server.schemas import Done, Registration
 class RobotRegistration(Registration):
     """The dog study's registration; a synthetic participant from a direct link may bring budgets of its own."""
 
-    budget_seconds: float | None = Field(None, ge=5, le=3600, description="Synthetic runs only: the training time.")
-    practice_seconds: float | None = Field(None, ge=1, le=600, description="Synthetic runs only: the practice time.")
+    budget_seconds: float | None = Field(None, ge=5, le=3600, strict=True, description="Synthetic runs only: the training time.")
+    practice_seconds: float | None = Field(None, ge=1, le=600, strict=True, description="Synthetic runs only: the practice time.")
 
     def registration(self) -> Registration:
         return Registration(**self.model_dump(exclude={"budget_seconds", "practice_seconds"}))

@@ -2,7 +2,8 @@
 
 from fastapi import APIRouter, BackgroundTasks, Query, Request, Response, status
 
-from server.deps import RngDep, RobotParticipantDep, RobotProtocolDep, SessionDep, SettingsDep, TokenDep
+from server.deps import (ReadSessionDep, RngDep, RobotParticipantDep, RobotProtocolDep, RobotReaderDep, SessionDep,
+                         SettingsDep, TokenDep)
 from server.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NO_QUESTIONNAIRE, OTHER_ANSWERS, OTHER_PARTICIPANT,
                            OTHER_STUDY, WEAK_TOKEN, documented)
 from server.robot import service
@@ -42,7 +43,7 @@ def _state(session, participant, token, protocol, settings) -> RobotState:
 
 
 @router.get("/participants/{participant_id}", response_model=RobotState, responses=documented(*AUTH))
-def get_state(participant: RobotParticipantDep, session: SessionDep, token: TokenDep, protocol: RobotProtocolDep,
+def get_state(participant: RobotReaderDep, session: ReadSessionDep, token: TokenDep, protocol: RobotProtocolDep,
               settings: SettingsDep) -> RobotState:
     """Where the participant is: the page resumes from this."""
     return _state(session, participant, token, protocol, settings)
@@ -68,7 +69,7 @@ def start_test(participant: RobotParticipantDep, session: SessionDep, token: Tok
 
 
 @router.get("/participants/{participant_id}/test", response_model=TestEpisodes, responses=documented(*AUTH))
-def get_test(participant: RobotParticipantDep, session: SessionDep, request: Request, background: BackgroundTasks,
+def get_test(participant: RobotReaderDep, session: ReadSessionDep, request: Request, background: BackgroundTasks,
              first: int = Query(0, ge=0, le=1000, description="The first episode wanted.")) -> TestEpisodes:
     """The test episodes computed so far (from `first` on), to replay; the score once all are done."""
     state = service.test_progress(session=session, participant=participant)

@@ -24,10 +24,11 @@ from dataclasses import dataclass, field, replace
 
 import httpx
 import numpy as np
+from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
 from study.crowd.dog import CrowdError, questionnaire_answers
-from study.crowd.robot import drive
+from study.crowd.robot import LiveError, drive
 from study.envs.turtlebot import DT
 from study.trainers.robot import TrainerConfig
 
@@ -109,6 +110,21 @@ def _practise(ws_url: str, live: dict, rng: np.random.Generator) -> None:
                 next_press = time.monotonic() + float(rng.uniform(0.5, 1.5))
 
 
+def _until_spent(client: httpx.Client, base: str, auth: dict, which: str, run, attempts: int = 6) -> None:
+    """Run the practice or the training until its budget is spent, reconnecting after a dropped
+    socket as the page does (a reconnect continues the session where it stopped)."""
+    for attempt in range(attempts):
+        live = _call(client, "GET", base, headers=auth)[which]
+        if live["step"] >= live["limit_step"]:
+            return
+        try:
+            run(live)
+        except (LiveError, ConnectionClosed, OSError, TimeoutError) as exc:
+            if attempt == attempts - 1:
+                raise _Refused(f"the {which} session kept failing: {type(exc).__name__}: {exc}") from None
+            time.sleep(WAIT * (attempt + 1))
+
+
 def take_part(url: str, person: Person, *, budget_seconds: float | None, practice_seconds: float | None,
               test_timeout: float = 1800.0) -> Outcome:
     """One participant from the texts to the completion code (see the module docstring)."""
@@ -126,13 +142,17 @@ def take_part(url: str, person: Person, *, budget_seconds: float | None, practic
                        headers={"Authorization": f"Bearer {token}"})
             auth = {"Authorization": f"Bearer {token}"}
             base = f"/api/robot-study/participants/{me['participant_id']}"
-            state = _call(client, "GET", base, headers=auth)
-            _practise(ws_url, state["practice"], rng)
-            state = _call(client, "POST", f"{base}/training", headers=auth, retry_on="the practice is not over yet")
-            live = state["training"]
-            result = drive(url, live["session_id"], live["token"], study["behavior"],
-                           live["limit_step"] * DT - live["t"], person.seed, person.trainer, clock="session",
-                           limit_step=live["limit_step"])
+            _until_spent(client, base, auth, "practice", lambda live: _practise(ws_url, live, rng))
+            _call(client, "POST", f"{base}/training", headers=auth, retry_on="the practice is not over yet")
+            acked: Counter = Counter()
+
+            def train(live: dict) -> None:
+                result = drive(url, live["session_id"], live["token"], study["behavior"],
+                               live["limit_step"] * DT - live["t"], person.seed, person.trainer, clock="session",
+                               limit_step=live["limit_step"])
+                acked.update(result.acked)
+
+            _until_spent(client, base, auth, "training", train)
             _call(client, "POST", f"{base}/test", headers=auth, retry_on="the training time is not used up yet")
             deadline = time.monotonic() + test_timeout
             while (test := _call(client, "GET", f"{base}/test", params={"first": 1000}, headers=auth))["score"] is None:
@@ -147,8 +167,8 @@ def take_part(url: str, person: Person, *, budget_seconds: float | None, practic
             state = _call(client, "GET", base, headers=auth)
             if state["phase"] != "done":
                 raise _Refused(f"ended in phase {state['phase']}")
-            return Outcome(me["participant_id"], state["algorithm"], True, test["score"], result.acked)
-        except (_Refused, httpx.HTTPError, OSError, TimeoutError, RuntimeError) as exc:
+            return Outcome(me["participant_id"], state["algorithm"], True, test["score"], dict(acked))
+        except (_Refused, httpx.HTTPError, OSError, TimeoutError, RuntimeError, ConnectionClosed) as exc:
             return Outcome(me and me["participant_id"], None, False, error=f"{type(exc).__name__}: {exc}")
 
 
