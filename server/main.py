@@ -15,9 +15,13 @@ from server.admin_token import resolve_admin_token
 from server.config import Settings, get_settings
 from server.db import make_engine, make_session_factory, read_only
 from server.errors import StudyError
+from server.live.runner import LiveRunner
 from server.migrate import upgrade
-from server.routes import admin, dog, health, participants
+from server.export import save_study_facts
+from server.robot.jobs import RobotJobs
+from server.routes import admin, dog, forms, health, live, live_admin, participants, robot, robot_admin
 from study.protocol import load_protocol
+from study.robot_study.protocol import RobotProtocol
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
 
@@ -25,20 +29,30 @@ STATIC = Path(__file__).resolve().parent.parent / "static"
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     protocol = load_protocol(settings.protocol_file)
+    robot_protocol = load_protocol(settings.robot_protocol_file, RobotProtocol)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         engine = make_engine(settings.database_url)
         upgrade(engine)
         app.state.session_factory = make_session_factory(engine)
+        save_study_facts(app.state.session_factory, protocol.facts())
         app.state.read_session_factory = make_session_factory(read_only(engine))
+        app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
+        await app.state.live.start()
+        app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, robot_protocol,
+                                         settings.robot_workers)
+        await app.state.robot_jobs.start()
         yield
+        await app.state.robot_jobs.stop()
+        await app.state.live.stop()
         engine.dispose()
 
     app = FastAPI(title="CoachLab", version="0.1.0", lifespan=lifespan,
                   description="Crowd studies of human feedback after COACH (MacGlashan et al., ICML 2017).")
     app.state.settings = settings
     app.state.protocol = protocol
+    app.state.robot_protocol = robot_protocol
     app.state.trials = {c: protocol.trials(c) for c in protocol.conditions}
     app.state.admin_token, _ = resolve_admin_token(settings)
     app.state.rng = random.Random()
@@ -53,7 +67,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
         return JSONResponse({"detail": exc.detail}, status_code=exc.status_code)
 
-    for module in (dog, participants, admin, health):
+    for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)
@@ -63,6 +77,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     # The dog study's page lives in static/dog/; /study/ is its public URL (links already posted on platforms).
     app.mount("/study", StaticFiles(directory=STATIC / "dog", html=True), name="dog")
+    app.mount("/robot-study", StaticFiles(directory=STATIC / "robot", html=True), name="robot")
     app.mount("/", StaticFiles(directory=STATIC, html=True), name="static")
     return app
 

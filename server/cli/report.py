@@ -1,4 +1,5 @@
-"""`coachlab report`: the paper's analysis of the dog study from a CSV export or the database."""
+"""`coachlab report`: the paper's analysis of the dog study (or, with --study robot, the robot study's:
+server/cli/robot_report.py) from a CSV export or the database."""
 
 from __future__ import annotations
 
@@ -22,28 +23,41 @@ MODELS_STEM = "feedback_models"
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "report", help="the paper's statistics and Figure 2 from exported responses",
-        description="Per condition n/mean/median/SD and a Wilcoxon signed-rank test against 0, "
-                    "Kruskal-Wallis across conditions, pairwise Mann-Whitney with Bonferroni; "
-                    "numbers as R's wilcox.test(exact = FALSE, correct = FALSE) and kruskal.test.")
+        "report", help="the paper's statistics and Figure 2 from exported responses (or the robot study's)",
+        description="The dog study: per condition n/mean/median/SD and a Wilcoxon signed-rank test against 0, "
+                    "Kruskal-Wallis across conditions, pairwise Mann-Whitney with Bonferroni; numbers as R's "
+                    "wilcox.test(exact = FALSE, correct = FALSE) and kruskal.test. The robot study (--study robot): "
+                    "per algorithm n and the final score's mean/median/SD, COACH against TAMER by Mann-Whitney, "
+                    "feedback per minute and its trend, the training curves beside the final scores.")
+    p.add_argument("--study", choices=("dog", "robot"), default="dog", help="which study (default dog)")
     source = p.add_mutually_exclusive_group(required=True)
-    source.add_argument("--csv", metavar="FILE", help="responses.csv from `coachlab export`")
+    source.add_argument("--csv", metavar="FILE",
+                        help="responses.csv from `coachlab export` (robot: robot_participants.csv)")
     source.add_argument("--database-url", metavar="URL", help="read the study database directly")
     p.add_argument("--participants", metavar="FILE",
                    help="participants.csv: keep only participants with --status (with --csv)")
+    p.add_argument("--study-json", metavar="FILE",
+                   help="study.json, the dog study's facts (with --csv; default: the study.json beside the CSV, if any)")
+    p.add_argument("--curves", metavar="FILE",
+                   help="robot: robot_curves.csv (with --csv; default: the one beside the CSV, if any)")
+    p.add_argument("--behavior", help="robot: the behaviour to analyse (default: the only one in the data)")
     p.add_argument("--format", choices=("md", "json", "html"), default="md", help="what to print (default md)")
     p.add_argument("--out", metavar="DIR", help="also write report.md/.json/.html and the figure (PNG, SVG) here")
-    p.add_argument("--episode", type=int, default=3, metavar="N",
-                   help="measured training episode (default 3, the final one)")
-    p.add_argument("--step", type=int, default=0, metavar="K", help="measured step within it (default 0)")
+    p.add_argument("--episode", type=int, metavar="N",
+                   help="measured training episode (default: the study's final one)")
+    p.add_argument("--step", type=int, metavar="K", help="measured step within it (default 0)")
     p.add_argument("--phase", default="training", help="measured phase (default training)")
     p.add_argument("--status", default="completed",
                    help="participant status to keep when status is known (default completed)")
     p.add_argument("--all-participants", action="store_true",
                    help="ignore status: everyone with an answer for the measured trial")
+    p.add_argument("--cohort", default="live",
+                   help="the cohort to analyse: live (default), pilot, synthetic, or all; the others are counted and left out")
     p.add_argument("--alternative", action="append", default=[], metavar="CONDITION=ALT",
                    help="override a signed-rank alternative, e.g. steady=less "
-                        "(defaults: improving=greater, steady=two-sided, degrading=less)")
+                        "(defaults: the protocol's planned tests; the seed's improving=greater, steady=two-sided, degrading=less)")
+    p.add_argument("--alpha", type=float, default=0.05,
+                   help="a direction is claimed only where a test rejects at this level (default .05)")
     p.add_argument("--seed", type=int, default=0, help="seed of the jitter in the figure (default 0)")
     p.add_argument("--models", action="store_true",
                    help="also fit the task, policy-dependent, reward and constant feedback models to every "
@@ -53,33 +67,35 @@ def register(subparsers) -> None:
     p.set_defaults(handler=run)
 
 
-def _alternatives(items: list[str]) -> dict[str, str]:
-    from analysis.load import CONDITIONS
+def _alternatives(items: list[str], conditions: tuple[str, ...]) -> dict[str, str]:
     from analysis.stats import ALTERNATIVES
 
     chosen = {}
     for item in items:
         condition, _, alternative = item.partition("=")
-        if condition not in CONDITIONS or alternative not in ALTERNATIVES:
+        if condition not in conditions or alternative not in ALTERNATIVES:
             raise UsageError(f"--alternative {item!r}: expected CONDITION=ALT with CONDITION in "
-                             f"{'/'.join(CONDITIONS)} and ALT in {'/'.join(ALTERNATIVES)}")
+                             f"{'/'.join(conditions)} and ALT in {'/'.join(ALTERNATIVES)}")
         chosen[condition] = alternative
     return chosen
 
 
-def _sample_from_database(url: str, measure: Measure, keep_status: str | None) -> Sample:
+def _sample_from_database(url: str, measure: Measure | None, keep_status: str | None, keep_cohort: str | None) -> Sample:
+    from analysis.facts import facts_from
     from analysis.load import measure_sample, participant_status
-    from server.export import UnreadableDatabase, participant_rows, response_rows
+    from server.export import UnreadableDatabase, participant_rows, response_rows, study_facts
 
     try:
         responses = response_rows(database_url=url)
         participants = participant_rows(database_url=url)
+        facts = study_facts(database_url=url)
     except UnreadableDatabase as exc:
         raise UsageError(str(exc)) from None
     if not responses:
         raise UsageError(f"the database {url} holds no responses yet")
     statuses = participant_status(participants, "participants table")
-    return measure_sample(responses, measure=measure, statuses=statuses, keep_status=keep_status,
+    return measure_sample(responses, facts=facts_from(facts, "the database's study facts") if facts else None,
+                          measure=measure, statuses=statuses, keep_status=keep_status, keep_cohort=keep_cohort,
                           source="responses table", first_line=1)
 
 
@@ -106,39 +122,64 @@ def _models(args: argparse.Namespace, sample: Sample):
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.study == "robot":
+        from server.cli.robot_report import run_robot
+
+        return run_robot(args)
+    if args.curves or args.behavior:
+        raise UsageError("--curves and --behavior go with --study robot")
     import numpy as np
 
     from analysis.load import DataError, Measure, load_csv
-    from analysis.models_report import models_html, models_json, models_markdown
-    from analysis.plots import evidence_figure, feedback_figure, figure_bytes, save_figure
+    from analysis.plots import feedback_figure
     from analysis.report import build_report, to_html, to_json, to_markdown
 
-    alternatives = _alternatives(args.alternative)
-    measure = Measure(episode=args.episode, step=args.step, phase=args.phase)
+    if not 0 < args.alpha < 1:
+        raise UsageError(f"--alpha must be between 0 and 1, not {args.alpha:g}")
+    measure = None
+    if args.episode is not None or args.step is not None or args.phase != "training":
+        if args.episode is None:
+            raise UsageError("--step and --phase need --episode")
+        measure = Measure(episode=args.episode, step=args.step or 0, phase=args.phase)
     keep_status = None if args.all_participants else args.status
+    keep_cohort = None if args.cohort == "all" else args.cohort
     try:
         if args.csv:
-            sample = load_csv(args.csv, args.participants, measure=measure, keep_status=keep_status)
+            sample = load_csv(args.csv, args.participants, study_json=args.study_json, measure=measure,
+                              keep_status=keep_status, keep_cohort=keep_cohort)
         else:
-            if args.participants:
-                raise UsageError("--participants goes with --csv; the database knows every status")
-            sample = _sample_from_database(args.database_url, measure, keep_status)
+            if args.participants or args.study_json:
+                raise UsageError("--participants and --study-json go with --csv; the database knows both")
+            sample = _sample_from_database(args.database_url, measure, keep_status, keep_cohort)
     except DataError as exc:
         raise UsageError(str(exc)) from None
+    measure = sample.measure
 
-    report = build_report(sample, alternatives)
+    report = build_report(sample, _alternatives(args.alternative, sample.conditions), alpha=args.alpha)
+    make_figure = lambda: feedback_figure(  # noqa: E731
+        sample.values, rng=np.random.default_rng(args.seed),
+        title=f"Feedback on {measure.phase} episode {measure.episode}, step {measure.step}")
+    models = _models(args, sample) if args.models else None
+    return write_report(args, report, make_figure, FIGURE_STEM, to_markdown, to_json, to_html, models=models)
+
+
+def write_report(args: argparse.Namespace, report, make_figure, stem: str, to_markdown, to_json, to_html,
+                 models=None) -> int:
+    """Print the report in --format and, with --out, write all three formats and the figure (PNG, SVG);
+    `models` (the dog study's per-person feedback models) adds its section and figure."""
+    from analysis.models_report import models_html, models_json, models_markdown
+    from analysis.plots import evidence_figure, figure_bytes, save_figure
+
     png = None
     if args.out or args.format == "html":
-        fig = feedback_figure(sample.values, rng=np.random.default_rng(args.seed),
-                              title=f"Feedback on {measure.phase} episode {measure.episode}, step {measure.step}")
+        fig = make_figure()
         if args.out:
             try:
-                png = save_figure(fig, args.out, FIGURE_STEM)[0].read_bytes()
+                png = save_figure(fig, args.out, stem)[0].read_bytes()
             except OSError as exc:
                 raise UsageError(f"cannot write to {args.out}: {exc.strerror}") from None
         else:
             png = figure_bytes(fig, "png")
-    models = _models(args, sample) if args.models else None
     models_png = None
     if models is not None and (args.out or args.format == "html"):
         fig = evidence_figure([r.condition for r in models.participants], [r.evidence for r in models.participants])
@@ -148,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
         "md": lambda: to_markdown(report) + ("\n" + models_markdown(models) if models else ""),
         "json": lambda: json.dumps({**to_json(report), **({"models": models_json(models)} if models else {})},
                                    indent=2) + "\n",
-        "html": lambda: to_html(report, png, models_html(models, models_png) if models else ""),
+        "html": lambda: to_html(report, png, models_html(models, models_png)) if models else to_html(report, png),
     }
     if args.out:
         for fmt in ("md", "json", "html"):
@@ -156,6 +197,5 @@ def run(args: argparse.Namespace) -> int:
     sys.stdout.write(rendered[args.format]())
     if args.out:
         extra = f", {MODELS_STEM}.png and .svg" if models else ""
-        print(f"wrote report.md, report.json, report.html, {FIGURE_STEM}.png and .svg{extra} to {args.out}",
-              file=sys.stderr)
+        print(f"wrote report.md, report.json, report.html, {stem}.png and .svg{extra} to {args.out}", file=sys.stderr)
     return 0
