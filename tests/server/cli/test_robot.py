@@ -90,10 +90,13 @@ def test_train_shows_progress_and_describes_each_behaviour(capsys):
 
 
 def test_the_trajectory_figure_has_a_legend_and_keeps_its_labels_inside():
-    from study.experiments.robot import make_agent
+    import numpy as np
+
+    from study import scoring
+    from study.agents.realtime import make_agent
 
     agent = make_agent("coach", np.random.default_rng(0))
-    fig = robot_eval.trajectory_figure(agent, "follow", seed=1)
+    fig = scoring.trajectory_figure(agent, "follow", seed=1)
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     box = fig.bbox
