@@ -1,0 +1,175 @@
+"""Live sessions under load: N sessions over real WebSockets, each pressing feedback about once a second.
+
+Starts `coachlab serve` (one worker on SQLite, or two on a fresh PostgreSQL database),
+creates the sessions, drives them all from one asyncio client for `--seconds` after a
+warm-up, and prints per configuration: sessions, workers, frames/s per session (received),
+tick lateness p50 / p99 / max per worker (the server's own deadline clock), payload
+bytes/s per session (before the socket's compression), and each worker's CPU use. The
+client runs on the same shared cores, so figures are pessimistic; the load average is
+printed beside them.
+
+    .venv/bin/python tests/bench/bench_live.py [--config 30x1 50x2] [--seconds 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import random
+import secrets
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+import websockets
+from sqlalchemy import create_engine, text
+
+COACHLAB = str(Path(sys.executable).with_name("coachlab"))
+PG = "postgresql+psycopg://postgres@127.0.0.1:5432"
+ADMIN = "bench-admin"
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def serve(database_url: str, workers: int, max_sessions: int, log: Path) -> tuple[subprocess.Popen, str]:
+    port = free_port()
+    env = {**os.environ, "COACHLAB_ADMIN_TOKEN": ADMIN, "COACHLAB_LIVE_MAX_SESSIONS": str(max_sessions)}
+    proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", database_url,
+                             "--workers", str(workers)], stdout=log.open("wb"), stderr=subprocess.STDOUT, env=env)
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(f"{url}/healthz", timeout=2).status_code == 200 and \
+                    log.read_text(errors="replace").count("Application startup complete") >= workers:
+                return proc, url
+        except httpx.TransportError:
+            pass
+        time.sleep(0.2)
+    proc.kill()
+    raise RuntimeError(f"coachlab serve did not come up:\n{log.read_text(errors='replace')}")
+
+
+def worker_stats(url: str, workers: int, reset: bool) -> dict[str, dict]:
+    """Each worker's /api/admin/live-stats (new connections until every worker has answered)."""
+    seen: dict[str, dict] = {}
+    for _ in range(200):
+        with httpx.Client(timeout=10) as c:  # a fresh connection: the kernel picks a worker
+            r = c.get(f"{url}/api/admin/live-stats", params={"reset": reset},
+                      headers={"Authorization": f"Bearer {ADMIN}"}).json()
+        seen.setdefault(r["worker"], r)
+        if len(seen) == workers:
+            break
+    return seen
+
+
+async def session_client(url: str, session: dict, stop: asyncio.Event, tally: dict) -> None:
+    ws_url = url.replace("http://", "ws://") + f"/ws/live/{session['session_id']}?token={session['token']}"
+    rng = random.Random(session["session_id"])
+    async with websockets.connect(ws_url, open_timeout=60, max_queue=None) as ws:
+        next_press = time.monotonic() + rng.uniform(0.5, 1.5)
+        while not stop.is_set():
+            try:
+                message = await asyncio.wait_for(ws.recv(), timeout=1.0)
+            except asyncio.TimeoutError:
+                continue
+            m = json.loads(message)
+            if tally["counting"]:
+                tally["bytes"] += len(message)
+                tally["frames"] += m["type"] == "frame"
+                tally["acks"] += m["type"] == "ack"
+            if time.monotonic() >= next_press:
+                await ws.send(json.dumps({"type": "feedback", "value": rng.choice((1, 1, -1, 4))}))
+                next_press += rng.uniform(0.5, 1.5)
+                tally["presses"] += tally["counting"]
+
+
+async def drive(url: str, sessions: list[dict], warmup: float, seconds: float, workers: int) -> dict:
+    stop = asyncio.Event()
+    tally = {"counting": False, "bytes": 0, "frames": 0, "acks": 0, "presses": 0}
+    tasks = [asyncio.create_task(session_client(url, s, stop, tally)) for s in sessions]
+    await asyncio.sleep(warmup)
+    await asyncio.to_thread(worker_stats, url, workers, True)
+    load_before = Path("/proc/loadavg").read_text().split()[:3]
+    tally["counting"] = True
+    t0 = time.monotonic()
+    await asyncio.sleep(seconds)
+    tally["counting"] = False
+    elapsed = time.monotonic() - t0
+    stats = await asyncio.to_thread(worker_stats, url, workers, False)
+    stop.set()
+    results = await asyncio.gather(*tasks, return_exceptions=True)
+    failed = [r for r in results if isinstance(r, BaseException)]
+    return {"tally": tally, "elapsed": elapsed, "stats": stats, "failed": failed,
+            "load": (load_before, Path("/proc/loadavg").read_text().split()[:3])}
+
+
+def fresh_postgres() -> tuple[str, callable]:
+    name = f"coachlab_bench_{secrets.token_hex(4)}"
+    admin = create_engine(f"{PG}/test", isolation_level="AUTOCOMMIT")
+    with admin.connect() as conn:
+        conn.execute(text(f'CREATE DATABASE "{name}"'))
+
+    def drop() -> None:
+        with admin.connect() as conn:
+            conn.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+        admin.dispose()
+
+    return f"{PG}/{name}", drop
+
+
+def run(n: int, workers: int, seconds: float, warmup: float) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        drop = None
+        if workers == 1:
+            database_url = f"sqlite:///{Path(tmp) / 'live.db'}"
+        else:
+            database_url, drop = fresh_postgres()
+        proc, url = serve(database_url, workers, max_sessions=n, log=Path(tmp) / "serve.log")
+        try:
+            with httpx.Client(base_url=url, timeout=60) as c:
+                sessions = [c.post("/api/live-sessions", json={"algorithm": "coach" if k % 2 == 0 else "tamer",
+                                                               "seed": k}).json() for k in range(n)]
+            r = asyncio.run(drive(url, sessions, warmup, seconds, workers))
+        finally:
+            proc.send_signal(signal.SIGTERM)
+            proc.wait(timeout=60)
+            if drop is not None:
+                drop()
+    t, el = r["tally"], r["elapsed"]
+    print(f"\n{n} sessions on {workers} worker(s) ({'SQLite' if workers == 1 else 'PostgreSQL'}), {el:.1f} s measured"
+          f" after {warmup:g} s warm-up; load average {' '.join(r['load'][0])} before, {' '.join(r['load'][1])} after")
+    print(f"  frames/s per session {t['frames'] / el / n:.1f}; payload {t['bytes'] / el / n / 1024:.1f} KB/s per session; "
+          f"presses {t['presses']} sent, {t['acks']} acked in the window; client failures {len(r['failed'])}")
+    for worker, s in sorted(r["stats"].items()):
+        late = s["lateness_ms"]
+        print(f"  worker {worker}: {s['sessions']} sessions, {s['ticks']} ticks, lateness p50 {late['p50']:.2f} ms, "
+              f"p99 {late['p99']:.2f} ms, max {late['max']:.1f} ms, skipped {s['skipped']}, frames dropped "
+              f"{s['dropped']}, CPU {100 * s['cpu_seconds'] / s['seconds']:.0f} % of a core")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", nargs="+", default=["30x1", "50x2"], help="SESSIONSxWORKERS, e.g. 30x1 50x2")
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--warmup", type=float, default=5.0)
+    args = parser.parse_args()
+    for config in args.config:
+        n, workers = (int(v) for v in config.split("x"))
+        run(n, workers, args.seconds, args.warmup)
+
+
+if __name__ == "__main__":
+    main()
