@@ -57,7 +57,7 @@ def frame_json(frame: Frame, camera: str | None = None) -> str:
            "robot": {"x": round(frame.robot[0], 4), "y": round(frame.robot[1], 4), "heading": round(frame.robot[2], 4)},
            "ball": _xy(frame.ball), "cylinder": _xy(frame.cylinder),
            "action": None if frame.action is None else ACTIONS[frame.action],
-           "probs": [round(float(p), 4) for p in frame.probs], "paused": frame.paused, "mode": frame.mode}
+           "probs": np.round(frame.probs, 4).tolist(), "paused": frame.paused, "mode": frame.mode}
     if camera is not None:
         out["camera"] = camera
     return json.dumps(out, separators=(",", ":"))

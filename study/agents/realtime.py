@@ -25,13 +25,14 @@ def agent_config(algorithm: str, **overrides):
     return settings_from(CLASSES[algorithm][1], overrides)
 
 
-def make_agent(algorithm: str, rng: np.random.Generator, config=None, **overrides):
-    """A fresh learner on the camera features, with `config` (its settings) or the defaults with `overrides`."""
+def make_agent(algorithm: str, rng: np.random.Generator, n_features: int = N_FEATURES, config=None, **overrides):
+    """A fresh learner on `n_features` camera features (by default the paper's), with `config` (its
+    settings object) or its defaults with `overrides` changed."""
     config = agent_config(algorithm, **overrides) if config is None else config
     cls, config_class = CLASSES[algorithm]
     if not isinstance(config, config_class):
         raise ValueError(f"{algorithm} takes a {config_class.__name__}, not a {type(config).__name__}")
-    return cls(N_FEATURES, 5, config, rng)
+    return cls(n_features, 5, config, rng)
 
 
 def save_agent(agent, path) -> None:

@@ -121,17 +121,17 @@ class LiveSession:
         `agent` and `env` replace the learner and the scene outright (diagnostics, other readings)."""
         self.seed = seed
         self.rng, agent_rng, self.trainer_rng = seed_streams(seed)
+        self.env = env if env is not None else TurtleBotEnv()
         if agent is None:
-            agent = make_agent(algorithm, agent_rng, agent_config)
+            agent = make_agent(algorithm, agent_rng, self.env.observation_space.shape[0], config=agent_config)
         self.agent = agent
         self.algorithm = agent.kind
-        self.env = env if env is not None else TurtleBotEnv()
         self.env.reset(seed=int(self.rng.integers(2**31)))
         self.step = 0
         self.paused = False
         self.mode = "train"
         self.action: int | None = None
-        self.probs: tuple[float, ...] = tuple(self.agent.probs(self.env.features()))
+        self.probs: tuple[float, ...] = tuple(self.agent.probs(self.env.features()).tolist())
         self.counts = dict.fromkeys(FEEDBACK_VALUES, 0)
         self.version = 0  # bumped whenever the camera image changes
         self._open = False  # a decision awaits its learning step
@@ -171,14 +171,14 @@ class LiveSession:
                      ball=tuple(e.ball.position) if e.ball_present else None,
                      cylinder=tuple(e.cyl_body.position) if e.cylinder_present else None,
                      action=None if self.paused else self.action,
-                     probs=tuple(self.agent.probs(e.features())) if self.paused else self.probs,
+                     probs=tuple(self.agent.probs(e.features()).tolist()) if self.paused else self.probs,
                      paused=self.paused, mode=self.mode, outcomes=tuple(outcomes))
 
     def _decide(self) -> None:
         if self._open:
             self._close()
         x = self.env.features()
-        self.probs = tuple(self.agent.probs(x))
+        self.probs = tuple(self.agent.probs(x).tolist())
         self.action = self.agent.act(x, greedy=True if self.mode == "test" else None)
         self.env.advance(self.action)
         self.step += 1

@@ -213,3 +213,22 @@ def test_a_worker_ticks_at_most_its_maximum_and_closes_the_next_with_4503(tmp_pa
             assert LiveSocket(server.url, b).closed_with() == (4503, "too many live sessions")
         with LiveSocket(server.url, b) as later:  # a place is free again once the first page has gone
             assert later.frame()["step"] == 0
+
+
+def test_sessions_driven_at_once_never_see_each_others_state(live_server, client):
+    a, b = live_session(client, seed=30), live_session(client, seed=30)  # the same seed: any leak would show
+    with LiveSocket(live_server.url, a) as wa, LiveSocket(live_server.url, b) as wb:
+        wa.frame(lambda f: f["step"] >= 10)
+        wa.send(type="pause")
+        wa.send(type="place_ball", x=-1.2, y=-1.2)
+        wa.send(type="resume")
+        for k in range(5):
+            wb.frame(lambda f: f["step"] >= 10 + 10 * k)
+            wb.send(type="feedback", value=-1)
+        wa.frame(lambda f: f["step"] >= 60)
+        wb.until(lambda m: len(wb.acks) == 5)
+    assert all(f["ball"] != {"x": -1.2, "y": -1.2} for f in wb.frames)
+    assert [e["kind"] for e in events(client, a["session_id"])] == ["pause", "place_ball", "resume"]
+    assert [e["kind"] for e in events(client, b["session_id"])] == ["feedback"] * 5
+    for made in (a, b):
+        assert main(["replay", made["session_id"], "--database-url", live_server.settings.database_url]) == 0
