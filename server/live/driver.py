@@ -46,6 +46,7 @@ class Driver:
         self.frame: tuple | None = None  # (Frame, camera data URL or None), not yet sent
         self.wake = asyncio.Event()
         self.pending: set[asyncio.Future] = set()
+        self.failed = False
 
     # ----------------------------------------------------------------- life
     async def run(self, live: LiveSession, seq: int, start: float) -> None:
@@ -123,7 +124,8 @@ class Driver:
         if final or self.since_checkpoint >= CHECKPOINT_TICKS:
             checkpoint, self.since_checkpoint = (live.step, self.seq, live.snapshot()), 0
         counts = live.counts
-        batch = store.Batch(self.session_id, self.runner.owner, self.events, self.stored_step + 1, "".join(self.actions),
+        batch = store.Batch(self.session_id, self.runner.owner, self.events, self.stored_step + 1,
+                            self.seq - len(self.events), "".join(self.actions),
                             {"step": live.step, "t": live.t, "paused": live.paused, "mode": live.mode,
                              "n_plus1": counts[1.0], "n_plus4": counts[4.0], "n_minus1": counts[-1.0],
                              "n_events": self.seq},
@@ -144,13 +146,15 @@ class Driver:
         if exc is None:
             for ack in acks:
                 self._post(ack)
-        elif isinstance(exc, store.LeaseLost):
+            return
+        self.failed = True
+        if isinstance(exc, store.LeaseLost):
             self.stop(4409, "session already driven from another connection")
         else:
             self.stop(1011, "database unavailable")
 
     async def _flush(self, final: bool) -> None:
-        if self.live is not None:
+        if self.live is not None and not self.failed:  # after a failed batch nothing more is stored
             await self.runner.writer.submit(self._batch(final))
 
     # --------------------------------------------------------------- socket

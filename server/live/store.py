@@ -27,7 +27,7 @@ from study.checks import settings_from
 from study.live import Event, LiveSession, Mismatch, Outcome, replay
 from study.live.replay import LoggedEvent
 
-__all__ = ["Batch", "LeaseLost", "new_session", "find", "token_matches", "build", "recover", "stored_log",
+__all__ = ["Batch", "LeaseLost", "OutOfStep", "new_session", "find", "token_matches", "build", "recover", "stored_log",
            "write", "take_lease", "worker_name", "status", "replay_from_seed"]
 
 HOST = socket.gethostname()
@@ -37,12 +37,20 @@ class LeaseLost(Exception):
     """Another worker holds the session now: this driver must stop."""
 
 
+class OutOfStep(Exception):
+    """The stored log does not end where this batch begins (an earlier batch failed): nothing more is stored."""
+
+
 @dataclass
 class Batch:
     session_id: str
     owner: str
     events: list[tuple[int, Outcome]] = field(default_factory=list)
+    """(seq, outcome), seq following on from the stored log's last."""
     first_step: int = 1
+    """The decision `actions` starts at: one past the stored log's last."""
+    after_seq: int = 0
+    """The stored log's last event before this batch."""
     actions: str = ""
     state: dict = field(default_factory=dict)
     lease_seconds: float | None = None
@@ -171,14 +179,17 @@ def _row(session_id: str, seq: int, o: Outcome, at: datetime) -> LiveEventRow:
 
 
 def write(*, session: Session, batch: Batch) -> None:
-    """Store one batch, if its driver still holds the lease (LeaseLost otherwise)."""
+    """Store one batch, if its driver still holds the lease (LeaseLost otherwise) and the stored log
+    ends where the batch begins (OutOfStep otherwise), so the log never has a gap or a fork."""
     values = dict(batch.state, updated_at=batch.at,
                   lease_owner=batch.owner if batch.lease_seconds is not None else None,
                   lease_until=batch.at + timedelta(seconds=batch.lease_seconds) if batch.lease_seconds is not None else None)
-    done = session.execute(update(LiveSessionRow).where(LiveSessionRow.id == batch.session_id,
-                                                        LiveSessionRow.lease_owner == batch.owner).values(**values))
+    done = session.execute(update(LiveSessionRow).where(
+        LiveSessionRow.id == batch.session_id, LiveSessionRow.lease_owner == batch.owner,
+        LiveSessionRow.step == batch.first_step - 1, LiveSessionRow.n_events == batch.after_seq).values(**values))
     if done.rowcount != 1:
-        raise LeaseLost(batch.session_id)
+        owner = session.scalar(select(LiveSessionRow.lease_owner).where(LiveSessionRow.id == batch.session_id))
+        raise LeaseLost(batch.session_id) if owner != batch.owner else OutOfStep(batch.session_id)
     session.add_all([_row(batch.session_id, seq, o, batch.at) for seq, o in batch.events])
     if batch.actions:
         session.add(LiveActionsRow(session_id=batch.session_id, first_step=batch.first_step, actions=batch.actions))

@@ -60,7 +60,7 @@ class Writer:
                         await asyncio.to_thread(self._store, [batch])
                         results.append(None)
                     except Exception as exc:
-                        if not isinstance(exc, store.LeaseLost):
+                        if not isinstance(exc, (store.LeaseLost, store.OutOfStep)):
                             log.exception("storing live session %s failed", batch.session_id)
                         results.append(exc)
             for (_, future), result in zip(items, results):

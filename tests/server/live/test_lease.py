@@ -41,8 +41,13 @@ def test_one_holder_at_a_time_and_a_batch_needs_the_lease(sessions):
     assert lease(sessions, row.id, me) is None            # renewing one's own is fine
     with pytest.raises(store.LeaseLost), sessions() as s, s.begin():
         store.write(session=s, batch=store.Batch(row.id, other, state={"step": 0}))
+    with sessions() as s, s.begin():                      # a batch that does not follow on from the log
+        with pytest.raises(store.OutOfStep):
+            store.write(session=s, batch=store.Batch(row.id, me, first_step=31, actions="0" * 30, state={"step": 60}))
     with sessions() as s, s.begin():                      # the holder releases it with its last batch
-        store.write(session=s, batch=store.Batch(row.id, me, state={"step": 0}, lease_seconds=None))
+        store.write(session=s, batch=store.Batch(row.id, me, actions="01234", state={"step": 5}, lease_seconds=None))
+    with sessions() as s, s.begin():
+        assert store.find(session=s, session_id=row.id).step == 5
     assert lease(sessions, row.id, other) is None
 
 

@@ -49,7 +49,8 @@ def test_frames_carry_the_scene_the_policy_and_now_and_then_the_camera(live_serv
     assert len(f["probs"]) == 5 and sum(f["probs"]) == pytest.approx(1.0, abs=1e-3)
     assert {frames[0]["robot"]["x"], frames[-1]["robot"]["x"]} != {frames[0]["robot"]["x"]} or \
         frames[0]["robot"]["heading"] != frames[-1]["robot"]["heading"]  # the robot moved
-    assert 5 <= sum("camera" in f for f in frames) <= 11  # about one in six
+    cameras = sum("camera" in f for f in frames)
+    assert 3 <= cameras <= (steps[-1] - steps[0]) / 6 + 2  # at most one image in six decisions
 
 
 def test_feedback_is_stored_then_acknowledged_with_the_step_it_was_applied_at(live_server, client):
