@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import logging
 from collections import deque
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
@@ -30,6 +31,8 @@ PAUSED_FRAME_TICKS = 6    # a paused session's frame rate: 5 Hz
 MAX_PER_TICK = 20         # messages one tick takes; more are refused
 SKIP_AFTER = 5            # ticks behind after which the clock skips ahead instead of bursting
 LEASE_SECONDS = 5.0
+
+log = logging.getLogger("coachlab.live")
 
 
 class Driver:
@@ -188,13 +191,11 @@ class Driver:
                         self.runner.stats.frames += 1
                     await self.ws.send_text(message)
                     self.runner.stats.bytes += len(message)
-        except (WebSocketDisconnect, RuntimeError, OSError):
-            self.closing = True  # the page is gone; the reader sees it too
-        except Exception as exc:  # the websockets library's own ConnectionClosed
-            if type(exc).__name__.startswith("ConnectionClosed"):
-                self.closing = True
-            else:
-                raise
+        except Exception as exc:  # the page is gone (the reader sees it too), or a bug: either way this socket is done
+            self.closing = True
+            if not isinstance(exc, (WebSocketDisconnect, OSError, RuntimeError)) and \
+                    not type(exc).__name__.startswith("ConnectionClosed"):
+                log.exception("live session %s: sending failed", self.session_id)
 
     async def _drain(self, sender: asyncio.Task) -> None:
         """Let the sender deliver the acks already due (briefly), then stop it."""
@@ -205,7 +206,7 @@ class Driver:
                     break
                 await asyncio.sleep(0.005)
         sender.cancel()
-        with contextlib.suppress(BaseException):
+        with contextlib.suppress(asyncio.CancelledError, Exception):
             await sender
 
     async def _receive(self) -> None:

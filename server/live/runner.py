@@ -127,7 +127,11 @@ class LiveRunner:
         try:
             if not await self._take_lease(session_id):
                 return await ws.close(*DRIVEN)
-            live, seq, mismatch = await asyncio.to_thread(self._recover, session_id)
+            try:
+                live, seq, mismatch = await asyncio.to_thread(self._recover, session_id)
+            except Exception:
+                log.exception("live session %s: recovery failed", session_id)
+                return await ws.close(1011, "database unavailable")
             if mismatch is not None:
                 log.warning("live session %s: replay disagrees with its log at %s", session_id, mismatch)
             await driver.run(live, seq, self._first_deadline(session_id))

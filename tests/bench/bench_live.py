@@ -18,7 +18,6 @@ import asyncio
 import json
 import os
 import random
-import secrets
 import signal
 import subprocess
 import sys
@@ -28,19 +27,12 @@ from pathlib import Path
 
 import httpx
 import websockets
-from sqlalchemy import create_engine, text
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout, for the tests' own helpers
+from tests.conftest import PG_SERVER, free_port, fresh_postgres_database  # noqa: E402
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
-PG = "postgresql+psycopg://postgres@127.0.0.1:5432"
 ADMIN = "bench-admin"
-
-
-def free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def serve(database_url: str, workers: int, max_sessions: int, log: Path) -> tuple[subprocess.Popen, str]:
@@ -116,27 +108,13 @@ async def drive(url: str, sessions: list[dict], warmup: float, seconds: float, w
             "load": (load_before, Path("/proc/loadavg").read_text().split()[:3])}
 
 
-def fresh_postgres() -> tuple[str, callable]:
-    name = f"coachlab_bench_{secrets.token_hex(4)}"
-    admin = create_engine(f"{PG}/test", isolation_level="AUTOCOMMIT")
-    with admin.connect() as conn:
-        conn.execute(text(f'CREATE DATABASE "{name}"'))
-
-    def drop() -> None:
-        with admin.connect() as conn:
-            conn.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
-        admin.dispose()
-
-    return f"{PG}/{name}", drop
-
-
 def run(n: int, workers: int, seconds: float, warmup: float) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         drop = None
         if workers == 1:
             database_url = f"sqlite:///{Path(tmp) / 'live.db'}"
         else:
-            database_url, drop = fresh_postgres()
+            database_url, drop = fresh_postgres_database(PG_SERVER)
         proc, url = serve(database_url, workers, max_sessions=n, log=Path(tmp) / "serve.log")
         try:
             with httpx.Client(base_url=url, timeout=60) as c:
