@@ -45,3 +45,24 @@ class LiveSessionSummary(LiveStatus):
     updated_at: str
     events: int
     driven: bool = Field(description="A worker holds the session's lease now.")
+
+
+class Lateness(BaseModel):
+    p50: float
+    p99: float
+    max: float
+
+
+class LiveStats(BaseModel):
+    """One worker's live runner since its last reset (the benchmark's source)."""
+
+    worker: str = Field(description="host:pid:nonce of the answering worker process.")
+    sessions: int = Field(description="Sessions it drives now.")
+    seconds: float
+    ticks: int
+    skipped: int = Field(description="Ticks skipped because the clock fell more than five behind.")
+    frames: int
+    dropped: int = Field(description="Frames replaced before they were sent (a slow page).")
+    bytes: int = Field(description="Payload characters sent, before the socket's compression.")
+    cpu_seconds: float = Field(description="The worker process's CPU time.")
+    lateness_ms: Lateness = Field(description="How late ticks ran after their deadline.")

@@ -6,7 +6,7 @@ from server import export
 from server.deps import ReadSessionDep, require_admin
 from server.errors import ADMIN_ONLY, documented
 from server.live import export as live_export
-from server.live.schemas import LiveSessionSummary
+from server.live.schemas import LiveSessionSummary, LiveStats
 from server.routes.admin import CSVResponse, _csv
 
 router = APIRouter(prefix="/api/admin", tags=["admin"], dependencies=[Depends(require_admin)],
@@ -31,11 +31,11 @@ def export_live_events(session: ReadSessionDep) -> CSVResponse:
     return _csv(export.to_csv(live_export.event_rows_from(session), live_export.EVENT_COLUMNS), "live_events.csv")
 
 
-@router.get("/live-stats")
-def live_stats(request: Request, reset: bool = False) -> dict:
+@router.get("/live-stats", response_model=LiveStats)
+def live_stats(request: Request, reset: bool = False) -> LiveStats:
     """This worker's tick lateness, frames, bytes and CPU since the last reset (for tests/bench/bench_live.py)."""
     runner = request.app.state.live
-    out = runner.stats.summary(runner.owner, len(runner.drivers))
+    out = LiveStats(**runner.stats.summary(runner.owner, len(runner.drivers)))
     if reset:
         runner.reset_stats()
     return out

@@ -6,6 +6,7 @@ import base64
 import csv
 import io
 import json
+import time
 
 import httpx
 import pytest
@@ -167,13 +168,18 @@ def test_closes_for_a_bad_token_an_unknown_session_and_a_second_driver(live_serv
 
 def test_a_reload_reconnects_to_the_same_session_where_it_stopped(live_server, client):
     made = live_session(client, seed=7)
+    status = f"/api/live-sessions/{made['session_id']}"
     with LiveSocket(live_server.url, made) as ws:
         ws.send(type="place_ball", x=1.0, y=-1.0)
         last = ws.frame(lambda f: f["step"] >= 30)["step"]
+    stopped = settled(client, made["session_id"], ADMIN_TOKEN)["step"]  # the page has gone: its last batch is stored
+    assert stopped >= last
+    time.sleep(1.0)
+    assert client.get(status, headers=bearer(made["token"])).json()["step"] == stopped  # nobody connected: no ticks
     with LiveSocket(live_server.url, made) as again:
         back = again.frame()
-        assert last <= back["step"] <= last + 3  # not ticked while nobody was connected
-        assert again.frame(lambda f: f["step"] > back["step"] + 10)
+        assert back["step"] == stopped
+        assert again.frame(lambda f: f["step"] > stopped + 10)
     assert main(["replay", made["session_id"], "--database-url", live_server.settings.database_url]) == 0
 
 
