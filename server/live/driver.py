@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import logging
 from collections import deque
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
@@ -31,6 +32,8 @@ MAX_PER_TICK = 20         # messages one tick takes; more are refused
 SKIP_AFTER = 5            # ticks behind after which the clock skips ahead instead of bursting
 LEASE_SECONDS = 5.0
 
+log = logging.getLogger("coachlab.live")
+
 
 class Driver:
     """The socket and the ticking of one session on this worker (see the module docstring)."""
@@ -46,6 +49,7 @@ class Driver:
         self.frame: tuple | None = None  # (Frame, camera data URL or None), not yet sent
         self.wake = asyncio.Event()
         self.pending: set[asyncio.Future] = set()
+        self.failed = False
 
     # ----------------------------------------------------------------- life
     async def run(self, live: LiveSession, seq: int, start: float) -> None:
@@ -123,7 +127,8 @@ class Driver:
         if final or self.since_checkpoint >= CHECKPOINT_TICKS:
             checkpoint, self.since_checkpoint = (live.step, self.seq, live.snapshot()), 0
         counts = live.counts
-        batch = store.Batch(self.session_id, self.runner.owner, self.events, self.stored_step + 1, "".join(self.actions),
+        batch = store.Batch(self.session_id, self.runner.owner, self.events, self.stored_step + 1,
+                            self.seq - len(self.events), "".join(self.actions),
                             {"step": live.step, "t": live.t, "paused": live.paused, "mode": live.mode,
                              "n_plus1": counts[1.0], "n_plus4": counts[4.0], "n_minus1": counts[-1.0],
                              "n_events": self.seq},
@@ -144,13 +149,15 @@ class Driver:
         if exc is None:
             for ack in acks:
                 self._post(ack)
-        elif isinstance(exc, store.LeaseLost):
+            return
+        self.failed = True
+        if isinstance(exc, store.LeaseLost):
             self.stop(4409, "session already driven from another connection")
         else:
             self.stop(1011, "database unavailable")
 
     async def _flush(self, final: bool) -> None:
-        if self.live is not None:
+        if self.live is not None and not self.failed:  # after a failed batch nothing more is stored
             await self.runner.writer.submit(self._batch(final))
 
     # --------------------------------------------------------------- socket
@@ -184,13 +191,11 @@ class Driver:
                         self.runner.stats.frames += 1
                     await self.ws.send_text(message)
                     self.runner.stats.bytes += len(message)
-        except (WebSocketDisconnect, RuntimeError, OSError):
-            self.closing = True  # the page is gone; the reader sees it too
-        except Exception as exc:  # the websockets library's own ConnectionClosed
-            if type(exc).__name__.startswith("ConnectionClosed"):
-                self.closing = True
-            else:
-                raise
+        except Exception as exc:  # the page is gone (the reader sees it too), or a bug: either way this socket is done
+            self.closing = True
+            if not isinstance(exc, (WebSocketDisconnect, OSError, RuntimeError)) and \
+                    not type(exc).__name__.startswith("ConnectionClosed"):
+                log.exception("live session %s: sending failed", self.session_id)
 
     async def _drain(self, sender: asyncio.Task) -> None:
         """Let the sender deliver the acks already due (briefly), then stop it."""
@@ -201,7 +206,7 @@ class Driver:
                     break
                 await asyncio.sleep(0.005)
         sender.cancel()
-        with contextlib.suppress(BaseException):
+        with contextlib.suppress(asyncio.CancelledError, Exception):
             await sender
 
     async def _receive(self) -> None:
