@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import math
 
+import httpx
 import pytest
 
 from server.config import Settings
 from study.envs.turtlebot import ACTIONS, TurtleBotEnv
 from tests.conftest import ADMIN_TOKEN, LiveServer
+from tests.factories import bearer
 from tests.static.conftest import Blip, shot
 from tests.static.live_helpers import (BLUE, ORANGE, PINK, SIZES, counts, free_spot, jumped, near, open_live, pause,
                                        pixel, press_and_see_ack, start, stored_events, to_arena, to_screen)
@@ -29,12 +31,15 @@ def site(tmp_path_factory):
 
 def test_a_person_trains_the_robot_from_the_page(site, new_page):
     page, socket = open_live(new_page)
-    start(page, socket, site)
+    start(page, socket, site, "/live/?seed=9")  # the ball in view from the start
     # the page's copy of the arena and the action order is the environment's
     scene = page.evaluate("import('/live/scene.js').then((m) => ({arena: m.ARENA, radius: m.RADIUS, actions: m.ACTIONS}))")
     assert scene == {"arena": TurtleBotEnv.ARENA, "actions": list(ACTIONS), "radius": {
         "robot": TurtleBotEnv.ROBOT_RADIUS, "ball": TurtleBotEnv.BALL_RADIUS, "cylinder": TurtleBotEnv.CYL_RADIUS}}
     session_id = page.get_attribute("body", "data-session")
+    (listed,) = [s for s in httpx.get(f"{site.url}/api/admin/live-sessions", headers=bearer(ADMIN_TOKEN)).json()
+                 if s["session_id"] == session_id]
+    assert (listed["seed"], listed["algorithm"], listed["driven"]) == (9, "coach", True)
 
     # frames arrive and the robot moves; the page shows the server's step and camera
     first = socket.frame()
@@ -123,7 +128,8 @@ def test_a_person_trains_the_robot_from_the_page(site, new_page):
 
 def test_on_a_tablet_the_buttons_work_by_tap_and_a_finger_drags(site, new_page):
     page, socket = open_live(new_page, "tablet", has_touch=True, is_mobile=True)
-    start(page, socket, site)
+    start(page, socket, site, "/live/?seed=10&algorithm=tamer")
+    assert page.inner_text("#algorithm") == "· TAMER"
     for value in (1, 4, -1):
         before = len(socket.of("ack"))
         page.tap(f"[data-feedback='{value}']")
