@@ -1,4 +1,4 @@
-"""Browser fixtures for the page tests (Debian's Chromium through Playwright, fresh contexts), screenshots and a network blip."""
+"""For the page tests: a real server, Debian's Chromium through Playwright (fresh contexts), screenshots, a network blip."""
 
 from __future__ import annotations
 
@@ -8,9 +8,18 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import CHROMIUM_FLAGS
+from server.config import Settings
+from tests.conftest import ADMIN_TOKEN, CHROMIUM_FLAGS, LiveServer
 
 ARTIFACTS = Path("test-artifacts")
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    """A real server (uvicorn, a SQLite file of its own) for one test module's pages."""
+    url = f"sqlite:///{tmp_path_factory.mktemp('site') / 'site.db'}"
+    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server:
+        yield server
 
 
 @pytest.fixture(scope="module")

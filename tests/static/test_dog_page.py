@@ -16,13 +16,6 @@ from tests.static.conftest import shot
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
-@pytest.fixture(scope="module")
-def site(tmp_path_factory):
-    url = f"sqlite:///{tmp_path_factory.mktemp('page') / 'page.db'}"
-    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server:
-        yield server
-
-
 @pytest.fixture
 def page(new_page):
     return new_page()

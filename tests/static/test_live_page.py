@@ -22,13 +22,6 @@ from tests.static.live_helpers import (BLUE, ORANGE, PINK, SIZES, counts, free_s
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
-@pytest.fixture(scope="module")
-def site(tmp_path_factory):
-    url = f"sqlite:///{tmp_path_factory.mktemp('live') / 'live.db'}"
-    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server:
-        yield server
-
-
 def test_a_person_trains_the_robot_from_the_page(site, new_page):
     page, socket = open_live(new_page)
     start(page, socket, site, "/live/?seed=9")  # the ball in view from the start
