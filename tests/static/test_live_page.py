@@ -258,3 +258,15 @@ def test_a_gamepad_gives_feedback_like_the_wii_remote(site, new_page):
         page.wait_for_timeout(100)
         assert [a["value"] for a in socket.of("ack")[before:]] == [value]  # held = one press
     pause(page, socket, lambda: page.evaluate("window.pad.buttons[9].pressed = true"))
+
+
+def test_where_the_server_asks_for_a_token_the_page_says_so_and_takes_one(tmp_path, new_page):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'token.db'}", admin_token=ADMIN_TOKEN, live_create="admin")
+    with LiveServer(settings) as server:
+        page, socket = open_live(new_page)
+        page.goto(f"{server.url}/live/")
+        page.wait_for_selector("#banner:not([hidden])")
+        assert "?token=" in page.inner_text("#banner-text") and not socket.messages
+        assert httpx.get(f"{server.url}/api/admin/live-sessions", headers=bearer(ADMIN_TOKEN)).json() == []
+        start(page, socket, server, f"/live/?token={ADMIN_TOKEN}")
+        assert page.is_hidden("#banner")
