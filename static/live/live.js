@@ -21,8 +21,10 @@ const arena = new ArenaView($("#arena"), { onPlace: place });
 let socket = null;
 let frame = null;       // the latest frame from the server
 let pending = {};       // {paused | mode: {value, until}}: what we asked for and have not yet seen
-let drawn = null;       // the frame last shown in the panel
+let drawn = null;       // the frame last shown in the panel, and whether the socket was open then
+let drawnLive = false;
 let unconfirmed = 0;    // feedback sent on this connection and not yet acknowledged
+let dropped = 0;        // ...of which the connection dropped before an answer came
 
 // ---------------------------------------------------------------- the session
 function query() {
@@ -58,7 +60,11 @@ async function refreshCounts() {
   const { session_id, token } = store.get();
   try {
     const { data } = await call("GET", `/api/live-sessions/${session_id}`, { token });
-    panel.setCounts(data.feedback);
+    const arrived = panel.setCounts(data.feedback);
+    if (dropped) {
+      panel.say(`Of the ${dropped} unconfirmed press${dropped > 1 ? "es" : ""}, ${arrived} reached the server and count${arrived === 1 ? "s" : ""}.`);
+      dropped = 0;
+    }
   } catch {
     /* the counters stay as they were; the next reconnect tries again */
   }
@@ -98,8 +104,9 @@ function onStatus(status) {
                  { label: "Start a new session", run: startOver });
   }
   if (status.state !== "connected" && unconfirmed) {
-    // not resent: a late copy would reward another moment (docs/live.md)
-    panel.say(`${unconfirmed} press${unconfirmed > 1 ? "es" : ""} not confirmed: the connection dropped before the server answered.`, true);
+    // not resent: a late copy would reward another moment (docs/live.md); the counts tell after reconnecting
+    dropped += unconfirmed;
+    panel.say(`${dropped} press${dropped > 1 ? "es" : ""} not confirmed: the connection dropped before the server answered.`, true);
     unconfirmed = 0;
   }
 }
@@ -208,12 +215,13 @@ function loop() {
   }
   if (frame) {
     const expecting = Object.keys(pending).length > 0; // before shown() lets expired wishes go
-    const view = shown(frame);
+    const view = { ...shown(frame), live: socket?.connected ?? false };
     arena.setFrame(view);
-    if (frame !== drawn || expecting) {
+    if (frame !== drawn || expecting || view.live !== drawnLive) {
       panel.showFrame(view);
       panel.showObjects(view);
       drawn = frame;
+      drawnLive = view.live;
     }
   }
   arena.draw();

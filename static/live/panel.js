@@ -52,20 +52,22 @@ export class Panel {
     this.showRun(frame);
   }
 
-  showRun({ paused, mode }) {
+  /** Running or paused, training or testing; `live`: connected (a session nobody drives does not tick). */
+  showRun({ paused, mode, live = true }) {
     document.body.dataset.paused = String(paused);
     document.body.dataset.mode = mode;
-    text("#run-state", paused ? "paused" : "running");
+    text("#run-state", !live ? "stopped" : paused ? "paused" : "running");
     text("#mode-state", mode === "test" ? "Testing (learning off)" : "Training");
     text("#pause", paused ? "Continue" : "Pause");
     $("#pause").setAttribute("aria-pressed", String(paused));
     text("#mode", mode === "test" ? "Train" : "Test");
     $("#mode").setAttribute("aria-pressed", String(mode === "test"));
-    const off = paused || mode === "test"; // the server refuses feedback then, and says why
+    const off = !live || paused || mode === "test"; // the server refuses feedback then, and says why
     document.querySelectorAll("[data-feedback]").forEach((b) => b.setAttribute("aria-disabled", String(off)));
     const overlay = $("#overlay");
-    overlay.hidden = !paused && mode !== "test";
-    text(overlay, [paused && "Paused", mode === "test" && "Testing: learning off"].filter(Boolean).join(" · "));
+    const words = [!live && "Reconnecting…", live && paused && "Paused", mode === "test" && "Testing: learning off"];
+    overlay.hidden = !words.some(Boolean);
+    text(overlay, words.filter(Boolean).join(" · "));
   }
 
   showObjects(frame) {
@@ -91,9 +93,16 @@ export class Panel {
     if (url) $("#camera").src = url;
   }
 
+  /** The server's counts; returns how many more presses they hold than the page had counted. */
   setCounts(counts) {
+    const before = this.total();
     for (const value of [1, 4, -1]) this.counts[value] = counts[value > 0 ? `+${value}` : `${value}`] ?? 0;
     this.renderCounts();
+    return this.total() - before;
+  }
+
+  total() {
+    return this.counts[1] + this.counts[4] + this.counts["-1"];
   }
 
   renderCounts() {

@@ -64,7 +64,8 @@ class Blip:
 
     The page is opened through `url`; `cut()` drops every connection open at that moment
     (the browser sees them close, as when Wi-Fi drops), while new ones go through, to
-    `target` (a port, which may change: a restarted server).
+    `target` (a port, which may change: a restarted server). While `deaf` is set, what
+    the server sends is thrown away (the page's messages still arrive): lost answers.
     """
 
     def __init__(self, port: int):
@@ -72,6 +73,7 @@ class Blip:
         self.listener = socket.create_server(("127.0.0.1", 0))
         self.url = f"http://127.0.0.1:{self.listener.getsockname()[1]}"
         self.open: list[socket.socket] = []
+        self.deaf = False
         self.lock = threading.Lock()
 
     def __enter__(self) -> Blip:
@@ -95,14 +97,14 @@ class Blip:
                 continue
             with self.lock:
                 self.open += [client, upstream]
-            for a, b in ((client, upstream), (upstream, client)):
-                threading.Thread(target=self._pump, args=(a, b), daemon=True).start()
+            for a, b, answers in ((client, upstream, False), (upstream, client, True)):
+                threading.Thread(target=self._pump, args=(a, b, answers), daemon=True).start()
 
-    @staticmethod
-    def _pump(source: socket.socket, sink: socket.socket) -> None:
+    def _pump(self, source: socket.socket, sink: socket.socket, answers: bool) -> None:
         try:
             while data := source.recv(65536):
-                sink.sendall(data)
+                if not (answers and self.deaf):
+                    sink.sendall(data)
         except OSError:
             pass
         for s in (source, sink):

@@ -103,10 +103,12 @@ def stored_events(site, session_id: str) -> list[dict]:
 
 
 def jumped(a: dict, b: dict) -> bool:
-    """Whether the robot moved between two frames a few steps apart more than it can drive."""
-    ra, rb = a["robot"], b["robot"]
+    """Whether the robot moved between two frames more than it can drive in the steps between
+    them (frames may be dropped for a slow page): 0.2 m/s and 0.5 rad/s, 0.033 s a step."""
+    ra, rb, steps = a["robot"], b["robot"], b["step"] - a["step"]
     turn = abs((rb["heading"] - ra["heading"] + math.pi) % (2 * math.pi) - math.pi)
-    return b["step"] - a["step"] <= 3 and (math.dist((ra["x"], ra["y"]), (rb["x"], rb["y"])) > 0.1 or turn > 0.3)
+    moved = math.dist((ra["x"], ra["y"]), (rb["x"], rb["y"]))
+    return 0 < steps <= 30 and (moved > 0.0066 * steps + 0.08 or turn > 0.0165 * steps + 0.2)
 
 
 def counts(page) -> dict[str, int]:

@@ -198,6 +198,17 @@ def test_after_a_network_blip_the_page_reconnects_by_itself(site, new_page):
         socket.wait(lambda: socket.frame()["step"] > step, "the robot to carry on")
         press_and_see_ack(page, socket, "4", 4)
         assert counts(page) == {"1": 1, "4": 1, "-1": 0}
+        # a press whose ack is lost: the page says so, does not resend it, and the server's counts settle it
+        blip.deaf = True
+        page.keyboard.press("-")
+        session_id = page.get_attribute("body", "data-session")
+        socket.wait(lambda: [e["value"] for e in stored_events(site, session_id) if e["kind"] == "feedback"] == [1, 4, -1],
+                    "the press to be stored")
+        blip.cut()
+        blip.deaf = False
+        page.wait_for_selector("#ack:has-text('1 press not confirmed')")
+        page.wait_for_selector("#ack:has-text('Of the 1 unconfirmed press, 1 reached the server and counts.')")
+        assert counts(page) == {"1": 1, "4": 1, "-1": 1} and page.get_attribute("body", "data-reconnects") == "2"
 
 
 def test_the_page_carries_on_through_a_server_restart(tmp_path, new_page):
