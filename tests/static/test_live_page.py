@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import math
 
+import httpx
 import pytest
 
 from server.config import Settings
 from study.envs.turtlebot import ACTIONS, TurtleBotEnv
 from tests.conftest import ADMIN_TOKEN, LiveServer
+from tests.factories import bearer
 from tests.static.conftest import Blip
 from tests.static.pages import shot
 from tests.static.live_helpers import (BLUE, ORANGE, PINK, SIZES, counts, free_spot, jumped, near, open_live, pause,
@@ -21,21 +23,17 @@ from tests.static.live_helpers import (BLUE, ORANGE, PINK, SIZES, counts, free_s
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
-@pytest.fixture(scope="module")
-def site(tmp_path_factory):
-    url = f"sqlite:///{tmp_path_factory.mktemp('live') / 'live.db'}"
-    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server:
-        yield server
-
-
 def test_a_person_trains_the_robot_from_the_page(site, new_page):
     page, socket = open_live(new_page)
-    start(page, socket, site)
+    start(page, socket, site, "/live/?seed=9")  # the ball in view from the start
     # the page's copy of the arena and the action order is the environment's
     scene = page.evaluate("import('/live/scene.js').then((m) => ({arena: m.ARENA, radius: m.RADIUS, actions: m.ACTIONS}))")
     assert scene == {"arena": TurtleBotEnv.ARENA, "actions": list(ACTIONS), "radius": {
         "robot": TurtleBotEnv.ROBOT_RADIUS, "ball": TurtleBotEnv.BALL_RADIUS, "cylinder": TurtleBotEnv.CYL_RADIUS}}
     session_id = page.get_attribute("body", "data-session")
+    (listed,) = [s for s in httpx.get(f"{site.url}/api/admin/live-sessions", headers=bearer(ADMIN_TOKEN)).json()
+                 if s["session_id"] == session_id]
+    assert (listed["seed"], listed["algorithm"], listed["driven"]) == (9, "coach", True)
 
     # frames arrive and the robot moves; the page shows the server's step and camera
     first = socket.frame()
@@ -124,7 +122,8 @@ def test_a_person_trains_the_robot_from_the_page(site, new_page):
 
 def test_on_a_tablet_the_buttons_work_by_tap_and_a_finger_drags(site, new_page):
     page, socket = open_live(new_page, "tablet", has_touch=True, is_mobile=True)
-    start(page, socket, site)
+    start(page, socket, site, "/live/?seed=10&algorithm=tamer")
+    assert page.inner_text("#algorithm") == "· TAMER"
     for value in (1, 4, -1):
         before = len(socket.of("ack"))
         page.tap(f"[data-feedback='{value}']")
@@ -200,6 +199,17 @@ def test_after_a_network_blip_the_page_reconnects_by_itself(site, new_page):
         socket.wait(lambda: socket.frame()["step"] > step, "the robot to carry on")
         press_and_see_ack(page, socket, "4", 4)
         assert counts(page) == {"1": 1, "4": 1, "-1": 0}
+        # a press whose ack is lost: the page says so, does not resend it, and the server's counts settle it
+        blip.deaf = True
+        page.keyboard.press("-")
+        session_id = page.get_attribute("body", "data-session")
+        socket.wait(lambda: [e["value"] for e in stored_events(site, session_id) if e["kind"] == "feedback"] == [1, 4, -1],
+                    "the press to be stored")
+        blip.cut()
+        blip.deaf = False
+        page.wait_for_selector("#ack:has-text('1 press not confirmed')")
+        page.wait_for_selector("#ack:has-text('Of the 1 unconfirmed press, 1 reached the server and counts.')")
+        assert counts(page) == {"1": 1, "4": 1, "-1": 1} and page.get_attribute("body", "data-reconnects") == "2"
 
 
 def test_the_page_carries_on_through_a_server_restart(tmp_path, new_page):
@@ -260,3 +270,15 @@ def test_a_gamepad_gives_feedback_like_the_wii_remote(site, new_page):
         page.wait_for_timeout(100)
         assert [a["value"] for a in socket.of("ack")[before:]] == [value]  # held = one press
     pause(page, socket, lambda: page.evaluate("window.pad.buttons[9].pressed = true"))
+
+
+def test_where_the_server_asks_for_a_token_the_page_says_so_and_takes_one(tmp_path, new_page):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'token.db'}", admin_token=ADMIN_TOKEN, live_create="admin")
+    with LiveServer(settings) as server:
+        page, socket = open_live(new_page)
+        page.goto(f"{server.url}/live/")
+        page.wait_for_selector("#banner:not([hidden])")
+        assert "?token=" in page.inner_text("#banner-text") and not socket.messages
+        assert httpx.get(f"{server.url}/api/admin/live-sessions", headers=bearer(ADMIN_TOKEN)).json() == []
+        start(page, socket, server, f"/live/?token={ADMIN_TOKEN}")
+        assert page.is_hidden("#banner")
