@@ -52,12 +52,13 @@ def run(args) -> int:
     from server.main import create_app
     from server.migrate import upgrade
     from study.protocol import ProtocolError, load_protocol
+    from study.texts import DEFAULT_CONSENT
 
     check_range(args.workers, "--workers", 1)
     check_range(args.port, "--port", 1, 65535)
     settings = settings_from(args)
     try:
-        load_protocol(settings.protocol_file)
+        protocol = load_protocol(settings.protocol_file)
     except ProtocolError as exc:
         raise UsageError(str(exc)) from None
     check_port_free(args.host, args.port)
@@ -77,6 +78,8 @@ def run(args) -> int:
     host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
     print(f"CoachLab study:    http://{host}:{args.port}/study/", flush=True)
     print(f"Database:          {settings.database_url}", flush=True)
+    if protocol.texts.consent == DEFAULT_CONSENT:
+        print("Consent:           the default's placeholders (set texts.consent in a protocol file before a real launch)", flush=True)
     if settings.cohort != "live":
         print(f"Cohort:            every participant is marked {settings.cohort}", flush=True)
     print(f"Admin token:       {token}" + (f"  (stored in {path})" if path else "  (from COACHLAB_ADMIN_TOKEN)"), flush=True)
