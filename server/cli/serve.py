@@ -29,10 +29,16 @@ def settings_from(args):
     """Settings from COACHLAB_* variables, overridden by the flags given."""
     from server.config import Settings
 
+    from pydantic import ValidationError
+
     overrides = {"database_url": args.database_url, "protocol_file": getattr(args, "protocol", None),
                  "robot_protocol_file": getattr(args, "robot_protocol", None),
                  "cohort": getattr(args, "cohort", None)}
-    return Settings(**{k: v for k, v in overrides.items() if v is not None})
+    try:
+        return Settings(**{k: v for k, v in overrides.items() if v is not None})
+    except ValidationError as exc:  # a bad COACHLAB_* variable: name it, in one line
+        first = exc.errors()[0]
+        raise UsageError(f"COACHLAB_{str(first['loc'][0]).upper()}: {first['msg']}") from None
 
 
 def check_port_free(host: str, port: int) -> None:
@@ -57,12 +63,13 @@ def run(args) -> int:
     from server.migrate import upgrade
     from study.protocol import ProtocolError, load_protocol
     from study.robot_study.protocol import RobotProtocol
+    from study.texts import DEFAULT_CONSENT
 
     check_range(args.workers, "--workers", 1)
     check_range(args.port, "--port", 1, 65535)
     settings = settings_from(args)
     try:
-        load_protocol(settings.protocol_file)
+        protocol = load_protocol(settings.protocol_file)
         load_protocol(settings.robot_protocol_file, RobotProtocol)
     except ProtocolError as exc:
         raise UsageError(str(exc)) from None
@@ -84,6 +91,8 @@ def run(args) -> int:
     print(f"CoachLab study:    http://{host}:{args.port}/study/", flush=True)
     print(f"Robot study:       http://{host}:{args.port}/robot-study/", flush=True)
     print(f"Database:          {settings.database_url}", flush=True)
+    if protocol.texts.consent == DEFAULT_CONSENT:
+        print("Consent:           the default's placeholders (set texts.consent in a protocol file before a real launch)", flush=True)
     if settings.cohort != "live":
         print(f"Cohort:            every participant is marked {settings.cohort}", flush=True)
     print(f"Admin token:       {token}" + (f"  (stored in {path})" if path else "  (from COACHLAB_ADMIN_TOKEN)"), flush=True)
