@@ -2,7 +2,7 @@
 
 `docker build` cannot run here, so this is the image's install step without Docker: the
 wheel is built from the checkout, installed into a folder of its own, and a server started
-from that folder (not the checkout) must serve the study page and its API.
+from that folder (not the checkout) must serve the pages (the dog study, live training, the robot study) and the API.
 """
 
 import os
@@ -44,6 +44,8 @@ def test_an_installed_wheel_serves_the_study_page(tmp_path):
         assert page.status_code == 200 and "<script" in page.text
         for asset in ("dog.js", "style.css"):
             assert httpx.get(f"http://127.0.0.1:{port}/study/{asset}").status_code == 200
+        for other in ("live", "robot-study"):
+            assert "<script" in httpx.get(f"http://127.0.0.1:{port}/{other}/").text, other
         assert httpx.get(f"http://127.0.0.1:{port}/api/study").status_code == 200
     finally:
         proc.terminate()
