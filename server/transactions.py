@@ -10,8 +10,7 @@ Turns: at most `slots` transactions are in flight per process (no more than the 
 holds, so no thread ever waits for a connection). Work that can only run one at a time
 (every write on SQLite, which has one writer; registrations on any backend, which
 decide the balance in turn) goes through a `_Lane`: what queued while one transaction
-ran goes together into the next, each request's work in a savepoint of its own, with a
-single commit. One fsync then acknowledges many answers, and no thread sleeps in
+ran goes together into the next, with a single commit. One fsync then acknowledges many answers, and no thread sleeps in
 SQLite's busy handler or holds a connection while queueing for the assignment lock.
 A request that cannot get its turn within `wait_s` answers 503 with Retry-After.
 """
@@ -30,7 +29,6 @@ from typing import Any, Literal, TypeVar
 import anyio.to_thread
 from anyio import CapacityLimiter
 from sqlalchemy import Engine
-from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from server.db import make_session_factory, read_only, sqlite_path, utcnow
@@ -74,18 +72,20 @@ class Database:
             return work(session=session, **kwargs)
 
     def _batch(self, jobs: list[_Job]) -> list[tuple[bool, Any]]:
-        """Every job in one write transaction, each in a savepoint: (ok, result or exception) per job."""
+        """Every job in one write transaction: (ok, result or StudyError) per job.
+
+        A job's StudyError (a 409, a refused token) leaves the others unaffected: work functions
+        raise them only before they write. Anything else (a lost connection, a lock timeout, a
+        constraint) fails the whole transaction, and every job in it answers 503."""
         if self.file is not None:
             self.file.check()
         outcomes = []
         with self._sessions[False]() as session, session.begin():
             for job in jobs:
                 try:
-                    with session.begin_nested():
-                        outcomes.append((True, job.work(session=session, **job.kwargs)))
-                except (StudyError, IntegrityError) as exc:  # this job's own error (a 409...): the others go on
+                    outcomes.append((True, job.work(session=session, **job.kwargs)))
+                except StudyError as exc:
                     outcomes.append((False, exc))
-                # anything else (a lost connection, a lock timeout) fails the whole transaction
         return outcomes
 
 
