@@ -1,47 +1,33 @@
-"""COACH with a tabular softmax actor and one eligibility trace, batched over runs.
+"""COACH with a tabular softmax actor and one eligibility trace: its update on one run's tables.
 
 The seed's update (its Eq. 4 with Algorithm 1's trace, delay d = 0):
     e     <- lambda e + grad_theta pi(s,a) / pi(s,a)   (= grad log pi(s,a))
     theta <- theta + alpha f e
+theta(s,a) = 0 to start, pi = softmax(beta theta), beta 1, alpha 0.05, lambda 0 (the seed).
 The trace is cleared at each episode start. Unlike the authors' Java trace (which
 never applies its decay), the trace here really decays by lambda each step.
 """
 
 from __future__ import annotations
 
-import numpy as np
+from study.agents.softmax import grad_log_softmax
+from study.jit import jit
 
-from study.agents.softmax import grad_log_softmax, softmax
 
+@jit
+def update(theta, trace, s, a, f, alpha, lam, beta):
+    """e = lambda e + grad log pi(s,a);  theta += alpha f e.
 
-class Coach:
-    """theta(s,a) = 0 to start, pi = softmax(beta theta), beta 1, alpha 0.05, lambda 0 (the seed)."""
-
-    def __init__(self, runs: int, n_states: int, n_actions: int, *, alpha: float = 0.05,
-                 lam: float = 0.0, beta: float = 1.0):
-        self.alpha, self.lam, self.beta = alpha, lam, beta
-        self.theta = np.zeros((runs, n_states, n_actions))
-        self.trace = np.zeros_like(self.theta)
-        self.local_update = lam == 0.0
-        """With lambda 0 an update changes the policy in the visited state only."""
-
-    def start_episode(self, runs: np.ndarray) -> None:
-        """Clear the trace (with lambda 0 it is never stored: it is the step's gradient)."""
-        self.trace[runs] = 0.0
-
-    def probs(self, runs: np.ndarray, states: np.ndarray) -> np.ndarray:
-        return softmax(self.theta[runs, states], self.beta)
-
-    def policy(self, runs: np.ndarray) -> np.ndarray:
-        return softmax(self.theta[runs], self.beta)
-
-    def update(self, runs, s, a, f, s2=None, terminal=None) -> None:
-        """e = lambda e + grad log pi(s,a);  theta += alpha f e."""
-        grad = grad_log_softmax(self.theta[runs, s], a, self.beta)
-        if self.lam == 0.0:  # then e is this step's gradient alone, nonzero in row s only
-            self.theta[runs, s] += self.alpha * f[:, None] * grad
-            return
-        e = self.lam * self.trace[runs]
-        e[np.arange(len(runs)), s] += grad
-        self.trace[runs] = e
-        self.theta[runs] += self.alpha * f[:, None, None] * e
+    theta, trace: one run's preferences and trace, shape (states, actions).
+    """
+    grad = grad_log_softmax(theta[s], a, beta)
+    if lam == 0.0:  # then e is this step's gradient alone, nonzero in row s only
+        for b in range(len(grad)):
+            theta[s, b] += alpha * f * grad[b]
+        return
+    trace *= lam
+    for b in range(len(grad)):
+        trace[s, b] += grad[b]
+    for i in range(len(theta)):
+        for b in range(len(grad)):
+            theta[i, b] += alpha * f * trace[i, b]

@@ -1,4 +1,8 @@
-"""The seed's simplified TAMER, batched over runs: each feedback is credited to the last action.
+"""The seed's simplified TAMER: each feedback is credited to the last action.
+
+R_H(s,a) = 0 to start; epsilon-greedy on R_H with epsilon 0.2; alpha 0.2 (the seed).
+Epsilon-greedy as in BURLAP's EpsilonGreedy: epsilon/|A| to every action and the
+remaining 1 - epsilon shared by the tied maxima (study/agents/greedy.py).
 
 Two readings of its update, switchable with `reading`:
 - "text": the seed's words, Delta R_H(s,a) = alpha f (feedback accumulates);
@@ -11,35 +15,18 @@ improvement feedback (22-30% per seed, seeds 0-5) matches the seed's 29%; "text"
 
 from __future__ import annotations
 
-import numpy as np
-
-from study.agents.greedy import EpsilonGreedyTable
+from study.jit import jit
 
 READINGS = ("text", "regression")
 
 
-class Tamer(EpsilonGreedyTable):
-    """R_H(s,a) = 0 to start; epsilon-greedy on R_H with epsilon 0.2; alpha 0.2 (the seed).
+@jit
+def update(r_h, s, a, f, alpha, regression):
+    """text: Delta R_H(s,a) = alpha f;  regression: Delta R_H(s,a) = alpha (f - R_H(s,a)).
 
-    Epsilon-greedy as in BURLAP's EpsilonGreedy: epsilon/|A| to every action and the
-    remaining 1 - epsilon shared by the tied maxima.
+    r_h: one run's R_H, the predicted human reward, shape (states, actions).
     """
-
-    def __init__(self, runs: int, n_states: int, n_actions: int, *, alpha: float = 0.2,
-                 epsilon: float = 0.2, reading: str = "regression"):
-        if reading not in READINGS:
-            raise ValueError(f"unknown TAMER reading {reading!r}; known: {', '.join(READINGS)}")
-        super().__init__(runs, n_states, n_actions, epsilon)
-        self.alpha, self.reading = alpha, reading
-
-    @property
-    def r_h(self) -> np.ndarray:
-        """R_H(s,a), the predicted human reward, of every run: shape (runs, states, actions)."""
-        return self.table
-
-    def update(self, runs, s, a, f, s2=None, terminal=None) -> None:
-        """text: Delta R_H(s,a) = alpha f;  regression: Delta R_H(s,a) = alpha (f - R_H(s,a))."""
-        if self.reading == "text":
-            self.r_h[runs, s, a] += self.alpha * f
-        else:
-            self.r_h[runs, s, a] += self.alpha * (f - self.r_h[runs, s, a])
+    if regression:
+        r_h[s, a] += alpha * (f - r_h[s, a])
+    else:
+        r_h[s, a] += alpha * f

@@ -1,11 +1,10 @@
 """The seed's "Comparison of Update Rules": Q-learning, TAMER and COACH under three trainers.
 
 `run_cliff(settings)` trains every (strategy, agent) pair for `runs` independent runs of
-`episodes` episodes in the 8x5 cliff world and returns the steps each episode took.
-All runs of a pair advance together (arrays with a leading runs axis); a run that
-ends an episode starts its next one at once, so a batched step moves every run that
-still has episodes to play. Each pair draws from its own generator, spawned from
-`seed`, so the same seed gives the same steps whatever else is run beside it.
+`episodes` episodes in the 8x5 cliff world and returns the steps each episode took
+(the compiled loop that plays a pair is in cliff_loop.py). Each pair draws from its own
+generator, spawned from `seed`, so the same seed gives the same steps whatever else is
+run beside it and however many processes share the work.
 """
 
 from __future__ import annotations
@@ -19,12 +18,10 @@ from typing import Callable
 
 import numpy as np
 
-from study.agents.coach import Coach
-from study.agents.qlearning import QLearning
-from study.agents.softmax import sample
+from study.agents import tabular
 from study.agents.tamer import READINGS as TAMER_READINGS
-from study.agents.tamer import Tamer
-from study.envs.grid import ACTIONS, LAYOUTS, GridLayout
+from study.envs.grid import ACTIONS, LAYOUTS
+from study.experiments.cliff_loop import train
 from study.trainers.cliff import ACTION_READINGS, STRATEGIES, make_strategy
 
 AGENTS = ("q", "tamer", "coach", "coach-0.9")
@@ -112,57 +109,16 @@ def parse_agent(name: str) -> tuple[str, dict]:
     raise ValueError(f"unknown agent {name!r}; use q, tamer, tamer-text, tamer-regression, coach or coach-<lambda>")
 
 
-def make_agent(name: str, settings: CliffSettings, n_states: int):
+def make_agent(name: str, settings: CliffSettings, n_states: int) -> tabular.Learner:
     """A fresh learner for all `settings.runs` runs, with the settings' parameters."""
     kind, opts = parse_agent(name)
     shape = (settings.runs, n_states, len(ACTIONS))
     if kind == "q":
-        return QLearning(*shape, alpha=settings.q_alpha, gamma=settings.gamma, epsilon=settings.q_epsilon)
+        return tabular.q_learning(*shape, alpha=settings.q_alpha, gamma=settings.gamma, epsilon=settings.q_epsilon)
     if kind == "tamer":
-        return Tamer(*shape, alpha=settings.tamer_alpha, epsilon=settings.tamer_epsilon,
-                     reading=opts.get("reading", settings.tamer_reading))
-    return Coach(*shape, alpha=settings.coach_alpha, lam=opts["lam"], beta=settings.coach_beta)
-
-
-def train(layout: GridLayout, agent, strategy, *, runs: int, episodes: int, cap: int,
-          rng: np.random.Generator, progress: Callable[[int], None] | None = None) -> np.ndarray:
-    """Steps of every (run, episode): all unfinished runs advance one step per loop.
-
-    `active`, `s` and `t` list only the runs still playing (their index, state and steps
-    into the episode); they shrink when a run has played all its episodes.
-    """
-    steps = np.zeros((runs, episodes), dtype=np.int64)
-    episode = np.zeros(runs, dtype=np.int64)
-    start = layout.index(layout.start)
-    next_state, terminal = layout.next_state, layout.terminal
-    active = np.arange(runs)
-    s = np.full(runs, start)
-    t = np.zeros(runs, dtype=np.int64)
-    agent.start_episode(active)
-    while active.size:
-        a = sample(agent.probs(active, s), rng)
-        s2 = next_state[s, a]
-        done = terminal[s2]
-        f = strategy.feedback(active, s, a, s2)
-        agent.update(active, s, a, f, s2, done)
-        strategy.after_update(active, s)
-        t += 1
-        ended = done | (t >= cap)
-        if not ended.any():
-            s = s2
-            continue
-        over = active[ended]
-        steps[over, episode[over]] = t[ended]
-        episode[over] += 1
-        agent.start_episode(over)
-        s = np.where(ended, start, s2)
-        t[ended] = 0
-        playing = episode[active] < episodes
-        if not playing.all():
-            active, s, t = active[playing], s[playing], t[playing]
-        if progress is not None:
-            progress(len(over))
-    return steps
+        return tabular.tamer(*shape, alpha=settings.tamer_alpha, epsilon=settings.tamer_epsilon,
+                             reading=opts.get("reading", settings.tamer_reading))
+    return tabular.coach(*shape, alpha=settings.coach_alpha, lam=opts["lam"], beta=settings.coach_beta)
 
 
 @dataclass
@@ -188,11 +144,11 @@ def run_pair(settings: CliffSettings, strategy_name: str, agent_name: str,
     rng = np.random.default_rng(np.random.SeedSequence(entropy))
     agent = make_agent(agent_name, settings, layout.n_states)
     plus = settings.plus_reward and parse_agent(agent_name)[0] in ("q", "coach")
-    strategy = make_strategy(strategy_name, layout, agent, settings.runs, gamma=settings.gamma,
-                             action_reading=settings.action_reading, plus_reward=plus)
-    steps = train(layout, agent, strategy, runs=settings.runs, episodes=settings.episodes,
+    trainer = make_strategy(strategy_name, layout, agent, gamma=settings.gamma,
+                            action_reading=settings.action_reading, plus_reward=plus)
+    steps = train(layout, agent, trainer, runs=settings.runs, episodes=settings.episodes,
                   cap=settings.cap, rng=rng, progress=progress)
-    return steps, getattr(strategy, "solves", 0)
+    return steps, trainer.solves
 
 
 _progress_queue = None
