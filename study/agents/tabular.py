@@ -74,10 +74,6 @@ class Learner(NamedTuple):
         """Run r learns from feedback f for taking a in s (reaching s2, terminal or not)."""
         learn(self.rule, self.settings, self.table[r], self.trace[r], s, a, float(f), s2, bool(terminal))
 
-    def start_episode(self, r: int) -> None:
-        """Run r starts an episode: its trace is cleared (only COACH keeps one)."""
-        self.trace[r] = 0.0
-
 
 def _new(rule: int, shape: tuple[int, int, int], **settings: float) -> Learner:
     given = {"alpha": 0.0, "gamma": 0.0, "epsilon": 0.0, "lam": 0.0, "beta": 0.0, **settings}

@@ -43,7 +43,7 @@ def _play(learner, trainer, next_state, terminal, start, cap, episodes, rng, act
             a = draw(probs, rng.random())
             s2 = next_state[here, a]
             done = terminal[s2]
-            f = feedback(given, watches, v[r], reward, goal, gamma, here, a, s2)
+            f = feedback(given, watches, v, reward, goal, gamma, r, here, a, s2)
             learn(rule, settings, table[r], trace[r], here, a, f, s2, done)
             if watches:  # improvement feedback: keep up with the policy just learnt
                 probs_into(rule, settings, table[r, here], probs)
@@ -65,8 +65,14 @@ def _play(learner, trainer, next_state, terminal, start, cap, episodes, rng, act
 
 
 def train(layout: GridLayout, learner: Learner, trainer: Trainer, *, runs: int, episodes: int, cap: int,
-          rng: np.random.Generator, progress: Callable[[int], None] | None = None) -> np.ndarray:
-    """Steps of every (run, episode) of `runs` runs of `episodes` episodes; `progress(n)` hears of ended episodes."""
+          rng: np.random.Generator, progress: Callable[[int], None] | None = None,
+          compiled: bool = True) -> np.ndarray:
+    """Steps of every (run, episode) of `runs` runs of `episodes` episodes; `progress(n)` hears of ended episodes.
+
+    compiled=False runs the very same loop in the Python interpreter, one call into the
+    compiled rules per step (the benchmark's and the tests' point of comparison).
+    """
+    play = _play if compiled else _play.py_func
     steps = np.zeros((runs, episodes), dtype=np.int64)
     episode = np.zeros(runs, dtype=np.int64)
     active = np.arange(runs, dtype=np.int64)
@@ -75,7 +81,7 @@ def train(layout: GridLayout, learner: Learner, trainer: Trainer, *, runs: int, 
     start = layout.index(layout.start)
     s = np.full(runs, start, dtype=np.int64)
     while len(active):
-        playing, ended = _play(learner, trainer, layout.next_state, layout.terminal, start, cap, episodes, rng,
+        playing, ended = play(learner, trainer, layout.next_state, layout.terminal, start, cap, episodes, rng,
                                active, s, t, episode, steps, runs)
         active, s, t = active[:playing], s[:playing], t[:playing]
         if progress is not None:

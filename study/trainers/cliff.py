@@ -64,8 +64,7 @@ class Trainer(NamedTuple):
 
     def feedback(self, r: int, s: int, a: int, s2: int) -> float:
         """Run r's feedback for the move s -a-> s2."""
-        v = self.v[r] if self.watches else self.v
-        return feedback(self.table, self.watches, v, self.reward, self.goal, self.gamma, s, a, s2)
+        return feedback(self.table, self.watches, self.v, self.reward, self.goal, self.gamma, r, s, a, s2)
 
     def after_update(self, learner: Learner, r: int, s: int) -> None:
         """Catch up with run r's policy after the learner's update in state s."""
@@ -178,14 +177,14 @@ def make_strategy(name: str, layout: GridLayout, learner: Learner | None, *, gam
 
 
 @jit
-def feedback(table, watches, v, reward, goal, gamma, s, a, s2):
-    """Feedback for the move s -a-> s2 by the policy that chose a (not yet updated): table[s, a],
-    plus, if the trainer watches, A^pi(s,a) = R(s,a) + gamma V^pi(s') - V^pi(s), with v the
-    run's V^pi (0 at the goal)."""
+def feedback(table, watches, v, reward, goal, gamma, r, s, a, s2):
+    """Run r's feedback for the move s -a-> s2 by the policy that chose a (not yet updated):
+    table[s, a], plus, if the trainer watches, A^pi(s,a) = R(s,a) + gamma V^pi(s') - V^pi(s)
+    with v[r] the run's V^pi (0 at the goal)."""
     f = table[s, a]
     if watches:
-        future = 0.0 if s2 == goal else gamma * v[s2]
-        f += reward[s, a] + future - v[s]
+        future = 0.0 if s2 == goal else gamma * v[r, s2]
+        f += reward[s, a] + future - v[r, s]
     return f
 
 

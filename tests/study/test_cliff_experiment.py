@@ -7,8 +7,11 @@ import numpy as np
 import pytest
 
 from server.cli import main
-from study.experiments.cliff import CliffSettings, parse_agent, run_cliff
+from study.envs.grid import LAYOUTS
+from study.experiments.cliff import CliffSettings, make_agent, parse_agent, run_cliff
+from study.experiments.cliff_loop import train
 from study.experiments.cliff_output import summarize, write_results
+from study.trainers.cliff import make_strategy
 
 SMALL = ["--runs", "8", "--episodes", "20", "--seed", "0", "--no-progress", "--workers", "1"]
 
@@ -62,6 +65,29 @@ def test_same_seed_same_bytes_and_workers_do_not_matter(tmp_path):
     # a pair's steps do not depend on what else runs beside it
     alone = run_cliff(CliffSettings(**{**settings.__dict__, "agents": ("coach-0.9",), "strategies": ("improvement",)}))
     np.testing.assert_array_equal(alone.steps["improvement/coach-0.9"], a.steps["improvement/coach-0.9"])
+
+
+@pytest.mark.parametrize("strategy, agent", [("task", "q"), ("action", "tamer"), ("improvement", "coach"),
+                                             ("improvement", "coach-0.9")])
+def test_the_compiled_loop_plays_exactly_like_the_interpreted_one(strategy, agent):
+    """The same loop run by the interpreter, step by step, gives the same steps (the benchmark's baseline)."""
+    settings, layout = CliffSettings(runs=3, episodes=4, cap=150), LAYOUTS["cliff"]
+    played = []
+    for compiled in (True, False):
+        learner = make_agent(agent, settings, layout.n_states)
+        trainer = make_strategy(strategy, layout, learner)
+        played.append(train(layout, learner, trainer, runs=3, episodes=4, cap=150, rng=np.random.default_rng(5),
+                            compiled=compiled))
+        assert not learner.trace.any()  # each run's last episode ended, which clears the trace
+    np.testing.assert_array_equal(*played)
+    assert (played[0] > 0).all() and (played[0] <= 150).all()
+
+
+def test_progress_hears_of_every_episode():
+    heard = []
+    settings = CliffSettings(runs=5, episodes=7, cap=60, agents=("q", "coach"), strategies=("task", "improvement"))
+    run_cliff(settings, progress=heard.append)
+    assert sum(heard) == 5 * 7 * 2 * 2
 
 
 def test_summary_counts_failures():

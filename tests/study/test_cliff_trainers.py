@@ -3,25 +3,23 @@
 import numpy as np
 import pytest
 
-from study.agents.coach import Coach
-from study.agents.qlearning import QLearning
-from study.agents.tamer import Tamer
+from study.agents import tabular
 from study.envs.grid import ACTIONS, LAYOUTS
-from study.trainers.cliff import (ActionFeedback, ImprovementFeedback, PlusTaskReward, TaskFeedback,
-                                  evaluate_policy, make_strategy, optimal_moves)
+from study.trainers.cliff import (Trainer, action_feedback, improvement_feedback, make_strategy, optimal_moves,
+                                  task_feedback)
+from study.trainers.policy_values import evaluate_policy
 
 L = LAYOUTS["cliff"]
 UP, DOWN, LEFT, RIGHT = range(4)
 
 
-def feedback(strategy, cell, action):
-    s = np.array([L.index(cell)])
-    a = np.array([action])
-    return float(strategy.feedback(np.array([0]), s, a, L.next_state[s, a])[0])
+def feedback(trainer, cell, action, layout=L):
+    s = layout.index(cell)
+    return trainer.feedback(0, s, action, layout.next_state[s, action])
 
 
 def test_task_feedback_is_the_task_reward():
-    task = TaskFeedback(L)
+    task = task_feedback(L)
     assert feedback(task, (6, 0), RIGHT) == 5.0
     assert feedback(task, (0, 0), RIGHT) == -1.0
     assert feedback(task, (0, 0), UP) == 0.0
@@ -29,7 +27,7 @@ def test_task_feedback_is_the_task_reward():
 
 
 def test_action_feedback_text_reading():
-    act = ActionFeedback(L, "text")
+    act = action_feedback(L, "text")
     assert feedback(act, (0, 0), UP) == 1.0  # the only safe shortest move from the start
     assert feedback(act, (0, 0), RIGHT) == -1.0  # into the cliff
     assert feedback(act, (0, 0), LEFT) == 0.0  # a wall bump
@@ -41,7 +39,7 @@ def test_action_feedback_text_reading():
 
 
 def test_action_feedback_code_reading_rewards_manhattan_progress():
-    act = ActionFeedback(L, "code")
+    act = action_feedback(L, "code")
     assert feedback(act, (0, 0), UP) == 1.0  # the special case: "up" from the start
     assert feedback(act, (0, 1), DOWN) == 1.0  # nearer by Manhattan distance: the positive cycle
     assert feedback(act, (0, 1), RIGHT) == 1.0
@@ -110,42 +108,44 @@ def test_advantage_of_the_optimal_policy_is_never_positive():
 
 
 @pytest.mark.parametrize("make", [
-    lambda: QLearning(5, 40, 4), lambda: Tamer(5, 40, 4), lambda: Coach(5, 40, 4), lambda: Coach(5, 40, 4, lam=0.9),
+    lambda: tabular.q_learning(5, 40, 4), lambda: tabular.tamer(5, 40, 4), lambda: tabular.coach(5, 40, 4),
+    lambda: tabular.coach(5, 40, 4, lam=0.9),
 ])
 def test_improvement_feedback_follows_the_changing_policy_exactly(make):
     """After hundreds of updates (Sherman-Morrison or fresh solves) A equals a fresh evaluation."""
     rng = np.random.default_rng(7)
-    agent = make()
-    imp = ImprovementFeedback(L, agent, 5, refresh=1000)  # no refresh: rounding must stay small anyway
-    runs, s = np.arange(5), np.full(5, L.index(L.start))
-    agent.start_episode(runs)
+    learner = make()
+    imp = improvement_feedback(L, learner, refresh=1000)  # no refresh: rounding must stay small anyway
+    s = np.full(5, L.index(L.start))
     for _ in range(400):
         a = rng.integers(0, 4, size=5)
         s2 = L.next_state[s, a]
-        f = imp.feedback(runs, s, a, s2)
-        q, v = evaluate_policy(agent.policy(runs), L, 0.99)
-        np.testing.assert_allclose(f, q[runs, s, a] - v[runs, s], atol=1e-9)
-        agent.update(runs, s, a, f, s2, L.terminal[s2])
-        imp.after_update(runs, s)
+        q, v = evaluate_policy(learner.policy(range(5)), L, 0.99)
+        for r in range(5):
+            f = imp.feedback(r, s[r], a[r], s2[r])
+            assert f == pytest.approx(q[r, s[r], a[r]] - v[r, s[r]], abs=1e-9)
+            learner.learn(r, s[r], a[r], f, s2[r], L.terminal[s2[r]])
+            imp.after_update(learner, r, s[r])
         s = np.where(L.terminal[s2], L.index(L.start), s2)
+    assert imp.solves == (5 if learner.local_update else 5 + 5 * 400)
 
 
 def test_improvement_feedback_for_a_uniform_policy_by_hand():
     """From the start, a wall bump keeps the agent put: A = (gamma - 1) V(start)."""
-    coach = Coach(1, 40, 4)
-    imp = ImprovementFeedback(L, coach, 1)
+    imp = improvement_feedback(L, tabular.coach(1, 40, 4))
     q, v = evaluate_policy(np.full((1, 40, 4), 0.25), L, 0.99)
     assert feedback(imp, (0, 0), LEFT) == pytest.approx(-0.01 * v[0, L.index((0, 0))])
     assert feedback(imp, (0, 0), RIGHT) == pytest.approx(-1 + 0.99 * v[0, L.index((1, 0))] - v[0, 0])
 
 
 def test_plus_reward_adds_the_task_reward():
-    plus = make_strategy("action", L, None, 1, plus_reward=True)
-    assert isinstance(plus, PlusTaskReward)
+    plus = make_strategy("action", L, None, plus_reward=True)
+    assert isinstance(plus, Trainer) and not plus.watches
     assert feedback(plus, (7, 1), DOWN) == 10.0 and feedback(plus, (0, 0), RIGHT) == -2.0
     assert feedback(plus, (0, 0), UP) == 1.0
-    with pytest.raises(ValueError):
-        make_strategy("demonstration", L, None, 1)
+    assert feedback(make_strategy("task", L, None, plus_reward=True), (0, 0), RIGHT) == -1.0  # task is the reward
+    with pytest.raises(ValueError, match="unknown feedback strategy 'demonstration'"):
+        make_strategy("demonstration", L, None)
 
 
 def test_improvement_feedback_in_a_two_cell_world_by_hand():
@@ -159,20 +159,18 @@ def test_improvement_feedback_in_a_two_cell_world_by_hand():
     from study.envs.grid import GridLayout
 
     tiny = GridLayout("tiny", 2, 1, start=(0, 0), goal=(1, 0), avoid=())
-    coach = Coach(1, 2, 4)
-    imp = ImprovementFeedback(tiny, coach, 1)
-    runs, s = np.array([0]), np.array([0])
+    coach = tabular.coach(1, 2, 4)
+    imp = improvement_feedback(tiny, coach)
     v = 1.25 / (1 - 0.7425)
 
     def advantage(action):
-        a = np.array([action])
-        return float(imp.feedback(runs, s, a, tiny.next_state[s, a])[0])
+        return feedback(imp, (0, 0), action, tiny)
 
     assert advantage(RIGHT) == pytest.approx(5 - v, rel=1e-12)
     assert advantage(LEFT) == pytest.approx(-0.01 * v, rel=1e-12)
     f = advantage(RIGHT)
-    coach.update(runs, s, np.array([RIGHT]), np.array([f]))
-    imp.after_update(runs, s)
+    coach.learn(0, 0, RIGHT, f)
+    imp.after_update(coach, 0, 0)
     x = 0.05 * f
     p = np.exp(0.75 * x) / (np.exp(0.75 * x) + 3 * np.exp(-0.25 * x))
     v2 = 5 * p / (1 - 0.99 * (1 - p))
@@ -181,7 +179,10 @@ def test_improvement_feedback_in_a_two_cell_world_by_hand():
 
 
 def test_plus_reward_keeps_the_count_of_policy_evaluations():
-    coach = Coach(2, 40, 4)
-    plus = make_strategy("improvement", L, coach, 2, plus_reward=True)
+    coach = tabular.coach(2, 40, 4)
+    plus = make_strategy("improvement", L, coach, plus_reward=True)
     assert plus.solves == 2  # one exact evaluation per run to start
-    assert make_strategy("action", L, None, 1, plus_reward=True).solves == 0
+    assert make_strategy("action", L, None, plus_reward=True).solves == 0
+    # A^pi(s,a) + R(s,a): stepping down from (6,1) into the cliff costs its -1 on top of the advantage
+    q, v = evaluate_policy(np.full((1, 40, 4), 0.25), L, 0.99)
+    assert feedback(plus, (6, 1), DOWN) == pytest.approx(-1 + q[0, L.index((6, 1)), DOWN] - v[0, L.index((6, 1))])
