@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import combinations
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from analysis.report import DEFAULT_ALTERNATIVES, PAIRS
 from analysis.stats import bonferroni, kruskal_rows, mann_whitney_rows, signed_rank_rows
 
 HEADLINE = "kruskal_wallis"
@@ -49,16 +49,18 @@ def _rejects(result, alpha: float, pvalue=None) -> float:
 def rejection_rates(measured: Mapping[str, np.ndarray], *, alpha: float = 0.05,
                     alternatives: Mapping[str, str] | None = None) -> PowerAtSize:
     """`measured[condition]` is (reps, participants): one simulated study per row, the
-    conditions in the report's order."""
+    conditions in the study's order; `alternatives` are the planned signed-rank
+    alternatives (two-sided where absent), as the report takes them from the study's facts."""
     reps = {v.shape[0] for v in measured.values()}
     if len(reps) != 1:
         raise ValueError("every condition needs the same number of replications")
-    alt = {**DEFAULT_ALTERNATIVES, **(alternatives or {})}
-    wilcoxon = {c: _rejects(signed_rank_rows(v, alt[c]), alpha) for c, v in measured.items()}
+    alt = alternatives or {}
+    wilcoxon = {c: _rejects(signed_rank_rows(v, alt.get(c, "two-sided")), alpha) for c, v in measured.items()}
     kruskal = kruskal_rows(list(measured.values()))
-    tests = [mann_whitney_rows(measured[a], measured[b]) for a, b in PAIRS]
+    pairs = list(combinations(measured, 2))
+    tests = [mann_whitney_rows(measured[a], measured[b]) for a, b in pairs]
     adjusted = bonferroni(np.stack([t.pvalue for t in tests], axis=-1))
-    pairwise = {f"{a}-{b}": _rejects(t, alpha, adjusted[:, i]) for i, ((a, b), t) in enumerate(zip(PAIRS, tests))}
+    pairwise = {f"{a}-{b}": _rejects(t, alpha, adjusted[:, i]) for i, ((a, b), t) in enumerate(zip(pairs, tests))}
     return PowerAtSize(participants=sum(v.shape[1] for v in measured.values()),
                        per_condition={c: v.shape[1] for c, v in measured.items()}, reps=reps.pop(),
                        kruskal_wallis=_rejects(kruskal, alpha), wilcoxon=wilcoxon, pairwise=pairwise)

@@ -13,7 +13,8 @@ from typing import Any, Collection, Mapping
 
 import numpy as np
 
-from analysis.load import VALUE_RANGE, DataError, _integer, _number, _require_columns, _text
+from analysis.facts import PAPER_SLIDER
+from analysis.load import DataError, _integer, _number, _require_columns, _text
 
 TRIAL_COLUMNS = ("participant_id", "condition", "prior_label", "phase", "episode", "step",
                  "state_x", "state_y", "next_x", "next_y", "value", "touched")
@@ -47,7 +48,8 @@ def _flag(cell: Any, where: str) -> bool:
 
 
 def participant_trials(responses: list[Mapping[str, Any]], *, keep: Collection[str] | None = None,
-                       source: str = "responses.csv", first_line: int = 2) -> list[ParticipantTrials]:
+                       source: str = "responses.csv", first_line: int = 2,
+                       value_range: tuple[float, float] = PAPER_SLIDER) -> list[ParticipantTrials]:
     """Every answer of every participant in `keep` (all when None), grouped per participant.
 
     Order within a participant: `trial_index` where the export has it, else phase
@@ -61,7 +63,7 @@ def participant_trials(responses: list[Mapping[str, Any]], *, keep: Collection[s
         if keep is not None and pid not in keep:
             continue
         value = _number(row["value"], "value", where)
-        low, high = VALUE_RANGE
+        low, high = value_range
         if not low <= value <= high:
             raise DataError(f"{where}: value {value:g} outside [{low:g}, {high:g}]")
         phase = _text(row["phase"])

@@ -58,10 +58,11 @@ def answer_all(client: httpx.Client, participant: dict, value=lambda trial: 10.0
 
 def synthetic_export(folder, *, kind: str = "policy-dependent", participants: int = 90, seed: int = 0,
                      protocol=None):
-    """responses.csv and participants.csv as `coachlab export` writes them, for a crowd simulated
-    offline with the simulator's people and slider noise. `kind` is a trainer of
+    """responses.csv, participants.csv and study.json as `coachlab export` writes them (cohort
+    "synthetic"), for a crowd simulated offline with the simulator's people and slider noise. `kind` is a trainer of
     study.trainers.dog, or "reward" (feedback = 8 x the task reward of the cell entered) or
     "constant" (nothing but each person's bias). Returns the folder."""
+    import json
     from pathlib import Path
 
     import numpy as np
@@ -90,7 +91,8 @@ def synthetic_export(folder, *, kind: str = "policy-dependent", participants: in
         for i in range(n):
             pid = f"{condition[:3]}{i:03d}"
             people.append({"participant_id": pid, "platform": "direct", "condition": condition, "prior_label": label,
-                           "status": "completed", "n_responses": len(trials)}
+                           "status": "completed", "n_responses": len(trials), "cohort": "synthetic",
+                           "comprehension_attempts": 0}
                           | {c: "" for c in ("worker_hash", "assignment_id", "hit_id", "study_id", "session_id",
                                              "started_at", "completed_at", "completion_code")})
             for j, t in enumerate(trials):
@@ -99,11 +101,12 @@ def synthetic_export(folder, *, kind: str = "policy-dependent", participants: in
                                   "state_x": t.state[0], "state_y": t.state[1], "action": t.action,
                                   "next_x": t.next_state[0], "next_y": t.next_state[1], "value": value[i, j],
                                   "touched": int(touched[i, j]), "shown_at": "", "answered_at": "",
-                                  "latency_ms": round(float(ms[i, j]), 1), "trial_index": j})
+                                  "latency_ms": round(float(ms[i, j]), 1), "trial_index": j, "cohort": "synthetic"})
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "responses.csv").write_text(to_csv(responses, RESPONSE_COLUMNS), encoding="utf-8")
     (folder / "participants.csv").write_text(to_csv(people, PARTICIPANT_COLUMNS), encoding="utf-8")
+    (folder / "study.json").write_text(json.dumps(protocol.facts(), indent=2, sort_keys=True) + "\n", encoding="utf-8")
     return folder
 
 

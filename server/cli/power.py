@@ -85,7 +85,8 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     from tqdm import tqdm
 
-    from analysis.load import CONDITIONS, Measure
+    from analysis.facts import facts_from
+    from analysis.load import Measure
     from analysis.power import rejection_rates, to_json, to_markdown
     from server.cli.features import load_protocol_or_fail
     from study.experiments.dog.power import simulate_studies
@@ -95,18 +96,16 @@ def run(args: argparse.Namespace) -> int:
     check_range(args.reps, "--reps", 1)
     check_range(args.alpha, "--alpha", 1e-9, 0.5)
     protocol = load_protocol_or_fail(args.protocol)
-    if tuple(protocol.conditions) != CONDITIONS:
-        raise UsageError(f"the report's tests are planned for the conditions {', '.join(CONDITIONS)}; "
-                         f"the protocol has {', '.join(protocol.conditions)}")
-    if sizes[0] < len(CONDITIONS):
+    facts = facts_from(protocol.facts(), "the protocol's facts")  # what the report reads from study.json
+    if sizes[0] < len(facts.conditions):
         raise UsageError(f"--participants: each size needs at least one participant per condition "
-                         f"({len(CONDITIONS)})")
-    facts = None
+                         f"({len(facts.conditions)})")
+    fitted = None
     if args.pilot:
-        model, facts = pilot_model(args.pilot, protocol, args.trainer)
+        model, fitted = pilot_model(args.pilot, protocol, args.trainer)
     else:
         model = model_for(args.trainer)
-    measure = Measure(episode=protocol.final_episode, step=0)
+    measure = Measure(episode=facts.final_episode, step=facts.first_step)
     bar = tqdm(total=len(sizes), unit="size", file=sys.stderr, disable=args.no_progress or None)
     results = []
     try:
@@ -114,12 +113,12 @@ def run(args: argparse.Namespace) -> int:
             studies = simulate_studies(protocol, model, n, args.reps, np.random.default_rng(seq),
                                        only=(measure.phase, measure.episode, measure.step))
             measured = studies.measured(measure.phase, measure.episode, measure.step)
-            results.append(rejection_rates(measured, alpha=args.alpha))
+            results.append(rejection_rates(measured, alpha=args.alpha, alternatives=facts.alternatives))
             bar.update()
     finally:
         bar.close()
     data = to_json(results, alpha=args.alpha, trainer=args.trainer, reps=args.reps, seed=args.seed,
-                   protocol=args.protocol or "default", **({"pilot": facts} if facts else {}))
+                   protocol=args.protocol or "default", **({"pilot": fitted} if fitted else {}))
     if args.out:
         from analysis.plots import power_figure, save_figure
 
@@ -133,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
     if args.format == "json":
         sys.stdout.write(json.dumps(data, indent=2) + "\n")
     else:
-        sys.stdout.write((_pilot_markdown(facts) if facts else "")
+        sys.stdout.write((_pilot_markdown(fitted) if fitted else "")
                          + to_markdown(results, alpha=args.alpha, trainer=args.trainer))
     if args.out:
         print(f"wrote power.json, {FIGURE_STEM}.png and .svg to {args.out}", file=sys.stderr)

@@ -25,7 +25,7 @@ def reports(tmp_path_factory):
         folder = synthetic_export(tmp_path_factory.mktemp(kind), kind=kind, participants=90, seed=10 + i)
         result = folder / "out"
         assert main(["report", "--csv", str(folder / "responses.csv"), "--participants",
-                     str(folder / "participants.csv"), "--models", "--out", str(result)]) == 0
+                     str(folder / "participants.csv"), "--models", "--cohort", "synthetic", "--out", str(result)]) == 0
         out[kind] = json.loads((result / "report.json").read_text())["models"]
     return out
 
@@ -77,7 +77,7 @@ def test_a_ten_person_pilot_runs_and_says_the_evidence_is_weak(tmp_path, capsys)
     folder = synthetic_export(tmp_path, kind="policy-dependent", participants=10, seed=3)
     out = tmp_path / "out"
     assert main(["report", "--csv", str(folder / "responses.csv"), "--participants",
-                 str(folder / "participants.csv"), "--models", "--out", str(out)]) == 0
+                 str(folder / "participants.csv"), "--models", "--cohort", "synthetic", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "# Which feedback model explains each participant" in printed
     assert "The evidence is weak: with N = 10" in printed or "The evidence is weak: the pooled test" in printed
@@ -95,7 +95,7 @@ def test_models_needs_the_trial_columns(tmp_path, capsys):
     header = lines[0].split(",")
     keep = [i for i, name in enumerate(header) if name not in ("state_x", "state_y")]
     (folder / "responses.csv").write_text("\n".join(",".join(line.split(",")[i] for i in keep) for line in lines))
-    assert main(["report", "--csv", str(folder / "responses.csv"), "--models"]) == 2
+    assert main(["report", "--csv", str(folder / "responses.csv"), "--models", "--cohort", "synthetic"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "missing column 'state_x', 'state_y'" in err
 
@@ -111,7 +111,8 @@ def test_the_report_page_with_models_fits_a_phone(tmp_path, chromium, width, hei
     from tests.conftest import CHROMIUM_FLAGS
 
     folder = synthetic_export(tmp_path, participants=12, seed=2)
-    assert main(["report", "--csv", str(folder / "responses.csv"), "--models", "--out", str(tmp_path / "out")]) == 0
+    assert main(["report", "--csv", str(folder / "responses.csv"), "--models", "--cohort", "synthetic",
+                 "--out", str(tmp_path / "out")]) == 0
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_FLAGS)
         page = browser.new_page(viewport={"width": width, "height": height})
