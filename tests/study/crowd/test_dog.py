@@ -86,9 +86,9 @@ def test_crowd_answers_as_the_model_and_report_reads_the_database(server, tmp_pa
     assert from_db["participants"] == {"status": "completed", "excluded": 0, "n": 6, "cohort": "synthetic", "left_out": {}}
 
     # the feedback models read every answer, from the database as from the CSV
-    assert main(["report", "--database-url", database_url, "--models", "--format", "json"]) == 0
+    assert main(["report", "--database-url", database_url, "--models", "--format", "json", "--cohort", "synthetic"]) == 0
     models_db = json.loads(capsys.readouterr().out)["models"]
-    assert main(["report", "--csv", str(csv_path), "--models", "--format", "json"]) == 0
+    assert main(["report", "--csv", str(csv_path), "--models", "--format", "json", "--cohort", "synthetic"]) == 0
     assert json.loads(capsys.readouterr().out)["models"] == models_db
     assert sorted(p["participant_id"] for p in models_db["per_participant"]) == sorted(by_participant)
     assert [p["answers"] for p in models_db["per_participant"]] == [len(by_participant[p["participant_id"]])
