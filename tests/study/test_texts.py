@@ -12,7 +12,7 @@ import pytest
 from study.protocol import Protocol, ProtocolError, load_protocol
 from study.texts import DEFAULT_CONSENT, Texts
 
-STATIC = Path(__file__).resolve().parents[2] / "static" / "study"
+STATIC = Path(__file__).resolve().parents[2] / "static" / "dog"
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 CONSENT = {"researcher": "Dr A. Lovelace", "institution": "Analytical University", "contact": "ada@example.org",
            "ethics_approval": "AU-IRB 2026-042", "payment": "£1.50", "duration": "About 3 minutes.",
