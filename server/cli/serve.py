@@ -57,12 +57,13 @@ def run(args) -> int:
     from server.migrate import upgrade
     from study.protocol import ProtocolError, load_protocol
     from study.robot_study.protocol import RobotProtocol
+    from study.texts import DEFAULT_CONSENT
 
     check_range(args.workers, "--workers", 1)
     check_range(args.port, "--port", 1, 65535)
     settings = settings_from(args)
     try:
-        load_protocol(settings.protocol_file)
+        protocol = load_protocol(settings.protocol_file)
         load_protocol(settings.robot_protocol_file, RobotProtocol)
     except ProtocolError as exc:
         raise UsageError(str(exc)) from None
@@ -84,6 +85,8 @@ def run(args) -> int:
     print(f"CoachLab study:    http://{host}:{args.port}/study/", flush=True)
     print(f"Robot study:       http://{host}:{args.port}/robot-study/", flush=True)
     print(f"Database:          {settings.database_url}", flush=True)
+    if protocol.texts.consent == DEFAULT_CONSENT:
+        print("Consent:           the default's placeholders (set texts.consent in a protocol file before a real launch)", flush=True)
     if settings.cohort != "live":
         print(f"Cohort:            every participant is marked {settings.cohort}", flush=True)
     print(f"Admin token:       {token}" + (f"  (stored in {path})" if path else "  (from COACHLAB_ADMIN_TOKEN)"), flush=True)

@@ -103,3 +103,19 @@ def test_missing_files_and_columns_of_participants(tmp_path, seed_like):
         load_csv(empty)
     with pytest.raises(DataError, match="participants.csv: missing column 'status'"):
         participant_status([{"participant_id": "x", "state": "completed"}])
+
+
+def test_only_one_cohort_is_analysed_and_the_others_are_counted(seed_like, response_rows):
+    from analysis.report import build_report, to_markdown
+
+    rows = response_rows(seed_like)
+    marks = {"imp-0": "pilot", "imp-1": "pilot", "ste-0": "synthetic", "deg-0": "synthetic", "deg-1": "synthetic"}
+    for row in rows:
+        row["cohort"] = marks.get(row["participant_id"], "live")
+    sample = measure_sample(rows, facts=facts_from(SEED_STUDY))
+    assert (sample.cohort, sample.left_out) == ("live", {"pilot": 2, "synthetic": 3})
+    assert [len(v) for v in sample.values.values()] == [len(seed_like[c]) - n for c, n in
+                                                         (("improving", 2), ("steady", 1), ("degrading", 2))]
+    assert "N = 37: live participants only (status unknown or ignored; left out: 2 pilot, 3 synthetic)." in to_markdown(build_report(sample))
+    pilots = measure_sample(rows, facts=facts_from(SEED_STUDY), keep_cohort=None)
+    assert sum(len(v) for v in pilots.values.values()) == 42 and pilots.left_out == {}

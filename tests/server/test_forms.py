@@ -100,3 +100,14 @@ def test_a_worker_on_another_assignment_is_refused_before_consent(api):
     them = register(api, **prolific)
     assert api.post("/api/participants", json={**prolific, "session_id": "X2"}, headers=bearer(them["token"])).status_code == 409
     assert check({"platform": "mturk", "assignment_id": "A1"}).status_code == 422
+
+
+def test_a_pilot_server_marks_everyone_pilot_but_a_simulation_stays_synthetic(tmp_path):
+    from server.config import Settings
+    from tests.conftest import ADMIN_TOKEN, LiveServer
+
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'p.db'}", admin_token=ADMIN_TOKEN, cohort="pilot")
+    with LiveServer(settings) as server, httpx.Client(base_url=server.url) as client:
+        assert [register(client, **extra)["cohort"] for extra in ({}, {"cohort": "pilot"}, {"cohort": "synthetic"})] == [
+            "pilot", "pilot", "synthetic"]
+        assert client.post("/api/participants", json={"platform": "direct", "cohort": "live"}).json()["cohort"] == "pilot"
