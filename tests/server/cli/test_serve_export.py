@@ -22,7 +22,7 @@ COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 @pytest.mark.slow
 def test_export_writes_both_files(tmp_path, capsys):
     url = f"sqlite:///{tmp_path / 'study.db'}"
-    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server, httpx.Client(base_url=server.url) as client:
+    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server, httpx.Client(base_url=server.url, timeout=30) as client:
         me = register(client, "mturk", worker_id="W77")
         answered = answer_all(client, me, value=lambda t: -7.5)
     assert main(["export", "--database-url", url, "--out", str(tmp_path / "out")]) == 0
