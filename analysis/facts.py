@@ -3,8 +3,8 @@
 They come from the export's `study.json` (or the same JSON the server keeps in its database),
 written from the protocol that was served, so any protocol can be analysed. An export
 without it (made before study.json existed) gets facts inferred from its rows: the
-conditions seen, the last training episode's first step, the seed's slider range, and
-the seed's planned alternatives for conditions of the seed's names (two-sided otherwise).
+conditions seen, the last training episode's first step, the paper's slider range, and
+the paper's planned alternatives for conditions of the paper's names (two-sided otherwise).
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from pathlib import Path
 from typing import Any, Mapping
 
 ALTERNATIVES = ("two-sided", "greater", "less")
-SEED_ALTERNATIVES = {"improving": "greater", "steady": "two-sided", "degrading": "less"}
-"""The seed's planned tests, used only when an export carries no study.json."""
-SEED_SLIDER = (-50.0, 50.0)
+PAPER_ALTERNATIVES = {"improving": "greater", "steady": "two-sided", "degrading": "less"}
+"""The paper's planned tests, used only when an export carries no study.json."""
+PAPER_SLIDER = (-50.0, 50.0)
 
 
 class DataError(ValueError):
@@ -34,8 +34,8 @@ class StudyFacts:
     final_episode: int
     first_step: int = 0
     """The measured trial: this step of the final training episode."""
-    slider_min: float = SEED_SLIDER[0]
-    slider_max: float = SEED_SLIDER[1]
+    slider_min: float = PAPER_SLIDER[0]
+    slider_max: float = PAPER_SLIDER[1]
     alternatives: Mapping[str, str] = field(default_factory=dict)
     """The planned signed-rank alternative per condition."""
     source: str = "study.json"
@@ -87,7 +87,7 @@ def infer_facts(rows: list[Mapping[str, Any]], text, integer) -> StudyFacts:
             final = episode if final is None else max(final, episode)
     if final is None:
         raise DataError("no training responses to analyse")
-    order = [c for c in SEED_ALTERNATIVES if c in seen] + [c for c in seen if c not in SEED_ALTERNATIVES]
+    order = [c for c in PAPER_ALTERNATIVES if c in seen] + [c for c in seen if c not in PAPER_ALTERNATIVES]
     return StudyFacts(conditions=tuple(order), final_episode=final,
-                      alternatives={c: a for c, a in SEED_ALTERNATIVES.items() if c in seen},
+                      alternatives={c: a for c, a in PAPER_ALTERNATIVES.items() if c in seen},
                       source="inferred from the responses (no study.json)")

@@ -2,7 +2,7 @@
 
 `build_report` runs every test on a `Sample`, for any number of conditions (pairwise
 tests over every pair); `to_json`, `to_markdown` and `to_html` only format. The
-markdown ends with one sentence per finding in the seed's wording ("... positive
+markdown ends with one sentence per finding in the paper's wording ("... positive
 (Mean = 9.8, Median = 24, S.D. = 22.2; one-sided Wilcoxon signed-rank: Z = 1.71,
 p < .05)"), and a direction is stated only where the test rejects at `alpha`;
 otherwise the sentence says there is no evidence of one, with the numbers.
@@ -172,7 +172,7 @@ def _pair_finding(p: PairResult, alpha: float) -> str:
 
 
 def findings(report: Report) -> list[str]:
-    """One sentence per finding, in the seed's style; directions only where a test rejects at alpha."""
+    """One sentence per finding, in the paper's style; directions only where a test rejects at alpha."""
     alpha = report.alpha
     lines = [_condition_finding(c, alpha) for c in report.conditions]
     k = report.kruskal

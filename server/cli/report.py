@@ -55,7 +55,7 @@ def register(subparsers) -> None:
                    help="the cohort to analyse: live (default), pilot, synthetic, or all; the others are counted and left out")
     p.add_argument("--alternative", action="append", default=[], metavar="CONDITION=ALT",
                    help="override a signed-rank alternative, e.g. steady=less "
-                        "(defaults: the protocol's planned tests; the seed's improving=greater, steady=two-sided, degrading=less)")
+                        "(defaults: the protocol's planned tests; the paper's improving=greater, steady=two-sided, degrading=less)")
     p.add_argument("--alpha", type=float, default=0.05,
                    help="a direction is claimed only where a test rejects at this level (default .05)")
     p.add_argument("--seed", type=int, default=0, help="seed of the jitter in the figure (default 0)")

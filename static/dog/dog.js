@@ -6,6 +6,7 @@ import { ApiError, call } from "./api.js";
 import { Grid } from "./grid.js";
 import { alreadyTookPart, explain, missingIds, notFromPlatform, platformFromUrl, registration,
          showCompletion } from "./platform.js";
+import { Examples } from "./examples.js";
 import { Slider } from "./slider.js";
 import { storage } from "./storage.js";
 import { buildCheck, buildQuestionnaire, checkAnswers, fillTexts, questionnaireAnswers } from "./texts.js";
@@ -17,6 +18,7 @@ let study;          // GET /api/study
 let ctx;            // platform ids from the URL
 let store;          // this participant's saved state: {participant_id, token, prior_label, screen, priorShown, ...}
 let slider;
+let examples;
 let trialGrid;
 let shownEpisode = null;
 let busy = false;   // one screen change at a time (double clicks, held keys)
@@ -67,8 +69,8 @@ async function goTo(name) {
   if (name === "comprehension" && !study.texts.comprehension) name = "examples";
   if (PRE_TRIAL.includes(name)) store.save({ screen: name });
   if (name === "instructions") $("#instructions-retry").hidden = !store.get().checkFailed;
-  if (name === "examples") playExamples();
-  else examplesRun?.abort();
+  if (name === "examples") examples.play();
+  else examples.stop();
   if (name === "trial") {
     if (store.get().screen === "prior") store.save({ priorShown: true });
     store.save({ screen: "trial" });
@@ -120,38 +122,6 @@ async function submitCheck() {
   store.save({ checkAttempts: attempt, checkFailed: !data.passed });
   $("#check").reset();
   return goTo(data.passed ? "examples" : "instructions");
-}
-
-// ---------- examples: one at a time, each with its own replay ----------
-let examplesRun = null;
-
-async function playExamples(only = null) {
-  examplesRun?.abort();
-  const run = new AbortController();
-  examplesRun = run;
-  const figures = [...document.querySelectorAll("#examples .example")];
-  for (const figure of figures) {
-    if (only && figure !== only) continue;
-    if (run.signal.aborted) return;
-    figure.dataset.playing = "";
-    await figure.grid.walk(study.examples[figure.dataset.example], run.signal);
-    delete figure.dataset.playing;
-  }
-}
-
-function buildExamples() {
-  $("#examples").replaceChildren(...study.example_order.map((name) => {
-    const figure = Object.assign(document.createElement("figure"), { className: "example" });
-    figure.dataset.example = name;
-    const caption = document.createElement("figcaption");
-    caption.append(/^[aeiou]/i.test(name) ? "An " : "A ", Object.assign(document.createElement("strong"), { textContent: name }), " dog");
-    const slot = Object.assign(document.createElement("div"), { className: "grid-slot" });
-    const replay = Object.assign(document.createElement("button"), { className: "secondary small replay", type: "button", textContent: "Replay" });
-    replay.addEventListener("click", () => playExamples(figure));
-    figure.append(caption, slot, replay);
-    figure.grid = new Grid(slot, study.layout, `An example of a ${name} dog walking to the goal`);
-    return figure;
-  }));
 }
 
 // ---------- trials ----------
@@ -289,7 +259,7 @@ async function main() {
   if (study.texts.questionnaire) buildQuestionnaire(study.texts.questionnaire);
   slider = new Slider($("#slider"), $("#ticks"), $("#slider-value"),
                       { min: study.slider_min, max: study.slider_max, labels: study.slider_labels });
-  buildExamples();
+  examples = new Examples($("#examples"), study);
   wire();
   $("#walks").textContent = String(study.final_episode);
   new Grid(document.querySelector('[data-grid="instructions"]'), study.layout,

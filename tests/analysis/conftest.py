@@ -9,7 +9,7 @@ import pytest
 
 COLUMNS = ["participant_id", "platform", "condition", "prior_label", "phase", "episode", "step", "value", "touched"]
 PRIOR = {"improving": "bad", "steady": "alright", "degrading": "good"}
-SEED_STUDY = {  # what `Protocol().facts()` writes for the seed's study (study.json)
+SEED_STUDY = {  # what `Protocol().facts()` writes for the paper's study (study.json)
     "conditions": ["improving", "steady", "degrading"], "final_episode": 3,
     "alternatives": {"improving": "greater", "steady": "two-sided", "degrading": "less"},
     "measure": {"phase": "training", "episode": 3, "step": 0},
