@@ -29,10 +29,16 @@ def settings_from(args):
     """Settings from COACHLAB_* variables, overridden by the flags given."""
     from server.config import Settings
 
+    from pydantic import ValidationError
+
     overrides = {"database_url": args.database_url, "protocol_file": getattr(args, "protocol", None),
                  "robot_protocol_file": getattr(args, "robot_protocol", None),
                  "cohort": getattr(args, "cohort", None)}
-    return Settings(**{k: v for k, v in overrides.items() if v is not None})
+    try:
+        return Settings(**{k: v for k, v in overrides.items() if v is not None})
+    except ValidationError as exc:  # a bad COACHLAB_* variable: name it, in one line
+        first = exc.errors()[0]
+        raise UsageError(f"COACHLAB_{str(first['loc'][0]).upper()}: {first['msg']}") from None
 
 
 def check_port_free(host: str, port: int) -> None:

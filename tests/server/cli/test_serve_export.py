@@ -89,3 +89,10 @@ def test_serve_on_a_port_in_use_changes_nothing_and_exits_2(tmp_path):
     assert run.returncode == 2 and run.stdout == ""  # no banner
     assert run.stderr == f"coachlab: error: port {port} on 127.0.0.1 is in use (another coachlab serve?): choose another with --port\n"
     assert list(tmp_path.iterdir()) == []  # no database, no admin-token file
+
+
+def test_a_bad_cohort_variable_is_refused_in_one_line(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("COACHLAB_COHORT", "synthetic")  # only a link or the crowd marks participants synthetic
+    assert main(["serve", "--port", str(free_port()), "--database-url", f"sqlite:///{tmp_path / 's.db'}"]) == 2
+    assert capsys.readouterr().err == "coachlab: error: COACHLAB_COHORT: Input should be 'live' or 'pilot'\n"
+    assert list(tmp_path.iterdir()) == []
