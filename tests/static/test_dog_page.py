@@ -6,6 +6,7 @@ import httpx
 import pytest
 
 from server.config import Settings
+from study.texts import DEFAULT_DEBRIEF
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import bearer
 from tests.static.pages import (answer_everything, exported, fill_questionnaire, pass_check, saved_participant,
@@ -73,6 +74,7 @@ def test_a_participant_completes_the_study_through_the_page(site, animated_page)
     assert reloaded
     shot(page, "done")
     code = page.inner_text("#completion-code")
+    assert page.inner_text("#code-note") == DEFAULT_DEBRIEF.code_note  # a bare code says what to do with it
     rows = exported(site, "responses", saved_participant(page))
     assert [float(r["value"]) for r in rows] == expected
     assert rows[1]["touched"] == "0" and rows[3]["touched"] == "1"
