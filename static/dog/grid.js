@@ -110,11 +110,22 @@ export class Grid {
     this.markVisited(from);
     this.root.dataset.moving = "";
     await new Promise((r) => requestAnimationFrame(r));
+    const arrived = this.transitionEnd();
     this.place(to);
-    await sleep(MOVE_MS);
+    await Promise.all([sleep(MOVE_MS), arrived]); // a slow device: the move counts as seen once the dog is there
     this.markVisited(to);
     delete this.root.dataset.moving;
     this.showArrow(from, to);
+  }
+
+  /** Resolves when the dog's slide ends (or, if no transition runs, a little after it would have). */
+  transitionEnd() {
+    return new Promise((resolve) => {
+      const done = () => { clearTimeout(timer); this.dog.removeEventListener("transitionend", onEnd); resolve(); };
+      const onEnd = (e) => { if (e.target === this.dog) done(); };
+      const timer = setTimeout(done, MOVE_MS + 1500);
+      this.dog.addEventListener("transitionend", onEnd);
+    });
   }
 
   /** Walk a whole path (the example behaviours); `signal` stops it between moves. */
