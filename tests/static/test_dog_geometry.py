@@ -62,7 +62,7 @@ def fresh_site(tmp_path):
 
 
 def _check_examples(page) -> None:
-    page.evaluate(SAMPLER)
+    """Call with the sampler already running (it must see the examples from their first move)."""
     order = page.evaluate("[...document.querySelectorAll('#examples .example')].map((f) => f.dataset.example)")
     page.wait_for_function(
         "window.samples.length > 4 && document.querySelectorAll('#examples [data-playing]').length === 0", timeout=30000)
@@ -89,6 +89,8 @@ def test_the_dog_stands_on_the_named_cell_in_every_trial_and_example(fresh_site,
             g = page.evaluate(GEOMETRY, '[data-grid="instructions"]')
             assert g["heights"] < 0.6 and g["widths"] < 0.6, g  # 63/21/21 px rows before
             page.click("#instructions-next")
+            if n == 0:
+                page.evaluate(SAMPLER)  # before the check is passed: the examples start at once after it
             pass_check(page)
             if n == 0:
                 _check_examples(page)
@@ -210,9 +212,12 @@ def test_the_judged_move_stays_visible_and_can_be_replayed(site, new_page):
             assert a["shown"] and a["ends"] == [",".join(map(str, t["state"])), ",".join(map(str, t["next_state"]))], (size, a)
             assert a["onGreen"] >= 3 and a["onCell"] >= 3, a
             assert a["textHeight"] > 10 and page.inner_text("#move-text").startswith(f"The dog moved {t['action']}")
-            page.click("#replay-move")
-            page.wait_for_function("document.querySelector('[data-grid=\"trial\"] .grid').hasAttribute('data-moving')")
-            assert page.evaluate(ARROW)["shown"] is False  # the move plays again...
+            replaying = page.evaluate("""() => {  // click and look in the same task: no race with the replay's end
+                document.querySelector('#replay-move').click();
+                const grid = document.querySelector('[data-grid="trial"] .grid');
+                return {moving: grid.hasAttribute('data-moving'), hidden: grid.querySelector('.move-arrow').hasAttribute('hidden')};
+            }""")
+            assert replaying == {"moving": True, "hidden": True}  # the move plays again...
             page.wait_for_function("!document.querySelector('[data-grid=\"trial\"] .grid').hasAttribute('data-moving')")
             again = page.evaluate(ARROW)
             assert again["shown"] and again["at"] == ",".join(map(str, t["next_state"]))  # ...and ends where it did
