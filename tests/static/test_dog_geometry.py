@@ -64,8 +64,9 @@ def fresh_site(tmp_path):
 def _check_examples(page) -> None:
     """Call with the sampler already running (it must see the examples from their first move)."""
     order = page.evaluate("[...document.querySelectorAll('#examples .example')].map((f) => f.dataset.example)")
-    page.wait_for_function(
-        "window.samples.length > 4 && document.querySelectorAll('#examples [data-playing]').length === 0", timeout=30000)
+    page.wait_for_function(  # the last example has played, and nothing plays any more
+        "(last) => window.samples.some((s) => s.playing.includes(last))"
+        " && document.querySelectorAll('#examples [data-playing]').length === 0", arg=order[-1], timeout=60000)
     samples = page.evaluate("clearInterval(window.sampler), window.samples")
     assert max(len(s["playing"]) for s in samples) == 1  # one at a time
     seen = [s["playing"][0] for s in samples if s["playing"]]
