@@ -2,7 +2,7 @@
 
 `build_report` runs every test on a `Sample`, for any number of conditions (pairwise
 tests over every pair); `to_json`, `to_markdown` and `to_html` only format. The
-markdown ends with one sentence per finding in the seed's wording ("... positive
+markdown ends with one sentence per finding in the paper's wording ("... positive
 (Mean = 9.8, Median = 24, S.D. = 22.2; one-sided Wilcoxon signed-rank: Z = 1.71,
 p < .05)"), and a direction is stated only where the test rejects at `alpha`;
 otherwise the sentence says there is no evidence of one, with the numbers.
@@ -172,7 +172,7 @@ def _pair_finding(p: PairResult, alpha: float) -> str:
 
 
 def findings(report: Report) -> list[str]:
-    """One sentence per finding, in the seed's style; directions only where a test rejects at alpha."""
+    """One sentence per finding, in the paper's style; directions only where a test rejects at alpha."""
     alpha = report.alpha
     lines = [_condition_finding(c, alpha) for c in report.conditions]
     k = report.kruskal
@@ -237,6 +237,11 @@ def _title(report: Report) -> tuple[str, str]:
     return title, f"N = {n}: {who} ({'; '.join(notes)}). Claims at alpha = {_alpha(report.alpha)}."
 
 
+def _md_table(t: Table) -> str:
+    lines = ["| " + " | ".join(t.head) + " |", "|" + "|".join("---" for _ in t.head) + "|"]
+    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in t.rows])
+
+
 def to_markdown(report: Report) -> str:
     """Tables a researcher can paste into a paper, then the findings."""
     return markdown_page(*_title(report), tables(report), findings(report))
@@ -269,16 +274,18 @@ def _html_table(t: Table) -> str:
             f"<tbody>{body}</tbody></table></div>")
 
 
-def to_html(report: Report, figure_png: bytes | None = None) -> str:
-    """One self-contained page: the tables, the findings and the figure inline."""
+def to_html(report: Report, figure_png: bytes | None = None, extra: str = "") -> str:
+    """One self-contained page: the tables, the findings and the figure inline; `extra` is
+    more HTML for the end of the page (the feedback models' section)."""
     return html_page(*_title(report), tables(report), findings(report), figure_png,
                      "Box plots of the feedback per condition with every response",
-                     "The feedback distribution for the measured trial in each condition; dots are individual responses.")
+                     "The feedback distribution for the measured trial in each condition; dots are individual responses.",
+                     extra)
 
 
 def html_page(title: str, who: str, parts: tuple[Table, ...], lines: list[str], figure_png: bytes | None,
-              alt: str, caption: str) -> str:
-    """A report as one self-contained HTML page, the figure inline (any report)."""
+              alt: str, caption: str, extra: str = "") -> str:
+    """A report as one self-contained HTML page, the figure inline (any report); `extra` ends the page."""
     e = html.escape
     figure = ""
     if figure_png is not None:
@@ -291,4 +298,4 @@ def html_page(title: str, who: str, parts: tuple[Table, ...], lines: list[str], 
             f"<title>{e(title)}</title><style>{_CSS}</style></head><body>"
             f'<h1>{e(title)}</h1><p class="who">{e(who)}</p>{figure}'
             + "".join(_html_table(t) for t in parts)
-            + f"<h2>Findings</h2><ul>{items}</ul></body></html>\n")
+            + f"<h2>Findings</h2><ul>{items}</ul>{extra}</body></html>\n")

@@ -18,6 +18,7 @@ if TYPE_CHECKING:  # the real import waits for the handler (see below)
 # `coachlab` command does) stays fast.
 
 FIGURE_STEM = "feedback_first_step"
+MODELS_STEM = "feedback_models"
 
 
 def register(subparsers) -> None:
@@ -54,10 +55,15 @@ def register(subparsers) -> None:
                    help="the cohort to analyse: live (default), pilot, synthetic, or all; the others are counted and left out")
     p.add_argument("--alternative", action="append", default=[], metavar="CONDITION=ALT",
                    help="override a signed-rank alternative, e.g. steady=less "
-                        "(defaults: the protocol's planned tests; the seed's improving=greater, steady=two-sided, degrading=less)")
+                        "(defaults: the protocol's planned tests; the paper's improving=greater, steady=two-sided, degrading=less)")
     p.add_argument("--alpha", type=float, default=0.05,
                    help="a direction is claimed only where a test rejects at this level (default .05)")
     p.add_argument("--seed", type=int, default=0, help="seed of the jitter in the figure (default 0)")
+    p.add_argument("--models", action="store_true",
+                   help="also fit the task, policy-dependent, reward and constant feedback models to every "
+                        "answer of each participant (AIC per participant, pooled likelihood-ratio test)")
+    p.add_argument("--protocol", metavar="FILE",
+                   help="the study's protocol JSON, for --models (default: the paper's)")
     p.set_defaults(handler=run)
 
 
@@ -91,6 +97,28 @@ def _sample_from_database(url: str, measure: Measure | None, keep_status: str | 
     return measure_sample(responses, facts=facts_from(facts, "the database's study facts") if facts else None,
                           measure=measure, statuses=statuses, keep_status=keep_status, keep_cohort=keep_cohort,
                           source="responses table", first_line=1)
+
+
+def _models(args: argparse.Namespace, sample: Sample):
+    """Every answer of the participants the report keeps, fitted by `analysis.models_report`."""
+    from analysis.load import DataError, read_csv
+    from analysis.models_report import build_models
+    from analysis.trials import participant_trials
+    from server.cli.features import answers_for, load_protocol_or_fail
+
+    protocol = load_protocol_or_fail(args.protocol)
+    keep = {pid for ids in sample.participants.values() for pid in ids}
+    try:
+        if args.csv:
+            trials = participant_trials(read_csv(args.csv), keep=keep, source=Path(args.csv).name)
+        else:
+            from server.export import response_rows
+
+            trials = participant_trials(response_rows(database_url=args.database_url), keep=keep,
+                                        source="responses table", first_line=1)
+    except DataError as exc:
+        raise UsageError(f"--models: {exc}") from None
+    return build_models(answers_for(trials, protocol))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -131,12 +159,16 @@ def run(args: argparse.Namespace) -> int:
     make_figure = lambda: feedback_figure(  # noqa: E731
         sample.values, rng=np.random.default_rng(args.seed),
         title=f"Feedback on {measure.phase} episode {measure.episode}, step {measure.step}")
-    return write_report(args, report, make_figure, FIGURE_STEM, to_markdown, to_json, to_html)
+    models = _models(args, sample) if args.models else None
+    return write_report(args, report, make_figure, FIGURE_STEM, to_markdown, to_json, to_html, models=models)
 
 
-def write_report(args: argparse.Namespace, report, make_figure, stem: str, to_markdown, to_json, to_html) -> int:
-    """Print the report in --format and, with --out, write all three formats and the figure (PNG, SVG)."""
-    from analysis.plots import figure_bytes, save_figure
+def write_report(args: argparse.Namespace, report, make_figure, stem: str, to_markdown, to_json, to_html,
+                 models=None) -> int:
+    """Print the report in --format and, with --out, write all three formats and the figure (PNG, SVG);
+    `models` (the dog study's per-person feedback models) adds its section and figure."""
+    from analysis.models_report import models_html, models_json, models_markdown
+    from analysis.plots import evidence_figure, figure_bytes, save_figure
 
     png = None
     if args.out or args.format == "html":
@@ -148,15 +180,22 @@ def write_report(args: argparse.Namespace, report, make_figure, stem: str, to_ma
                 raise UsageError(f"cannot write to {args.out}: {exc.strerror}") from None
         else:
             png = figure_bytes(fig, "png")
+    models_png = None
+    if models is not None and (args.out or args.format == "html"):
+        fig = evidence_figure([r.condition for r in models.participants], [r.evidence for r in models.participants])
+        models_png = (save_figure(fig, args.out, MODELS_STEM)[0].read_bytes() if args.out
+                      else figure_bytes(fig, "png"))
     rendered = {
-        "md": lambda: to_markdown(report),
-        "json": lambda: json.dumps(to_json(report), indent=2) + "\n",
-        "html": lambda: to_html(report, png),
+        "md": lambda: to_markdown(report) + ("\n" + models_markdown(models) if models else ""),
+        "json": lambda: json.dumps({**to_json(report), **({"models": models_json(models)} if models else {})},
+                                   indent=2) + "\n",
+        "html": lambda: to_html(report, png, models_html(models, models_png)) if models else to_html(report, png),
     }
     if args.out:
         for fmt in ("md", "json", "html"):
             (Path(args.out) / f"report.{fmt}").write_text(rendered[fmt](), encoding="utf-8")
     sys.stdout.write(rendered[args.format]())
     if args.out:
-        print(f"wrote report.md, report.json, report.html, {stem}.png and .svg to {args.out}", file=sys.stderr)
+        extra = f", {MODELS_STEM}.png and .svg" if models else ""
+        print(f"wrote report.md, report.json, report.html, {stem}.png and .svg{extra} to {args.out}", file=sys.stderr)
     return 0

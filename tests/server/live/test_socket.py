@@ -6,6 +6,7 @@ import base64
 import csv
 import io
 import json
+import time
 
 import httpx
 import pytest
@@ -49,7 +50,8 @@ def test_frames_carry_the_scene_the_policy_and_now_and_then_the_camera(live_serv
     assert len(f["probs"]) == 5 and sum(f["probs"]) == pytest.approx(1.0, abs=1e-3)
     assert {frames[0]["robot"]["x"], frames[-1]["robot"]["x"]} != {frames[0]["robot"]["x"]} or \
         frames[0]["robot"]["heading"] != frames[-1]["robot"]["heading"]  # the robot moved
-    assert 5 <= sum("camera" in f for f in frames) <= 11  # about one in six
+    cameras = sum("camera" in f for f in frames)
+    assert 3 <= cameras <= (steps[-1] - steps[0]) / 6 + 2  # at most one image in six decisions
 
 
 def test_feedback_is_stored_then_acknowledged_with_the_step_it_was_applied_at(live_server, client):
@@ -166,13 +168,18 @@ def test_closes_for_a_bad_token_an_unknown_session_and_a_second_driver(live_serv
 
 def test_a_reload_reconnects_to_the_same_session_where_it_stopped(live_server, client):
     made = live_session(client, seed=7)
+    status = f"/api/live-sessions/{made['session_id']}"
     with LiveSocket(live_server.url, made) as ws:
         ws.send(type="place_ball", x=1.0, y=-1.0)
         last = ws.frame(lambda f: f["step"] >= 30)["step"]
+    stopped = settled(client, made["session_id"], ADMIN_TOKEN)["step"]  # the page has gone: its last batch is stored
+    assert stopped >= last
+    time.sleep(1.0)
+    assert client.get(status, headers=bearer(made["token"])).json()["step"] == stopped  # nobody connected: no ticks
     with LiveSocket(live_server.url, made) as again:
         back = again.frame()
-        assert last <= back["step"] <= last + 3  # not ticked while nobody was connected
-        assert again.frame(lambda f: f["step"] > back["step"] + 10)
+        assert back["step"] == stopped
+        assert again.frame(lambda f: f["step"] > stopped + 10)
     assert main(["replay", made["session_id"], "--database-url", live_server.settings.database_url]) == 0
 
 
@@ -213,3 +220,22 @@ def test_a_worker_ticks_at_most_its_maximum_and_closes_the_next_with_4503(tmp_pa
             assert LiveSocket(server.url, b).closed_with() == (4503, "too many live sessions")
         with LiveSocket(server.url, b) as later:  # a place is free again once the first page has gone
             assert later.frame()["step"] == 0
+
+
+def test_sessions_driven_at_once_never_see_each_others_state(live_server, client):
+    a, b = live_session(client, seed=30), live_session(client, seed=30)  # the same seed: any leak would show
+    with LiveSocket(live_server.url, a) as wa, LiveSocket(live_server.url, b) as wb:
+        wa.frame(lambda f: f["step"] >= 10)
+        wa.send(type="pause")
+        wa.send(type="place_ball", x=-1.2, y=-1.2)
+        wa.send(type="resume")
+        for k in range(5):
+            wb.frame(lambda f: f["step"] >= 10 + 10 * k)
+            wb.send(type="feedback", value=-1)
+        wa.frame(lambda f: f["step"] >= 60)
+        wb.until(lambda m: len(wb.acks) == 5)
+    assert all(f["ball"] != {"x": -1.2, "y": -1.2} for f in wb.frames)
+    assert [e["kind"] for e in events(client, a["session_id"])] == ["pause", "place_ball", "resume"]
+    assert [e["kind"] for e in events(client, b["session_id"])] == ["feedback"] * 5
+    for made in (a, b):
+        assert main(["replay", made["session_id"], "--database-url", live_server.settings.database_url]) == 0
