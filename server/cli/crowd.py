@@ -48,23 +48,33 @@ def run(args: argparse.Namespace) -> int:
         return _robot(args, url, tqdm)
     from study.crowd.dog import CrowdError, run_crowd
 
-    bar = tqdm(total=args.participants, unit="participant", file=sys.stderr, disable=args.no_progress or None)
-    try:
-        result = run_crowd(url, args.participants, trainer=args.trainer, concurrency=args.concurrency,
-                           seed=args.seed, on_done=lambda _outcome: bar.update())
-    except CrowdError as exc:
-        raise UsageError(str(exc)) from None
-    finally:
-        bar.close()
+    result = _with_bar(args, tqdm, CrowdError, lambda done: run_crowd(
+        url, args.participants, trainer=args.trainer, concurrency=args.concurrency, seed=args.seed, on_done=done))
     split = ", ".join(f"{c} {n}" for c, n in result.by_condition.items())
     print(f"completed {result.completed}/{result.participants} participants ({split}) "
           f"[{args.trainer}]")
     print(f"{result.responses} responses in {result.seconds:.1f} s: {result.responses_per_s:.1f} responses/s "
           f"at concurrency {args.concurrency}")
-    for error in result.errors[:5]:
+    return _failures(result.errors)
+
+
+def _with_bar(args: argparse.Namespace, tqdm, crowd_error, run):
+    """run(on_done) with a progress bar on stderr; a server that cannot be used is a UsageError."""
+    bar = tqdm(total=args.participants, unit="participant", file=sys.stderr, disable=args.no_progress or None)
+    try:
+        return run(lambda _outcome: bar.update())
+    except crowd_error as exc:
+        raise UsageError(str(exc)) from None
+    finally:
+        bar.close()
+
+
+def _failures(errors) -> int:
+    """The first few errors on stderr; exit 1 if any participant failed."""
+    for error in errors[:5]:
         print(f"coachlab crowd: {error}", file=sys.stderr)
-    if result.errors:
-        print(f"coachlab crowd: {len(result.errors)} participants failed", file=sys.stderr)
+    if errors:
+        print(f"coachlab crowd: {len(errors)} participants failed", file=sys.stderr)
         return 1
     return 0
 
@@ -76,23 +86,12 @@ def _robot(args: argparse.Namespace, url: str, tqdm) -> int:
     if args.budget_seconds is not None:
         check_range(args.budget_seconds, "--budget-seconds", 5, 3600)
     check_range(args.practice_seconds, "--practice-seconds", 1, 600)
-    bar = tqdm(total=args.participants, unit="participant", file=sys.stderr, disable=args.no_progress or None)
-    try:
-        result = run_crowd(url, args.participants, concurrency=args.concurrency, seed=args.seed,
-                           budget_seconds=args.budget_seconds, practice_seconds=args.practice_seconds,
-                           on_done=lambda _outcome: bar.update())
-    except CrowdError as exc:
-        raise UsageError(str(exc)) from None
-    finally:
-        bar.close()
+    result = _with_bar(args, tqdm, CrowdError, lambda done: run_crowd(
+        url, args.participants, concurrency=args.concurrency, seed=args.seed, budget_seconds=args.budget_seconds,
+        practice_seconds=args.practice_seconds, on_done=done))
     split = ", ".join(f"{a} {n}" for a, n in result.by_algorithm.items())
     print(f"completed {result.completed}/{result.participants} robot-study participants ({split}) "
           f"in {result.seconds:.1f} s at concurrency {args.concurrency}")
     for algorithm, scores in sorted(result.scores.items()):
         print(f"{algorithm}: mean test score {sum(scores) / len(scores):.3f} over {len(scores)}")
-    for error in result.errors[:5]:
-        print(f"coachlab crowd: {error}", file=sys.stderr)
-    if result.errors:
-        print(f"coachlab crowd: {len(result.errors)} participants failed", file=sys.stderr)
-        return 1
-    return 0
+    return _failures(result.errors)

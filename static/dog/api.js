@@ -31,3 +31,9 @@ export async function call(method, path, { body, token, onRetry } = {}) {
     await sleep(Math.min(500 * 2 ** attempt, 5000));
   }
 }
+
+/** A participant's token, made by the page and saved before the first request, so that a lost answer to it can be retried. */
+export function newToken() {
+  const bytes = crypto.getRandomValues(new Uint8Array(32));
+  return btoa(String.fromCharCode(...bytes)).replace(/\+/g, "-").replace(/\//g, "_").replace(/=+$/, "");
+}

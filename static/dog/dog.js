@@ -2,12 +2,13 @@
 // -> questionnaire -> debrief. The server decides which trial comes next; the page keeps only its token
 // and which introductory screen it was on, so a reload lands exactly where the participant was.
 
-import { ApiError, call } from "./api.js";
+import { ApiError, call, newToken } from "./api.js";
 import { Grid } from "./grid.js";
-import { alreadyTookPart, explain, missingIds, notFromPlatform, platformFromUrl, registration,
+import { alreadyTookPart, eligible, explain, missingIds, notFromPlatform, platformFromUrl, registration,
          showCompletion } from "./platform.js";
 import { Examples } from "./examples.js";
 import { Slider } from "./slider.js";
+import { blocked, show, showError } from "./screens.js";
 import { storage } from "./storage.js";
 import { buildCheck, buildQuestionnaire, checkAnswers, fillTexts, questionnaireAnswers } from "./texts.js";
 
@@ -23,34 +24,7 @@ let trialGrid;
 let shownEpisode = null;
 let busy = false;   // one screen change at a time (double clicks, held keys)
 
-function newToken() {
-  // made here and saved before the first request, so a lost answer to it can be retried
-  const bytes = crypto.getRandomValues(new Uint8Array(32));
-  return btoa(String.fromCharCode(...bytes)).replace(/\+/g, "-").replace(/\//g, "_").replace(/=+$/, "");
-}
-
-// ---------- screens and errors ----------
-function show(name) {
-  const changed = document.body.dataset.screen !== name;
-  document.querySelectorAll(".screen").forEach((s) => { s.hidden = s.id !== `screen-${name}`; });
-  document.body.dataset.screen = name;
-  if (changed) {  // a new trial on the trial screen keeps the page where it is
-    window.scrollTo(0, 0);
-    $(`#screen-${name} h2`)?.focus({ preventScroll: true });
-  }
-}
-
-function showError(message) {
-  $("#error-text").textContent = message;
-  $("#error-banner").hidden = false;
-}
-
-function blocked([title, text]) {
-  $("#blocked-title").textContent = title;
-  $("#blocked-text").textContent = text;
-  show("blocked");
-}
-
+// ---------- screens and errors: screens.js ----------
 /** Run a screen change; any failure ends in a sentence saying what to do, never a silent stall. */
 async function guarded(action) {
   if (busy) return;
@@ -94,15 +68,6 @@ async function register() {
 }
 
 /** Before consent: a worker who took part already (say, on another assignment) is told so now. */
-async function eligible() {
-  try {
-    const { data } = await call("POST", "/api/participants/eligibility", { body: registration(ctx), token: store.get().token });
-    return data.status;
-  } catch (err) {
-    if (err instanceof ApiError && err.status === 409) { blocked(alreadyTookPart(ctx)); return null; }
-    throw err;
-  }
-}
 
 // ---------- comprehension check ----------
 async function submitCheck() {
@@ -237,7 +202,7 @@ async function start() {
   }
   if (missingIds(ctx)) return blocked(notFromPlatform(ctx));
   if (ctx.platform !== "direct") {
-    const status = await eligible();
+    const status = await eligible(ctx, store.get().token);
     if (status === null) return;
     if (status === "resume") return register(); // confirms the token (200) and resumes
     store.clear(); // a token this server does not know: start afresh

@@ -1,7 +1,8 @@
 // Where the participant came from (MTurk, Prolific or a direct link), what each platform's link
 // must carry, and every message a participant may see about it, each telling them what to do.
 
-import { ApiError } from "./api.js";
+import { ApiError, call } from "./api.js";
+import { blocked } from "./screens.js";
 
 const MTURK_HOSTS = ["https://www.mturk.com", "https://workersandbox.mturk.com"];
 const PLATFORM_NAME = { mturk: "Mechanical Turk", prolific: "Prolific" };
@@ -97,5 +98,17 @@ export function showCompletion(ctx, done, codeNote) {
   } else {
     $("#code-note").textContent = codeAdvice(ctx, done, codeNote);
     $("#code-note").hidden = false;
+  }
+}
+
+/** Before consent: "new", "resume" (the token's own participant), or null once a worker who took part already
+ *  (say, on another assignment, or in the other study) has been told so. */
+export async function eligible(ctx, token) {
+  try {
+    const { data } = await call("POST", "/api/participants/eligibility", { body: registration(ctx), token });
+    return data.status;
+  } catch (err) {
+    if (err instanceof ApiError && err.status === 409) { blocked(alreadyTookPart(ctx)); return null; }
+    throw err;
   }
 }

@@ -4,9 +4,10 @@
 // restarted server) lands where the participant was. The platform rules (eligibility before consent, one
 // participation per worker across both studies, completion codes) are the dog study's own code.
 
-import { ApiError, call } from "../dog/api.js";
-import { alreadyTookPart, explain, missingIds, notFromPlatform, platformFromUrl, registration,
+import { ApiError, call, newToken } from "../dog/api.js";
+import { alreadyTookPart, eligible, explain, missingIds, notFromPlatform, platformFromUrl, registration,
          showCompletion } from "../dog/platform.js";
+import { blocked, show, showError } from "../dog/screens.js";
 import { storage } from "../dog/storage.js";
 import { buildQuestionnaire, fillTexts, questionnaireAnswers } from "../dog/texts.js";
 import { TestPlayback } from "./playback.js";
@@ -24,30 +25,6 @@ let playback;
 let playing = null;
 let busy = false;
 
-function newToken() {
-  const bytes = crypto.getRandomValues(new Uint8Array(32));
-  return btoa(String.fromCharCode(...bytes)).replace(/\+/g, "-").replace(/\//g, "_").replace(/=+$/, "");
-}
-
-function show(name) {
-  document.querySelectorAll(".screen").forEach((s) => { s.hidden = s.id !== `screen-${name}`; });
-  if (document.body.dataset.screen !== name) {
-    window.scrollTo(0, 0);
-    $(`#screen-${name} h2`)?.focus({ preventScroll: true });
-  }
-  document.body.dataset.screen = name;
-}
-
-function showError(message) {
-  $("#error-text").textContent = message;
-  $("#error-banner").hidden = false;
-}
-
-function blocked([title, text]) {
-  $("#blocked-title").textContent = title;
-  $("#blocked-text").textContent = text;
-  show("blocked");
-}
 
 async function guarded(action) {
   if (busy) return;
@@ -175,15 +152,6 @@ async function register() {
   return resume();
 }
 
-async function eligible() {
-  try {
-    const { data } = await call("POST", "/api/participants/eligibility", { body: registration(ctx), token: store.get().token });
-    return data.status;
-  } catch (err) {
-    if (err instanceof ApiError && err.status === 409) { blocked(alreadyTookPart(ctx)); return null; }
-    throw err;
-  }
-}
 
 async function start() {
   if (ctx.preview) {
@@ -194,7 +162,7 @@ async function start() {
   }
   if (missingIds(ctx)) return blocked(notFromPlatform(ctx));
   if (ctx.platform !== "direct") {
-    const status = await eligible();
+    const status = await eligible(ctx, store.get().token);
     if (status === null) return;
     if (status === "resume") return register();
     store.clear();
