@@ -32,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout, fo
 from tests.conftest import PG_SERVER, free_port, fresh_postgres_database  # noqa: E402
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
-ADMIN = "bench-admin"
+ADMIN = "bench-admin-token-0123456789abcdefghijklmnop"
 
 
 def serve(database_url: str, workers: int, max_sessions: int, log: Path) -> tuple[subprocess.Popen, str]:

@@ -35,7 +35,7 @@ def start_server(database_url: str, port: int, log: Path, workers: int = 1) -> s
     proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", database_url,
                              "--workers", str(workers)],
                             stdout=log.open("ab"), stderr=subprocess.STDOUT, env=env)
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 90  # a busy shared machine can take that long to import and start
     healthy = False
     while time.monotonic() < deadline:
         try:

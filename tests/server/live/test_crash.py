@@ -7,25 +7,22 @@ continues the session (from its checkpoint and the events after it) where it was
 
 from __future__ import annotations
 
-import csv
-import io
 import signal
 
 import httpx
 import pytest
 
 from server.cli import main
+from server.export import read_database
+from server.live.export import event_rows_from
 from tests.conftest import free_port
 from tests.factories import LiveSocket, bearer, live_session
 from tests.server.test_serve_crash import start_server
 
-ADMIN = "crash-admin"
-
-
-def stored_feedback(url: str, session_id: str) -> list[tuple[int, int]]:
-    text = httpx.get(f"{url}/api/admin/export/live_events.csv", headers=bearer(ADMIN), timeout=30).text
-    return [(int(r["value"]), int(r["step"])) for r in csv.DictReader(io.StringIO(text))
-            if r["session_id"] == session_id and r["kind"] == "feedback"]
+def stored_feedback(database_url: str, session_id: str) -> list[tuple[int, int]]:
+    """(value, step) of the session's stored presses, read from the database itself."""
+    rows = read_database(database_url, event_rows_from)
+    return [(int(r["value"]), int(r["step"])) for r in rows if r["session_id"] == session_id and r["kind"] == "feedback"]
 
 
 @pytest.mark.slow
@@ -51,7 +48,7 @@ def test_sigkill_mid_session_loses_no_acknowledged_feedback_and_the_session_cont
 
     proc = start_server(fresh_database_url, port, log)
     try:
-        stored = stored_feedback(url, made["session_id"])
+        stored = stored_feedback(fresh_database_url, made["session_id"])
         assert stored[:len(acked)] == acked  # every acknowledged press, in order, at its step
         assert len(stored) <= len(acked) + 2  # at most the ones whose ack was lost with the server
         with LiveSocket(url, made) as ws:
