@@ -135,6 +135,7 @@ class LiveSocket:
         self.frames: list[dict] = []
         self.acks: list[dict] = []
         self.errors: list[str] = []
+        self.refused: list[tuple[str, str | None]] = []  # (detail, the refused message's type)
 
     def __enter__(self) -> "LiveSocket":
         return self
@@ -150,6 +151,8 @@ class LiveSocket:
         m = json.loads(self.ws.recv(timeout=timeout))
         {"frame": self.frames, "ack": self.acks, "error": self.errors}[m["type"]].append(
             m["detail"] if m["type"] == "error" else m)
+        if m["type"] == "error":
+            self.refused.append((m["detail"], m["of"]))
         return m
 
     def until(self, check, timeout: float = 10.0) -> dict:

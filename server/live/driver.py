@@ -106,7 +106,7 @@ class Driver:
         applied = False
         for outcome in frame.outcomes:
             if outcome.status == "refused":
-                self._post(error_json(outcome.detail))
+                self._post(error_json(outcome.detail, outcome.event.kind))
             elif outcome.status == "applied":
                 self.seq += 1
                 self.events.append((self.seq, outcome))
@@ -218,10 +218,10 @@ class Driver:
                 try:
                     event = parse(message.get("text"))
                 except BadMessage as exc:
-                    self._post(error_json(str(exc)))
+                    self._post(error_json(str(exc), exc.of))
                     continue
                 if len(self.inbox) >= MAX_PER_TICK:
-                    self._post(error_json("too many messages"))
+                    self._post(error_json("too many messages", event.kind))
                     continue
                 self.inbox.append(event)
         except (WebSocketDisconnect, RuntimeError):

@@ -27,7 +27,12 @@ FIELDS = {"feedback": {"value"}, "pause": set(), "resume": set(), "place_ball": 
 
 
 class BadMessage(ValueError):
-    """A message the socket refuses before the session sees it; str() is the stable detail."""
+    """A message the socket refuses before the session sees it; str() is the stable detail, `of` its type
+    (None when it could not be read as one of the protocol's messages)."""
+
+    def __init__(self, detail: str, of: str | None = None):
+        super().__init__(detail)
+        self.of = of
 
 
 def parse(text: str | None) -> Event:
@@ -44,7 +49,7 @@ def parse(text: str | None) -> Event:
     if not isinstance(kind, str) or kind not in FIELDS:
         raise BadMessage("unknown message type")
     if set(msg) - {"type"} - FIELDS[kind]:
-        raise BadMessage("unexpected field")
+        raise BadMessage("unexpected field", kind)
     return Event(kind, value=msg.get("value"), x=msg.get("x"), y=msg.get("y"), mode=msg.get("mode"))
 
 
@@ -67,8 +72,9 @@ def ack_json(value: float, step: int) -> str:
     return json.dumps({"type": "ack", "value": int(value), "step": step}, separators=(",", ":"))
 
 
-def error_json(detail: str) -> str:
-    return json.dumps({"type": "error", "detail": detail}, separators=(",", ":"))
+def error_json(detail: str, of: str | None) -> str:
+    """An error frame: the stable detail and the type of the message it answers (None: unreadable)."""
+    return json.dumps({"type": "error", "detail": detail, "of": of}, separators=(",", ":"))
 
 
 def _chunk(tag: bytes, data: bytes) -> bytes:

@@ -6,6 +6,8 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from study.envs.turtlebot import TurtleBotEnv
+
 UNKNOWN_LIVE = "unknown live session"
 LIVE_CREATE = "live sessions need the admin token or a participant's token"
 LIVE_CREATE_ADMIN = "live sessions need the admin token"
@@ -34,6 +36,7 @@ class LiveStatus(BaseModel):
     paused: bool
     mode: Literal["train", "test"]
     feedback: dict[str, int] = Field(description='Acknowledged presses: {"+1": n, "+4": n, "-1": n}.')
+    arena: float = Field(TurtleBotEnv.ARENA, description="The arena's side, m: x and y run from -arena/2 to arena/2.")
 
 
 class LiveSessionSummary(LiveStatus):

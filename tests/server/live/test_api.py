@@ -35,7 +35,7 @@ def test_create_then_read_with_the_token(client):
     r = client.get(f"/api/live-sessions/{made['session_id']}", headers=bearer(made["token"]))
     assert r.status_code == 200
     assert r.json() == {"session_id": made["session_id"], "algorithm": "tamer", "step": 0, "t": 0.0, "paused": False,
-                        "mode": "train", "feedback": {"+1": 0, "+4": 0, "-1": 0}}
+                        "mode": "train", "feedback": {"+1": 0, "+4": 0, "-1": 0}, "arena": 4.0}
     assert client.get(f"/api/live-sessions/{made['session_id']}", headers=bearer(ADMIN_TOKEN)).status_code == 200
     mine = [s for s in listing(client) if s["session_id"] == made["session_id"]]
     assert [(s["seed"], s["label"], s["driven"]) for s in mine] == [(5, "pilot 1", False)]

@@ -101,24 +101,25 @@ def test_pause_moves_and_test_mode(live_server, client):
                      ("reset_robot", ""), ("mode", "train")]
 
 
-BAD = [
-    ("not json", "message is not JSON"), ("[1, 2]", "unknown message type"), ('"feedback"', "unknown message type"),
-    ('{"value": 1}', "unknown message type"), ('{"type": "dance"}', "unknown message type"),
-    ('{"type": "feedback", "value": 2}', "feedback value must be 1, 4 or -1"),
-    ('{"type": "feedback", "value": true}', "feedback value must be 1, 4 or -1"),
-    ('{"type": "feedback", "value": "1"}', "feedback value must be 1, 4 or -1"),
-    ('{"type": "feedback"}', "feedback value must be 1, 4 or -1"),
-    ('{"type": "feedback", "value": 1, "at": 3}', "unexpected field"),
-    ('{"type": "pause", "now": true}', "unexpected field"),
-    ('{"type": "place_ball", "x": 0.5}', "x and y must be numbers"),
-    ('{"type": "place_ball", "x": "0.5", "y": 0}', "x and y must be numbers"),
-    ('{"type": "place_ball", "x": NaN, "y": 0}', "x and y must be numbers"),
-    ('{"type": "place_ball", "x": 1e999, "y": 0}', "x and y must be numbers"),
-    ('{"type": "place_cylinder", "x": 2.5, "y": 0}', "outside the arena"),
-    ('{"type": "place_ball", "x": 1.95, "y": 0}', "outside the arena"),
-    ('{"type": "mode", "mode": "play"}', "mode must be train or test"),
-    ('{"type": "mode"}', "mode must be train or test"),
-    ('{"type": "place_ball", "x": 0, "y": 0, "padding": "' + "x" * 600 + '"}', "message too large"),
+BAD = [  # (message, detail, the type the error names)
+    ("not json", "message is not JSON", None), ("[1, 2]", "unknown message type", None),
+    ('"feedback"', "unknown message type", None), ('{"value": 1}', "unknown message type", None),
+    ('{"type": "dance"}', "unknown message type", None),
+    ('{"type": "feedback", "value": 2}', "feedback value must be 1, 4 or -1", "feedback"),
+    ('{"type": "feedback", "value": true}', "feedback value must be 1, 4 or -1", "feedback"),
+    ('{"type": "feedback", "value": "1"}', "feedback value must be 1, 4 or -1", "feedback"),
+    ('{"type": "feedback"}', "feedback value must be 1, 4 or -1", "feedback"),
+    ('{"type": "feedback", "value": 1, "at": 3}', "unexpected field", "feedback"),
+    ('{"type": "pause", "now": true}', "unexpected field", "pause"),
+    ('{"type": "place_ball", "x": 0.5}', "x and y must be numbers", "place_ball"),
+    ('{"type": "place_ball", "x": "0.5", "y": 0}', "x and y must be numbers", "place_ball"),
+    ('{"type": "place_ball", "x": NaN, "y": 0}', "x and y must be numbers", "place_ball"),
+    ('{"type": "place_ball", "x": 1e999, "y": 0}', "x and y must be numbers", "place_ball"),
+    ('{"type": "place_cylinder", "x": 2.5, "y": 0}', "outside the arena", "place_cylinder"),
+    ('{"type": "place_ball", "x": 1.95, "y": 0}', "outside the arena", "place_ball"),
+    ('{"type": "mode", "mode": "play"}', "mode must be train or test", "mode"),
+    ('{"type": "mode"}', "mode must be train or test", "mode"),
+    ('{"type": "place_ball", "x": 0, "y": 0, "padding": "' + "x" * 600 + '"}', "message too large", None),
 ]
 
 
@@ -127,7 +128,7 @@ def test_every_bad_message_gets_its_error_and_changes_nothing(live_server, clien
     with LiveSocket(live_server.url, made) as ws:
         start = ws.frame()
         ws.send(type="place_ball", x=start["robot"]["x"], y=start["robot"]["y"])  # on the robot
-        for raw, _ in BAD:
+        for raw, _, _ in BAD:
             ws.ws.send(raw)
         ws.ws.send(b"\x00\x01binary")
         while len(ws.errors) < len(BAD) + 2:
@@ -135,7 +136,8 @@ def test_every_bad_message_gets_its_error_and_changes_nothing(live_server, clien
         ws.send(type="feedback", value=1)
         ws.until(lambda m: m["type"] == "ack")
     # the socket's own refusals come at once, the session's at its next tick: compare as multisets
-    assert sorted(ws.errors) == sorted(["inside another body"] + [detail for _, detail in BAD] + ["message is not JSON"])
+    want = [("inside another body", "place_ball")] + [(d, of) for _, d, of in BAD] + [("message is not JSON", None)]
+    assert sorted(ws.refused, key=str) == sorted(want, key=str)
     assert [e["kind"] for e in events(client, made["session_id"])] == ["feedback"]
 
 
@@ -147,7 +149,7 @@ def test_a_flood_within_one_tick_is_cut_at_twenty_messages(live_server, client):
             ws.send(type="feedback", value=1)
         while len(ws.acks) + len(ws.errors) < 60:
             ws.read()
-    assert set(ws.errors) == {"too many messages"}
+    assert set(ws.refused) == {("too many messages", "feedback")}
     assert len(ws.acks) == 60 - len(ws.errors) and len(ws.errors) >= 1
 
 
