@@ -20,7 +20,8 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from study.envs.turtlebot import ACTIONS
-from study.live.session import Event, LiveSession
+from study.live.events import Event
+from study.live.session import LiveSession
 
 __all__ = ["LoggedEvent", "Mismatch", "replay"]
 

@@ -13,9 +13,10 @@ A press is applied to the decision the trainer was looking at (the open step, nu
 same step give the same decisions, so a session is its seed, its learner's settings and
 its event log (`docs/live.md`). A session may have a time budget (`limit_step`, its last
 decision; simulated time runs only while it decides, so pauses do not count): once spent,
-the session pauses itself for good and refuses feedback and resuming ("time is up"). Placing and removing objects is checked (inside the
-walls, clear of the other bodies); the offline trainer's own hands (study.envs.scenes)
-work on `session.env` directly, as a person's between bouts.
+the session pauses itself for good and refuses feedback and resuming ("time is up").
+Placing and removing objects is checked (inside the walls, clear of the other bodies);
+the offline trainer's own hands (study.envs.scenes) work on `session.env` directly, as a
+person's between bouts.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ from __future__ import annotations
 import math
 import pickle
 import zlib
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,73 +31,11 @@ from study.agents.feedback import Credit, Press
 from study.agents.realtime import make_agent
 from study.envs import scenes
 from study.envs.turtlebot import TurtleBotEnv
+from study.live.events import FEEDBACK_VALUES, MODES, Event, Frame, Outcome, Refused
 
-__all__ = ["LiveSession", "Event", "Outcome", "Frame", "Refused", "seed_streams", "KINDS", "FEEDBACK_VALUES", "MODES"]
+__all__ = ["LiveSession", "seed_streams"]
 
-KINDS = ("feedback", "pause", "resume", "place_ball", "remove_ball", "place_cylinder", "remove_cylinder",
-         "reset_robot", "mode")
-FEEDBACK_VALUES = (1.0, 4.0, -1.0)
-MODES = ("train", "test")
 WALL = 0.02  # the walls' half thickness, m
-
-
-class Refused(ValueError):
-    """An event the session will not apply; the message is a stable detail string."""
-
-
-@dataclass(frozen=True)
-class Event:
-    """One change a trainer asks for: `kind` is a message type of the live protocol."""
-
-    kind: str
-    value: float | None = None
-    """feedback: +1, +4 or -1."""
-    x: float | None = None
-    y: float | None = None
-    """place_ball / place_cylinder: where, in metres."""
-    mode: str | None = None
-    """mode: "train" or "test"."""
-    t: float | None = None
-    """feedback: when the press landed (simulated s); None: when the session takes it."""
-
-
-@dataclass
-class Outcome:
-    """What became of one event: applied, ignored (it would change nothing) or refused."""
-
-    event: Event
-    step: int
-    """The session's step when it was applied (feedback: the decision it was applied to)."""
-    status: str = "applied"
-    detail: str | None = None
-    credit: Credit | None = None
-    """feedback: what the learner did with it."""
-    pose: tuple[float, float, float] | None = None
-    """reset_robot: where the robot was put."""
-
-    @property
-    def credited_step(self) -> int | None:
-        """feedback: the decision the press was credited to (None: nothing to credit yet)."""
-        back = self.credit.back if self.credit is not None else None
-        return None if back is None else self.step - back
-
-
-@dataclass(frozen=True)
-class Frame:
-    """The session after a tick, as the page draws it."""
-
-    step: int
-    t: float
-    robot: tuple[float, float, float]
-    ball: tuple[float, float] | None
-    cylinder: tuple[float, float] | None
-    action: int | None
-    """The action of decision `step`; None while paused or before the first decision."""
-    probs: tuple[float, ...]
-    paused: bool
-    mode: str
-    outcomes: tuple[Outcome, ...] = field(default=())
-
 
 def _finite(v) -> bool:
     """A JSON number that is a finite float (not a bool, a string, NaN or an int too large for a float)."""
