@@ -58,7 +58,7 @@ def worker_stats(url: str, workers: int, reset: bool) -> dict[str, dict]:
     """Each worker's /api/admin/live-stats (new connections until every worker has answered)."""
     seen: dict[str, dict] = {}
     for _ in range(200):
-        with httpx.Client(timeout=10) as c:  # a fresh connection: the kernel picks a worker
+        with httpx.Client(timeout=60) as c:  # a fresh connection: the kernel picks a worker
             r = c.get(f"{url}/api/admin/live-stats", params={"reset": reset},
                       headers={"Authorization": f"Bearer {ADMIN}"}).json()
         seen.setdefault(r["worker"], r)
