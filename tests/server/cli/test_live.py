@@ -1,11 +1,16 @@
-"""`coachlab robot live` drives a real live session with the scripted trainer; `robot evaluate` scores it."""
+"""`coachlab robot live` drives a real live session with the scripted trainer; `robot evaluate` scores it;
+`coachlab export` writes the live CSVs."""
 
+import csv
+import io
 import json
 
+import httpx
 import pytest
 
 from server.cli import main
-from tests.conftest import free_port
+from tests.conftest import ADMIN_TOKEN, free_port
+from tests.factories import LiveSocket, bearer, live_session, settled
 
 
 @pytest.mark.slow
@@ -36,3 +41,24 @@ def test_robot_live_and_evaluate_refuse_bad_input(live_server, capsys):
         assert main(["robot", *argv]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and reason in err, err
+
+
+def test_export_writes_the_live_sessions_and_events_the_admin_api_serves(live_server, tmp_path, capsys):
+    with httpx.Client(base_url=live_server.url, timeout=30) as c:
+        made = live_session(c, seed=12, label="=cmd|' /C calc'!A0")  # a label a spreadsheet would run
+        with LiveSocket(live_server.url, made) as ws:
+            ws.frame(lambda f: f["step"] >= 10)
+            ws.send(type="feedback", value=-1)
+            ws.send(type="reset_robot")
+            ws.until(lambda m: len(ws.acks) == 1)
+        settled(c, made["session_id"], ADMIN_TOKEN)
+        served = {name: c.get(f"/api/admin/export/{name}", headers=bearer(ADMIN_TOKEN)).text
+                  for name in ("live_sessions.csv", "live_events.csv")}
+    assert main(["export", "--database-url", live_server.settings.database_url, "--out", str(tmp_path)]) == 0
+    for name, text in served.items():
+        assert (tmp_path / name).read_text(encoding="utf-8") == text
+    rows = [r for r in csv.DictReader(io.StringIO(served["live_events.csv"])) if r["session_id"] == made["session_id"]]
+    assert [(r["kind"], r["value"]) for r in rows] == [("feedback", "-1"), ("reset_robot", "")]
+    assert rows[1]["x"] and rows[1]["heading"] and int(rows[0]["credited_step"]) == int(rows[0]["step"]) - 6
+    session = next(r for r in csv.DictReader(io.StringIO(served["live_sessions.csv"])) if r["session_id"] == made["session_id"])
+    assert session["label"].startswith("'=") and session["feedback_minus1"] == "1"
