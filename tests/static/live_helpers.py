@@ -102,13 +102,13 @@ def stored_events(site, session_id: str) -> list[dict]:
              "probs": json.loads(r["probs"]) if r["probs"] else None} for r in rows]
 
 
-def jumped(a: dict, b: dict) -> bool:
-    """Whether the robot moved between two frames more than it can drive in the steps between
-    them (frames may be dropped for a slow page): 0.2 m/s and 0.5 rad/s, 0.033 s a step."""
-    ra, rb, steps = a["robot"], b["robot"], b["step"] - a["step"]
-    turn = abs((rb["heading"] - ra["heading"] + math.pi) % (2 * math.pi) - math.pi)
-    moved = math.dist((ra["x"], ra["y"]), (rb["x"], rb["y"]))
-    return 0 < steps <= 30 and (moved > 0.0066 * steps + 0.08 or turn > 0.0165 * steps + 0.2)
+def within_reach(frame: dict, pose: dict) -> bool:
+    """Whether the frame's robot is where it can have driven from `pose` (x, y, heading, step) by
+    then: 0.2 m/s and 0.5 rad/s, 0.033 s a step (frames may be dropped for a slow page)."""
+    robot, steps = frame["robot"], frame["step"] - pose["step"]
+    turn = abs((robot["heading"] - float(pose["heading"]) + math.pi) % (2 * math.pi) - math.pi)
+    return (math.dist((robot["x"], robot["y"]), (pose["x"], pose["y"])) <= 0.0066 * steps + 0.01
+            and turn <= 0.0165 * steps + 0.01)
 
 
 def counts(page) -> dict[str, int]:

@@ -16,9 +16,9 @@ from study.envs.turtlebot import ACTIONS, TurtleBotEnv
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import bearer
 from tests.static.conftest import Blip
+from tests.static.live_helpers import (BLUE, ORANGE, PINK, SIZES, counts, free_spot, near, open_live, pause,
+                                       pixel, press_and_see_ack, start, stored_events, to_arena, to_screen, within_reach)
 from tests.static.pages import shot
-from tests.static.live_helpers import (BLUE, ORANGE, PINK, SIZES, counts, free_spot, jumped, near, open_live, pause,
-                                       pixel, press_and_see_ack, start, stored_events, to_arena, to_screen)
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -58,10 +58,12 @@ def test_a_person_trains_the_robot_from_the_page(site, new_page):
     page.keyboard.press("t")
     socket.wait(lambda: socket.frame()["mode"] == "train", "train mode")
     assert counts(page) == {"1": 2, "4": 1, "-1": 2}
-    # r carries the robot somewhere else: it jumps between one frame and the next
-    seen = len(socket.of("frame"))
+    # r carries the robot: the frames show it where the server says it put it
     page.keyboard.press("r")
-    socket.wait(lambda: any(jumped(a, b) for a, b in zip(socket.of("frame")[seen:], socket.of("frame")[seen + 1:])), "the robot to be carried")
+    socket.wait(lambda: [e for e in stored_events(site, session_id) if e["kind"] == "reset_robot"], "the reset to be stored")
+    (reset,) = [e for e in stored_events(site, session_id) if e["kind"] == "reset_robot"]
+    socket.wait(lambda: socket.frame()["step"] > reset["step"], "a frame after the reset")
+    assert within_reach(next(f for f in socket.of("frame") if f["step"] > reset["step"]), reset)
 
     # drag the ball to a free spot: it is placed where it was dropped
     frame = socket.frame()
