@@ -111,8 +111,6 @@ function onStatus(status) {
   }
 }
 
-const REFUSED_FEEDBACK = ["session is paused", "learning is off in test mode", "feedback value must be 1, 4 or -1"];
-
 function onMessage(message) {
   if (message.type === "frame") {
     frame = message;
@@ -121,7 +119,7 @@ function onMessage(message) {
     unconfirmed = Math.max(0, unconfirmed - 1);
     panel.acked(message);
   } else if (message.type === "error") {
-    if (REFUSED_FEEDBACK.includes(message.detail)) unconfirmed = Math.max(0, unconfirmed - 1);
+    if (message.of === "feedback") unconfirmed = Math.max(0, unconfirmed - 1); // a press answered, by a no
     panel.refused(message.detail);
   }
 }

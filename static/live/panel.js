@@ -12,6 +12,7 @@ const REFUSALS = {
   "learning is off in test mode": "Testing: learning is off, so feedback is not taken (t trains again).",
   "outside the arena": "That does not fit inside the walls.",
   "inside another body": "Something is in the way there.",
+  "time is up": "Time is up: this session's training time is spent.",
 };
 
 /** Set an element's text only when it changes (a live region would otherwise repeat itself). */

@@ -201,6 +201,13 @@ def test_after_a_network_blip_the_page_reconnects_by_itself(site, new_page):
         socket.wait(lambda: socket.frame()["step"] > step, "the robot to carry on")
         press_and_see_ack(page, socket, "4", 4)
         assert counts(page) == {"1": 1, "4": 1, "-1": 0}
+        # a press refused while paused is answered (the error names it), so it is not left unconfirmed below
+        pause(page, socket, lambda: page.keyboard.press(" "))
+        page.keyboard.press("1")
+        socket.wait(lambda: socket.of("error") and socket.of("error")[-1]["of"] == "feedback", "the refusal")
+        page.wait_for_selector("#ack:has-text('Paused: feedback counts only while the robot runs.')")
+        page.keyboard.press(" ")
+        page.wait_for_selector("body[data-paused=false]")
         # a press whose ack is lost: the page says so, does not resend it, and the server's counts settle it
         blip.deaf = True
         page.keyboard.press("-")
