@@ -22,7 +22,7 @@ import httpx
 import pytest
 
 from tests.conftest import free_port
-from tests.factories import bearer
+from tests.factories import bearer, submit_questionnaire
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 PARTICIPANTS = 12
@@ -101,8 +101,8 @@ def test_sigkill_loses_no_acknowledged_answer(fresh_database_url, tmp_path):
             try:
                 while True:
                     trial = client.get(f"/api/participants/{pid}/trial", headers=headers).json()
-                    if trial["phase"] == "done":
-                        return
+                    if trial["phase"] in ("questionnaire", "done"):
+                        return  # every trial answered
                     key, value = (trial["episode"], trial["step"]), value_for(i, trial["index"])
                     in_flight[pid] = (*key, value)
                     response = client.post(f"/api/participants/{pid}/responses", headers=headers,
@@ -150,15 +150,16 @@ def test_sigkill_loses_no_acknowledged_answer(fresh_database_url, tmp_path):
                     assert again.status_code == (200 if (episode, step) in rows else 201)
                     rows[(episode, step)] = value
                 trial = client.get(f"/api/participants/{pid}/trial", headers=bearer(me["token"])).json()
-                if trial["phase"] != "done":
+                if trial["phase"] not in ("questionnaire", "done"):
                     assert trial["index"] == len(rows), f"{pid} resumes at the wrong trial"
                 # a participant finishing after the restart: every answer lands once
-                while trial["phase"] != "done":
+                while trial["phase"] not in ("questionnaire", "done"):
                     value = value_for(i, trial["index"])
                     r = client.post(f"/api/participants/{pid}/responses", headers=bearer(me["token"]),
                                     json={"episode": trial["episode"], "step": trial["step"], "value": value})
                     assert r.status_code == 201
                     trial = client.get(f"/api/participants/{pid}/trial", headers=bearer(me["token"])).json()
+                assert submit_questionnaire(client, me).status_code == 201
         final = exported(url)
         for i, me in enumerate(people):
             values = [float(r["value"]) for r in final[me["participant_id"]]]

@@ -149,6 +149,7 @@ def test_on_a_tablet_the_buttons_work_by_tap_and_a_finger_drags(site, new_page):
     touch.send("Input.dispatchTouchEvent", {"type": "touchStart", "touchPoints": [{"x": x0, "y": y0}]})
     for i in range(1, 11):
         touch.send("Input.dispatchTouchEvent", {"type": "touchMove", "touchPoints": [{"x": x0 + (x1 - x0) * i / 10, "y": y0 + (y1 - y0) * i / 10}]})
+    page.wait_for_timeout(100)  # the finger rests before it lifts: a lift straight off a fast move is a fling
     touch.send("Input.dispatchTouchEvent", {"type": "touchEnd", "touchPoints": []})
     dropped = to_arena(page, x1, y1)
     socket.wait(lambda: socket.frame()["cylinder"] and math.dist((socket.frame()["cylinder"]["x"], socket.frame()["cylinder"]["y"]), dropped) < 0.02,

@@ -150,7 +150,8 @@ def test_a_person_takes_the_whole_path_and_the_exports_and_report_show_them(robo
     assert kinds[0] == "remove_cylinder" and "place_ball" in kinds and "pause" in kinds and "resume" in kinds
     assert sorted(e["value"] for e in events if e["kind"] == "feedback") == ["-1", "1", "4"]
     answers = {a["item"]: a["answer"] for a in exported(robot_site, "robot_questionnaire", me)}
-    assert answers == {"learned": "5", "difficulty": "2", "strategy": "+1 when it turned to the ball"}
+    # a text starting with "+" would be a formula in a spreadsheet: the export neutralises it with a quote
+    assert answers == {"learned": "5", "difficulty": "2", "strategy": "'+1 when it turned to the ball"}
     assert main(["report", "--study", "robot", "--database-url", robot_site.settings.database_url,
                  "--format", "json"]) == 0
     shown = json.loads(capsys.readouterr().out)
