@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -20,9 +21,18 @@ class Settings(BaseSettings):
     database_url: str = Field(DEFAULT_DATABASE_URL, description="Any SQLAlchemy URL; SQLite paths are relative to the working directory.")
     admin_token: str | None = Field(None, description="Bearer token for /api/admin; `serve` makes and stores one when unset.")
     protocol_file: Path | None = Field(None, description="A JSON protocol replacing the paper's dog study layout.")
+    robot_protocol_file: Path | None = Field(None, description="A JSON robot-study protocol (docs/robot-study.md); "
+                                                               "default: follow, COACH against TAMER, 3 minutes.")
+    robot_workers: int = Field(1, ge=1, le=16, description="Processes per server worker that test robot-study "
+                                                           "robots and measure their training curves.")
     active_minutes: float = Field(30.0, gt=0, description="A started, unfinished participant counts towards balance for this long.")
     prolific_completion_url: str | None = Field(None, description="Where Prolific participants are sent at the end (your study's completion link).")
+    cohort: Literal["live", "pilot"] = Field("live", description="pilot: every participant this server registers is marked pilot.")
     data_dir: Path = Field(Path("data"), description="Where the generated admin token is kept for a non-SQLite database.")
+    live_max_sessions: int = Field(30, ge=1, le=1000, description="Live sessions one worker ticks at once; more connections are closed with 4503.")
+    live_create: Literal["auto", "token", "admin", "open"] = Field(
+        "auto", description="Who may create live sessions: auto (open on loopback, else a token), token (admin or a "
+                            "participant's), admin, or open (docs/live.md).")
 
 
 @lru_cache

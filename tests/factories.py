@@ -1,8 +1,13 @@
-"""Factories for the API tests: register participants and answer their trials."""
+"""Factories for the API tests: register participants and answer their trials; drive live sessions."""
 
 from __future__ import annotations
 
+import json
+import time
+
 import httpx
+from websockets.exceptions import ConnectionClosed
+from websockets.sync.client import connect
 
 
 def bearer(token: str) -> dict[str, str]:
@@ -27,10 +32,23 @@ def answer(client: httpx.Client, participant: dict, trial: dict, value: float, *
                        headers=bearer(participant["token"]))
 
 
+QUESTIONNAIRE = {"learning": 5, "change": "got worse", "dog_owner": "no", "strategy": "=praise good moves"}
+"""Answers to the default protocol's questionnaire (the formula-like text checks the export's neutralising)."""
+
+
+def submit_questionnaire(client: httpx.Client, participant: dict, answers: dict | None = None) -> httpx.Response:
+    return client.post(f"/api/participants/{participant['participant_id']}/questionnaire",
+                       json={"answers": QUESTIONNAIRE if answers is None else answers}, headers=bearer(participant["token"]))
+
+
 def answer_all(client: httpx.Client, participant: dict, value=lambda trial: 10.0) -> list[tuple[dict, float]]:
-    """Answer every remaining trial; returns (trial, value) in order."""
+    """Answer every remaining trial (and the default questionnaire); returns (trial, value) in order."""
     answered = []
     while (trial := current_trial(client, participant))["phase"] != "done":
+        if trial["phase"] == "questionnaire":
+            response = submit_questionnaire(client, participant)
+            assert response.status_code == 201, response.text
+            continue
         v = value(trial)
         response = answer(client, participant, trial, v)
         assert response.status_code == 201, response.text
@@ -40,10 +58,11 @@ def answer_all(client: httpx.Client, participant: dict, value=lambda trial: 10.0
 
 def synthetic_export(folder, *, kind: str = "policy-dependent", participants: int = 90, seed: int = 0,
                      protocol=None):
-    """responses.csv and participants.csv as `coachlab export` writes them, for a crowd simulated
-    offline with the simulator's people and slider noise. `kind` is a trainer of
+    """responses.csv, participants.csv and study.json as `coachlab export` writes them (cohort
+    "synthetic"), for a crowd simulated offline with the simulator's people and slider noise. `kind` is a trainer of
     study.trainers.dog, or "reward" (feedback = 8 x the task reward of the cell entered) or
     "constant" (nothing but each person's bias). Returns the folder."""
+    import json
     from pathlib import Path
 
     import numpy as np
@@ -72,7 +91,8 @@ def synthetic_export(folder, *, kind: str = "policy-dependent", participants: in
         for i in range(n):
             pid = f"{condition[:3]}{i:03d}"
             people.append({"participant_id": pid, "platform": "direct", "condition": condition, "prior_label": label,
-                           "status": "completed", "n_responses": len(trials)}
+                           "status": "completed", "n_responses": len(trials), "cohort": "synthetic",
+                           "comprehension_attempts": 0}
                           | {c: "" for c in ("worker_hash", "assignment_id", "hit_id", "study_id", "session_id",
                                              "started_at", "completed_at", "completion_code")})
             for j, t in enumerate(trials):
@@ -81,9 +101,77 @@ def synthetic_export(folder, *, kind: str = "policy-dependent", participants: in
                                   "state_x": t.state[0], "state_y": t.state[1], "action": t.action,
                                   "next_x": t.next_state[0], "next_y": t.next_state[1], "value": value[i, j],
                                   "touched": int(touched[i, j]), "shown_at": "", "answered_at": "",
-                                  "latency_ms": round(float(ms[i, j]), 1), "trial_index": j})
+                                  "latency_ms": round(float(ms[i, j]), 1), "trial_index": j, "cohort": "synthetic"})
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "responses.csv").write_text(to_csv(responses, RESPONSE_COLUMNS), encoding="utf-8")
     (folder / "participants.csv").write_text(to_csv(people, PARTICIPANT_COLUMNS), encoding="utf-8")
+    (folder / "study.json").write_text(json.dumps(protocol.facts(), indent=2, sort_keys=True) + "\n", encoding="utf-8")
     return folder
+
+
+def settled(client: httpx.Client, session_id: str, admin_token: str) -> dict:
+    """The session's admin row once no worker runs it (its last batch is stored when the lease is released)."""
+    deadline = time.monotonic() + 20
+    while True:
+        rows = client.get("/api/admin/live-sessions", headers=bearer(admin_token)).json()
+        row = next(r for r in rows if r["session_id"] == session_id)
+        if not row["driven"] or time.monotonic() > deadline:
+            return row
+        time.sleep(0.05)
+
+
+def live_session(client: httpx.Client, algorithm: str = "coach", **body) -> dict:
+    response = client.post("/api/live-sessions", json={"algorithm": algorithm, **body})
+    assert response.status_code == 201, response.text
+    return response.json()
+
+
+class LiveSocket:
+    """A page's side of /ws/live/{id} over a real WebSocket: send messages, read frames, acks and errors."""
+
+    def __init__(self, base_url: str, session: dict, token: str | None = None):
+        token = session["token"] if token is None else token
+        query = f"?token={token}" if token else ""
+        self.ws = connect(f"{base_url.replace('http://', 'ws://')}/ws/live/{session['session_id']}{query}",
+                          open_timeout=20, legacy=True)
+        self.frames: list[dict] = []
+        self.acks: list[dict] = []
+        self.errors: list[str] = []
+        self.refused: list[tuple[str, str | None]] = []  # (detail, the refused message's type)
+
+    def __enter__(self) -> "LiveSocket":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.ws.close()
+
+    def send(self, **message) -> None:
+        self.ws.send(json.dumps(message))
+
+    def read(self, timeout: float = 10.0) -> dict:
+        """The next message (noted in frames / acks / errors)."""
+        m = json.loads(self.ws.recv(timeout=timeout))
+        {"frame": self.frames, "ack": self.acks, "error": self.errors}[m["type"]].append(
+            m["detail"] if m["type"] == "error" else m)
+        if m["type"] == "error":
+            self.refused.append((m["detail"], m["of"]))
+        return m
+
+    def until(self, check, timeout: float = 10.0) -> dict:
+        """Read until a message satisfies check(message); that message."""
+        deadline = time.monotonic() + timeout
+        while not check(m := self.read(max(0.01, deadline - time.monotonic()))):
+            assert time.monotonic() < deadline, "the live session never sent what was expected"
+        return m
+
+    def frame(self, check=lambda f: True, timeout: float = 10.0) -> dict:
+        return self.until(lambda m: m["type"] == "frame" and check(m), timeout)
+
+    def closed_with(self, timeout: float = 20.0) -> tuple[int, str]:
+        """(code, reason) the server closed the socket with."""
+        try:
+            while True:
+                self.read(timeout)
+        except ConnectionClosed as exc:
+            return exc.rcvd.code, exc.rcvd.reason

@@ -1,8 +1,12 @@
 """analysis.load: the measured trial per participant, and one-line reasons for bad input."""
 
+import json
+
 import numpy as np
 import pytest
 
+from tests.analysis.conftest import SEED_STUDY
+from analysis.facts import facts_from
 from analysis.load import DataError, Measure, load_csv, measure_sample, participant_status
 
 
@@ -66,6 +70,7 @@ def test_value_outside_slider_is_refused_with_its_line(tmp_path, seed_like, bad,
 
 def test_condition_without_participants_is_named(tmp_path, seed_like, response_rows, write_csv):
     path = write_csv(tmp_path / "responses.csv", response_rows({**seed_like, "steady": []}))
+    (tmp_path / "study.json").write_text(json.dumps(SEED_STUDY))  # the study's conditions, beside the export
     with pytest.raises(DataError, match="no participant in condition 'steady' answered training episode 3 step 0"):
         load_csv(path)
 
@@ -82,7 +87,7 @@ def test_status_filter_can_empty_a_condition(tmp_path, seed_like, response_rows,
 def test_unknown_condition_and_conflicting_answers(seed_like, response_rows):
     rows = response_rows({**seed_like, "sideways": [3]})
     with pytest.raises(DataError, match="unknown condition 'sideways'"):
-        measure_sample(rows)
+        measure_sample(rows, facts=facts_from(SEED_STUDY))
     rows = response_rows(seed_like)
     rows.append({**rows[2], "value": 49})
     with pytest.raises(DataError, match="two different answers"):
@@ -98,3 +103,19 @@ def test_missing_files_and_columns_of_participants(tmp_path, seed_like):
         load_csv(empty)
     with pytest.raises(DataError, match="participants.csv: missing column 'status'"):
         participant_status([{"participant_id": "x", "state": "completed"}])
+
+
+def test_only_one_cohort_is_analysed_and_the_others_are_counted(seed_like, response_rows):
+    from analysis.report import build_report, to_markdown
+
+    rows = response_rows(seed_like)
+    marks = {"imp-0": "pilot", "imp-1": "pilot", "ste-0": "synthetic", "deg-0": "synthetic", "deg-1": "synthetic"}
+    for row in rows:
+        row["cohort"] = marks.get(row["participant_id"], "live")
+    sample = measure_sample(rows, facts=facts_from(SEED_STUDY))
+    assert (sample.cohort, sample.left_out) == ("live", {"pilot": 2, "synthetic": 3})
+    assert [len(v) for v in sample.values.values()] == [len(seed_like[c]) - n for c, n in
+                                                         (("improving", 2), ("steady", 1), ("degrading", 2))]
+    assert "N = 37: live participants only (status unknown or ignored; left out: 2 pilot, 3 synthetic)." in to_markdown(build_report(sample))
+    pilots = measure_sample(rows, facts=facts_from(SEED_STUDY), keep_cohort=None)
+    assert sum(len(v) for v in pilots.values.values()) == 42 and pilots.left_out == {}

@@ -71,3 +71,20 @@ def test_cli_table_records_the_settings_it_changed(capsys):
     assert out["agent_configs"] == {"coach": {"alpha": 0.3}} and out["trainer_config"] == {"p_negative": 0.5}
     assert [(r["behavior"], r["algorithm"]) for r in out["runs"]] == [("follow", "coach")]
     assert set(out["ceiling"]) == {"follow"}
+
+
+def test_train_shows_progress_and_describes_each_behaviour(capsys):
+    from server.cli.robot import BEHAVIOR_HELP
+    from study.trainers.robot import BEHAVIORS
+
+    assert main(["robot", "train", "--behavior", "follow", "--algorithm", "tamer", "--seconds", "4",
+                 "--episodes", "1", "--format", "json"]) == 0
+    err = capsys.readouterr().err
+    assert "train:" in err and "4/4 simulated s" in err  # tqdm on stderr
+    with pytest.raises(SystemExit):
+        main(["robot", "train", "--help"])
+    helptext = " ".join(capsys.readouterr().out.split())
+    assert set(BEHAVIOR_HELP) == set(BEHAVIORS)
+    for behavior, description in BEHAVIOR_HELP.items():
+        assert f"{behavior}: {description}" in helptext
+
