@@ -141,7 +141,7 @@ def test_a_person_takes_the_whole_path_and_the_exports_and_report_show_them(robo
     # what the researcher gets
     me = page.evaluate("JSON.parse(localStorage.getItem('coachlab:robot:direct:direct')).participant_id")
     [row] = [r for r in exported(robot_site, "robot_participants", me)]
-    algorithm = "coach" if "COACH" in debrief else "tamer"
+    algorithm = "coach" if "learned with COACH" in debrief else "tamer"  # the debrief names both
     assert (row["algorithm"], row["status"], row["cohort"], row["completion_code"]) == (algorithm, "completed", "live", code)
     assert (row["feedback_plus1"], row["feedback_plus4"], row["feedback_minus1"]) == ("1", "1", "1")
     assert f"{row['test_successes']} of 2" in score
