@@ -17,7 +17,7 @@ untouched share and the snap choice count as parameters in every model.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -25,7 +25,7 @@ from scipy.optimize import minimize_scalar
 from scipy.stats import chi2
 
 from analysis.newton import newton
-from analysis.slider import answer_loglik, bins
+from analysis.slider import answer_loglik, bins, sample_answers
 
 MODELS = ("task", "policy-dependent", "reward", "constant")
 FEATURES = {"constant": (), "reward": ("reward",), "task": ("quality",), "policy-dependent": ("quality", "improvement")}
@@ -37,6 +37,8 @@ MIN_ANSWERS = 10
 """Touched answers a person needs to enter the pooled test."""
 WEIGHT_BOUND = 1000.0
 RHO_BOUNDS = (-5.0, 5.0)
+BOOTSTRAP_SEED = 20170807
+"""The parametric bootstrap's generator seed (a report is reproducible)."""
 SCREEN, SCREEN_SEED = 32, 20170806
 """Random starting points tried per fit, and their generator's seed (fits are reproducible)."""
 
@@ -279,3 +281,47 @@ def pooled_lrt(crowd: _Crowd, task: Sequence[ModelFit]) -> PooledLRT:
     statistic = max(0.0, 2.0 * float(loglik.sum() - null.sum()))
     return PooledLRT(statistic, 1, float(chi2.sf(statistic, 1)), rho, who, beta[:, 0], beta[:, 1], np.exp(ls),
                      snaps[who])
+
+
+@dataclass(frozen=True)
+class NullCalibration:
+    """The pooled test's null distribution by parametric bootstrap.
+
+    With a few dozen answers per person, the per-person b_i, w_i and sigma_i are fitted
+    with error that the shared rho soaks up (incidental parameters), so the statistic's
+    null mean is well above chi2(1)'s 1 and the asymptotic p rejects too often
+    (docs/models-and-power.md measures it). Crowds drawn from the fitted null (each
+    person's task fit, through the slider's noise model) and refitted exactly as the data
+    were give that mean; the statistic scaled by df / mean is referred to chi2(df) (a
+    bootstrap Bartlett correction, stable with a few dozen replicates), and the Monte
+    Carlo p (the share of replicates at least as large) is kept beside it."""
+
+    reps: int
+    null_mean: float
+    statistic: float
+    """The observed statistic, Bartlett-corrected."""
+    pvalue: float
+    monte_carlo_pvalue: float
+
+
+def calibrate_lrt(people: Sequence[Answers], task: Sequence[ModelFit], observed: PooledLRT, reps: int,
+                  seed: int = BOOTSTRAP_SEED) -> NullCalibration:
+    """Refit the pooled test on `reps` crowds drawn from the task fits (rho = 0)."""
+    rng = np.random.default_rng(seed)
+    p = [f.params for f in task]
+    sigma, snaps, untouched = (np.array([q[k] for q in p]) for k in ("sigma", "snaps", "untouched"))
+    statistics = []
+    for _ in range(reps):
+        drawn = []
+        for i, a in enumerate(people):
+            mu = (p[i]["bias"] + p[i]["w_quality"] * a.quality)[None, :]
+            value, touched = sample_answers(mu, sigma[i:i + 1], snaps[i:i + 1] > 0, untouched[i:i + 1], rng)
+            keep = np.isfinite(a.value)  # an answer missing from the data stays missing
+            drawn.append(replace(a, value=np.where(keep, value[0], a.value), touched=np.where(keep, touched[0], a.touched)))
+        crowd = _Crowd(drawn)
+        statistics.append(pooled_lrt(crowd, fit_model(crowd, "task")).statistic)
+    statistics = np.array(statistics)
+    null_mean = float(np.mean(statistics))
+    corrected = observed.statistic * observed.df / null_mean if null_mean > 0 else observed.statistic
+    return NullCalibration(reps, null_mean, float(corrected), float(chi2.sf(corrected, observed.df)),
+                           float((1 + np.sum(statistics >= observed.statistic)) / (reps + 1)))

@@ -19,11 +19,14 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from scipy.stats import norm
 
-from analysis.models import MIN_ANSWERS, MODELS, Answers, ModelFit, PooledLRT, _Crowd, fit_all, fit_model, pooled_lrt
+from analysis.models import (MIN_ANSWERS, MODELS, Answers, ModelFit, NullCalibration, PooledLRT, _Crowd, calibrate_lrt,
+                             fit_all, fit_model, pooled_lrt)
 from analysis.report import Table, _html_table, _md_table, _p_text
 
 CLEAR_MARGIN = 2.0
 """AIC units by which a best model must lead the next to count as clear."""
+BOOTSTRAP_REPS = 19
+"""Default replicates of the pooled test's null (`coachlab report --models-bootstrap`)."""
 WIDE_INTERVAL = 0.3
 """A share whose 95 % interval is wider than this is too uncertain to report as a finding."""
 
@@ -85,6 +88,13 @@ class ModelsReport:
     pooled: PooledLRT
     population: Population
     alpha: float
+    calibration: NullCalibration | None = None
+    """The pooled test's bootstrap null; None when not run (the asymptotic p is then liberal)."""
+
+    @property
+    def pvalue(self) -> float:
+        """The pooled test's p: calibrated by the bootstrap when it ran."""
+        return self.calibration.pvalue if self.calibration is not None else self.pooled.pvalue
 
     @property
     def share_best(self) -> dict[str, float]:
@@ -124,14 +134,17 @@ def fit_population(people: Sequence[Answers]) -> tuple[Population, PooledLRT]:
     return _population(crowd, pooled), pooled
 
 
-def build_models(people: Sequence[Answers], alpha: float = 0.05) -> ModelsReport:
-    """Fit every model to every participant and test policy dependence over the pooled data."""
+def build_models(people: Sequence[Answers], alpha: float = 0.05, bootstrap: int = BOOTSTRAP_REPS) -> ModelsReport:
+    """Fit every model to every participant and test policy dependence over the pooled data,
+    its null calibrated by `bootstrap` replicates (0: the asymptotic chi2 alone)."""
     crowd = _Crowd(people)
     fits = fit_all(crowd)
     pooled = pooled_lrt(crowd, fits["task"])
+    calibration = (calibrate_lrt(people, fits["task"], pooled, bootstrap)
+                   if bootstrap > 0 and pooled.included.any() else None)
     rows = tuple(ParticipantModels(a.participant_id, a.condition, int(np.sum(np.isfinite(a.value))),
                                    {m: fits[m][i] for m in MODELS}) for i, a in enumerate(people))
-    return ModelsReport(rows, pooled, _population(crowd, pooled), alpha)
+    return ModelsReport(rows, pooled, _population(crowd, pooled), alpha, calibration)
 
 
 def _num(value: float) -> float | None:
@@ -140,7 +153,7 @@ def _num(value: float) -> float | None:
 
 def models_json(report: ModelsReport) -> dict[str, Any]:
     """The "models" key of `coachlab report --format json` (docs/models-and-power.md)."""
-    p = report.pooled
+    p, c = report.pooled, report.calibration
     return {
         "per_participant": [{
             "participant_id": r.participant_id, "condition": r.condition, "answers": r.answers, "best": r.best,
@@ -152,8 +165,11 @@ def models_json(report: ModelsReport) -> dict[str, Any]:
         } for r in report.participants],
         "share_best": report.share_best,
         "clear": report.clear,
-        "pooled_lrt": {"statistic": _num(p.statistic), "df": p.df, "pvalue": _num(p.pvalue), "rho": _num(p.rho),
-                       "participants": int(p.included.sum())},
+        "pooled_lrt": {"statistic": _num(p.statistic), "df": p.df, "pvalue": _num(report.pvalue), "rho": _num(p.rho),
+                       "participants": int(p.included.sum()), "pvalue_asymptotic": _num(p.pvalue),
+                       "bootstrap": None if c is None else {
+                           "reps": c.reps, "null_mean": _num(c.null_mean), "corrected_statistic": _num(c.statistic),
+                           "monte_carlo_pvalue": _num(c.monte_carlo_pvalue)}},
         "evidence_weak": evidence_weak(report),
     }
 
@@ -162,7 +178,7 @@ def evidence_weak(report: ModelsReport) -> bool:
     """Weak: the pooled test does not reject, or the policy-dependent share is too uncertain."""
     n = len(report.participants)
     low, high = wilson(report.share_best["policy-dependent"], n)
-    return bool(not report.pooled.pvalue < report.alpha or high - low > WIDE_INTERVAL)
+    return bool(not report.pvalue < report.alpha or high - low > WIDE_INTERVAL)
 
 
 def models_findings(report: ModelsReport) -> list[str]:
@@ -180,18 +196,21 @@ def models_findings(report: ModelsReport) -> list[str]:
     if left:
         lines.append(f"{left} participant(s) with fewer than {MIN_ANSWERS} touched answers are left out of "
                      f"the pooled test.")
-    test = f"LR = {p.statistic:.2f}, df = {p.df}, {_p_text(p.pvalue)}"
+    c = report.calibration
+    test = (f"LR = {p.statistic:.2f}, df = {p.df}, {_p_text(p.pvalue)} asymptotic" if c is None else
+            f"LR = {p.statistic:.2f}, df = {p.df}; against its null by {c.reps} bootstrap crowds (mean "
+            f"{c.null_mean:.2f}), corrected LR = {c.statistic:.2f}, {_p_text(c.pvalue)}")
     if not p.included.any():
         lines.append("The pooled test is not computable: no participant has enough touched answers.")
-    elif p.pvalue < report.alpha:
+    elif report.pvalue < report.alpha:
+        caveat = ("" if c is not None else " Without the bootstrap this p rejects too often in simulated crowds "
+                  "without policy dependence (docs/models-and-power.md): read it beside the per-participant evidence.")
         lines.append(f"Pooled over the participants, policy dependence improves the fit ({test}): improvement "
-                     f"over the believed policy weighs {p.rho:.2f} times task quality. This test rejects too "
-                     f"often in simulated crowds without policy dependence (docs/models-and-power.md): read it "
-                     f"beside the per-participant evidence.")
+                     f"over the believed policy weighs {p.rho:.2f} times task quality.{caveat}")
     else:
         lines.append(f"Pooled over the participants, there is no evidence of policy dependence ({test}).")
     if evidence_weak(report):
-        why = ("the pooled test does not reject" if not p.pvalue < report.alpha
+        why = ("the pooled test does not reject" if not report.pvalue < report.alpha
                else f"with N = {n} the share of policy-dependent participants is known only to within "
                     f"{100 * low:.0f}-{100 * high:.0f} %")
         lines.append(f"The evidence is weak: {why}.")
@@ -207,7 +226,7 @@ def models_tables(report: ModelsReport) -> tuple[Table, ...]:
                      *(f"{r.fits[m].aic:.1f}" for m in MODELS),
                      f"{pd['w_quality']:.2f}", f"{pd['w_improvement']:.2f}", f"{pd['sigma']:.1f}",
                      "yes" if pd["snaps"] else "no"))
-    p = report.pooled
+    p, c = report.pooled, report.calibration
     return (
         Table("Feedback models per participant (AIC; policy-dependent fit's parameters)",
               ("Participant", "Condition", "Answers", "Best", "Margin", "AIC(task) - AIC(pd)",
@@ -216,10 +235,15 @@ def models_tables(report: ModelsReport) -> tuple[Table, ...]:
         Table("Feedback models over the crowd", ("Model", "Best for", "Share"),
               tuple((m, str(round(s * len(report.participants))), f"{100 * s:.0f} %")
                     for m, s in report.share_best.items()), words=("Model",)),
-        Table("Pooled likelihood-ratio test of policy dependence (shared rho)", ("LR", "df", "p", "rho"),
-              ((f"{p.statistic:.2f}", str(p.df), _p_text(p.pvalue).removeprefix("p ").removeprefix("= "),
-                f"{p.rho:.3f}"),)),
+        Table("Pooled likelihood-ratio test of policy dependence (shared rho)",
+              ("LR", "df", "p (bootstrap-corrected)", "p (asymptotic)", "null mean (bootstrap crowds)", "rho"),
+              ((f"{p.statistic:.2f}", str(p.df), "-" if c is None else _bare_p(c.pvalue), _bare_p(p.pvalue),
+                "-" if c is None else f"{c.null_mean:.2f} ({c.reps})", f"{p.rho:.3f}"),)),
     )
+
+
+def _bare_p(p: float) -> str:
+    return _p_text(p).removeprefix("p ").removeprefix("= ")
 
 
 def models_markdown(report: ModelsReport) -> str:

@@ -76,3 +76,21 @@ def answer_loglik(mu: np.ndarray, log_sigma: np.ndarray, weight: np.ndarray, int
     h_mus = a * n_mus - g_mu * g_s / np.where(weight > 0, weight, 1.0)
     h_ss = a * n_ss - g_s * g_s / np.where(weight > 0, weight, 1.0)
     return loglik, g_mu, h_mumu, h_mus, g_s.sum(axis=1), h_ss.sum(axis=1)
+
+
+def sample_answers(mu: np.ndarray, sigma: np.ndarray, snaps: np.ndarray, untouched: np.ndarray,
+                   rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Answers drawn from this noise model (the inverse of `answer_loglik`): (value, touched).
+
+    Per person (rows) sigma, snaps and the untouched share; per answer mu. A lapse is drawn
+    uniformly and then recorded like any other answer (rounded, clipped, snapped), which is
+    what `bins` assumes of it."""
+    sigma, snaps, untouched = (np.asarray(a)[:, None] for a in (sigma, snaps, untouched))
+    latent = np.where(rng.random(mu.shape) < LAPSE, rng.uniform(LOW, HIGH, mu.shape),
+                      mu + sigma * rng.standard_normal(mu.shape))
+    value = np.clip(np.round(latent), LOW, HIGH)
+    labels = np.array(LABELS)
+    nearest = labels[np.argmin(np.abs(value[..., None] - labels), axis=-1)]
+    value = np.where(snaps & (np.abs(nearest - value) <= SNAP_WINDOW), nearest, value)
+    touched = rng.random(mu.shape) >= untouched
+    return np.where(touched, value, 0.0), touched.astype(float)

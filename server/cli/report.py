@@ -62,6 +62,9 @@ def register(subparsers) -> None:
     p.add_argument("--models", action="store_true",
                    help="also fit the task, policy-dependent, reward and constant feedback models to every "
                         "answer of each participant (AIC per participant, pooled likelihood-ratio test)")
+    p.add_argument("--models-bootstrap", type=int, default=None, metavar="B",
+                   help="with --models: crowds drawn from the fitted null to calibrate the pooled test "
+                        "(default 19; 0 for the asymptotic chi2 alone, which rejects too often)")
     p.add_argument("--protocol", metavar="FILE",
                    help="the study's protocol JSON, for --models (default: the paper's)")
     p.set_defaults(handler=run)
@@ -118,7 +121,7 @@ def _models(args: argparse.Namespace, sample: Sample):
                                         source="responses table", first_line=1)
     except DataError as exc:
         raise UsageError(f"--models: {exc}") from None
-    return build_models(answers_for(trials, protocol))
+    return build_models(answers_for(trials, protocol), alpha=args.alpha, bootstrap=args.models_bootstrap)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -136,6 +139,14 @@ def run(args: argparse.Namespace) -> int:
 
     if not 0 < args.alpha < 1:
         raise UsageError(f"--alpha must be between 0 and 1, not {args.alpha:g}")
+    if args.models_bootstrap is not None and not args.models:
+        raise UsageError("--models-bootstrap goes with --models")
+    if args.models_bootstrap is None:
+        from analysis.models_report import BOOTSTRAP_REPS
+
+        args.models_bootstrap = BOOTSTRAP_REPS
+    if not 0 <= args.models_bootstrap <= 999:
+        raise UsageError(f"--models-bootstrap must be between 0 and 999, not {args.models_bootstrap}")
     measure = None
     if args.episode is not None or args.step is not None or args.phase != "training":
         if args.episode is None:

@@ -9,8 +9,8 @@ import pytest
 from scipy.optimize import minimize
 from scipy.stats import norm
 
-from analysis.models import Answers, _Crowd, _intervals, fit_all, pooled_lrt
-from analysis.slider import LABELS, LAPSE, SNAP_WINDOW, answer_loglik, bins
+from analysis.models import Answers, _Crowd, _intervals, calibrate_lrt, fit_all, fit_model, pooled_lrt
+from analysis.slider import LABELS, LAPSE, SNAP_WINDOW, answer_loglik, bins, sample_answers
 from study.experiments.dog.power import simulate_studies
 from study.protocol import Protocol
 from study.trainers.dog import Move, judged_moves, model_for
@@ -122,3 +122,35 @@ def test_pooled_fit_recovers_the_simulated_weight_of_policy_dependence(pd_crowd)
     assert pooled.rho == pytest.approx(default.improvement_weight / default.task_weight, abs=0.12)
     assert pooled.pvalue < 1e-6 and pooled.df == 1
     assert np.median(pooled.sigma) == pytest.approx(default.noise_sd, rel=0.25)
+
+
+@pytest.mark.parametrize("snaps", [False, True])
+@pytest.mark.parametrize("mu, sigma", [(0.0, 15.0), (37.0, 8.0), (-80.0, 20.0)])
+def test_sampled_answers_follow_the_likelihood_they_are_fitted_with(snaps, mu, sigma):
+    n = 200_000
+    value, touched = sample_answers(np.full((1, n), mu), np.array([sigma]), np.array([snaps]), np.array([0.1]),
+                                    np.random.default_rng(1))
+    assert abs(1 - touched.mean() - 0.1) < 0.005 and np.all(value[touched == 0] == 0)
+    values = np.arange(-50.0, 51.0)
+    lo, hi, uniform = bins(values, snaps)
+    p = np.where(lo <= hi, LAPSE * uniform + (1 - LAPSE) * (norm.cdf((hi - mu) / sigma) - norm.cdf((lo - mu) / sigma)), 0)
+    seen = np.array([(value[touched == 1] == v).sum() for v in values]) / touched.sum()
+    assert np.max(np.abs(seen - p)) < 0.005  # each value's share within sampling error of its probability
+    assert seen[p == 0].sum() == 0  # a snapper never gives an answer the model says it cannot
+
+
+@pytest.mark.slow
+def test_the_bootstrap_calibrates_the_pooled_test():
+    """The asymptotic chi2 rejects this crowd without policy dependence (seed 101 of the
+    experiment in docs/models-and-power.md); against its bootstrap null it does not, and a
+    policy-dependent crowd is still found so."""
+    for kind, seed, rejects in [("policy-independent", 101, False), ("policy-dependent", 10, True)]:
+        people = _crowd(kind, 90, seed)
+        crowd = _Crowd(people)
+        task = fit_model(crowd, "task")
+        observed = pooled_lrt(crowd, task)
+        calibration = calibrate_lrt(people, task, observed, reps=5)
+        assert observed.pvalue < 0.05  # the asymptotic p rejects both
+        assert calibration.null_mean > 1.0  # the statistic's null mean is above chi2(1)'s
+        assert calibration.statistic == pytest.approx(observed.statistic / calibration.null_mean)
+        assert (calibration.pvalue < 0.05) is rejects, (kind, calibration)

@@ -24,8 +24,10 @@ def reports(tmp_path_factory):
     for i, kind in enumerate(KINDS):
         folder = synthetic_export(tmp_path_factory.mktemp(kind), kind=kind, participants=90, seed=10 + i)
         result = folder / "out"
+        reps = "3" if kind in ("policy-dependent", "policy-independent") else "0"  # the bootstrap is slow
         assert main(["report", "--csv", str(folder / "responses.csv"), "--participants",
-                     str(folder / "participants.csv"), "--models", "--cohort", "synthetic", "--out", str(result)]) == 0
+                     str(folder / "participants.csv"), "--models", "--models-bootstrap", reps, "--cohort", "synthetic",
+                     "--out", str(result)]) == 0
         out[kind] = json.loads((result / "report.json").read_text())["models"]
     return out
 
@@ -38,6 +40,7 @@ def _best(models, condition=None):
 def test_a_policy_dependent_crowd_is_found_policy_dependent(reports):
     pd = reports["policy-dependent"]
     assert pd["pooled_lrt"]["pvalue"] < 1e-6 and pd["pooled_lrt"]["df"] == 1
+    assert pd["pooled_lrt"]["bootstrap"]["reps"] == 3 and pd["pooled_lrt"]["pvalue_asymptotic"] < pd["pooled_lrt"]["pvalue"]
     improving = _best(pd, "improving")
     assert improving.count("policy-dependent") > len(improving) / 2
     assert pd["share_best"]["policy-dependent"] > 2 * reports["policy-independent"]["share_best"]["policy-dependent"]
@@ -130,3 +133,12 @@ def test_the_report_page_with_models_fits_a_phone(tmp_path, chromium, width, hei
     assert geometry["img"] <= geometry["view"] and geometry["box"] <= geometry["view"]
     if width < 600:
         assert geometry["inner"] > geometry["outer"]  # the table scrolls in its box
+
+
+@pytest.mark.parametrize("extra, says", [(["--models-bootstrap", "5"], "--models-bootstrap goes with --models"),
+                                         (["--models", "--models-bootstrap", "-1"], "between 0 and 999, not -1")])
+def test_bad_bootstrap_settings_exit_2(tmp_path, capsys, extra, says):
+    folder = synthetic_export(tmp_path, participants=6, seed=1)
+    assert main(["report", "--csv", str(folder / "responses.csv"), "--cohort", "synthetic", *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and says in err
