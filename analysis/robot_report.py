@@ -158,6 +158,11 @@ def findings(report: RobotReport) -> list[str]:
         else:
             lines.append(f"Under {name}, there is no evidence that people's feedback rate changed over the session "
                          f"({numbers}).")
+    missing = {a.name: a.n - max((point["n"] for point in a.curve), default=0) for a in report.algorithms}
+    if any(missing.values()):
+        counts = ", ".join(f"{NAMES.get(name, name)} {k} of {by[name].n}" for name, k in missing.items() if k)
+        lines.append(f"Training curves are missing for {counts} participants: the server computes them after "
+                     f"each test, in the background; export again later for the full figure.")
     return lines
 
 

@@ -104,3 +104,12 @@ def test_unreadable_rows_are_one_line_errors(data, reason):
     with pytest.raises(DataError) as refused:
         robot_sample(data, [])
     assert reason in str(refused.value)
+
+
+def test_missing_training_curves_are_counted_not_hidden():
+    """curves() has every COACH participant's curve and no TAMER participant's."""
+    lines = findings(build_robot_report(robot_sample(rows(), curves())))
+    assert lines[-1].startswith(f"Training curves are missing for TAMER {len(TAMER)} of {len(TAMER)} participants")
+    assert not any("COACH 0" in line for line in lines)
+    everyone = curves() + [{"participant_id": f"tamer-{i}", "t": 0.0, "success": 0.0} for i in range(len(TAMER))]
+    assert not any("missing" in line for line in findings(build_robot_report(robot_sample(rows(), everyone))))
