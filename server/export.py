@@ -120,8 +120,24 @@ def read_database(database_url: str, reader):
         finally:
             engine.dispose()
     except (SQLAlchemyError, ValueError) as exc:
+        if _behind(database_url):
+            raise UnreadableDatabase(f"the database {database_url} has an older schema than this version of "
+                                     f"coachlab: start `coachlab serve --database-url {database_url}` once "
+                                     f"to migrate it, then export") from None
         reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise UnreadableDatabase(f"cannot read the database {database_url}: {reason}") from None
+
+
+def _behind(database_url: str) -> bool:
+    from server.migrate import behind
+
+    engine = make_engine(database_url)
+    try:
+        return behind(engine)
+    except SQLAlchemyError:
+        return False
+    finally:
+        engine.dispose()
 
 
 def response_rows(*, database_url: str) -> list[dict]:

@@ -22,3 +22,15 @@ def upgrade(engine: Engine) -> None:
             connection.execute(text("SELECT pg_advisory_xact_lock(20170805)"))
         config.attributes["connection"] = connection
         command.upgrade(config, "heads")
+
+
+def behind(engine: Engine) -> bool:
+    """Whether the database has tables of an older schema than this code's (a read-only check)."""
+    from alembic.runtime.migration import MigrationContext
+    from alembic.script import ScriptDirectory
+
+    config = Config()
+    config.set_main_option("script_location", str(MIGRATIONS))
+    with engine.connect() as connection:
+        current = set(MigrationContext.configure(connection).get_current_heads())
+    return bool(current) and current != set(ScriptDirectory.from_config(config).get_heads())

@@ -51,3 +51,25 @@ def test_0002_marks_earlier_participants_live_and_keeps_their_answers(fresh_data
             assert conn.execute(text("SELECT id FROM participants")).scalar_one() == "p1"
     finally:
         engine.dispose()
+
+
+def test_export_of_an_older_schema_says_to_migrate_and_changes_nothing(fresh_database_url, tmp_path, capsys):
+    from server.cli import main
+
+    engine = make_engine(fresh_database_url)
+    try:
+        _to(engine, "0001")
+        with engine.connect() as conn:
+            before = conn.execute(text("SELECT version_num FROM alembic_version")).scalars().all()
+    finally:
+        engine.dispose()
+    assert main(["export", "--database-url", fresh_database_url, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "has an older schema" in err and "coachlab serve --database-url" in err
+    engine = make_engine(fresh_database_url)
+    try:
+        with engine.connect() as conn:
+            assert conn.execute(text("SELECT version_num FROM alembic_version")).scalars().all() == before
+    finally:
+        engine.dispose()
+    assert not (tmp_path / "out").exists()
