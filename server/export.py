@@ -15,7 +15,7 @@ import json
 from collections.abc import Iterable
 from datetime import datetime
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -87,10 +87,32 @@ def comprehension_rows_from(session: Session) -> list[dict]:
     return answer_rows_from(session, CHECK)
 
 
+class FactsConflict(ValueError):
+    """The database holds participants of a study whose facts differ from the protocol's."""
+
+
+def facts_conflict(session: Session, facts: dict) -> str | None:
+    """Why `facts` cannot replace the stored ones, or None. The facts say how the answers
+    are analysed (conditions, the measured trial, the slider, the planned tests), so once
+    a participant has joined, serving another protocol on the same database would make
+    the export describe their answers wrongly. Texts are not facts: rewording is fine."""
+    stored = study_facts_from(session)
+    if stored is None or stored == json.loads(json.dumps(facts)):
+        return None
+    joined = session.scalar(select(func.count()).select_from(Participant).where(Participant.study == "dog"))
+    if not joined:
+        return None
+    changed = sorted(k for k in set(stored) | set(facts) if stored.get(k) != json.loads(json.dumps(facts.get(k))))
+    return (f"this database holds {joined} participant(s) of a dog study whose protocol differs in "
+            f"{', '.join(changed)}: serve it with that protocol again, or give the new one a new --database-url")
+
+
 def save_study_facts(session_factory: sessionmaker[Session], facts: dict) -> None:
     """Keep the served protocol's facts in the database (each worker writes the same, one at a time)."""
     with session_factory() as session, session.begin():
         lock_assignment(session)
+        if (why := facts_conflict(session, facts)) is not None:
+            raise FactsConflict(why)
         session.merge(StudyMeta(key=STUDY_KEY, value=json.dumps(facts, sort_keys=True)))
 
 

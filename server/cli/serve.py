@@ -58,7 +58,8 @@ def run(args) -> int:
     import uvicorn
 
     from server.admin_token import resolve_admin_token
-    from server.db import make_engine
+    from server.db import make_engine, make_session_factory
+    from server.export import facts_conflict
     from server.main import create_app
     from server.migrate import upgrade
     from study.protocol import ProtocolError, load_protocol
@@ -75,14 +76,19 @@ def run(args) -> int:
         raise UsageError(str(exc)) from None
     check_port_free(args.host, args.port)
     engine = None
+    conflict = None
     try:
         engine = make_engine(settings.database_url)
         upgrade(engine)
+        with make_session_factory(engine)() as session:
+            conflict = facts_conflict(session, protocol.facts())
     except Exception as exc:  # a bad URL, an unreachable server or an unwritable file: say which, in one line
         raise UsageError(f"cannot open database {settings.database_url}: {str(exc).splitlines()[0]}") from None
     finally:
         if engine is not None:
             engine.dispose()
+    if conflict is not None:
+        raise UsageError(conflict)
     try:
         token, path = resolve_admin_token(settings)
     except OSError as exc:

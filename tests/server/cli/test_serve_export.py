@@ -96,3 +96,50 @@ def test_a_bad_cohort_variable_is_refused_in_one_line(tmp_path, monkeypatch, cap
     assert main(["serve", "--port", str(free_port()), "--database-url", f"sqlite:///{tmp_path / 's.db'}"]) == 2
     assert capsys.readouterr().err == "coachlab: error: COACHLAB_COHORT: Input should be 'live' or 'pilot'\n"
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_serve_refuses_another_protocol_once_participants_joined(tmp_path):
+    """The stored facts say how the answers are analysed: a second protocol on the same
+    database would make the export describe the first study's answers wrongly."""
+    import json
+
+    from tests.study.crowd.test_dog import README_EXAMPLE
+
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server, httpx.Client(base_url=server.url) as client:
+        register(client)
+    (tmp_path / "other.json").write_text(json.dumps(README_EXAMPLE))
+    assert main(["export", "--database-url", url, "--out", str(tmp_path / "before")]) == 0
+    run = subprocess.run([COACHLAB, "serve", "--port", str(free_port()), "--protocol", str(tmp_path / "other.json"),
+                          "--database-url", url], capture_output=True, text=True, timeout=60,
+                         env={**os.environ, "COACHLAB_ADMIN_TOKEN": ADMIN_TOKEN})
+    assert run.returncode == 2 and run.stdout == ""
+    assert run.stderr.count("\n") == 1 and "holds 1 participant(s) of a dog study whose protocol differs in" in run.stderr
+    assert "conditions" in run.stderr
+    assert main(["export", "--database-url", url, "--out", str(tmp_path / "after")]) == 0
+    assert (tmp_path / "after" / "study.json").read_text() == (tmp_path / "before" / "study.json").read_text()
+
+
+def test_a_protocol_may_change_before_anyone_joins(tmp_path):
+    import json
+
+    from server.db import make_engine, make_session_factory
+    from server.export import facts_conflict, save_study_facts, study_facts_from
+    from server.migrate import upgrade
+    from study.protocol import Protocol
+    from tests.study.crowd.test_dog import README_EXAMPLE
+
+    engine = make_engine(f"sqlite:///{tmp_path / 'study.db'}")
+    try:
+        upgrade(engine)
+        factory = make_session_factory(engine)
+        save_study_facts(factory, Protocol().facts())
+        other = Protocol.model_validate(README_EXAMPLE).facts()
+        with factory() as session:
+            assert facts_conflict(session, other) is None and facts_conflict(session, Protocol().facts()) is None
+        save_study_facts(factory, other)
+        with factory() as session:
+            assert study_facts_from(session) == json.loads(json.dumps(other))
+    finally:
+        engine.dispose()
