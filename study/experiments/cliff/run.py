@@ -10,11 +10,10 @@ still has episodes to play. Each pair draws from its own generator, spawned from
 
 from __future__ import annotations
 
-import multiprocessing
+import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from queue import Empty
 from typing import Callable
 
 import numpy as np
@@ -181,8 +180,14 @@ class CliffResult:
 
 
 def run_pair(settings: CliffSettings, strategy_name: str, agent_name: str,
-             progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, int]:
-    """(steps of shape (runs, episodes), policy evaluations solved) of one (strategy, agent) pair."""
+             progress: Callable[[int], None] | None = None, *, loop: Callable | None = None) -> tuple[np.ndarray, int]:
+    """(steps of shape (runs, episodes), policy evaluations solved) of one (strategy, agent) pair.
+
+    `loop` plays the episodes: the compiled loop (study.experiments.cliff.compiled.train)
+    unless another with `train`'s signature is given (the benchmark passes `train`).
+    """
+    if loop is None:
+        from study.experiments.cliff.compiled import train as loop  # loads numba only to run
     layout = LAYOUTS[settings.layout]
     # a stable child stream per pair: the same seed gives the same steps in any selection
     entropy = [settings.seed, STRATEGIES.index(strategy_name), *map(ord, agent_name)]
@@ -191,72 +196,39 @@ def run_pair(settings: CliffSettings, strategy_name: str, agent_name: str,
     plus = settings.plus_reward and parse_agent(agent_name)[0] in ("q", "coach")
     strategy = make_strategy(strategy_name, layout, agent, settings.runs, gamma=settings.gamma,
                              action_reading=settings.action_reading, plus_reward=plus)
-    steps = train(layout, agent, strategy, runs=settings.runs, episodes=settings.episodes,
-                  cap=settings.cap, rng=rng, progress=progress)
+    steps = loop(layout, agent, strategy, runs=settings.runs, episodes=settings.episodes,
+                 cap=settings.cap, rng=rng, progress=progress)
     return steps, getattr(strategy, "solves", 0)
-
-
-_progress_queue = None
-
-
-def _init_worker(queue) -> None:
-    """Hand the worker the queue its progress goes back on."""
-    global _progress_queue
-    _progress_queue = queue
-
-
-def _pair_in_worker(settings: CliffSettings, strategy_name: str, agent_name: str):
-    pending = [0]
-
-    def report(n: int) -> None:  # batch the messages: one per `runs` finished episodes
-        pending[0] += n
-        if pending[0] >= settings.runs:
-            _progress_queue.put(pending[0])
-            pending[0] = 0
-
-    out = run_pair(settings, strategy_name, agent_name, report)
-    _progress_queue.put(pending[0])
-    return out
 
 
 def run_cliff(settings: CliffSettings, progress: Callable[[int], None] | None = None,
               workers: int = 1) -> CliffResult:
     """Train every (strategy, agent) pair of `settings`; `progress(n)` hears of finished episodes.
 
-    With workers > 1 the pairs run in that many processes (each pair's result depends only
-    on the settings, so the steps are the same either way).
+    With workers > 1 the pairs run in that many threads (the compiled loop releases the
+    GIL, and threads share one copy of the compiled code); each pair's result depends
+    only on the settings, so the steps are the same either way.
     """
     result = CliffResult(settings)
     pairs = [(st, ag) for st in settings.strategies for ag in settings.agents]
     began = time.perf_counter()
     if workers <= 1 or len(pairs) == 1:
-        for st, ag in pairs:
-            result.steps[f"{st}/{ag}"], solves = run_pair(settings, st, ag, progress)
-            result.solves += solves
+        outcomes = {(st, ag): run_pair(settings, st, ag, progress) for st, ag in pairs}
     else:
-        ctx = multiprocessing.get_context("spawn")
-        queue = ctx.Queue()
-        # the costliest strategies first, so the processes finish together
+        lock = threading.Lock()
+
+        def report(n: int) -> None:
+            if progress is not None:
+                with lock:
+                    progress(n)
+
+        # the costliest strategies first, so the threads finish together
         order = sorted(pairs, key=lambda p: ("improvement", "action", "task").index(p[0]))
-        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(queue,)) as pool:
-            futures = {pool.submit(_pair_in_worker, settings, st, ag): (st, ag) for st, ag in order}
-            while not all(f.done() for f in futures):
-                _drain(queue, progress, timeout=0.2)
-            _drain(queue, progress, timeout=0.0)
-            outcomes = {pair: f.result() for f, pair in futures.items()}
-        for st, ag in pairs:
-            result.steps[f"{st}/{ag}"], solves = outcomes[(st, ag)]
-            result.solves += solves
+        with ThreadPoolExecutor(workers) as pool:
+            futures = {pair: pool.submit(run_pair, settings, *pair, report) for pair in order}
+            outcomes = {pair: f.result() for pair, f in futures.items()}
+    for st, ag in pairs:
+        result.steps[f"{st}/{ag}"], solves = outcomes[(st, ag)]
+        result.solves += solves
     result.elapsed_s = time.perf_counter() - began
     return result
-
-
-def _drain(queue, progress, timeout: float) -> None:
-    try:
-        n = queue.get(timeout=timeout) if timeout else queue.get_nowait()
-        while True:
-            if progress is not None:
-                progress(n)
-            n = queue.get_nowait()
-    except Empty:
-        pass
