@@ -2,40 +2,36 @@
 
 `train` plays what `study.experiments.cliff.run.train` (the numpy loop) plays, on the
 same learner's and trainer's arrays: the runs step in the order of their index, one
-uniform each per pass, so they draw the same stream and take the same actions. The
-numpy loop spends a dozen numpy calls on every batched step whatever the number of runs
-in it; here a step is a few scalar operations on one run's tables, with nothing per pass.
-The rules below restate study.agents (qlearning, tamer, coach) and study.trainers.cliff
-operation for operation (same order, so the same rounding); tests/study/experiments/
-test_cliff_compiled.py holds the two loops to the same steps.
+uniform each per pass, so they draw the same stream. The numpy loop spends a dozen numpy
+calls on every batched step whatever the number of runs in it; here a step is a few
+scalar operations on one run's tables, with nothing per pass. The rules below restate
+study.agents (qlearning, tamer, coach) and study.trainers.cliff operation for operation,
+in the same order, so under task and action feedback the two loops take the same actions
+and learn the same tables bit for bit (tests/study/experiments/cliff/test_compiled.py).
 
 Improvement feedback keeps V^pi as ImprovementFeedback does (Sherman-Morrison for local
-updates, a fresh solve per step for COACH with a trace) but solves by Gaussian
-elimination inside the band of I - gamma P_pi (a move changes the state index by at most
-the grid's width), without pivoting: the matrix is strictly diagonally dominant by rows,
-for which elimination without pivoting is stable.
-
-Compiled once per machine and cached beside this file (numba's __pycache__, or numba's
-user cache folder where the package folder is read-only; NUMBA_CACHE_DIR moves it).
-The functions release the GIL, so pairs can run in threads.
+updates, a fresh solve per step for COACH with a trace), solved by
+study.trainers.policy_values instead of LAPACK: V^pi is the same to rounding, which is
+all a softmax learner sees, but a greedy learner's exact ties can fall otherwise, so
+Q-learning's and TAMER's runs under improvement feedback are not the numpy loop's.
 """
 
 from __future__ import annotations
 
 from typing import Callable
 
-import numba
 import numpy as np
 
 from study.agents.coach import Coach
 from study.agents.qlearning import QLearning
 from study.agents.tamer import Tamer
 from study.envs.grid import GridLayout
+from study.jit import jit
 from study.trainers.cliff import ActionFeedback, ImprovementFeedback, PlusTaskReward, TaskFeedback
+from study.trainers.policy_values import evaluate_into, numbering, sherman_morrison
 
 Q_LEARNING, TAMER_TEXT, TAMER_REGRESSION, COACH = range(4)
 
-jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 @jit
@@ -113,95 +109,6 @@ def _learn(rule, table, trace, r, s, a, f, s2, done, probs, alpha, gamma, lam, b
 
 
 @jit
-def _band_solve(matrix, x, band):
-    """Solve matrix y = x in place (x (n, k) becomes y), eliminating inside the band without pivoting."""
-    n, k = x.shape
-    for j in range(n):
-        end = min(j + band + 1, n)
-        for i in range(j + 1, end):
-            if matrix[i, j] != 0.0:
-                factor = matrix[i, j] / matrix[j, j]
-                for col in range(j, end):
-                    matrix[i, col] -= factor * matrix[j, col]
-                for col in range(k):
-                    x[i, col] -= factor * x[j, col]
-    for i in range(n - 1, -1, -1):
-        for j in range(i + 1, min(i + band + 1, n)):
-            if matrix[i, j] != 0.0:
-                for col in range(k):
-                    x[i, col] -= matrix[i, j] * x[j, col]
-        for col in range(k):
-            x[i, col] /= matrix[i, i]
-
-
-@jit
-def _evaluate(pi, v, inverse, r, next_state, live, reward, gamma, rank, band, local, matrix, work, rhs):
-    """Fresh V^pi of run r (and, if `local`, M = (I - gamma P_pi)^-1) from its policy pi[r].
-
-    The system is solved with the states renumbered by `rank`, the numbering that keeps
-    the matrix's band narrowest; matrix, work (states, states) and rhs (states, 1) are scratch.
-    """
-    n, n_a = next_state.shape
-    for i in range(n):
-        for j in range(n):
-            matrix[i, j] = 0.0
-    for s in range(n):
-        row = rank[s]
-        for b in range(n_a):
-            matrix[row, rank[next_state[s, b]]] += pi[r, s, b] * (-gamma * live[s])
-        matrix[row, row] += 1.0
-        total = 0.0
-        for b in range(n_a):
-            total += pi[r, s, b] * reward[s, b]
-        rhs[row, 0] = total * live[s]
-    if not local:
-        _band_solve(matrix, rhs, band)
-        for s in range(n):
-            v[r, s] = rhs[rank[s], 0]
-        return
-    for i in range(n):
-        for j in range(n):
-            work[i, j] = 1.0 if i == j else 0.0
-    _band_solve(matrix, work, band)
-    for s in range(n):
-        total = 0.0
-        for t in range(n):
-            inverse[r, s, t] = work[rank[s], rank[t]]
-            total += work[rank[s], rank[t]] * rhs[rank[t], 0]
-        v[r, s] = total
-
-
-@jit
-def _sherman_morrison(m, v, pi, r, s, row, next_state, reward, gamma, delta, u, c_m):
-    """Only pi(s, .) of run r moved (to row): the rank-one update of M and V^pi of
-    ImprovementFeedback._rank_one, in the same order of operations; delta, u, c_m are scratch."""
-    n, n_a = m.shape[1], len(row)
-    for b in range(n_a):
-        delta[b] = row[b] - pi[r, s, b]
-        pi[r, s, b] = row[b]
-    for i in range(n):
-        u[i] = m[r, i, s]
-        c_m[i] = 0.0
-    c_v, d_r = 0.0, 0.0
-    for b in range(n_a):
-        c = -gamma * delta[b]
-        nxt = next_state[s, b]
-        for j in range(n):
-            c_m[j] += c * m[r, nxt, j]
-        c_v += c * v[r, nxt]
-        d_r += delta[b] * reward[s, b]
-    d = 1.0 + c_m[s]
-    step = (d_r - c_v) / d
-    for i in range(n):
-        v[r, i] = v[r, i] + u[i] * step
-    for j in range(n):
-        c_m[j] /= d
-    for i in range(n):
-        for j in range(n):
-            m[r, i, j] = m[r, i, j] - u[i] * c_m[j]
-
-
-@jit
 def _play(rule, alpha, q_gamma, epsilon, lam, beta, table, trace,
           given, watches, plus, gamma, local, refresh, pi, v, inverse, corrections,
           next_state, terminal, live, reward, state_reward, rank, band, start, cap, episodes,
@@ -239,10 +146,10 @@ def _play(rule, alpha, q_gamma, epsilon, lam, beta, table, trace,
                     if probs[b] != pi[r, here, b]:
                         moved = True
                 if moved:
-                    _sherman_morrison(inverse, v, pi, r, here, probs, next_state, reward, gamma, delta, u, c_m)
+                    sherman_morrison(inverse, v, pi, r, here, probs, next_state, reward, gamma, delta, u, c_m)
                     corrections[r] += 1
                     if corrections[r] >= refresh:
-                        _evaluate(pi, v, inverse, r, next_state, live, reward, gamma, rank, band, True,
+                        evaluate_into(pi, v, inverse, r, next_state, live, reward, gamma, rank, band, True,
                                   matrix, work, rhs)
                         corrections[r] = 0
                         solves += 1
@@ -253,7 +160,7 @@ def _play(rule, alpha, q_gamma, epsilon, lam, beta, table, trace,
                             if trace[r, x, b] != 0.0:
                                 _probs(rule, table, r, x, epsilon, beta, pi[r, x])
                                 break
-                _evaluate(pi, v, inverse, r, next_state, live, reward, gamma, rank, band, False,
+                evaluate_into(pi, v, inverse, r, next_state, live, reward, gamma, rank, band, False,
                           matrix, work, rhs)
                 solves += 1
             t[i] += 1
@@ -284,15 +191,6 @@ def _learner(agent) -> tuple:
     if isinstance(agent, Coach):
         return COACH, agent.alpha, 0.0, 0.0, agent.lam, agent.beta, agent.theta, agent.trace
     raise TypeError(f"no compiled rule for {type(agent).__name__}")
-
-
-def numbering(layout: GridLayout) -> tuple[np.ndarray, int]:
-    """(rank, band): the states numbered along the grid's shorter side, so that a move changes
-    the number by at most that side's length, the band of I - gamma P_pi."""
-    x, y = np.arange(layout.n_states) % layout.width, np.arange(layout.n_states) // layout.width
-    rank = y * layout.width + x if layout.width <= layout.height else x * layout.height + y
-    band = int(np.abs(rank[layout.next_state] - rank[:, None]).max())
-    return rank.astype(np.int64), band
 
 
 def train(layout: GridLayout, agent, strategy, *, runs: int, episodes: int, cap: int,

@@ -222,8 +222,12 @@ def run_cliff(settings: CliffSettings, progress: Callable[[int], None] | None = 
                 with lock:
                     progress(n)
 
-        # the costliest strategies first, so the threads finish together
-        order = sorted(pairs, key=lambda p: ("improvement", "action", "task").index(p[0]))
+        # the costliest first (improvement feedback, above all with a trace), so the threads finish together
+        def cost(pair):
+            kind, opts = parse_agent(pair[1])
+            return ("improvement", "action", "task").index(pair[0]), -opts.get("lam", 0.0)
+
+        order = sorted(pairs, key=cost)
         with ThreadPoolExecutor(workers) as pool:
             futures = {pair: pool.submit(run_pair, settings, *pair, report) for pair in order}
             outcomes = {pair: f.result() for pair, f in futures.items()}

@@ -6,7 +6,7 @@ import pytest
 from study.envs.grid import LAYOUTS
 from study.experiments.cliff import compiled
 from study.experiments.cliff.run import CliffSettings, make_agent, train
-from study.trainers.cliff import PolicyEvaluator, evaluate_policy, make_strategy
+from study.trainers.cliff import evaluate_policy, make_strategy
 
 L = LAYOUTS["cliff"]
 AGENTS = ("q", "tamer", "tamer-text", "coach", "coach-0.9")
@@ -51,10 +51,16 @@ def test_improvement_feedback_for_coach_plays_the_numpy_loops_steps(agent_name, 
     assert strategy.solves == ref.solves
 
 
+@pytest.mark.parametrize("refresh", [64, 10**6])
 @pytest.mark.parametrize("agent_name", AGENTS)
-def test_improvement_feedback_keeps_the_exact_values_of_the_policy_learnt(agent_name):
-    """After a few thousand steps (rank-one corrections, fresh inverses or solves) V^pi and M are exact."""
-    steps, agent, strategy = play(compiled.train, "improvement", agent_name, runs=4, episodes=8)
+def test_improvement_feedback_keeps_the_exact_values_of_the_policy_learnt(agent_name, refresh):
+    """After a few thousand steps (rank-one corrections, fresh inverses or solves) V^pi and M are exact,
+    also with no fresh inverse at all (refresh 10**6): rounding does not pile up."""
+    settings = CliffSettings(runs=4, episodes=8, cap=300)
+    agent = make_agent(agent_name, settings, L.n_states)
+    strategy = make_strategy("improvement", L, agent, 4)
+    strategy.refresh = refresh
+    steps = compiled.train(L, agent, strategy, runs=4, episodes=8, cap=300, rng=np.random.default_rng(3))
     assert steps.sum() > 1000
     runs = np.arange(4)
     pi = agent.policy(runs)
@@ -64,24 +70,3 @@ def test_improvement_feedback_keeps_the_exact_values_of_the_policy_learnt(agent_
     if agent.local_update:
         matrix, _ = strategy.evaluate.system(pi)
         np.testing.assert_allclose(strategy.inverse, np.linalg.inv(matrix), atol=1e-9)
-
-
-@pytest.mark.parametrize("name, band", [("cliff", 5), ("dog", 3)])
-def test_banded_evaluation_matches_a_dense_solve(name, band):
-    layout = LAYOUTS[name]
-    rank, found = compiled.numbering(layout)
-    assert found == band and sorted(rank) == list(range(layout.n_states))
-    pi = np.random.default_rng(2).dirichlet(np.ones(4), size=(1, layout.n_states))
-    n = layout.n_states
-    v, inverse = np.zeros((1, n)), np.zeros((1, n, n))
-    scratch = np.empty((n, n)), np.empty((n, n)), np.empty((n, 1))
-    args = (layout.next_state.astype(np.int64), (~layout.terminal).astype(float),
-            layout.state_reward[layout.next_state], 0.99, rank, band)
-    compiled._evaluate(pi, v, inverse, 0, *args, True, *scratch)
-    q_ref, v_ref = evaluate_policy(pi, layout, 0.99)
-    np.testing.assert_allclose(v, v_ref, atol=1e-12)
-    matrix, _ = PolicyEvaluator(layout, 0.99).system(pi)
-    np.testing.assert_allclose(inverse, np.linalg.inv(matrix), atol=1e-12)
-    v2 = np.zeros((1, n))
-    compiled._evaluate(pi, v2, inverse, 0, *args, False, *scratch)
-    np.testing.assert_allclose(v2, v_ref, atol=1e-12)
