@@ -45,7 +45,7 @@ def register(subparsers) -> None:
                    help="Q-learning and COACH also receive the task reward with action/improvement feedback, "
                         "as in the authors' HumanFeedbackEnvironment")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
-                   help="processes to spread the pairs over (default: up to 2); results do not depend on it")
+                   help="threads to spread the pairs over (default: up to 2); results do not depend on it")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
 

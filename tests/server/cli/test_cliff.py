@@ -50,7 +50,7 @@ def test_small_run_shows_the_papers_q_learning_contrast(small_run):
     assert summary["elapsed_s"] > 0
 
 
-@pytest.mark.slow  # spawns two worker processes
+@pytest.mark.slow  # runs the pairs in two threads
 def test_same_seed_same_bytes_and_workers_do_not_matter(tmp_path):
     settings = CliffSettings(runs=4, episodes=10, cap=200, agents=("q", "coach-0.9"), strategies=("task", "improvement"))
     a, b = run_cliff(settings), run_cliff(settings, workers=2)
