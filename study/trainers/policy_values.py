@@ -78,14 +78,14 @@ def evaluate_into(pi, v, inverse, r, next_state, live, reward, gamma, rank, band
             total += pi[r, s, b] * reward[s, b]
         rhs[row, 0] = total * live[s]
     if not local:
-        _band_solve(matrix, rhs, band, False)
+        _band_solve(matrix, rhs, band, local)
         for s in range(n):
             v[r, s] = rhs[rank[s], 0]
         return
     for i in range(n):
         for j in range(n):
             work[i, j] = 1.0 if i == j else 0.0
-    _band_solve(matrix, work, band, True)
+    _band_solve(matrix, work, band, local)
     for s in range(n):
         total = 0.0
         for t in range(n):

@@ -149,7 +149,7 @@ def _play(rule, alpha, q_gamma, epsilon, lam, beta, table, trace,
                     sherman_morrison(inverse, v, pi, r, here, probs, next_state, reward, gamma, delta, u, c_m)
                     corrections[r] += 1
                     if corrections[r] >= refresh:
-                        evaluate_into(pi, v, inverse, r, next_state, live, reward, gamma, rank, band, True,
+                        evaluate_into(pi, v, inverse, r, next_state, live, reward, gamma, rank, band, local,
                                   matrix, work, rhs)
                         corrections[r] = 0
                         solves += 1
@@ -160,7 +160,7 @@ def _play(rule, alpha, q_gamma, epsilon, lam, beta, table, trace,
                             if trace[r, x, b] != 0.0:
                                 _probs(rule, table, r, x, epsilon, beta, pi[r, x])
                                 break
-                evaluate_into(pi, v, inverse, r, next_state, live, reward, gamma, rank, band, False,
+                evaluate_into(pi, v, inverse, r, next_state, live, reward, gamma, rank, band, local,
                           matrix, work, rhs)
                 solves += 1
             t[i] += 1
