@@ -29,6 +29,10 @@ class Settings(BaseSettings):
     prolific_completion_url: str | None = Field(None, description="Where Prolific participants are sent at the end (your study's completion link).")
     cohort: Literal["live", "pilot"] = Field("live", description="pilot: every participant this server registers is marked pilot.")
     data_dir: Path = Field(Path("data"), description="Where the generated admin token is kept for a non-SQLite database.")
+    db_slots: int = Field(8, ge=1, le=64, description="Request transactions in flight per worker process "
+                                                     "(the connection pool holds these and a few for background work).")
+    db_wait_s: float = Field(10.0, gt=0, le=60, description="How long a request may wait for its turn at the "
+                                                             "database before it answers 503 with Retry-After.")
     live_max_sessions: int = Field(30, ge=1, le=1000, description="Live sessions one worker ticks at once; more connections are closed with 4503.")
     live_create: Literal["auto", "token", "admin", "open"] = Field(
         "auto", description="Who may create live sessions: auto (open on loopback, else a token), token (admin or a "

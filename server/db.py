@@ -5,6 +5,9 @@ request that reads then writes (registration, answering a trial) takes the write
 up front, so two workers never interleave and nothing fails on a lock upgrade.
 Read-only work (exports, health) uses `read_only(engine)`, a plain deferred BEGIN.
 PostgreSQL uses its own locks (see `lock_assignment`).
+
+Every wait is short (`LOCK_TIMEOUT_S`): a lock or a connection that does not come in
+time is an error the server answers with 503, never a request that hangs.
 """
 
 from __future__ import annotations
@@ -54,16 +57,32 @@ def sqlite_path(database_url: str) -> Path | None:
     return Path(url.database)
 
 
-def make_engine(database_url: str) -> Engine:
+LOCK_TIMEOUT_S = 5
+"""Longest wait for a lock (SQLite's busy timeout, PostgreSQL's lock_timeout) or a pooled connection."""
+STATEMENT_TIMEOUT_S = 15
+"""PostgreSQL: the longest any statement may run."""
+
+
+def make_engine(database_url: str, *, pool_size: int = 5) -> Engine:
+    """An engine whose pool holds exactly `pool_size` connections (no overflow)."""
     url = make_url(database_url)
     if url.get_backend_name() == "postgresql" and url.drivername == "postgresql":
         url = url.set(drivername="postgresql+psycopg")
+    pool = {"pool_size": pool_size, "max_overflow": 0, "pool_timeout": LOCK_TIMEOUT_S}
     if url.get_backend_name() != "sqlite":
-        return create_engine(url, pool_pre_ping=True)
+        connect_args = {}
+        if url.get_backend_name() == "postgresql":
+            connect_args = {"connect_timeout": LOCK_TIMEOUT_S,
+                            "options": f"-c lock_timeout={LOCK_TIMEOUT_S * 1000} "
+                                       f"-c statement_timeout={STATEMENT_TIMEOUT_S * 1000} "
+                                       f"-c idle_in_transaction_session_timeout={STATEMENT_TIMEOUT_S * 2000}"}
+        return create_engine(url, pool_pre_ping=True, connect_args=connect_args, **pool)
     path = sqlite_path(database_url)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-    engine = create_engine(url, connect_args={"timeout": 30, "check_same_thread": False})
+    else:
+        pool = {}  # in-memory databases use a single-connection pool
+    engine = create_engine(url, connect_args={"timeout": LOCK_TIMEOUT_S, "check_same_thread": False}, **pool)
 
     @event.listens_for(engine, "connect")
     def _on_connect(dbapi_connection, _record):
@@ -72,7 +91,7 @@ def make_engine(database_url: str) -> Engine:
         cursor.execute("PRAGMA journal_mode=WAL")
         cursor.execute("PRAGMA foreign_keys=ON")
         cursor.execute("PRAGMA synchronous=FULL")
-        cursor.execute("PRAGMA busy_timeout=30000")
+        cursor.execute(f"PRAGMA busy_timeout={LOCK_TIMEOUT_S * 1000}")
         cursor.close()
 
     @event.listens_for(engine, "begin")

@@ -6,6 +6,7 @@ The detail strings are part of the public API: clients and tests match on them.
 
 class StudyError(Exception):
     status_code = 400
+    headers: dict[str, str] = {}
 
     def __init__(self, detail: str):
         super().__init__(detail)
@@ -32,6 +33,17 @@ class NotFound(StudyError):
     status_code = 404
 
 
+RETRY_AFTER_S = 2
+"""What a 503 asks the client to wait before trying again (the page adds jitter)."""
+
+
+class Unavailable(StudyError):
+    """Overloaded, or the database cannot take the request now: try again later."""
+
+    status_code = 503
+    headers = {"Retry-After": str(RETRY_AFTER_S)}
+
+
 ALREADY_PARTICIPATED = "already participated"
 OTHER_VALUE = "response already recorded with another value"
 NOT_CURRENT = "not the current trial"
@@ -47,6 +59,9 @@ NOT_CURRENT_ATTEMPT = "not the next attempt"
 OTHER_ANSWERS = "already answered with other answers"
 TRIALS_FIRST = "the questionnaire comes after the last trial"
 WEAK_TOKEN = "a new participant's token must be 32 to 128 URL-safe characters"
+OVERLOADED = "server busy: retry after Retry-After seconds"
+DB_UNAVAILABLE = "database unavailable: retry after Retry-After seconds"
+INTERNAL = "internal server error"
 
 
 def documented(*errors: tuple[int, str]) -> dict:

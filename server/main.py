@@ -1,7 +1,13 @@
-"""The FastAPI app: `create_app(settings)` wires database, protocol and routes."""
+"""The FastAPI app: `create_app(settings)` wires database, protocol, routes and error bodies.
+
+Every error is JSON `{"detail": ...}`: a database that cannot take the request now (a lock
+or connection that did not come in time, a server that went away) is 503 with
+Retry-After, anything unforeseen a JSON 500 (and a traceback in the log).
+"""
 
 from __future__ import annotations
 
+import logging
 import random
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -10,20 +16,26 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, RedirectResponse
 from fastapi.staticfiles import StaticFiles
+from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import TimeoutError as PoolTimeout
 
 from server.admin_token import resolve_admin_token
 from server.config import Settings, get_settings
-from server.db import make_engine, make_session_factory, read_only
-from server.errors import StudyError
+from server.db import make_engine, make_session_factory
+from server.errors import DB_UNAVAILABLE, INTERNAL, OVERLOADED, StudyError, Unavailable, documented
 from server.live.runner import LiveRunner
 from server.migrate import upgrade
 from server.export import save_study_facts
 from server.robot.jobs import RobotJobs
 from server.routes import admin, dog, forms, health, live, live_admin, participants, robot, robot_admin
+from server.transactions import Database
 from study.protocol import load_protocol
 from study.robot_study.protocol import RobotProtocol
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
+BACKGROUND_CONNECTIONS = 4
+"""Pooled connections beyond the requests' slots, for live sessions and robot-study jobs."""
+log = logging.getLogger("coachlab")
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -33,11 +45,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
-        engine = make_engine(settings.database_url)
+        engine = make_engine(settings.database_url, pool_size=settings.db_slots + BACKGROUND_CONNECTIONS)
         upgrade(engine)
+        app.state.database = Database(engine, slots=settings.db_slots, wait_s=settings.db_wait_s)
         app.state.session_factory = make_session_factory(engine)
         save_study_facts(app.state.session_factory, protocol.facts())
-        app.state.read_session_factory = make_session_factory(read_only(engine))
         app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
         await app.state.live.start()
         app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, robot_protocol,
@@ -49,6 +61,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         engine.dispose()
 
     app = FastAPI(title="CoachLab", version="0.1.0", lifespan=lifespan,
+                  responses=documented((503, OVERLOADED), (503, DB_UNAVAILABLE)),
                   description="Crowd studies of human feedback after COACH (MacGlashan et al., ICML 2017).")
     app.state.settings = settings
     app.state.protocol = protocol
@@ -65,13 +78,24 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @app.exception_handler(StudyError)
     async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
-        return JSONResponse({"detail": exc.detail}, status_code=exc.status_code)
+        return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=exc.headers)
+
+    @app.exception_handler(OperationalError)
+    @app.exception_handler(PoolTimeout)
+    async def _database_unavailable(request: Request, exc: Exception) -> JSONResponse:
+        log.warning("%s %s: database unavailable: %s", request.method, request.url.path,
+                    str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+        return await _study_error(request, Unavailable(DB_UNAVAILABLE))
+
+    @app.exception_handler(Exception)
+    async def _internal(_request: Request, _exc: Exception) -> JSONResponse:
+        return JSONResponse({"detail": INTERNAL}, status_code=500)
 
     for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)
-    def index(request: Request) -> RedirectResponse:
+    async def index(request: Request) -> RedirectResponse:
         query = f"?{request.url.query}" if request.url.query else ""
         return RedirectResponse(f"/study/{query}")
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sqlalchemy import select
+from sqlalchemy import or_, select, update
 from sqlalchemy.orm import Session
 
 from server.db import utcnow
@@ -13,14 +13,20 @@ from study.protocol import Trial
 
 
 def current_trial(*, participant: Participant, trials: list[Trial]) -> tuple[int, Trial] | None:
-    """The trial to answer next (noting when it was first shown), or None when all are answered."""
+    """The trial to answer next, or None when all are answered (reads only: see `mark_shown`)."""
     index = participant.n_responses
     if index >= len(trials):
         return None
-    if participant.shown_index != index:
-        participant.shown_index = index
-        participant.shown_at = utcnow()
     return index, trials[index]
+
+
+def mark_shown(*, session: Session, participant_id: str, index: int) -> None:
+    """Note when trial `index` was first served: only while it is still the current one and not noted yet,
+    so a late or repeated call changes nothing."""
+    session.execute(update(Participant).where(
+        Participant.id == participant_id, Participant.n_responses == index,
+        or_(Participant.shown_index.is_(None), Participant.shown_index != index),
+    ).values(shown_index=index, shown_at=utcnow()))
 
 
 def record_response(*, session: Session, participant: Participant, body: Answer, trials: list[Trial]) -> tuple[Response, bool]:

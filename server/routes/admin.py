@@ -4,7 +4,7 @@ from fastapi import APIRouter, Depends
 from fastapi.responses import JSONResponse, PlainTextResponse
 
 from server import export, participants
-from server.deps import ProtocolDep, ReadSessionDep, SettingsDep, require_admin
+from server.deps import DatabaseDep, ProtocolDep, SettingsDep, require_admin
 from server.errors import ADMIN_ONLY, NO_FACTS, NotFound, documented
 from server.schemas import Summary
 
@@ -20,40 +20,46 @@ def _csv(body: str, filename: str) -> CSVResponse:
     return CSVResponse(body, headers={"Content-Disposition": f'attachment; filename="{filename}"'})
 
 
+async def csv_export(db: DatabaseDep, rows_from, columns, filename: str) -> CSVResponse:
+    """`rows_from(session)` as a CSV download, read and written in one read-only transaction's thread."""
+    return _csv(await db.run(lambda session: export.to_csv(rows_from(session), columns), kind="read"), filename)
+
+
 @router.get("/summary", response_model=Summary)
-def get_summary(session: ReadSessionDep, protocol: ProtocolDep, settings: SettingsDep) -> Summary:
+async def get_summary(db: DatabaseDep, protocol: ProtocolDep, settings: SettingsDep) -> Summary:
     """Started, completed, active and abandoned participants per condition."""
-    return Summary(**participants.summary(session=session, conditions=protocol.conditions, active_minutes=settings.active_minutes))
+    return Summary(**await db.run(participants.summary, kind="read", conditions=protocol.conditions,
+                                  active_minutes=settings.active_minutes))
 
 
 @router.get("/export/responses.csv", response_class=CSVResponse)
-def export_responses(session: ReadSessionDep) -> CSVResponse:
+async def export_responses(db: DatabaseDep) -> CSVResponse:
     """Every response, one row each (long format)."""
-    return _csv(export.to_csv(export.response_rows_from(session), export.RESPONSE_COLUMNS), "responses.csv")
+    return await csv_export(db, export.response_rows_from, export.RESPONSE_COLUMNS, "responses.csv")
 
 
 @router.get("/export/participants.csv", response_class=CSVResponse)
-def export_participants(session: ReadSessionDep) -> CSVResponse:
+async def export_participants(db: DatabaseDep) -> CSVResponse:
     """Every participant, worker ids replaced by a salted hash."""
-    return _csv(export.to_csv(export.participant_rows_from(session), export.PARTICIPANT_COLUMNS), "participants.csv")
+    return await csv_export(db, export.participant_rows_from, export.PARTICIPANT_COLUMNS, "participants.csv")
 
 
 @router.get("/export/questionnaire.csv", response_class=CSVResponse)
-def export_questionnaire(session: ReadSessionDep) -> CSVResponse:
+async def export_questionnaire(db: DatabaseDep) -> CSVResponse:
     """Every questionnaire answer, one row each."""
-    return _csv(export.to_csv(export.questionnaire_rows_from(session), export.FORM_COLUMNS), "questionnaire.csv")
+    return await csv_export(db, export.questionnaire_rows_from, export.FORM_COLUMNS, "questionnaire.csv")
 
 
 @router.get("/export/comprehension.csv", response_class=CSVResponse)
-def export_comprehension(session: ReadSessionDep) -> CSVResponse:
+async def export_comprehension(db: DatabaseDep) -> CSVResponse:
     """Every answer to the comprehension check, one row per question and attempt."""
-    return _csv(export.to_csv(export.comprehension_rows_from(session), export.FORM_COLUMNS), "comprehension.csv")
+    return await csv_export(db, export.comprehension_rows_from, export.FORM_COLUMNS, "comprehension.csv")
 
 
 @router.get("/export/study.json", responses=documented((404, NO_FACTS)))
-def export_study(session: ReadSessionDep) -> JSONResponse:
+async def export_study(db: DatabaseDep) -> JSONResponse:
     """The study's facts an analysis needs: conditions, the measured trial, the slider range, the planned tests."""
-    facts = export.study_facts_from(session)
+    facts = await db.run(export.study_facts_from, kind="read")
     if facts is None:
         raise NotFound(NO_FACTS)
     return JSONResponse(facts, headers={"Content-Disposition": 'attachment; filename="study.json"'})

@@ -9,7 +9,7 @@ router = APIRouter(prefix="/api/study", tags=["study"])
 
 
 @router.get("", response_model=StudyOut)
-def get_study(protocol: ProtocolDep) -> StudyOut:
+async def get_study(protocol: ProtocolDep) -> StudyOut:
     """The grid, the example behaviours, the slider and the texts the page renders."""
     return StudyOut(
         layout=protocol.layout,

@@ -2,14 +2,14 @@
 
 from fastapi import APIRouter
 
-from server.db import ping
-from server.deps import ReadSessionDep
+from server.deps import DatabaseDep
 from server.schemas import Health
+from server.transactions import ping
 
 router = APIRouter(tags=["health"])
 
 
 @router.get("/healthz", response_model=Health)
-def healthz(session: ReadSessionDep) -> Health:
+async def healthz(db: DatabaseDep) -> Health:
     """OK when the database answers."""
-    return Health(database=ping(session))
+    return Health(database=await db.run(ping, kind="read"))

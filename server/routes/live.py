@@ -5,7 +5,9 @@ import secrets
 
 from fastapi import APIRouter, Request, WebSocket, status
 
-from server.deps import ReadSessionDep, SessionDep, TokenDep
+from sqlalchemy.orm import Session
+
+from server.deps import DatabaseDep, TokenDep
 from server.errors import BAD_TOKEN, NotFound, Unauthorized, documented
 from server.live import store
 from server.live.schemas import LIVE_CREATE, LIVE_CREATE_ADMIN, UNKNOWN_LIVE, LiveCreate, LiveCreated, LiveStatus
@@ -25,7 +27,7 @@ def _is_admin(request: Request, token: str | None) -> bool:
     return token is not None and secrets.compare_digest(token.encode(), request.app.state.admin_token.encode())
 
 
-def check_may_create(request: Request, session, token: str | None) -> None:
+def check_may_create(request: Request, session: Session, token: str | None) -> None:
     """COACHLAB_LIVE_CREATE: open, open on loopback (auto), the admin's or a participant's token, the admin's only."""
     rule = request.app.state.settings.live_create
     if rule == "open" or (rule == "auto" and _loopback(request.scope.get("server")) and _loopback(request.scope.get("client"))):
@@ -40,18 +42,22 @@ def check_may_create(request: Request, session, token: str | None) -> None:
 
 @router.post("/api/live-sessions", response_model=LiveCreated, status_code=status.HTTP_201_CREATED,
              responses=documented((401, LIVE_CREATE), (401, LIVE_CREATE_ADMIN)))
-def create_live_session(body: LiveCreate, request: Request, session: SessionDep, token: TokenDep) -> LiveCreated:
+async def create_live_session(body: LiveCreate, request: Request, db: DatabaseDep, token: TokenDep) -> LiveCreated:
     """Start a live training session; its token reads it and drives it."""
-    check_may_create(request, session, token)
-    row, secret = store.new_session(session=session, algorithm=body.algorithm, seed=body.seed, label=body.label)
-    return LiveCreated(session_id=row.id, token=secret)
+
+    def work(session: Session) -> LiveCreated:
+        check_may_create(request, session, token)
+        row, secret = store.new_session(session=session, algorithm=body.algorithm, seed=body.seed, label=body.label)
+        return LiveCreated(session_id=row.id, token=secret)
+
+    return await db.run(work)
 
 
 @router.get("/api/live-sessions/{session_id}", response_model=LiveStatus,
             responses=documented((401, BAD_TOKEN), (404, UNKNOWN_LIVE)))
-def get_live_session(session_id: str, request: Request, session: ReadSessionDep, token: TokenDep) -> LiveStatus:
+async def get_live_session(session_id: str, request: Request, db: DatabaseDep, token: TokenDep) -> LiveStatus:
     """Step, clock, pause and mode, and the feedback acknowledged so far."""
-    row = store.find(session=session, session_id=session_id)
+    row = await db.run(store.find, kind="read", session_id=session_id)
     if row is None:
         raise NotFound(UNKNOWN_LIVE)
     if not (store.token_matches(row, token) or _is_admin(request, token)):

@@ -2,33 +2,32 @@
 
 from fastapi import APIRouter, Depends, Request
 
-from server import export
-from server.deps import ReadSessionDep, require_admin
+from server.deps import DatabaseDep, require_admin
 from server.errors import ADMIN_ONLY, documented
 from server.live import export as live_export
 from server.live.schemas import LiveSessionSummary, LiveStats
-from server.routes.admin import CSVResponse, _csv
+from server.routes.admin import CSVResponse, csv_export
 
 router = APIRouter(prefix="/api/admin", tags=["admin"], dependencies=[Depends(require_admin)],
                    responses=documented((401, ADMIN_ONLY)))
 
 
 @router.get("/live-sessions", response_model=list[LiveSessionSummary])
-def list_live_sessions(session: ReadSessionDep) -> list[LiveSessionSummary]:
+async def list_live_sessions(db: DatabaseDep) -> list[LiveSessionSummary]:
     """Every live session, newest first, with its step, counters and whether a worker runs it."""
-    return [LiveSessionSummary(**row) for row in live_export.summaries_from(session)]
+    return [LiveSessionSummary(**row) for row in await db.run(live_export.summaries_from, kind="read")]
 
 
 @router.get("/export/live_sessions.csv", response_class=CSVResponse)
-def export_live_sessions(session: ReadSessionDep) -> CSVResponse:
+async def export_live_sessions(db: DatabaseDep) -> CSVResponse:
     """Every live session, one row each."""
-    return _csv(export.to_csv(live_export.session_rows_from(session), live_export.SESSION_COLUMNS), "live_sessions.csv")
+    return await csv_export(db, live_export.session_rows_from, live_export.SESSION_COLUMNS, "live_sessions.csv")
 
 
 @router.get("/export/live_events.csv", response_class=CSVResponse)
-def export_live_events(session: ReadSessionDep) -> CSVResponse:
+async def export_live_events(db: DatabaseDep) -> CSVResponse:
     """Every stored event of every live session, in order (feedback with its credit)."""
-    return _csv(export.to_csv(live_export.event_rows_from(session), live_export.EVENT_COLUMNS), "live_events.csv")
+    return await csv_export(db, live_export.event_rows_from, live_export.EVENT_COLUMNS, "live_events.csv")
 
 
 @router.get("/live-stats", response_model=LiveStats)

@@ -2,11 +2,11 @@
 
 from fastapi import APIRouter, Depends
 
-from server import export, participants
-from server.deps import ReadSessionDep, RobotProtocolDep, SettingsDep, require_admin
+from server import participants
+from server.deps import DatabaseDep, RobotProtocolDep, SettingsDep, require_admin
 from server.errors import ADMIN_ONLY, documented
 from server.robot import export as robot_export
-from server.routes.admin import CSVResponse, _csv
+from server.routes.admin import CSVResponse, csv_export
 from server.schemas import Summary
 
 router = APIRouter(prefix="/api/admin", tags=["admin"], dependencies=[Depends(require_admin)],
@@ -14,17 +14,17 @@ router = APIRouter(prefix="/api/admin", tags=["admin"], dependencies=[Depends(re
 
 
 @router.get("/robot-study/summary", response_model=Summary)
-def get_summary(session: ReadSessionDep, protocol: RobotProtocolDep, settings: SettingsDep) -> Summary:
+async def get_summary(db: DatabaseDep, protocol: RobotProtocolDep, settings: SettingsDep) -> Summary:
     """Started, completed, active and abandoned robot-study participants per algorithm."""
-    return Summary(**participants.summary(session=session, conditions=protocol.algorithms,
-                                          active_minutes=settings.active_minutes, study="robot"))
+    return Summary(**await db.run(participants.summary, kind="read", conditions=protocol.algorithms,
+                                  active_minutes=settings.active_minutes, study="robot"))
 
 
 def _export(name: str, doc: str):
     rows_from, columns = robot_export.EXPORTS[name]
 
-    def route(session: ReadSessionDep) -> CSVResponse:
-        return _csv(export.to_csv(rows_from(session), columns), name)
+    async def route(db: DatabaseDep) -> CSVResponse:
+        return await csv_export(db, rows_from, columns, name)
 
     route.__doc__ = doc
     router.add_api_route(f"/export/{name}", route, methods=["GET"], response_class=CSVResponse,

@@ -10,6 +10,7 @@ database with data whose expected pattern is known, for `coachlab report`.
 from __future__ import annotations
 
 import asyncio
+import random
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -91,15 +92,27 @@ def questionnaire_answers(items: tuple[dict, ...], rng: np.random.Generator) -> 
     return answers
 
 
+BUSY_RETRIES = 30
+"""How many 503s (server busy) one request waits out, each for its Retry-After plus jitter, as the page does."""
+
+
 async def _request(client: httpx.AsyncClient, method: str, url: str, **kwargs) -> httpx.Response:
-    for attempt in range(RETRIES):
+    busy = 0
+    attempt = 0
+    while True:
         try:
-            return await client.request(method, url, **kwargs)
+            reply = await client.request(method, url, **kwargs)
         except httpx.TransportError:
-            if attempt == RETRIES - 1:
+            attempt += 1
+            if attempt == RETRIES:
                 raise
-            await asyncio.sleep(0.2 * (attempt + 1))
-    raise AssertionError("unreachable")
+            await asyncio.sleep(0.2 * attempt)
+            continue
+        if reply.status_code != 503 or busy == BUSY_RETRIES:
+            return reply
+        busy += 1
+        wait = float(reply.headers.get("Retry-After", "1")) if reply.headers.get("Retry-After", "").isdigit() else 1.0
+        await asyncio.sleep(wait * (0.5 + random.random()))
 
 
 async def run_participant(client: httpx.AsyncClient, view: StudyView, model: FeedbackModel,

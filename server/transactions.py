@@ -1,0 +1,181 @@
+"""Database work for requests: each transaction (lock, work, commit) in one worker-thread call.
+
+A lock taken in one threadpool call and released in a later one (a session dependency
+committing after the route returned) deadlocks once every thread waits for it: the
+holder never gets a thread back to commit. So a route awaits `db.run(work, **kwargs)`:
+the coroutine waits in the event loop for its turn, then a single thread opens a
+session, runs `work(session=..., **kwargs)`, commits and hands back the result.
+
+Turns: at most `slots` transactions are in flight per process (fewer than the pool
+holds, so no request thread waits for a connection). Work that can only run one at a
+time (every write on SQLite, which has one writer; registrations on any backend, which
+decide the balance in turn) goes through a `_Lane`, one transaction after the other,
+so no thread sleeps in SQLite's busy handler or holds a connection while queueing for
+the assignment lock. Work marked `batch=True` (registrations, answers: they raise a
+StudyError only before they write) may share a transaction with others that queued
+meanwhile, with a single commit: one fsync then acknowledges many answers.
+A request that cannot get its turn within `wait_s` answers 503 with Retry-After.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Callable
+from contextlib import asynccontextmanager
+from dataclasses import dataclass, field
+from functools import partial
+from typing import Any, Literal, TypeVar
+
+import anyio.to_thread
+from anyio import CapacityLimiter
+from sqlalchemy import Engine, text
+from sqlalchemy.orm import Session
+
+from server.db import make_session_factory, read_only
+from server.errors import OVERLOADED, StudyError, Unavailable
+
+Kind = Literal["read", "write", "assign"]
+T = TypeVar("T")
+BATCH_MAX = 64
+"""Most requests one batched transaction serves (it holds the write lock that long)."""
+
+
+class Database:
+    """The engine's sessions behind bounded, single-thread transactions (see the module doc)."""
+
+    def __init__(self, engine: Engine, *, slots: int, wait_s: float):
+        self.engine = engine
+        self.wait_s = wait_s
+        self._sessions = {False: make_session_factory(engine), True: make_session_factory(read_only(engine))}
+        self._slots = asyncio.Semaphore(slots)
+        self._threads = CapacityLimiter(slots)
+        sqlite = engine.dialect.name == "sqlite"
+        writer = _Lane(self)
+        self._lanes: dict[str, _Lane | None] = {"read": None, "write": writer if sqlite else None,
+                                                "assign": writer if sqlite else _Lane(self)}
+
+    async def run(self, work: Callable[..., T], /, *, kind: Kind = "write", batch: bool = False, **kwargs) -> T:
+        """`work(session=session, **kwargs)` in one transaction on one thread, once it is our turn."""
+        deadline = asyncio.get_running_loop().time() + self.wait_s
+        if (lane := self._lanes[kind]) is not None:
+            return await lane.submit(_Job(work, kwargs, deadline, batch))
+        async with _turn(self._slots, deadline):
+            call = partial(self._transaction, work, kind == "read", kwargs)
+            return await anyio.to_thread.run_sync(call, limiter=self._threads)
+
+    def _transaction(self, work: Callable[..., T], reading: bool, kwargs: dict) -> T:
+        with self._sessions[reading]() as session, session.begin():
+            return work(session=session, **kwargs)
+
+    def _batch(self, jobs: list[_Job]) -> list[tuple[bool, Any]]:
+        """Every job in one write transaction: (ok, result or StudyError) per job.
+
+        A job's StudyError (a 409, a refused token) leaves the others unaffected: batched work
+        raises them only before it writes (a job that may not is never batched with others).
+        Anything else (a lost connection, a lock timeout, a constraint) fails the whole
+        transaction, and every job in it answers 503."""
+        outcomes = []
+        with self._sessions[False]() as session, session.begin():
+            for job in jobs:
+                try:
+                    outcomes.append((True, job.work(session=session, **job.kwargs)))
+                except StudyError as exc:
+                    if len(jobs) == 1:
+                        raise
+                    outcomes.append((False, exc))
+        return outcomes
+
+
+@dataclass
+class _Job:
+    work: Callable[..., Any]
+    kwargs: dict
+    deadline: float
+    batch: bool
+    future: asyncio.Future = field(default_factory=lambda: asyncio.get_running_loop().create_future())
+
+
+class _Lane:
+    """One transaction at a time; batchable jobs that queue meanwhile share the next one."""
+
+    def __init__(self, db: Database):
+        self.db = db
+        self.queue: list[_Job] = []
+        self.draining = False
+        self.task: asyncio.Task | None = None
+
+    async def submit(self, job: _Job) -> Any:
+        self.queue.append(job)
+        if not self.draining:
+            self.draining = True
+            self.task = asyncio.get_running_loop().create_task(self._drain())  # a reference: tasks are weakly held
+        return await job.future
+
+    def _next(self) -> list[_Job]:
+        """The jobs of the next transaction: one unbatchable job, or a run of batchable ones."""
+        now = asyncio.get_running_loop().time()
+        while self.queue:
+            job = self.queue[0]
+            if job.deadline < now or job.future.done():  # waited too long, or the request went away
+                self.queue.pop(0)
+                _settle(job, False, Unavailable(OVERLOADED))
+                continue
+            if not job.batch:
+                return [self.queue.pop(0)]
+            n = 0
+            while n < len(self.queue) and n < BATCH_MAX and self.queue[n].batch:
+                n += 1
+            batch, self.queue = self.queue[:n], self.queue[n:]
+            late = [j for j in batch if j.deadline < now or j.future.done()]
+            for j in late:
+                _settle(j, False, Unavailable(OVERLOADED))
+            batch = [j for j in batch if j not in late]
+            if batch:
+                return batch
+        return []
+
+    async def _drain(self) -> None:
+        jobs: list[_Job] = []
+        try:
+            while jobs := self._next():
+                try:
+                    async with self.db._slots:
+                        outcomes = await anyio.to_thread.run_sync(self.db._batch, jobs, limiter=self.db._threads)
+                except Exception as exc:  # the transaction itself failed: nothing of it was stored
+                    outcomes = [(False, exc)] * len(jobs)
+                for job, (ok, value) in zip(jobs, outcomes):
+                    _settle(job, ok, value)
+                jobs = []
+        finally:  # normally a no-op; on shutdown nobody is left waiting
+            for job in jobs + self.queue:
+                _settle(job, False, Unavailable(OVERLOADED))
+            self.queue = []
+            self.draining = False
+
+
+def _settle(job: _Job, ok: bool, value: Any) -> None:
+    if job.future.done():  # the request went away
+        return
+    if ok:
+        job.future.set_result(value)
+    else:
+        job.future.set_exception(value)
+
+
+@asynccontextmanager
+async def _turn(lock: asyncio.Semaphore, deadline: float):
+    try:
+        async with asyncio.timeout_at(deadline):
+            await lock.acquire()
+    except TimeoutError:
+        raise Unavailable(OVERLOADED) from None
+    try:
+        yield
+    finally:
+        lock.release()
+
+
+def ping(*, session: Session) -> str:
+    """Round-trip to the database; the backend's name."""
+    session.execute(text("SELECT 1"))
+    return session.get_bind().dialect.name
