@@ -13,6 +13,8 @@ Platform = Literal["mturk", "prolific", "direct"]
 Cohort = Literal["live", "pilot", "synthetic"]
 Phase = Literal["tutorial", "training"]
 PlatformId = Annotated[str | None, Field(max_length=128)]
+INT32_MAX = 2**31 - 1
+"""The largest value an INTEGER column holds on every backend (PostgreSQL's is 32-bit)."""
 
 
 class Registration(BaseModel):
@@ -99,11 +101,11 @@ class Answer(BaseModel):
 
     model_config = ConfigDict(extra="forbid", strict=True)
 
-    episode: int = Field(ge=0)
-    step: int = Field(ge=0)
+    episode: int = Field(ge=0, le=INT32_MAX)
+    step: int = Field(ge=0, le=INT32_MAX)
     value: float = Field(ge=SLIDER_MIN, le=SLIDER_MAX, allow_inf_nan=False)
     touched: bool = False
-    client_ms: float | None = Field(None, ge=0, allow_inf_nan=False)
+    client_ms: float | None = Field(None, ge=0, le=1e12, allow_inf_nan=False)
 
 
 class Recorded(BaseModel):
