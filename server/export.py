@@ -12,6 +12,7 @@ import csv
 import hashlib
 import io
 import json
+import re
 from collections.abc import Iterable
 from datetime import datetime
 
@@ -35,7 +36,9 @@ PARTICIPANT_COLUMNS = [
 ]
 FORM_COLUMNS = ["participant_id", "cohort", "condition", "attempt", "item", "answer", "correct", "answered_at"]
 STUDY_KEY = "study"
-FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+FORMULA_STARTS = ("=", "+", "-", "@")
+BREAKING = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+"""Characters that end a row for some reader (csv, str.splitlines, a spreadsheet) or corrupt a cell."""
 
 
 def _time(value: datetime | None) -> str:
@@ -161,11 +164,21 @@ def export_files(*, database_url: str, exports: dict | None = None) -> dict[str,
     return read_database(database_url, read)
 
 
+def _escape(match: re.Match) -> str:
+    code = ord(match.group())
+    return f"\\x{code:02x}" if code < 256 else f"\\u{code:04x}"
+
+
 def _safe(value):
-    """Neutralise text a spreadsheet would run as a formula (numbers stay numbers)."""
-    if isinstance(value, str) and value.startswith(FORMULA_STARTS):
-        return "'" + value
-    return value
+    """A cell that can neither break its row nor run as a formula (numbers stay numbers).
+
+    Control characters and line separators (refused in new ids, but possible in free-text
+    answers and older data) are written as visible escapes, e.g. "\\x0d"; text a spreadsheet
+    would run as a formula gets a leading apostrophe."""
+    if not isinstance(value, str):
+        return value
+    value = BREAKING.sub(_escape, value)
+    return "'" + value if value.startswith(FORMULA_STARTS) else value
 
 
 def to_csv(rows: Iterable[dict], columns: list[str]) -> str:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import re
+import unicodedata
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
 from study.protocol import SLIDER_LABELS, SLIDER_MAX, SLIDER_MIN, Cell, Layout
 from study.texts import Texts
@@ -12,16 +14,39 @@ from study.texts import Texts
 Platform = Literal["mturk", "prolific", "direct"]
 Cohort = Literal["live", "pilot", "synthetic"]
 Phase = Literal["tutorial", "training"]
-PlatformId = Annotated[str | None, Field(max_length=128)]
+ID_CHARS = r"[^\u0000-\u001f\u007f-\u009f\u200b-\u200f\u2028-\u202e\u2060-\u2069\ufeff]*"
+ID_PATTERN = f"^{ID_CHARS}$"
+"""Ids hold no control characters, line or paragraph separators, zero-width or bidi controls."""
+
+
+def _printable(value: str | None) -> str | None:
+    """Refuse what ID_PATTERN excludes (and lone surrogates) anywhere, ends included; then trim,
+    and a blank id becomes None."""
+    if value is None:
+        return None
+    if not re.fullmatch(ID_CHARS, value) or any(unicodedata.category(ch) == "Cs" for ch in value):
+        raise ValueError("ids may not contain control characters or line breaks")
+    return value.strip() or None
+
+
+PlatformId = Annotated[str | None, Field(max_length=128, json_schema_extra={"pattern": ID_PATTERN}),
+                       AfterValidator(_printable)]
 INT32_MAX = 2**31 - 1
 """The largest value an INTEGER column holds on every backend (PostgreSQL's is 32-bit)."""
 
 
 class Registration(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    """Ids are trimmed and blank ones dropped."""
+
+    model_config = ConfigDict(extra="forbid", json_schema_extra={
+        "description": "worker_id is required (not blank) for platforms mturk and prolific; "
+                       "an MTurk preview (assignment_id ASSIGNMENT_ID_NOT_AVAILABLE) cannot register.",
+        "if": {"properties": {"platform": {"enum": ["mturk", "prolific"]}}, "required": ["platform"]},
+        "then": {"required": ["worker_id"], "properties": {"worker_id": {"type": "string", "pattern": "\\S"}}},
+    })
 
     platform: Platform
-    worker_id: str | None = Field(None, min_length=1, max_length=128)
+    worker_id: PlatformId = None
     assignment_id: PlatformId = None
     hit_id: PlatformId = None
     study_id: PlatformId = None

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import pytest
+from sqlalchemy import create_engine, text
 
+from analysis.load import read_csv
 from tests.factories import bearer, current_trial, register
 
 
@@ -22,3 +24,31 @@ def test_numbers_outside_a_column_are_422_and_store_nothing(api, admin, field, v
     assert reply.status_code == 422 and reply.json()["detail"][0]["loc"] == ["body", field]
     assert current_trial(api, me)["index"] == 0
     assert api.get("/healthz").status_code == 200  # the connection and the server are fine
+
+
+@pytest.mark.parametrize("value", ["A\x00B", "\r=1", "a\nb", "end\n", "x\u2028y", "tab\there", "\x85", "\u202eRTL"])
+def test_ids_with_control_characters_are_refused(api, admin, value):
+    reply = api.post("/api/participants", json={"platform": "mturk", "worker_id": "W1", "assignment_id": value})
+    assert reply.status_code == 422
+    assert "ids may not contain control characters or line breaks" in reply.text
+    worker = api.post("/api/participants", json={"platform": "prolific", "worker_id": value, "study_id": "S"})
+    assert worker.status_code == 422
+    assert summary_started(api, admin) == 0
+
+
+def test_a_cell_can_never_break_a_csv_row(api, admin, live_server, tmp_path):
+    """Ids stored before they were checked (or by hand) still export one row per participant."""
+    people = [register(api, "mturk", worker_id=f"W{i}", assignment_id=f"A{i}") for i in range(4)]
+    nasty = ["\r=1", "two\nlines", "bell\x07", "sep\u2028arator"]
+    engine = create_engine(live_server.settings.database_url)
+    with engine.begin() as conn:
+        for person, value in zip(people, nasty):
+            conn.execute(text("UPDATE participants SET assignment_id = :v, hit_id = :v WHERE id = :id"),
+                         {"v": value, "id": person["participant_id"]})
+    engine.dispose()
+    body = api.get("/api/admin/export/participants.csv", headers=admin).text
+    (tmp_path / "participants.csv").write_text(body, encoding="utf-8")
+    rows = read_csv(tmp_path / "participants.csv")
+    assert len(rows) == 4 and len(body.splitlines()) == 5
+    assert {r["assignment_id"] for r in rows} == {"\\x0d=1", "two\\x0alines", "bell\\x07", "sep\\u2028arator"}
+    assert not any(c in body for c in "\r\x07\u2028")
