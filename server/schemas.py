@@ -17,6 +17,9 @@ Phase = Literal["tutorial", "training"]
 ID_CHARS = r"[^\u0000-\u001f\u007f-\u009f\u200b-\u200f\u2028-\u202e\u2060-\u2069\ufeff]*"
 ID_PATTERN = f"^{ID_CHARS}$"
 """Ids hold no control characters, line or paragraph separators, zero-width or bidi controls."""
+WORKER_CASE = {"mturk": str.upper, "prolific": str.lower}
+"""Worker ids fold case where the platform's ids have one case: MTurk's are upper-case
+letters and digits, Prolific's lower-case hex; a direct link's id is kept as typed."""
 
 
 def _printable(value: str | None) -> str | None:
@@ -36,7 +39,7 @@ INT32_MAX = 2**31 - 1
 
 
 class Registration(BaseModel):
-    """Ids are trimmed and blank ones dropped."""
+    """Ids are trimmed and blank ones dropped; worker ids fold case per platform (`WORKER_CASE`)."""
 
     model_config = ConfigDict(extra="forbid", json_schema_extra={
         "description": "worker_id is required (not blank) for platforms mturk and prolific; "
@@ -57,6 +60,8 @@ class Registration(BaseModel):
     def _worker_for_platforms(self) -> Registration:
         if self.platform != "direct" and not self.worker_id:
             raise ValueError(f"worker_id is required for platform {self.platform}")
+        if self.worker_id and self.platform in WORKER_CASE:
+            self.worker_id = WORKER_CASE[self.platform](self.worker_id)
         if self.platform == "mturk" and self.assignment_id == "ASSIGNMENT_ID_NOT_AVAILABLE":
             raise ValueError("a Mechanical Turk preview cannot register: accept the HIT first")
         return self

@@ -52,3 +52,18 @@ def test_a_cell_can_never_break_a_csv_row(api, admin, live_server, tmp_path):
     assert len(rows) == 4 and len(body.splitlines()) == 5
     assert {r["assignment_id"] for r in rows} == {"\\x0d=1", "two\\x0alines", "bell\\x07", "sep\\u2028arator"}
     assert not any(c in body for c in "\r\x07\u2028")
+
+
+def test_worker_ids_are_trimmed_and_fold_case_per_platform(api, admin):
+    register(api, "mturk", worker_id="CaseWorker", assignment_id="A1")
+    for again in ("caseworker", "CaseWorker ", " CASEWORKER"):
+        reply = api.post("/api/participants", json={"platform": "mturk", "worker_id": again, "assignment_id": "A2"})
+        assert (reply.status_code, reply.json()) == (409, {"detail": "already participated"}), again
+    register(api, "prolific", worker_id="5F0A ", study_id="S")
+    assert api.post("/api/participants", json={"platform": "prolific", "worker_id": "5f0a"}).status_code == 409
+    register(api, "direct", worker_id="Kept")
+    assert register(api, "direct", worker_id="kept")["participant_id"]  # a direct link's ids keep their case
+    for blank in ("", " ", "\u3000"):
+        reply = api.post("/api/participants", json={"platform": "mturk", "worker_id": blank, "assignment_id": "A"})
+        assert reply.status_code == 422 and "worker_id is required" in reply.text, repr(blank)
+    assert summary_started(api, admin) == 4
