@@ -7,9 +7,11 @@ Balance is counted within a study and a cohort."""
 from __future__ import annotations
 
 import hashlib
+import math
 import random
 import re
 import secrets
+from collections import Counter
 from collections.abc import Iterable, Mapping
 from datetime import timedelta
 
@@ -25,6 +27,19 @@ CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"  # no 0/O, 1/I: codes get typ
 
 
 TOKEN_RE = re.compile(r"[A-Za-z0-9_-]{32,128}")
+TOKEN_MIN_BITS = 100
+"""A page-made token (43 random URL-safe characters) carries about 180 bits by this measure,
+a random 32-character one at least 120; "a" * 32 carries none."""
+
+
+def random_enough(token: str) -> bool:
+    """URL-safe, 32-128 characters, and not visibly patterned: its length times the Shannon
+    entropy of its characters is at least TOKEN_MIN_BITS (a screen against "a" * 32 or "abab...",
+    not a proof of randomness)."""
+    if not TOKEN_RE.fullmatch(token):
+        return False
+    bits = -sum(n * math.log2(n / len(token)) for n in Counter(token).values())
+    return bits >= TOKEN_MIN_BITS
 
 
 def hash_token(token: str) -> str:
@@ -104,7 +119,7 @@ def register(*, session: Session, body: Registration, token: str | None, conditi
             raise Conflict(ALREADY_PARTICIPATED)
     if mine is not None:
         raise Forbidden(OTHER_PARTICIPANT)
-    if token is not None and not TOKEN_RE.fullmatch(token):
+    if token is not None and not random_enough(token):
         raise Invalid(WEAK_TOKEN)
     cohort = cohort_of(body.cohort, cohort)
     counts = balance_counts(session=session, conditions=conditions, active_minutes=active_minutes, cohort=cohort,

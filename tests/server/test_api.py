@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import secrets
 from concurrent.futures import ThreadPoolExecutor
 
 import httpx
@@ -231,18 +232,23 @@ def test_one_worker_registering_from_many_tabs_gets_one_place(api, live_server):
 
 
 def test_a_page_made_token_makes_registration_retry_safe(api):
-    token = "T" * 43
-    body = {"platform": "prolific", "worker_id": "PP9", "study_id": "S", "session_id": "X"}
+    token, other = secrets.token_urlsafe(32), secrets.token_urlsafe(32)
+    body = {"platform": "prolific", "worker_id": "pp9", "study_id": "S", "session_id": "X"}
     first = api.post("/api/participants", json=body, headers=bearer(token))
     assert first.status_code == 201 and first.json()["token"] == token
     retry = api.post("/api/participants", json=body, headers=bearer(token))  # the first answer was lost
     assert (retry.status_code, retry.json()) == (200, first.json())
-    direct = api.post("/api/participants", json={"platform": "direct"}, headers=bearer("D" * 43))
-    assert api.post("/api/participants", json={"platform": "direct"}, headers=bearer("D" * 43)).json() == direct.json()
-    weak = api.post("/api/participants", json={"platform": "direct"}, headers=bearer("short"))
-    assert (weak.status_code, weak.json()) == (422, {"detail": "a new participant's token must be 32 to 128 URL-safe characters"})
+    direct = api.post("/api/participants", json={"platform": "direct"}, headers=bearer(other))
+    assert api.post("/api/participants", json={"platform": "direct"}, headers=bearer(other)).json() == direct.json()
     stolen = api.post("/api/participants", json={"platform": "direct"}, headers=bearer(token))
     assert (stolen.status_code, stolen.json()) == (403, {"detail": "token belongs to another participant"})
+
+
+@pytest.mark.parametrize("token", ["short", "a" * 32, "ab" * 20, "T" * 43, "x" * 129, "!" * 40])
+def test_weak_page_tokens_are_refused(api, admin, token):
+    weak = api.post("/api/participants", json={"platform": "direct"}, headers=bearer(token))
+    assert (weak.status_code, weak.json()) == (422, {"detail": "a new participant's token must be 32 to 128 random URL-safe characters"})
+    assert sum(c["started"] for c in api.get("/api/admin/summary", headers=admin).json()["conditions"].values()) == 0
 
 
 def test_after_the_last_trial(api):

@@ -100,7 +100,7 @@ def test_bad_registrations_are_422_and_store_nothing(robot_api, body):
     assert r.status_code == 422 and isinstance(r.json()["detail"], list)
     assert summary(robot_api) == before
     weak = robot_api.post("/api/robot-study/participants", json=DIRECT, headers=bearer("short"))
-    assert (weak.status_code, weak.json()) == (422, {"detail": "a new participant's token must be 32 to 128 URL-safe characters"})
+    assert (weak.status_code, weak.json()) == (422, {"detail": "a new participant's token must be 32 to 128 random URL-safe characters"})
 
 
 def test_the_phases_come_in_order(robot_api):
