@@ -11,8 +11,12 @@ import os
 import secrets
 from pathlib import Path
 
-from server.config import Settings
+from server.config import ADMIN_TOKEN_MIN, Settings
 from server.db import sqlite_path
+
+
+class WeakAdminToken(ValueError):
+    """A stored admin token shorter than ADMIN_TOKEN_MIN characters."""
 
 
 def token_file(settings: Settings) -> Path:
@@ -30,4 +34,8 @@ def resolve_admin_token(settings: Settings) -> tuple[str, Path | None]:
         fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
         with os.fdopen(fd, "w") as f:
             f.write(secrets.token_urlsafe(24) + "\n")
-    return path.read_text().strip(), path
+    token = path.read_text().strip()
+    if len(token) < ADMIN_TOKEN_MIN:
+        raise WeakAdminToken(f"the admin token in {path} is shorter than {ADMIN_TOKEN_MIN} characters: "
+                             "delete the file to have a new one made")
+    return token, path

@@ -6,11 +6,13 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 DEFAULT_DATABASE_URL = "sqlite:///data/coachlab.db"
 MTURK_SUBMIT_HOSTS = ("https://www.mturk.com", "https://workersandbox.mturk.com")
+ADMIN_TOKEN_MIN = 32
+"""Shortest admin token accepted: it guards every participant's data."""
 
 
 class Settings(BaseSettings):
@@ -19,7 +21,9 @@ class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="COACHLAB_", extra="ignore")
 
     database_url: str = Field(DEFAULT_DATABASE_URL, description="Any SQLAlchemy URL; SQLite paths are relative to the working directory.")
-    admin_token: str | None = Field(None, description="Bearer token for /api/admin; `serve` makes and stores one when unset.")
+    admin_token: str | None = Field(None, min_length=ADMIN_TOKEN_MIN,
+                                    description="Bearer token for /api/admin (at least 32 characters); `serve` makes "
+                                                "and stores one when unset.")
     protocol_file: Path | None = Field(None, description="A JSON protocol replacing the paper's dog study layout.")
     robot_protocol_file: Path | None = Field(None, description="A JSON robot-study protocol (docs/robot-study.md); "
                                                                "default: follow, COACH against TAMER, 3 minutes.")
@@ -37,6 +41,11 @@ class Settings(BaseSettings):
     live_create: Literal["auto", "token", "admin", "open"] = Field(
         "auto", description="Who may create live sessions: auto (open on loopback, else a token), token (admin or a "
                             "participant's), admin, or open (docs/live.md).")
+
+    @field_validator("admin_token", mode="before")
+    @classmethod
+    def _blank_is_unset(cls, value):
+        return None if value == "" else value
 
 
 @lru_cache

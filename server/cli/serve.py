@@ -57,7 +57,7 @@ def check_port_free(host: str, port: int) -> None:
 def run(args) -> int:
     import uvicorn
 
-    from server.admin_token import resolve_admin_token
+    from server.admin_token import WeakAdminToken, resolve_admin_token
     from server.db import make_engine
     from server.main import create_app
     from server.migrate import upgrade
@@ -85,6 +85,8 @@ def run(args) -> int:
             engine.dispose()
     try:
         token, path = resolve_admin_token(settings)
+    except WeakAdminToken as exc:
+        raise UsageError(str(exc)) from None
     except OSError as exc:
         raise UsageError(f"cannot keep the admin token in {exc.filename}: {exc.strerror} (set COACHLAB_ADMIN_TOKEN or COACHLAB_DATA_DIR)") from None
     host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host

@@ -27,7 +27,7 @@ from server.main import create_app
 
 @contextmanager
 def live_server(database_url: str):
-    app = create_app(Settings(database_url=database_url, admin_token="bench"))
+    app = create_app(Settings(database_url=database_url, admin_token="bench-admin-token-0123456789abcdef"))
     sock = socket.socket()
     sock.bind(("127.0.0.1", 0))
     server = uvicorn.Server(uvicorn.Config(app, log_level="warning", access_log=False))

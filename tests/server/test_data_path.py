@@ -6,6 +6,7 @@ import pytest
 from sqlalchemy import create_engine, text
 
 from analysis.load import read_csv
+from server.config import Settings
 from tests.factories import bearer, current_trial, register
 
 
@@ -67,3 +68,19 @@ def test_worker_ids_are_trimmed_and_fold_case_per_platform(api, admin):
         reply = api.post("/api/participants", json={"platform": "mturk", "worker_id": blank, "assignment_id": "A"})
         assert reply.status_code == 422 and "worker_id is required" in reply.text, repr(blank)
     assert summary_started(api, admin) == 4
+
+
+def test_admin_tokens_are_at_least_32_characters(tmp_path, capsys, monkeypatch):
+    from server.cli import main
+
+    with pytest.raises(ValueError, match="at least 32 characters"):
+        Settings(admin_token="x" * 31)
+    monkeypatch.setenv("COACHLAB_ADMIN_TOKEN", "eight888")
+    assert main(["serve", "--database-url", f"sqlite:///{tmp_path / 's.db'}"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "COACHLAB_ADMIN_TOKEN: String should have at least 32 characters" in err
+    monkeypatch.delenv("COACHLAB_ADMIN_TOKEN")
+    (tmp_path / "t.db.admin-token").write_text("short-stored-token\n")
+    assert main(["serve", "--database-url", f"sqlite:///{tmp_path / 't.db'}"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "shorter than 32 characters: delete the file" in err

@@ -17,11 +17,10 @@ import pytest
 from study.crowd.dog import run_crowd
 from tests.conftest import free_port
 from tests.factories import bearer
-from tests.server.test_serve_crash import start_server
+from tests.server.test_serve_crash import CRASH_ADMIN as ADMIN, start_server
 
 pytestmark = pytest.mark.slow
 CONDITIONS = ("improving", "steady", "degrading")
-ADMIN = "crash-admin"  # what start_server sets
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])

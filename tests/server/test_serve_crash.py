@@ -25,12 +25,13 @@ from tests.conftest import free_port
 from tests.factories import bearer, submit_questionnaire
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
+CRASH_ADMIN = "crash-test-admin-token-0123456789abcdef"
 PARTICIPANTS = 12
 KILL_AFTER_ACKS = 80
 
 
 def start_server(database_url: str, port: int, log: Path, workers: int = 1) -> subprocess.Popen:
-    env = {**os.environ, "COACHLAB_ADMIN_TOKEN": "crash-admin"}
+    env = {**os.environ, "COACHLAB_ADMIN_TOKEN": CRASH_ADMIN}
     start = log.stat().st_size if log.exists() else 0  # a restart appends to the same log
     proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", database_url,
                              "--workers", str(workers)],
@@ -64,7 +65,7 @@ def value_for(participant_index: int, trial_index: int) -> float:
 
 
 def exported(url: str) -> dict[str, list[dict]]:
-    text = httpx.get(f"{url}/api/admin/export/responses.csv", headers=bearer("crash-admin"), timeout=30).text
+    text = httpx.get(f"{url}/api/admin/export/responses.csv", headers=bearer(CRASH_ADMIN), timeout=30).text
     rows: dict[str, list[dict]] = {}
     for row in csv.DictReader(io.StringIO(text)):
         rows.setdefault(row["participant_id"], []).append(row)
@@ -164,7 +165,7 @@ def test_sigkill_loses_no_acknowledged_answer(fresh_database_url, tmp_path):
         for i, me in enumerate(people):
             values = [float(r["value"]) for r in final[me["participant_id"]]]
             assert values == [value_for(i, k) for k in range(len(values))]
-        summary = httpx.get(f"{url}/api/admin/summary", headers=bearer("crash-admin")).json()
+        summary = httpx.get(f"{url}/api/admin/summary", headers=bearer(CRASH_ADMIN)).json()
         assert sum(c["completed"] for c in summary["conditions"].values()) == PARTICIPANTS
     finally:
         proc.send_signal(signal.SIGTERM)

@@ -28,7 +28,7 @@ from study.protocol import Protocol
 from study.trainers.dog import model_for, simulate_participant
 from tests.conftest import LiveServer, free_port
 
-ADMIN = "secret"
+ADMIN = "crowd-test-admin-token-0123456789abcdef"
 
 
 @pytest.fixture
