@@ -62,6 +62,12 @@ WEAK_TOKEN = "a new participant's token must be 32 to 128 random URL-safe charac
 OVERLOADED = "server busy: retry after Retry-After seconds"
 DB_UNAVAILABLE = "database unavailable: retry after Retry-After seconds"
 INTERNAL = "internal server error"
+TOO_LARGE = "request body over 64 KB"
+BAD_BODY = "There was an error parsing the body"
+
+
+OPTIONAL_BEARER = {"security": [{}, {"HTTPBearer": []}]}
+"""OpenAPI for a route where the bearer token is optional (registration: a page-made token, or none)."""
 
 
 def documented(*errors: tuple[int, str]) -> dict:

@@ -18,17 +18,20 @@ from fastapi.responses import JSONResponse, RedirectResponse
 from fastapi.staticfiles import StaticFiles
 from sqlalchemy.exc import OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeout
+from starlette.exceptions import HTTPException
 
 from server.admin_token import resolve_admin_token
 from server.config import Settings, get_settings
 from server.db import make_engine, make_session_factory
-from server.errors import DB_UNAVAILABLE, INTERNAL, OVERLOADED, StudyError, Unavailable, documented
+from server.errors import (BAD_BODY, DB_UNAVAILABLE, INTERNAL, OVERLOADED, TOO_LARGE, StudyError, Unavailable,
+                           documented)
 from server.live.runner import LiveRunner
 from server.migrate import upgrade
 from server.export import save_study_facts
 from server.robot.jobs import RobotJobs
 from server.routes import admin, dog, forms, health, live, live_admin, participants, robot, robot_admin
 from server.transactions import Database
+from server.web import BodyLimit
 from study.protocol import load_protocol
 from study.robot_study.protocol import RobotProtocol
 
@@ -61,7 +64,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         engine.dispose()
 
     app = FastAPI(title="CoachLab", version="0.1.0", lifespan=lifespan,
-                  responses=documented((503, OVERLOADED), (503, DB_UNAVAILABLE)),
+                  responses=documented((400, BAD_BODY), (413, TOO_LARGE), (503, OVERLOADED), (503, DB_UNAVAILABLE)),
                   description="Crowd studies of human feedback after COACH (MacGlashan et al., ICML 2017).")
     app.state.settings = settings
     app.state.protocol = protocol
@@ -79,6 +82,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @app.exception_handler(StudyError)
     async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
         return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=exc.headers)
+
+    @app.exception_handler(HTTPException)
+    async def _http_error(_request: Request, exc: HTTPException) -> JSONResponse:
+        detail = {413: TOO_LARGE, 400: BAD_BODY}.get(exc.status_code, exc.detail)
+        headers = {**(exc.headers or {}), **({"Connection": "close"} if exc.status_code == 413 else {})}
+        return JSONResponse({"detail": detail}, status_code=exc.status_code, headers=headers)
 
     @app.exception_handler(OperationalError)
     @app.exception_handler(PoolTimeout)
@@ -99,6 +108,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         query = f"?{request.url.query}" if request.url.query else ""
         return RedirectResponse(f"/study/{query}")
 
+    app.add_middleware(BodyLimit)
     # The dog study's page lives in static/dog/; /study/ is its public URL (links already posted on platforms).
     app.mount("/study", StaticFiles(directory=STATIC / "dog", html=True), name="dog")
     app.mount("/robot-study", StaticFiles(directory=STATIC / "robot", html=True), name="robot")

@@ -9,7 +9,7 @@ from sqlalchemy.orm import Session
 from server import forms, participants, responses
 from server.deps import (DatabaseDep, ProtocolDep, RngDep, SettingsDep, TokenDep, TrialsDep, participant_of)
 from server.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NOT_CURRENT, OTHER_PARTICIPANT, OTHER_VALUE, STUDY_DONE,
-                           WEAK_TOKEN, documented)
+                           OPTIONAL_BEARER, WEAK_TOKEN, documented)
 from server.schemas import (Answer, Done, Eligibility, QuestionnaireDue, Recorded, Registered, Registration,
                             TrialOut)
 from study.protocol import Trial
@@ -18,7 +18,7 @@ router = APIRouter(prefix="/api/participants", tags=["participants"])
 AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT))
 
 
-@router.post("", response_model=Registered, status_code=status.HTTP_201_CREATED,
+@router.post("", response_model=Registered, status_code=status.HTTP_201_CREATED, openapi_extra=OPTIONAL_BEARER,
              responses={200: {"description": "Resumed: the token's own participant, same body"},
                         **documented((409, ALREADY_PARTICIPATED), (403, OTHER_PARTICIPANT), (422, WEAK_TOKEN))})
 async def register(body: Registration, db: DatabaseDep, protocol: ProtocolDep, token: TokenDep,
@@ -33,7 +33,7 @@ async def register(body: Registration, db: DatabaseDep, protocol: ProtocolDep, t
                       prior_label=participant.prior_label, cohort=participant.cohort)
 
 
-@router.post("/eligibility", response_model=Eligibility,
+@router.post("/eligibility", response_model=Eligibility, openapi_extra=OPTIONAL_BEARER,
              responses=documented((409, ALREADY_PARTICIPATED), (422, "a Mechanical Turk preview cannot register")))
 async def check_eligibility(body: Registration, db: DatabaseDep, token: TokenDep) -> Eligibility:
     """Before consent: may these platform ids (and this stored token) take part, or resume?"""

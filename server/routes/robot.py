@@ -8,7 +8,7 @@ from sqlalchemy.orm import Session
 
 from server.deps import DatabaseDep, RngDep, RobotProtocolDep, SettingsDep, TokenDep, participant_of
 from server.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NO_QUESTIONNAIRE, OTHER_ANSWERS, OTHER_PARTICIPANT,
-                           OTHER_STUDY, WEAK_TOKEN, documented)
+                           OPTIONAL_BEARER, OTHER_STUDY, WEAK_TOKEN, documented)
 from server.robot import service
 from server.robot.schemas import RobotRegistered, RobotRegistration, RobotState, RobotStudyOut, TestEpisodes
 from server.schemas import QuestionnaireAnswers, QuestionnaireStored
@@ -27,6 +27,7 @@ async def get_study(protocol: RobotProtocolDep) -> RobotStudyOut:
 
 
 @router.post("/participants", response_model=RobotRegistered, status_code=status.HTTP_201_CREATED,
+             openapi_extra=OPTIONAL_BEARER,
              responses={200: {"description": "Resumed: the token's own participant, same body"},
                         **documented((409, ALREADY_PARTICIPATED), (403, OTHER_PARTICIPANT), (422, WEAK_TOKEN),
                                      (422, service.OWN_BUDGET))})

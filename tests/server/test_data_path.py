@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import socket
+import time
+
 import pytest
 from sqlalchemy import create_engine, text
 
@@ -84,3 +87,38 @@ def test_admin_tokens_are_at_least_32_characters(tmp_path, capsys, monkeypatch):
     assert main(["serve", "--database-url", f"sqlite:///{tmp_path / 't.db'}"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "shorter than 32 characters: delete the file" in err
+
+
+def test_bodies_over_64_kb_are_refused_before_they_are_read(api, admin, live_server):
+    with socket.create_connection(("127.0.0.1", live_server.port), timeout=10) as sock:
+        sock.sendall(b"POST /api/participants HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                     b"Content-Length: 100000000\r\n\r\n{\"platform\"")  # 100 MB announced, 11 bytes sent
+        start = time.monotonic()
+        head = sock.recv(65536)
+        assert time.monotonic() - start < 10
+    assert head.startswith(b"HTTP/1.1 413") and b'{"detail":"request body over 64 KB"}' in head
+    chunked = api.post("/api/participants", content=iter([b'{"platform": "direct", "x": "' + b"a" * 70_000 + b'"}']),
+                       headers={"Content-Type": "application/json"})
+    assert (chunked.status_code, chunked.json()) == (413, {"detail": "request body over 64 KB"})
+    assert summary_started(api, admin) == 0
+
+
+def test_a_body_that_is_not_utf8_is_400_and_the_connection_survives(api):
+    me = register(api)
+    reply = api.post(f"/api/participants/{me['participant_id']}/responses", content=b'{"episode": "\xff"}',
+                     headers={**bearer(me["token"]), "Content-Type": "application/json"})
+    assert (reply.status_code, reply.json()) == (400, {"detail": "There was an error parsing the body"})
+    assert current_trial(api, me)["index"] == 0
+
+
+def test_openapi_says_what_the_server_does(api):
+    spec = api.get("/openapi.json").json()
+    register_op = spec["paths"]["/api/participants"]["post"]
+    assert {} in register_op["security"]  # the bearer token is optional here
+    answer_op = spec["paths"]["/api/participants/{participant_id}/responses"]["post"]
+    for op in (register_op, answer_op):
+        assert {"400", "413", "422", "503"} <= set(op["responses"])
+    assert "503" in spec["paths"]["/healthz"]["get"]["responses"]
+    registration = spec["components"]["schemas"]["Registration"]
+    assert registration["then"]["required"] == ["worker_id"]
+    assert spec["components"]["schemas"]["Answer"]["properties"]["episode"]["maximum"] == 2**31 - 1
