@@ -144,6 +144,8 @@ class Recorded(BaseModel):
     value: float
     answered_at: str
     remaining: int = Field(description="Trials still to answer after this one.")
+    next: TrialOut | QuestionnaireDue | Done = Field(
+        description="What GET .../trial would answer now: the next trial, the questionnaire or the completion code.")
 
 
 class StudyOut(BaseModel):

@@ -7,9 +7,11 @@ from fastapi import APIRouter, Response, status
 from sqlalchemy.orm import Session
 
 from server import forms, participants, responses
+from server.db import utcnow
 from server.deps import (DatabaseDep, ProtocolDep, RngDep, SettingsDep, TokenDep, TrialsDep, participant_of)
-from server.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NOT_CURRENT, OTHER_PARTICIPANT, OTHER_VALUE, STUDY_DONE,
-                           OPTIONAL_BEARER, WEAK_TOKEN, documented)
+from server.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NOT_CURRENT, OPTIONAL_BEARER, OTHER_PARTICIPANT, OTHER_VALUE,
+                           STUDY_DONE, WEAK_TOKEN, documented)
+from server.models import Participant
 from server.schemas import (Answer, Done, Eligibility, QuestionnaireDue, Recorded, Registered, Registration,
                             TrialOut)
 from study.protocol import Trial
@@ -43,7 +45,12 @@ async def check_eligibility(body: Registration, db: DatabaseDep, token: TokenDep
 def _view(*, session: Session, participant_id: str, token: str | None, trials: dict[str, list[Trial]],
           questionnaire: bool, prolific_url: str | None) -> tuple[TrialOut | QuestionnaireDue | Done, bool]:
     """What the participant faces now, and whether it is a trial not marked as shown yet."""
-    participant = participant_of(session, participant_id, token, lock=False)
+    return _facing(session, participant_of(session, participant_id, token, lock=False), trials, questionnaire,
+                   prolific_url)
+
+
+def _facing(session: Session, participant: Participant, trials: dict[str, list[Trial]], questionnaire: bool,
+            prolific_url: str | None) -> tuple[TrialOut | QuestionnaireDue | Done, bool]:
     mine = trials[participant.condition]
     current = responses.current_trial(participant=participant, trials=mine)
     if current is None:
@@ -66,22 +73,29 @@ async def get_trial(participant_id: str, token: TokenDep, db: DatabaseDep, trial
     return view
 
 
-def _answer(*, session: Session, participant_id: str, token: str | None, body: Answer, trials: dict[str, list[Trial]]):
+def _answer(*, session: Session, participant_id: str, token: str | None, body: Answer, trials: dict[str, list[Trial]],
+            questionnaire: bool, prolific_url: str | None):
+    """Record the answer and, in the same transaction, serve what comes next (noting when a trial is first shown)."""
     participant = participant_of(session, participant_id, token)
     mine = trials[participant.condition]
     row, created = responses.record_response(session=session, participant=participant, body=body, trials=mine)
+    following, first_time = _facing(session, participant, trials, questionnaire, prolific_url)
+    if first_time:
+        participant.shown_index, participant.shown_at = following.index, utcnow()
     return Recorded(episode=row.episode, step=row.step, value=row.value, answered_at=row.answered_at.isoformat(),
-                    remaining=len(mine) - participant.n_responses), created
+                    remaining=len(mine) - participant.n_responses, next=following), created
 
 
 @router.post("/{participant_id}/responses", response_model=Recorded, status_code=status.HTTP_201_CREATED,
              responses={200: {"description": "The same answer again: stored once"},
                         **documented(*AUTH, (409, OTHER_VALUE), (409, NOT_CURRENT), (409, STUDY_DONE))})
 async def post_response(participant_id: str, body: Answer, token: TokenDep, db: DatabaseDep, trials: TrialsDep,
-                        response: Response) -> Recorded:
-    """Record the answer to the current trial; the same answer again is a harmless retry (200)."""
+                        settings: SettingsDep, protocol: ProtocolDep, response: Response) -> Recorded:
+    """Record the answer to the current trial and return what comes next (as GET .../trial would);
+    the same answer again is a harmless retry (200)."""
     recorded, created = await db.run(_answer, batch=True, participant_id=participant_id, token=token, body=body,
-                                     trials=trials)
+                                     trials=trials, questionnaire=protocol.texts.questionnaire is not None,
+                                     prolific_url=settings.prolific_completion_url)
     if not created:
         response.status_code = status.HTTP_200_OK
     return recorded

@@ -1,5 +1,6 @@
 // The study API, with retries: an answer is never lost to a flaky network.
 // Retrying a POST is safe: the server stores one answer per trial and says 200 to a repeat.
+// A 503 (server busy) is waited out for its Retry-After, with jitter.
 
 export class ApiError extends Error {
   constructor(status, detail) {
@@ -28,7 +29,9 @@ export async function call(method, path, { body, token, onRetry } = {}) {
       return { status: response.status, data };
     }
     onRetry?.(attempt);
-    await sleep(Math.min(500 * 2 ** attempt, 5000));
+    // a busy server (503) says how long to wait; jitter spreads a crowd's retries apart
+    const after = Number(response?.status === 503 && response.headers.get("Retry-After"));
+    await sleep(after > 0 ? after * 1000 * (0.5 + Math.random()) : Math.min(500 * 2 ** attempt, 5000));
   }
 }
 

@@ -126,11 +126,13 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
     headers = {"Authorization": f"Bearer {me['token']}"}
     person = SimulatedParticipant(rng, view.examples.get(me["prior_label"]) or (), view.layout, model)
     answered = 0
+    trial = None  # what comes next, when the last answer's reply said (it does: one request per answer)
     while True:
-        reply = await _request(client, "GET", f"{base}/trial", headers=headers)
-        if reply.status_code != 200:
-            return Outcome(me["condition"], answered, False, f"trial: HTTP {reply.status_code} {reply.text[:200]}")
-        trial = reply.json()
+        if trial is None:
+            reply = await _request(client, "GET", f"{base}/trial", headers=headers)
+            if reply.status_code != 200:
+                return Outcome(me["condition"], answered, False, f"trial: HTTP {reply.status_code} {reply.text[:200]}")
+            trial = reply.json()
         if trial["phase"] == "done":
             return Outcome(me["condition"], answered, True)
         if trial["phase"] == "questionnaire":
@@ -138,6 +140,7 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
             reply = await _request(client, "POST", f"{base}/questionnaire", json=body, headers=headers)
             if reply.status_code not in (200, 201):
                 return Outcome(me["condition"], answered, False, f"questionnaire: HTTP {reply.status_code} {reply.text[:200]}")
+            trial = None
             continue
         answer = person.answer(trial)
         body = {"episode": trial["episode"], "step": trial["step"], "value": answer.value,
@@ -146,6 +149,7 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
         if reply.status_code not in (200, 201):
             return Outcome(me["condition"], answered, False, f"answer: HTTP {reply.status_code} {reply.text[:200]}")
         answered += 1
+        trial = reply.json().get("next")
 
 
 async def run_crowd_async(url: str, participants: int, *, trainer: str = "policy-dependent",

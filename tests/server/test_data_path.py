@@ -5,6 +5,7 @@ from __future__ import annotations
 import socket
 import time
 
+import httpx
 import pytest
 from sqlalchemy import create_engine, text
 
@@ -122,3 +123,38 @@ def test_openapi_says_what_the_server_does(api):
     registration = spec["components"]["schemas"]["Registration"]
     assert registration["then"]["required"] == ["worker_id"]
     assert spec["components"]["schemas"]["Answer"]["properties"]["episode"]["maximum"] == 2**31 - 1
+
+
+def test_an_answer_returns_what_the_trial_call_would(api):
+    me = register(api)
+    trial = current_trial(api, me)
+    for _ in range(trial["total"]):
+        reply = api.post(f"/api/participants/{me['participant_id']}/responses", headers=bearer(me["token"]),
+                         json={"episode": trial["episode"], "step": trial["step"], "value": 3.0})
+        assert reply.status_code == 201
+        trial = reply.json()["next"]
+        assert trial == current_trial(api, me)
+    assert trial["phase"] in ("questionnaire", "done")
+
+
+def test_reading_the_trial_waits_for_no_write_lock(api, live_server):
+    """While another connection holds the write lock (SQLite) or the participant's row lock
+    (PostgreSQL), serving an already-shown trial still answers at once."""
+    me = register(api)
+    first = current_trial(api, me)
+    reply = api.post(f"/api/participants/{me['participant_id']}/responses", headers=bearer(me["token"]),
+                     json={"episode": first["episode"], "step": first["step"], "value": 3.0})
+    assert reply.json()["next"]["index"] == 1  # served, and marked shown, by the answer's reply
+    engine = create_engine(live_server.settings.database_url)
+    with engine.connect() as conn:
+        if engine.dialect.name == "sqlite":
+            conn.exec_driver_sql("BEGIN IMMEDIATE")
+        else:
+            conn.execute(text("SELECT id FROM participants WHERE id = :id FOR UPDATE"), {"id": me["participant_id"]})
+        try:
+            held = httpx.get(f"{live_server.url}/api/participants/{me['participant_id']}/trial",
+                             headers=bearer(me["token"]), timeout=4)
+        finally:
+            conn.rollback()
+    engine.dispose()
+    assert held.status_code == 200 and held.json()["index"] == 1

@@ -1,0 +1,238 @@
+"""The study server under a crowd, beside a bare FastAPI baseline in the same run.
+
+Starts `coachlab serve` (and `baseline_app.py`) as subprocesses on 127.0.0.1, drives C
+simulated participants for a bounded time with a lean asyncio HTTP/1.1 client (one
+keep-alive connection each: register, fetch the first trial, answer each trial (one
+POST, which returns the next trial), register again when done), and prints requests/s,
+answers/s, p50/p99 of answers and registrations, errors by kind and the ratio of
+answers/s to the baseline's POST/s. The machine is shared: read the load average
+printed beside each row.
+
+    .venv/bin/python tests/bench/bench_load.py [--seconds 8] [--concurrency 10 100 500]
+        [--configs sqlite:1 postgresql:1 postgresql:2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter
+from contextlib import contextmanager
+from pathlib import Path
+
+import httpx
+from sqlalchemy import create_engine, text
+
+ROOT = Path(__file__).resolve().parents[2]
+COACHLAB = str(Path(sys.executable).with_name("coachlab"))
+PG = "postgresql+psycopg://postgres@127.0.0.1:5432"
+ADMIN = "bench-admin-token-0123456789abcdef"
+TIMEOUT_S = 10
+
+
+class Connection:
+    """One keep-alive HTTP/1.1 connection: just enough client to measure the server, not itself."""
+
+    def __init__(self, port: int):
+        self.port = port
+        self.reader = self.writer = None
+
+    async def request(self, method: str, path: str, body: dict | None = None, token: str | None = None) -> tuple[int, bytes]:
+        if self.writer is None:
+            self.reader, self.writer = await asyncio.open_connection("127.0.0.1", self.port)
+        payload = json.dumps(body).encode() if body is not None else b""
+        head = f"{method} {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: {len(payload)}\r\n"
+        if body is not None:
+            head += "Content-Type: application/json\r\n"
+        if token:
+            head += f"Authorization: Bearer {token}\r\n"
+        self.writer.write(head.encode() + b"\r\n" + payload)
+        try:
+            headers = await asyncio.wait_for(self.reader.readuntil(b"\r\n\r\n"), TIMEOUT_S)
+            status = int(headers[9:12])
+            length = next(int(line[15:]) for line in headers.lower().split(b"\r\n") if line.startswith(b"content-length:"))
+            data = await asyncio.wait_for(self.reader.readexactly(length), TIMEOUT_S)
+        except BaseException:
+            self.close()
+            raise
+        if b"connection: close" in headers.lower():
+            self.close()
+        return status, data
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+        self.reader = self.writer = None
+
+
+class Tally:
+    def __init__(self):
+        self.latency: dict[str, list[float]] = {"register": [], "trial": [], "answer": [], "post": []}
+        self.errors: Counter = Counter()
+        self.requests = 0
+
+    async def timed(self, kind: str, call) -> tuple[int, bytes] | None:
+        start = time.perf_counter()
+        try:
+            status, data = await call
+        except (asyncio.TimeoutError, TimeoutError):
+            self.errors[f"{kind} timeout"] += 1
+            return None
+        except (OSError, asyncio.IncompleteReadError) as exc:
+            self.errors[f"{kind} {type(exc).__name__}"] += 1
+            return None
+        self.requests += 1
+        if status >= 300:
+            self.errors[f"{kind} HTTP {status}"] += 1
+            return None
+        self.latency[kind].append(time.perf_counter() - start)
+        return status, data
+
+
+async def participant(port: int, stop: float, tally: Tally) -> None:
+    conn = Connection(port)
+    while time.monotonic() < stop:
+        reply = await tally.timed("register", conn.request("POST", "/api/participants", {"platform": "direct"}))
+        if reply is None:
+            await asyncio.sleep(0.5)
+            continue
+        me = json.loads(reply[1])
+        base = f"/api/participants/{me['participant_id']}"
+        reply = await tally.timed("trial", conn.request("GET", f"{base}/trial", token=me["token"]))
+        trial = json.loads(reply[1]) if reply else None
+        while trial is not None and trial["phase"] not in ("done", "questionnaire") and time.monotonic() < stop:
+            body = {"episode": trial["episode"], "step": trial["step"], "value": float(trial["index"] % 50)}
+            reply = await tally.timed("answer", conn.request("POST", f"{base}/responses", body, token=me["token"]))
+            if reply is None:
+                break
+            trial = json.loads(reply[1]).get("next")
+            if trial is None:  # a server whose answer does not carry the next trial
+                reply = await tally.timed("trial", conn.request("GET", f"{base}/trial", token=me["token"]))
+                trial = json.loads(reply[1]) if reply else None
+    conn.close()
+
+
+async def baseline_client(port: int, stop: float, tally: Tally) -> None:
+    conn = Connection(port)
+    while time.monotonic() < stop:
+        await tally.timed("post", conn.request("POST", "/rows", {"value": 1.0}))
+    conn.close()
+
+
+def drive(client, port: int, concurrency: int, seconds: float) -> tuple[Tally, float]:
+    async def run() -> tuple[Tally, float]:
+        tally = Tally()
+        start = time.monotonic()
+        await asyncio.gather(*(client(port, start + seconds, tally) for _ in range(concurrency)))
+        return tally, time.monotonic() - start
+    return asyncio.run(run())
+
+
+@contextmanager
+def database(backend: str, folder: Path, name: str):
+    if backend == "sqlite":
+        yield f"sqlite:///{folder / name}.db"
+        return
+    db = f"bench_{name}_{os.getpid()}"
+    admin = create_engine(f"{PG}/test", isolation_level="AUTOCOMMIT")
+    with admin.connect() as c:
+        c.execute(text(f'DROP DATABASE IF EXISTS "{db}" WITH (FORCE)'))
+        c.execute(text(f'CREATE DATABASE "{db}"'))
+    try:
+        yield f"{PG}/{db}"
+    finally:
+        with admin.connect() as c:
+            c.execute(text(f'DROP DATABASE IF EXISTS "{db}" WITH (FORCE)'))
+        admin.dispose()
+
+
+@contextmanager
+def server(argv: list[str], port: int, ready: str):
+    env = {**os.environ, "COACHLAB_ADMIN_TOKEN": ADMIN, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120  # a busy shared machine starts servers slowly
+        while True:
+            try:
+                method, path = ready.split()
+                status = httpx.request(method, f"http://127.0.0.1:{port}{path}",
+                                       json={"value": 0.0} if method == "POST" else None, timeout=2).status_code
+                if status < 500:
+                    break
+            except httpx.TransportError:
+                pass
+            if time.monotonic() > deadline or proc.poll() is not None:
+                raise RuntimeError(f"{argv} did not come up")
+            time.sleep(0.2)
+        yield
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def pct(values: list[float], q: float) -> str:
+    if not values:
+        return "-"
+    values = sorted(values)
+    return f"{values[min(len(values) - 1, int(q * len(values)))] * 1000:.0f}"
+
+
+def load() -> str:
+    return Path("/proc/loadavg").read_text().split()[0]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=8.0, help="driving time per run (default 8)")
+    parser.add_argument("--concurrency", type=int, nargs="+", default=[10, 100, 500])
+    parser.add_argument("--configs", nargs="+", default=["sqlite:1", "postgresql:1", "postgresql:2"],
+                        help="backend:workers pairs (default sqlite:1 postgresql:1 postgresql:2)")
+    args = parser.parse_args()
+    print("| config | C | requests/s | answers/s | baseline POST/s | x baseline | answer p50 / p99 ms | "
+          "registration p50 / p99 ms | errors | load avg |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for config in args.configs:
+            backend, workers = config.split(":")
+            for c in args.concurrency:
+                before = load()
+                with database(backend, Path(tmp), f"base{c}") as url:
+                    port = free_port()
+                    argv = [sys.executable, "tests/bench/baseline_app.py", "--port", str(port), "--database-url", url,
+                            "--workers", workers]
+                    with server(argv, port, "POST /rows"):
+                        base, base_s = drive(baseline_client, port, c, args.seconds)
+                with database(backend, Path(tmp), f"study{c}") as url:
+                    port = free_port()
+                    argv = [COACHLAB, "serve", "--port", str(port), "--database-url", url, "--workers", workers]
+                    with server(argv, port, "GET /healthz"):
+                        study, study_s = drive(participant, port, c, args.seconds)
+                base_rate = len(base.latency["post"]) / base_s
+                answers = len(study.latency["answer"]) / study_s
+                errors = ", ".join(f"{n} {k}" for k, n in sorted(study.errors.items())) or "0"
+                if base.errors:
+                    errors += f" (baseline: {sum(base.errors.values())})"
+                print(f"| {backend}, {workers} worker{'s' if workers != '1' else ''} | {c} | {study.requests / study_s:.0f} | "
+                      f"{answers:.0f} | {base_rate:.0f} | {answers / base_rate:.2f} | "
+                      f"{pct(study.latency['answer'], 0.5)} / {pct(study.latency['answer'], 0.99)} | "
+                      f"{pct(study.latency['register'], 0.5)} / {pct(study.latency['register'], 0.99)} | "
+                      f"{errors} | {before}-{load()} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
