@@ -23,6 +23,7 @@ from sqlalchemy import create_engine, text
 
 from server.config import Settings
 from server.main import create_app
+from server.serving import ServerConfig
 
 ROOT = Path(__file__).resolve().parent.parent
 PG_SERVER = "postgresql+psycopg://postgres@127.0.0.1:5432"
@@ -94,13 +95,14 @@ def fresh_database_url(request, tmp_path) -> Iterator[str]:
 
 
 class LiveServer:
-    """create_app() under a real uvicorn on a free port, in a background thread."""
+    """create_app() under a real uvicorn (configured as `coachlab serve` does) on a free port, in a background thread."""
 
     def __init__(self, settings: Settings, host: str = "127.0.0.1"):
         self.settings = settings
         self.port = free_port()
         self.url = f"http://{host}:{self.port}"
-        config = uvicorn.Config(create_app(settings), host=host, port=self.port, log_level="warning")
+        config = ServerConfig(create_app(settings), host=host, port=self.port, log_level="warning",
+                              header_timeout=settings.header_timeout_s)
         self.server = uvicorn.Server(config)
         self.thread = threading.Thread(target=self.server.run, daemon=True)
 

@@ -55,12 +55,11 @@ def check_port_free(host: str, port: int) -> None:
 
 
 def run(args) -> int:
-    import uvicorn
-
     from server.admin_token import WeakAdminToken, resolve_admin_token
     from server.db import make_engine
     from server.main import create_app
     from server.migrate import upgrade
+    from server.serving import serve
     from study.protocol import ProtocolError, load_protocol
     from study.robot_study.protocol import RobotProtocol
     from study.texts import DEFAULT_CONSENT
@@ -100,7 +99,8 @@ def run(args) -> int:
     print(f"Admin token:       {token}" + (f"  (stored in {path})" if path else "  (from COACHLAB_ADMIN_TOKEN)"), flush=True)
     print(f"Progress:          curl -H 'Authorization: Bearer {token}' http://{host}:{args.port}/api/admin/summary", flush=True)
     if args.workers == 1:
-        uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
+        serve(create_app(settings), host=args.host, port=args.port, header_timeout=settings.header_timeout_s,
+              log_level="info")
     else:
         os.environ["COACHLAB_DATABASE_URL"] = settings.database_url
         os.environ["COACHLAB_ADMIN_TOKEN"] = token
@@ -109,6 +109,7 @@ def run(args) -> int:
             os.environ["COACHLAB_PROTOCOL_FILE"] = str(settings.protocol_file)
         if settings.robot_protocol_file:
             os.environ["COACHLAB_ROBOT_PROTOCOL_FILE"] = str(settings.robot_protocol_file)
-        uvicorn.run("server.main:app_from_env", factory=True, host=args.host, port=args.port,
-                    workers=args.workers, log_level="info")
+        os.environ["COACHLAB_HEADER_TIMEOUT_S"] = str(settings.header_timeout_s)
+        serve("server.main:app_from_env", host=args.host, port=args.port, header_timeout=settings.header_timeout_s,
+              workers=args.workers, log_level="info")
     return 0

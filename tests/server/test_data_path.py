@@ -11,6 +11,7 @@ from sqlalchemy import create_engine, text
 
 from analysis.load import read_csv
 from server.config import Settings
+from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import bearer, current_trial, register
 
 
@@ -158,3 +159,17 @@ def test_reading_the_trial_waits_for_no_write_lock(api, live_server):
             conn.rollback()
     engine.dispose()
     assert held.status_code == 200 and held.json()["index"] == 1
+
+
+def test_slow_request_headers_are_cut_off(tmp_path):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 's.db'}", admin_token=ADMIN_TOKEN, header_timeout_s=1)
+    with LiveServer(settings) as server:
+        idle = [socket.create_connection(("127.0.0.1", server.port), timeout=10) for _ in range(20)]
+        for sock in idle:
+            sock.sendall(b"GET /healthz HTTP/1.1\r\nHost: x\r\n")  # and never the blank line
+        start = time.monotonic()
+        assert all(sock.recv(1024) == b"" for sock in idle)  # closed by the server
+        assert time.monotonic() - start < 8
+        for sock in idle:
+            sock.close()
+        assert httpx.get(f"{server.url}/healthz").status_code == 200
