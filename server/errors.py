@@ -63,6 +63,8 @@ OVERLOADED = "server busy: retry after Retry-After seconds"
 DB_UNAVAILABLE = "database unavailable: retry after Retry-After seconds"
 INTERNAL = "internal server error"
 TOO_LARGE = "request body over 64 KB"
+DB_FILE_GONE = "the database file was deleted or replaced while serving: restore it from a backup and restart"
+DB_READ_ONLY = "the database file is not writable"
 BAD_BODY = "There was an error parsing the body"
 
 

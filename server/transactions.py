@@ -20,19 +20,22 @@ A request that cannot get its turn within `wait_s` answers 503 with Retry-After.
 from __future__ import annotations
 
 import asyncio
+import os
 from collections.abc import Callable
 from contextlib import asynccontextmanager
 from dataclasses import dataclass, field
 from functools import partial
+from pathlib import Path
 from typing import Any, Literal, TypeVar
 
 import anyio.to_thread
 from anyio import CapacityLimiter
-from sqlalchemy import Engine, text
+from sqlalchemy import Engine
 from sqlalchemy.orm import Session
 
-from server.db import make_session_factory, read_only
-from server.errors import OVERLOADED, StudyError, Unavailable
+from server.db import make_session_factory, read_only, sqlite_path, utcnow
+from server.errors import DB_FILE_GONE, DB_READ_ONLY, OVERLOADED, StudyError, Unavailable
+from server.models import StudyMeta
 
 Kind = Literal["read", "write", "assign"]
 T = TypeVar("T")
@@ -53,6 +56,7 @@ class Database:
         writer = _Lane(self)
         self._lanes: dict[str, _Lane | None] = {"read": None, "write": writer if sqlite else None,
                                                 "assign": writer if sqlite else _Lane(self)}
+        self.file = DatabaseFile(sqlite_path(str(engine.url))) if sqlite else None
 
     async def run(self, work: Callable[..., T], /, *, kind: Kind = "write", batch: bool = False, **kwargs) -> T:
         """`work(session=session, **kwargs)` in one transaction on one thread, once it is our turn."""
@@ -64,6 +68,8 @@ class Database:
             return await anyio.to_thread.run_sync(call, limiter=self._threads)
 
     def _transaction(self, work: Callable[..., T], reading: bool, kwargs: dict) -> T:
+        if not reading and self.file is not None:
+            self.file.check()
         with self._sessions[reading]() as session, session.begin():
             return work(session=session, **kwargs)
 
@@ -74,6 +80,8 @@ class Database:
         raises them only before it writes (a job that may not is never batched with others).
         Anything else (a lost connection, a lock timeout, a constraint) fails the whole
         transaction, and every job in it answers 503."""
+        if self.file is not None:
+            self.file.check()
         outcomes = []
         with self._sessions[False]() as session, session.begin():
             for job in jobs:
@@ -175,7 +183,38 @@ async def _turn(lock: asyncio.Semaphore, deadline: float):
         lock.release()
 
 
-def ping(*, session: Session) -> str:
-    """Round-trip to the database; the backend's name."""
-    session.execute(text("SELECT 1"))
+class DatabaseFile:
+    """A SQLite file that must stay the one the server opened: not deleted, replaced or read-only.
+
+    SQLite keeps writing to a deleted file through its open descriptor, so without this
+    check answers would be acknowledged into a file that no restart can find.
+    """
+
+    def __init__(self, path: Path | None):
+        self.path = path
+        self.inode = _inode(path) if path is not None else None
+
+    def check(self, *, writable: bool = False) -> None:
+        if self.path is None:
+            return
+        if _inode(self.path) != self.inode:
+            raise Unavailable(DB_FILE_GONE)
+        if writable:
+            files = [self.path, self.path.parent] + [p for p in (Path(f"{self.path}-wal"), Path(f"{self.path}-shm")) if p.exists()]
+            if not all(os.access(p, os.W_OK) for p in files):
+                raise Unavailable(DB_READ_ONLY)
+
+
+def _inode(path: Path) -> tuple[int, int] | None:
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        return None
+    return st.st_dev, st.st_ino
+
+
+def heartbeat(*, session: Session) -> str:
+    """Write one row: the database answers and accepts writes. The backend's name."""
+    session.merge(StudyMeta(key="healthz", value=utcnow().isoformat()))
+    session.flush()
     return session.get_bind().dialect.name

@@ -12,7 +12,7 @@ import math
 import importlib
 import sys
 
-COMMANDS = ("serve", "export", "report", "crowd", "power", "cliff", "robot", "replay")
+COMMANDS = ("serve", "backup", "export", "report", "crowd", "power", "cliff", "robot", "replay")
 
 
 class UsageError(Exception):

@@ -20,6 +20,8 @@ def register(subparsers) -> None:
     p.add_argument("--robot-protocol", metavar="FILE",
                    help="a JSON robot-study protocol (docs/robot-study.md) instead of the defaults")
     p.add_argument("--workers", type=int, default=1, help="worker processes (use PostgreSQL for more than a few)")
+    p.add_argument("--init", action="store_true",
+                   help="make a new, empty SQLite database even where a marker says one existed (it was deleted or moved)")
     p.add_argument("--cohort", choices=("live", "pilot"),
                    help="pilot: mark every participant of this server as a pilot (default $COACHLAB_COHORT or live)")
     p.set_defaults(handler=run)
@@ -58,7 +60,7 @@ def run(args) -> int:
     from server.admin_token import WeakAdminToken, resolve_admin_token
     from server.db import make_engine
     from server.main import create_app
-    from server.migrate import upgrade
+    from server.migrate import DatabaseMissing, mark_created, refuse_fresh, upgrade
     from server.serving import serve
     from study.protocol import ProtocolError, load_protocol
     from study.robot_study.protocol import RobotProtocol
@@ -75,13 +77,17 @@ def run(args) -> int:
     check_port_free(args.host, args.port)
     engine = None
     try:
+        refuse_fresh(settings.database_url, init=args.init)
         engine = make_engine(settings.database_url)
         upgrade(engine)
+    except DatabaseMissing as exc:
+        raise UsageError(str(exc)) from None
     except Exception as exc:  # a bad URL, an unreachable server or an unwritable file: say which, in one line
         raise UsageError(f"cannot open database {settings.database_url}: {str(exc).splitlines()[0]}") from None
     finally:
         if engine is not None:
             engine.dispose()
+    mark_created(settings.database_url, init=args.init)
     try:
         token, path = resolve_admin_token(settings)
     except WeakAdminToken as exc:

@@ -30,11 +30,11 @@ PARTICIPANTS = 12
 KILL_AFTER_ACKS = 80
 
 
-def start_server(database_url: str, port: int, log: Path, workers: int = 1) -> subprocess.Popen:
+def start_server(database_url: str, port: int, log: Path, workers: int = 1, extra: list[str] = ()) -> subprocess.Popen:
     env = {**os.environ, "COACHLAB_ADMIN_TOKEN": CRASH_ADMIN}
     start = log.stat().st_size if log.exists() else 0  # a restart appends to the same log
     proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", database_url,
-                             "--workers", str(workers)],
+                             "--workers", str(workers), *extra],
                             stdout=log.open("ab"), stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + 90  # a busy shared machine can take that long to import and start
     healthy = False
