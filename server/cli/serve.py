@@ -20,6 +20,8 @@ def register(subparsers) -> None:
     p.add_argument("--robot-protocol", metavar="FILE",
                    help="a JSON robot-study protocol (docs/robot-study.md) instead of the defaults")
     p.add_argument("--workers", type=int, default=1, help="worker processes (use PostgreSQL for more than a few)")
+    p.add_argument("--init", action="store_true",
+                   help="make a new, empty SQLite database even where a marker says one existed (it was deleted or moved)")
     p.add_argument("--cohort", choices=("live", "pilot"),
                    help="pilot: mark every participant of this server as a pilot (default $COACHLAB_COHORT or live)")
     p.set_defaults(handler=run)
@@ -55,13 +57,12 @@ def check_port_free(host: str, port: int) -> None:
 
 
 def run(args) -> int:
-    import uvicorn
-
-    from server.admin_token import resolve_admin_token
+    from server.admin_token import WeakAdminToken, resolve_admin_token
     from server.db import make_engine, make_session_factory
     from server.export import facts_conflict
     from server.main import create_app
-    from server.migrate import upgrade
+    from server.migrate import DatabaseMissing, mark_created, refuse_fresh, upgrade
+    from server.serving import serve
     from study.protocol import ProtocolError, load_protocol
     from study.robot_study.protocol import RobotProtocol
     from study.texts import DEFAULT_CONSENT
@@ -78,10 +79,13 @@ def run(args) -> int:
     engine = None
     conflict = None
     try:
+        refuse_fresh(settings.database_url, init=args.init)
         engine = make_engine(settings.database_url)
         upgrade(engine)
         with make_session_factory(engine)() as session:
             conflict = facts_conflict(session, protocol.facts())
+    except DatabaseMissing as exc:
+        raise UsageError(str(exc)) from None
     except Exception as exc:  # a bad URL, an unreachable server or an unwritable file: say which, in one line
         raise UsageError(f"cannot open database {settings.database_url}: {str(exc).splitlines()[0]}") from None
     finally:
@@ -89,8 +93,11 @@ def run(args) -> int:
             engine.dispose()
     if conflict is not None:
         raise UsageError(conflict)
+    mark_created(settings.database_url, init=args.init)
     try:
         token, path = resolve_admin_token(settings)
+    except WeakAdminToken as exc:
+        raise UsageError(str(exc)) from None
     except OSError as exc:
         raise UsageError(f"cannot keep the admin token in {exc.filename}: {exc.strerror} (set COACHLAB_ADMIN_TOKEN or COACHLAB_DATA_DIR)") from None
     host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
@@ -104,7 +111,8 @@ def run(args) -> int:
     print(f"Admin token:       {token}" + (f"  (stored in {path})" if path else "  (from COACHLAB_ADMIN_TOKEN)"), flush=True)
     print(f"Progress:          curl -H 'Authorization: Bearer {token}' http://{host}:{args.port}/api/admin/summary", flush=True)
     if args.workers == 1:
-        uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
+        serve(create_app(settings), host=args.host, port=args.port, header_timeout=settings.header_timeout_s,
+              log_level="info")
     else:
         os.environ["COACHLAB_DATABASE_URL"] = settings.database_url
         os.environ["COACHLAB_ADMIN_TOKEN"] = token
@@ -113,6 +121,7 @@ def run(args) -> int:
             os.environ["COACHLAB_PROTOCOL_FILE"] = str(settings.protocol_file)
         if settings.robot_protocol_file:
             os.environ["COACHLAB_ROBOT_PROTOCOL_FILE"] = str(settings.robot_protocol_file)
-        uvicorn.run("server.main:app_from_env", factory=True, host=args.host, port=args.port,
-                    workers=args.workers, log_level="info")
+        os.environ["COACHLAB_HEADER_TIMEOUT_S"] = str(settings.header_timeout_s)
+        serve("server.main:app_from_env", host=args.host, port=args.port, header_timeout=settings.header_timeout_s,
+              workers=args.workers, log_level="info")
     return 0

@@ -10,6 +10,7 @@ database with data whose expected pattern is known, for `coachlab report`.
 from __future__ import annotations
 
 import asyncio
+import random
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -91,15 +92,27 @@ def questionnaire_answers(items: tuple[dict, ...], rng: np.random.Generator) -> 
     return answers
 
 
+BUSY_RETRIES = 30
+"""How many 503s (server busy) one request waits out, each for its Retry-After plus jitter, as the page does."""
+
+
 async def _request(client: httpx.AsyncClient, method: str, url: str, **kwargs) -> httpx.Response:
-    for attempt in range(RETRIES):
+    busy = 0
+    attempt = 0
+    while True:
         try:
-            return await client.request(method, url, **kwargs)
+            reply = await client.request(method, url, **kwargs)
         except httpx.TransportError:
-            if attempt == RETRIES - 1:
+            attempt += 1
+            if attempt == RETRIES:
                 raise
-            await asyncio.sleep(0.2 * (attempt + 1))
-    raise AssertionError("unreachable")
+            await asyncio.sleep(0.2 * attempt)
+            continue
+        if reply.status_code != 503 or busy == BUSY_RETRIES:
+            return reply
+        busy += 1
+        wait = float(reply.headers.get("Retry-After", "1")) if reply.headers.get("Retry-After", "").isdigit() else 1.0
+        await asyncio.sleep(wait * (0.5 + random.random()))
 
 
 async def run_participant(client: httpx.AsyncClient, view: StudyView, model: FeedbackModel,
@@ -113,11 +126,13 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
     headers = {"Authorization": f"Bearer {me['token']}"}
     person = SimulatedParticipant(rng, view.examples.get(me["prior_label"]) or (), view.layout, model)
     answered = 0
+    trial = None  # what comes next, when the last answer's reply said (it does: one request per answer)
     while True:
-        reply = await _request(client, "GET", f"{base}/trial", headers=headers)
-        if reply.status_code != 200:
-            return Outcome(me["condition"], answered, False, f"trial: HTTP {reply.status_code} {reply.text[:200]}")
-        trial = reply.json()
+        if trial is None:
+            reply = await _request(client, "GET", f"{base}/trial", headers=headers)
+            if reply.status_code != 200:
+                return Outcome(me["condition"], answered, False, f"trial: HTTP {reply.status_code} {reply.text[:200]}")
+            trial = reply.json()
         if trial["phase"] == "done":
             return Outcome(me["condition"], answered, True)
         if trial["phase"] == "questionnaire":
@@ -125,6 +140,7 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
             reply = await _request(client, "POST", f"{base}/questionnaire", json=body, headers=headers)
             if reply.status_code not in (200, 201):
                 return Outcome(me["condition"], answered, False, f"questionnaire: HTTP {reply.status_code} {reply.text[:200]}")
+            trial = None
             continue
         answer = person.answer(trial)
         body = {"episode": trial["episode"], "step": trial["step"], "value": answer.value,
@@ -133,6 +149,7 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
         if reply.status_code not in (200, 201):
             return Outcome(me["condition"], answered, False, f"answer: HTTP {reply.status_code} {reply.text[:200]}")
         answered += 1
+        trial = reply.json().get("next")
 
 
 async def run_crowd_async(url: str, participants: int, *, trainer: str = "policy-dependent",
