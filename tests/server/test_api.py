@@ -178,6 +178,7 @@ def test_summary_counts_started_completed_and_abandoned(api, admin, live_server)
     assert summary["conditions"][stale["condition"]]["abandoned"] == 1
 
 
+@pytest.mark.slow
 def test_sixty_simultaneous_registrations_balance_exactly(api, admin, live_server):
     def one(i: int) -> str:
         with httpx.Client(base_url=live_server.url, timeout=60) as client:

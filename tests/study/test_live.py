@@ -97,6 +97,7 @@ def test_test_mode_acts_greedily_and_learns_nothing():
     assert s.tick([Event("mode", mode="sideways")]).outcomes[0].detail == "mode must be train or test"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algorithm", ["coach", "tamer"])
 def test_the_same_events_at_the_same_steps_give_the_same_decisions_and_a_snapshot_continues_exactly(algorithm):
     events = {5: [Event("feedback", 1.0)], 40: [Event("feedback", -1.0), Event("feedback", 1.0)],

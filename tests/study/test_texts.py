@@ -71,6 +71,7 @@ def test_bad_texts_are_refused_in_one_line(tmp_path, texts, reason):
     assert reason in str(err.value) and "\n" not in str(err.value)
 
 
+@pytest.mark.slow
 def test_serve_refuses_bad_texts_at_start_up_with_exit_2(tmp_path):
     path = tmp_path / "p.json"
     path.write_text(json.dumps({"texts": {"debrief": {"heading": "Thanks", "paragraphs": ["<script>x</script>"],

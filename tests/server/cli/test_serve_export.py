@@ -77,6 +77,7 @@ def test_serve_makes_and_keeps_an_admin_token(tmp_path):
     assert resolve_admin_token(settings) == (token, path)
 
 
+@pytest.mark.slow
 def test_serve_on_a_port_in_use_changes_nothing_and_exits_2(tmp_path):
     import socket
 

@@ -34,6 +34,7 @@ def events(client, session_id: str) -> list[dict]:
     return [r for r in csv.DictReader(io.StringIO(text_)) if r["session_id"] == session_id]
 
 
+@pytest.mark.slow
 def test_frames_carry_the_scene_the_policy_and_now_and_then_the_camera(live_server, client):
     made = live_session(client, seed=1)
     with LiveSocket(live_server.url, made) as ws:
@@ -72,6 +73,7 @@ def test_feedback_is_stored_then_acknowledged_with_the_step_it_was_applied_at(li
     assert got["feedback"] == {"+1": 1, "+4": 1, "-1": 1}
 
 
+@pytest.mark.slow
 def test_pause_moves_and_test_mode(live_server, client):
     made = live_session(client, seed=3)
     with LiveSocket(live_server.url, made) as ws:
@@ -168,6 +170,7 @@ def test_closes_for_a_bad_token_an_unknown_session_and_a_second_driver(live_serv
         assert first.frame(lambda f: f["step"] > step + 5)  # the first driver goes on
 
 
+@pytest.mark.slow
 def test_a_reload_reconnects_to_the_same_session_where_it_stopped(live_server, client):
     made = live_session(client, seed=7)
     status = f"/api/live-sessions/{made['session_id']}"
@@ -185,6 +188,7 @@ def test_a_reload_reconnects_to_the_same_session_where_it_stopped(live_server, c
     assert main(["replay", made["session_id"], "--database-url", live_server.settings.database_url]) == 0
 
 
+@pytest.mark.slow
 def test_replay_reproduces_a_recorded_session_and_names_a_tampered_decision(live_server, client, capsys):
     made = live_session(client, "tamer", seed=8)
     with LiveSocket(live_server.url, made) as ws:
@@ -224,6 +228,7 @@ def test_a_worker_ticks_at_most_its_maximum_and_closes_the_next_with_4503(tmp_pa
             assert later.frame()["step"] == 0
 
 
+@pytest.mark.slow
 def test_sessions_driven_at_once_never_see_each_others_state(live_server, client):
     a, b = live_session(client, seed=30), live_session(client, seed=30)  # the same seed: any leak would show
     with LiveSocket(live_server.url, a) as wa, LiveSocket(live_server.url, b) as wb:
