@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from study.envs.turtlebot import TurtleBotEnv
+from study.envs.turtlebot import RobotConfig, TurtleBotEnv
 from study.envs import scenes
 
 __all__ = ["evaluate", "episode", "plot_trajectory"]
@@ -120,15 +120,15 @@ def episode(agent, behavior: str, k: int, rng: np.random.Generator, env: TurtleB
     return False
 
 
-def evaluate(agent, behavior: str, episodes: int = 8, seed: int = 0) -> dict:
-    """Share of greedy evaluation episodes that succeed, with each episode's outcome."""
+def evaluate(agent, behavior: str, episodes: int = 8, seed: int = 0, robot: RobotConfig = RobotConfig()) -> dict:
+    """Share of greedy evaluation episodes that succeed, with each episode's outcome (on the robot trained)."""
     rng = np.random.default_rng(seed)
-    env = TurtleBotEnv()
+    env = TurtleBotEnv(config=robot)
     outcomes = [bool(episode(agent, behavior, k, rng, env)) for k in range(episodes)]
     return {"success": sum(outcomes) / max(1, len(outcomes)), "episodes": outcomes}
 
 
-def plot_trajectory(agent, behavior: str, path, seed: int = 0) -> None:
+def plot_trajectory(agent, behavior: str, path, seed: int = 0, robot: RobotConfig = RobotConfig()) -> None:
     """PNG: a top-down map with the greedy robot's path over one evaluation episode."""
     trajectory_figure(agent, behavior, seed).savefig(path, dpi=90)
 
@@ -139,7 +139,7 @@ def trajectory_figure(agent, behavior: str, seed: int = 0):
     from matplotlib.figure import Figure
 
     rng = np.random.default_rng(seed)
-    env = TurtleBotEnv()
+    env = TurtleBotEnv(config=robot)
     trail: list = []
     _setup(env, behavior, 0, rng)
     start = env.render_top_down(300)
