@@ -130,10 +130,10 @@ def evaluate(agent, behavior: str, episodes: int = 8, seed: int = 0, robot: Robo
 
 def plot_trajectory(agent, behavior: str, path, seed: int = 0, robot: RobotConfig = RobotConfig()) -> None:
     """PNG: a top-down map with the greedy robot's path over one evaluation episode."""
-    trajectory_figure(agent, behavior, seed).savefig(path, dpi=90)
+    trajectory_figure(agent, behavior, seed, robot).savefig(path, dpi=90)
 
 
-def trajectory_figure(agent, behavior: str, seed: int = 0):
+def trajectory_figure(agent, behavior: str, seed: int = 0, robot: RobotConfig = RobotConfig()):
     """The figure `plot_trajectory` saves: the start, and the end with the path, start and end marked."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure

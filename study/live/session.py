@@ -166,6 +166,7 @@ class LiveSession:
                 raise Refused("time is up")
             if kind == "pause":
                 self._new_bout()
+                self.env.stop()  # the motors get the stop command at once (matters with a command period)
             self.paused = kind == "pause"
             return True
         if kind == "mode":
