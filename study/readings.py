@@ -12,7 +12,7 @@ the line of their code it comes from: docs/robot.md, "Two readings".
 
 from __future__ import annotations
 
-__all__ = ["PIECES", "READINGS", "pieces", "settings_of"]
+__all__ = ["PIECES", "READINGS", "pieces", "settings_of", "configs_of"]
 
 PIECES: dict[str, dict] = {
     # GreedyProbPolicy around the ParametricBoltzmann: the most probable action, not a sample
@@ -66,3 +66,14 @@ def settings_of(names, overrides: dict | None = None) -> dict[str, dict]:
     for who, values in (overrides or {}).items():
         out[who].update(values)
     return out
+
+
+def configs_of(reading: str, algorithm: str, agent_overrides: dict | None = None):
+    """(the learner's settings object, RobotConfig) under a reading, `agent_overrides` on top of the
+    learner's part: what a live session (study.live, server/live/) is built with."""
+    from study.agents.realtime import agent_config
+    from study.checks import settings_from
+    from study.envs.turtlebot import RobotConfig
+
+    s = settings_of(pieces(reading), {algorithm: dict(agent_overrides or {})})
+    return agent_config(algorithm, **s[algorithm]), settings_from(RobotConfig, s["robot"])

@@ -92,6 +92,8 @@ def register(subparsers) -> None:
     lv.add_argument("--seconds", type=float, default=120.0, help="wall-clock seconds of training (default 120)")
     lv.add_argument("--session", metavar="SESSION_ID", help="drive this existing session (with its --token)")
     lv.add_argument("--token", help="the session's token with --session; otherwise a token allowed to create one")
+    lv.add_argument("--reading", choices=tuple(READINGS), default="paper",
+                    help="for a new session: paper (default) or authors (docs/robot.md)")
     lv.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     lv.set_defaults(handler=run_live)
 
@@ -291,7 +293,8 @@ def run_live(args) -> int:
         raise UsageError("--session needs the session's --token")
     try:
         if args.session is None:
-            made = create_session(args.url, args.algorithm, args.seed, token=args.token, label=f"robot live {args.behavior}")
+            made = create_session(args.url, args.algorithm, args.seed, token=args.token, label=f"robot live {args.behavior}",
+                                  reading=args.reading)
             session_id, token = made["session_id"], made["token"]
         else:
             session_id, token = args.session, args.token
@@ -322,7 +325,8 @@ def run_evaluate(args) -> int:
     _count(args.episodes, "episodes")
     live, row = load(settings_from(args).database_url, args.session_id,
                      lambda session, row: (store.recover(session=session, row=row)[0], store.status(row) | {"seed": row.seed}))
-    score = scoring.evaluate(live.agent, args.behavior, args.episodes, seed=row["seed"] + 10_000)
+    score = scoring.evaluate(live.agent, args.behavior, args.episodes, seed=row["seed"] + 10_000,
+                             robot=live.env.config)  # the session's reading's robot
     out = {"session_id": args.session_id, "behavior": args.behavior, "algorithm": row["algorithm"], "seed": row["seed"],
            "step": row["step"], "t": row["t"], "feedback": row["feedback"], **score}
     if args.format == "json":

@@ -43,7 +43,8 @@ def check_may_create(request: Request, session, token: str | None) -> None:
 def create_live_session(body: LiveCreate, request: Request, session: SessionDep, token: TokenDep) -> LiveCreated:
     """Start a live training session; its token reads it and drives it."""
     check_may_create(request, session, token)
-    row, secret = store.new_session(session=session, algorithm=body.algorithm, seed=body.seed, label=body.label)
+    row, secret = store.new_session(session=session, algorithm=body.algorithm, seed=body.seed, label=body.label,
+                                     reading=body.reading)
     return LiveCreated(session_id=row.id, token=secret)
 
 
