@@ -5,8 +5,8 @@ Two readings of its update, switchable with `reading`:
 - "regression": R_H(s,a) += alpha (f - R_H(s,a)) on every step, f = 0 included, which is
   what the authors' published code does (GDHumanRewardModel fed by TamerInfrequent).
 "regression" is the default: in the cliff world its share of runs that never improve under
-improvement feedback (19-34% per seed, seeds 0-5) matches the paper's 29%; "text" gives 11-19%
-(docs/cliff.md).
+improvement feedback matches the paper's figure, and "text" falls short of it (docs/cliff.md
+has both, per seed).
 """
 
 from __future__ import annotations
