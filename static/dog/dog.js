@@ -4,8 +4,7 @@
 
 import { ApiError, call, newToken } from "./api.js";
 import { Grid } from "./grid.js";
-import { alreadyTookPart, eligible, explain, missingIds, notFromPlatform, platformFromUrl, registration,
-         showCompletion } from "./platform.js";
+import { alreadyTookPart, enterFromPlatform, explain, platformFromUrl, registration, showCompletion } from "./platform.js";
 import { Examples } from "./examples.js";
 import { Slider } from "./slider.js";
 import { blocked, show, showError } from "./screens.js";
@@ -194,20 +193,7 @@ function wire() {
 }
 
 async function start() {
-  if (ctx.preview) {  // show the task, register nobody
-    $("#preview-banner").hidden = false;
-    $("#instructions-next").disabled = true;
-    $("#instructions-next").textContent = "Accept the HIT to start";
-    return show("instructions");
-  }
-  if (missingIds(ctx)) return blocked(notFromPlatform(ctx));
-  if (ctx.platform !== "direct") {
-    const status = await eligible(ctx, store.get().token);
-    if (status === null) return;
-    if (status === "resume") return register(); // confirms the token (200) and resumes
-    store.clear(); // a token this server does not know: start afresh
-    return show("consent");
-  }
+  if (await enterFromPlatform(ctx, store, register)) return;
   const { screen, participant_id } = store.get();
   if (!participant_id) return show("consent");
   if (PRE_TRIAL.includes(screen)) return goTo(screen);

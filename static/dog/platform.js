@@ -2,8 +2,9 @@
 // must carry, and every message a participant may see about it, each telling them what to do.
 
 import { ApiError, call } from "./api.js";
-import { blocked } from "./screens.js";
+import { blocked, show } from "./screens.js";
 
+const $ = (sel) => document.querySelector(sel);
 const MTURK_HOSTS = ["https://www.mturk.com", "https://workersandbox.mturk.com"];
 const PLATFORM_NAME = { mturk: "Mechanical Turk", prolific: "Prolific" };
 
@@ -81,7 +82,6 @@ export function explain(err, { contact, saved }) {
 /** The completion code on the done screen (#completion-code), and its way to the platform: MTurk's form
  *  (only ever for the assignment that completed), Prolific's link, or advice on what to do with it. */
 export function showCompletion(ctx, done, codeNote) {
-  const $ = (sel) => document.querySelector(sel);
   $("#completion-code").textContent = done.completion_code;
   const action = ctx.platform === "mturk" ? mturkSubmitUrl(ctx) : null;
   if (action && done.assignment_id === ctx.assignment_id) {  // only ever the assignment that completed
@@ -111,4 +111,24 @@ export async function eligible(ctx, token) {
     if (err instanceof ApiError && err.status === 409) { blocked(alreadyTookPart(ctx)); return null; }
     throw err;
   }
+}
+
+/** The crowd hand-off both studies' pages start with: an MTurk preview shows the task and registers
+ *  nobody; a platform link without its ids is stopped; a platform worker is checked before consent
+ *  (resumed with `register` when their stored token is theirs). Returns true once it has taken the
+ *  page somewhere; false for a direct link, which the page resumes itself. */
+export async function enterFromPlatform(ctx, store, register) {
+  if (ctx.preview) {
+    $("#preview-banner").hidden = false;
+    $("#instructions-next").disabled = true;
+    $("#instructions-next").textContent = "Accept the HIT to start";
+    show("instructions");
+    return true;
+  }
+  if (missingIds(ctx)) { blocked(notFromPlatform(ctx)); return true; }
+  if (ctx.platform === "direct") return false;
+  const status = await eligible(ctx, store.get().token);
+  if (status === "resume") await register(); // confirms the token (200) and resumes
+  else if (status !== null) { store.clear(); show("consent"); } // a token this server does not know: start afresh
+  return true;
 }

@@ -5,8 +5,7 @@
 // participation per worker across both studies, completion codes) are the dog study's own code.
 
 import { ApiError, call, newToken } from "../dog/api.js";
-import { alreadyTookPart, eligible, explain, missingIds, notFromPlatform, platformFromUrl, registration,
-         showCompletion } from "../dog/platform.js";
+import { alreadyTookPart, enterFromPlatform, explain, platformFromUrl, registration, showCompletion } from "../dog/platform.js";
 import { blocked, show, showError } from "../dog/screens.js";
 import { storage } from "../dog/storage.js";
 import { buildQuestionnaire, fillTexts, questionnaireAnswers } from "../dog/texts.js";
@@ -154,20 +153,7 @@ async function register() {
 
 
 async function start() {
-  if (ctx.preview) {
-    $("#preview-banner").hidden = false;
-    $("#instructions-next").disabled = true;
-    $("#instructions-next").textContent = "Accept the HIT to start";
-    return show("instructions");
-  }
-  if (missingIds(ctx)) return blocked(notFromPlatform(ctx));
-  if (ctx.platform !== "direct") {
-    const status = await eligible(ctx, store.get().token);
-    if (status === null) return;
-    if (status === "resume") return register();
-    store.clear();
-    return show("consent");
-  }
+  if (await enterFromPlatform(ctx, store, register)) return;
   return store.get().participant_id ? resume() : show("consent");
 }
 
