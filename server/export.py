@@ -99,13 +99,13 @@ def facts_conflict(session: Session, facts: dict) -> str | None:
     are analysed (conditions, the measured trial, the slider, the planned tests), so once
     a participant has joined, serving another protocol on the same database would make
     the export describe their answers wrongly. Texts are not facts: rewording is fine."""
-    stored = study_facts_from(session)
-    if stored is None or stored == json.loads(json.dumps(facts)):
+    stored, facts = study_facts_from(session), json.loads(json.dumps(facts))  # as stored: tuples become lists
+    if stored is None or stored == facts:
         return None
     joined = session.scalar(select(func.count()).select_from(Participant).where(Participant.study == "dog"))
     if not joined:
         return None
-    changed = sorted(k for k in set(stored) | set(facts) if stored.get(k) != json.loads(json.dumps(facts.get(k))))
+    changed = sorted(k for k in set(stored) | set(facts) if stored.get(k) != facts.get(k))
     return (f"this database holds {joined} participant(s) of a dog study whose protocol differs in "
             f"{', '.join(changed)}: serve it with that protocol again, or give the new one a new --database-url")
 
