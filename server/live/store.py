@@ -17,9 +17,11 @@ import socket
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timedelta
+from functools import cache
 
-from sqlalchemy import insert, select, update
+from sqlalchemy import Update, bindparam, insert, select, update
 from sqlalchemy.orm import Session
+from sqlalchemy.orm.util import identity_key
 
 from server.db import utcnow
 from server.live.models import LiveActionsRow, LiveCheckpointRow, LiveEventRow, LiveSessionRow
@@ -178,7 +180,8 @@ def replay_from_seed(*, session: Session, row: LiveSessionRow) -> tuple[int, int
     return len(actions), len(events), replay(build(row), events, actions, upto=row.step)
 
 
-EVENTS, ACTIONS_TABLE = LiveEventRow.__table__, LiveActionsRow.__table__
+SESSIONS, EVENTS, ACTIONS_TABLE = LiveSessionRow.__table__, LiveEventRow.__table__, LiveActionsRow.__table__
+_INSERT_EVENTS, _INSERT_ACTIONS = insert(EVENTS), insert(ACTIONS_TABLE)
 
 
 def _event_values(session_id: str, seq: int, o: Outcome, at: datetime) -> dict:
@@ -203,26 +206,41 @@ def write(*, session: Session, batch: Batch) -> None:
     """Store one batch, if its driver still holds the lease (LeaseLost otherwise) and the stored log
     ends where the batch begins (OutOfStep otherwise), so the log never has a gap or a fork.
 
-    The events and decisions go in by Core executemany, not as ORM objects: every driver stores a
-    batch at least once a second, on a thread sharing the interpreter with the ticking sessions."""
+    Core statements built once (`_advance`, `_INSERT_EVENTS`, `_INSERT_ACTIONS`), not ORM objects or
+    statements built per batch: every driver stores a batch at least once a second, on a thread
+    sharing the interpreter with the ticking sessions, and building the statements cost more than
+    running them. A session row the caller's Session has loaded is expired, so it reads the new state."""
     values = dict(batch.state, updated_at=batch.at,
                   lease_owner=batch.owner if batch.lease_seconds is not None else None,
                   lease_until=batch.at + timedelta(seconds=batch.lease_seconds) if batch.lease_seconds is not None else None)
-    done = session.execute(update(LiveSessionRow).where(  # the ORM's update: a loaded row object stays in step
-        LiveSessionRow.id == batch.session_id, LiveSessionRow.lease_owner == batch.owner,
-        LiveSessionRow.step == batch.first_step - 1, LiveSessionRow.n_events == batch.after_seq).values(**values))
+    session.flush()  # the caller's pending changes (a lease just taken) before the statements below see the row
+    connection = session.connection()
+    done = connection.execute(_advance(tuple(values)), {"w_id": batch.session_id, "w_owner": batch.owner,
+                                                        "w_step": batch.first_step - 1, "w_seq": batch.after_seq,
+                                                        **{f"v_{k}": v for k, v in values.items()}})
     if done.rowcount != 1:
-        owner = session.scalar(select(LiveSessionRow.lease_owner).where(LiveSessionRow.id == batch.session_id))
+        owner = session.scalar(select(SESSIONS.c.lease_owner).where(SESSIONS.c.id == batch.session_id))
         raise LeaseLost(batch.session_id) if owner != batch.owner else OutOfStep(batch.session_id)
+    if (loaded := session.identity_map.get(identity_key(LiveSessionRow, batch.session_id))) is not None:
+        session.expire(loaded)
     if batch.events:
-        session.execute(insert(EVENTS), [_event_values(batch.session_id, seq, o, batch.at) for seq, o in batch.events])
+        connection.execute(_INSERT_EVENTS, [_event_values(batch.session_id, seq, o, batch.at) for seq, o in batch.events])
     if batch.actions:
-        session.execute(insert(ACTIONS_TABLE).values(session_id=batch.session_id, first_step=batch.first_step,
-                                                     actions=batch.actions))
+        connection.execute(_INSERT_ACTIONS, {"session_id": batch.session_id, "first_step": batch.first_step,
+                                             "actions": batch.actions})
     if batch.checkpoint is not None:
         step, seq, data = batch.checkpoint
         session.merge(LiveCheckpointRow(session_id=batch.session_id, step=step, seq=seq, data=data, created_at=batch.at))
-    session.flush()
+        session.flush()
+
+
+@cache
+def _advance(columns: tuple[str, ...]) -> Update:
+    """A batch's UPDATE of its session row for these columns, guarded by the lease and the log's end."""
+    c = SESSIONS.c
+    return update(SESSIONS).where(c.id == bindparam("w_id"), c.lease_owner == bindparam("w_owner"),
+                                  c.step == bindparam("w_step"), c.n_events == bindparam("w_seq")
+                                  ).values({k: bindparam(f"v_{k}") for k in columns})
 
 
 def take_lease(*, session: Session, session_id: str, owner: str, seconds: float) -> str | None:

@@ -118,15 +118,15 @@ async def drive(url: str, sessions: list[dict], warmup: float, seconds: float, w
     await asyncio.to_thread(worker_stats, url, workers, True)
     load_before = Path("/proc/loadavg").read_text().split()[:3]
     tally["counting"] = True
-    t0 = time.monotonic()
+    t0, cpu0 = time.monotonic(), time.process_time()
     await asyncio.sleep(seconds)
     tally["counting"] = False
-    elapsed = time.monotonic() - t0
+    elapsed, client_cpu = time.monotonic() - t0, time.process_time() - cpu0
     stats = await asyncio.to_thread(worker_stats, url, workers, False)
     stop.set()
     results = await asyncio.gather(*tasks, return_exceptions=True)
     failed = [f"{type(r).__name__}: {r}"[:160] for r in results if isinstance(r, BaseException)]
-    return {"tally": tally, "elapsed": elapsed, "stats": stats, "failed": failed,
+    return {"tally": tally, "elapsed": elapsed, "client_cpu": client_cpu, "stats": stats, "failed": failed,
             "load": (load_before, Path("/proc/loadavg").read_text().split()[:3])}
 
 
@@ -154,7 +154,7 @@ def run(n: int, workers: int, seconds: float, warmup: float) -> None:
           f" after {warmup:g} s warm-up; load average {' '.join(r['load'][0])} before, {' '.join(r['load'][1])} after")
     print(f"  frames/s per session {t['frames'] / el / n:.1f}; payload {t['bytes'] / el / n / 1024:.1f} KB/s per session; "
           f"presses {t['presses']} sent, {t['acks']} acked in the window; 4503s retried {t['full']}; "
-          f"client failures {len(r['failed'])}")
+          f"client failures {len(r['failed'])}; the client's CPU {100 * r['client_cpu'] / el:.0f} % of a core")
     for reason, count in Counter(r["failed"]).items():
         print(f"    {count} x {reason}")
     for worker, s in sorted(r["stats"].items()):
