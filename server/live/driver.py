@@ -17,6 +17,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import time
 from collections import deque
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
@@ -82,15 +83,17 @@ class Driver:
             self.close_code = (code, reason)
 
     async def _ticks(self, start: float) -> None:
-        loop = asyncio.get_running_loop()
+        """Tick n at start + n x PERIOD, on time.monotonic(): the event loop's own clock (uvloop's) counts
+        whole milliseconds, too coarse to measure lateness by; its timers fire within a millisecond
+        of the deadline, either side, so lateness may be slightly negative."""
         n = 0
         while not self.closing:
             n += 1
             deadline = start + n * PERIOD
-            wait = deadline - loop.time()
+            wait = deadline - time.monotonic()
             if wait > 0:
                 await asyncio.sleep(wait)
-            late = loop.time() - deadline
+            late = time.monotonic() - deadline
             if late > SKIP_AFTER * PERIOD:  # fell far behind (a stalled machine): skip, never burst
                 n += int(late / PERIOD)
                 self.runner.stats.skipped += int(late / PERIOD)

@@ -66,7 +66,7 @@ class LiveRunner:
         self.epoch = 0.0
 
     async def start(self) -> None:
-        self.epoch = asyncio.get_running_loop().time()
+        self.epoch = time.monotonic()
         self.writer.start()
 
     async def stop(self) -> None:
@@ -106,7 +106,7 @@ class LiveRunner:
         slot = max(free, key=gap)
         self.slots[session_id] = slot
         phase = self.epoch + slot * PERIOD / n
-        now = asyncio.get_running_loop().time()
+        now = time.monotonic()
         return phase + np.ceil((now - phase) / PERIOD) * PERIOD
 
     async def serve(self, ws: WebSocket, session_id: str, token: str | None) -> None:
