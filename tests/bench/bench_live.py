@@ -10,10 +10,12 @@ Each worker holds the server's default COACHLAB_LIVE_MAX_SESSIONS (or N / worker
 that is more) and a page it turns away (4503) connects again, as the live page does, so
 the kernel's uneven split of connections between workers is capped as in production.
 The client runs on the same two cores (in a real study the pages run on the participants'
-machines), so the figures are pessimistic; its frames/s per session say whether it kept
-up, and the load average is printed beside the figures.
+machines), so the figures are pessimistic; its frames/s per session and its own CPU say
+whether it kept up and what it took, and the load average is printed beside the figures.
+`--neighbour D` runs a busy process beside it all, busy a share D of every 10 ms: a noisy
+neighbour, for how the figures hold when the server does not have the machine to itself.
 
-    .venv/bin/python tests/bench/bench_live.py [--config 30x1 50x2] [--seconds 20]
+    .venv/bin/python tests/bench/bench_live.py [--config 30x1 50x2] [--seconds 20] [--neighbour 0.5]
 """
 
 from __future__ import annotations
@@ -165,15 +167,37 @@ def run(n: int, workers: int, seconds: float, warmup: float) -> None:
               f"({1000 * s['cpu_seconds'] / max(s['ticks'], 1):.2f} ms per tick)")
 
 
+NEIGHBOUR = """
+import sys, time
+busy = float(sys.argv[1]) * 0.01
+while True:
+    t = time.perf_counter()
+    while time.perf_counter() - t < busy:
+        pass
+    time.sleep(0.01 - busy)
+"""
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", nargs="+", default=["30x1", "50x2"], help="SESSIONSxWORKERS, e.g. 30x1 50x2")
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--warmup", type=float, default=5.0)
+    parser.add_argument("--neighbour", type=float, default=0.0, metavar="D",
+                        help="run a process busy this share (0-1) of every 10 ms beside the benchmark")
     args = parser.parse_args()
-    for config in args.config:
-        n, workers = (int(v) for v in config.split("x"))
-        run(n, workers, args.seconds, args.warmup)
+    if not 0.0 <= args.neighbour < 1.0:
+        parser.error("--neighbour must be at least 0 and below 1")
+    neighbour = subprocess.Popen([sys.executable, "-c", NEIGHBOUR, str(args.neighbour)]) if args.neighbour else None
+    try:
+        for config in args.config:
+            n, workers = (int(v) for v in config.split("x"))
+            if neighbour is not None:
+                print(f"\n(a neighbour busy {100 * args.neighbour:.0f} % of a core runs beside it)", end="")
+            run(n, workers, args.seconds, args.warmup)
+    finally:
+        if neighbour is not None:
+            neighbour.kill()
 
 
 if __name__ == "__main__":

@@ -51,6 +51,22 @@ def test_one_holder_at_a_time_and_a_batch_needs_the_lease(sessions):
     assert lease(sessions, row.id, other) is None
 
 
+def test_a_batch_is_seen_by_the_session_that_wrote_it(sessions):
+    """store.write runs Core statements; a row the caller's Session holds reads the batch's state after it."""
+    me = store.worker_name()
+    with sessions() as s, s.begin():
+        row, _ = store.new_session(session=s, algorithm="coach", seed=3, label=None)
+        assert store.take_lease(session=s, session_id=row.id, owner=me, seconds=5.0) is None  # pending, not flushed
+        store.write(session=s, batch=store.Batch(row.id, me, actions="0123", state={"step": 4, "n_plus1": 2},
+                                                 lease_seconds=5.0))
+        assert (row.step, row.n_plus1, row.lease_owner) == (4, 2, me)
+        store.write(session=s, batch=store.Batch(row.id, me, first_step=5, actions="4", state={"step": 5},
+                                                 lease_seconds=None))
+        assert (row.step, row.lease_owner) == (5, None)
+    with sessions() as s, s.begin():
+        assert store.find(session=s, session_id=row.id).step == 5
+
+
 def test_an_expired_lease_or_a_dead_holder_on_this_machine_is_taken_at_once(sessions):
     with sessions() as s, s.begin():
         row, _ = store.new_session(session=s, algorithm="tamer", seed=2, label=None)
