@@ -54,8 +54,8 @@ def parse(text: str | None) -> Event:
 
 
 def _num(v: float, digits: int) -> str:
-    """A finite float rounded to `digits` decimals, written as json.dumps writes a float."""
-    return repr(round(v, digits))
+    """A finite number rounded to `digits` decimals, written as json.dumps writes a float."""
+    return repr(round(float(v), digits))
 
 
 def _xy(p) -> str:
@@ -66,10 +66,10 @@ def frame_json(frame: Frame, camera: str | None = None) -> str:
     """A frame as compact JSON, written out directly: every value is a number, a boolean, null or one of
     the protocol's own strings (action and mode names, a base64 data URL), none needing escapes, and a
     worker writes up to 30 frames a second per session (json.dumps of a dict costs several times more).
-    The numbers are Python floats (the session's frame holds no numpy scalars), rounded by Python."""
+    Numbers are rounded as Python floats (numpy's rounding of a tuple costs more than the whole frame)."""
     x, y, heading = frame.robot
     action = "null" if frame.action is None else f'"{ACTIONS[frame.action]}"'
-    probs = ",".join([repr(round(p, 4)) for p in frame.probs])
+    probs = ",".join([_num(p, 4) for p in frame.probs])
     camera = "" if camera is None else f',"camera":"{camera}"'
     return (f'{{"type":"frame","step":{int(frame.step)},"t":{_num(frame.t, 3)},'
             f'"robot":{{"x":{_num(x, 4)},"y":{_num(y, 4)},"heading":{_num(heading, 4)}}},'

@@ -6,6 +6,7 @@ import base64
 import io
 import json
 
+import numpy as np
 from PIL import Image
 
 from server.live.protocol import frame_json, png_data_url
@@ -25,6 +26,10 @@ def test_a_frame_is_the_documented_json_rounded_as_docs_live_md_says():
     out = json.loads(frame_json(paused, "data:image/png;base64,iVBORw0KGgo="))
     assert out["action"] is None and out["paused"] is True and out["ball"] == {"x": 0.5, "y": 0.25}
     assert out["cylinder"] is None and out["camera"] == "data:image/png;base64,iVBORw0KGgo="
+    as_numpy = Frame(step=np.int64(7), t=np.float64(0.23149), robot=tuple(np.array(frame.robot)), ball=None,
+                     cylinder=tuple(np.array(frame.cylinder, np.float32).astype(float)), action=3,
+                     probs=tuple(np.array(frame.probs)), paused=False, mode="test")
+    assert frame_json(as_numpy) == frame_json(frame)  # numpy scalars are written as the same plain numbers
 
 
 def test_a_session_s_frames_and_camera_image_decode_to_what_the_session_holds():
