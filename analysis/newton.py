@@ -55,4 +55,3 @@ def newton_best(objective, starts, lower: np.ndarray, upper: np.ndarray) -> tupl
             better = value < best_value
             best, best_value = np.where(better[:, None], theta, best), np.where(better, value, best_value)
     return best, best_value
-

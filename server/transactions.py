@@ -32,7 +32,7 @@ from contextlib import asynccontextmanager
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal, TypeVar, get_args
 
 import anyio.to_thread
 from anyio import CapacityLimiter
@@ -62,16 +62,16 @@ class Database:
         self._slots = asyncio.Semaphore(slots)
         self._threads = CapacityLimiter(slots)
         sqlite = engine.dialect.name == "sqlite"
-        # (kind, batch) -> the lane it queues in, or None: a slot of its own
+        # (kind, batch) -> the lane it queues in, or None: a slot of its own. SQLite: every write in one
+        # lane (one writer at a time anyway). PostgreSQL: registrations in one, batchable writes in another.
         if sqlite:
             writer = _Lane(self)
             self._lanes: dict[tuple[str, bool], _Lane | None] = {
-                ("read", False): None, ("read", True): None, ("write", False): writer, ("write", True): writer,
-                ("assign", False): writer, ("assign", True): writer}
+                (kind, batch): None if kind == "read" else writer for kind in get_args(Kind) for batch in (False, True)}
         else:
             assigner, batcher = _Lane(self), _Lane(self)
-            self._lanes = {("read", False): None, ("read", True): None, ("write", False): None,
-                           ("write", True): batcher, ("assign", False): assigner, ("assign", True): assigner}
+            self._lanes = {(kind, batch): assigner if kind == "assign" else (batcher if kind == "write" and batch else None)
+                           for kind in get_args(Kind) for batch in (False, True)}
         self.file = DatabaseFile(sqlite_path(str(engine.url))) if sqlite else None
 
     async def run(self, work: Callable[..., T], /, *, kind: Kind = "write", batch: bool = False, **kwargs) -> T:

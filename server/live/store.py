@@ -107,7 +107,7 @@ def new_session(*, session: Session, algorithm: str, seed: int | None, label: st
     session.add(row)
     session.flush()
     if setup:
-        session.execute(insert(EVENTS), [_event_values(row.id, seq, Outcome(event, 0), now)
+        session.execute(_INSERT_EVENTS, [_event_values(row.id, seq, Outcome(event, 0), now)
                                          for seq, event in enumerate(setup, 1)])
     return row, token
 
