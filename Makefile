@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
 	# compile the cliff world's loop now, once, not in the first `coachlab cliff` (docs/cliff.md, Speed)
-	$(BIN)/python -m study.experiments.cliff.compiled
+	$(BIN)/python -m study.cliff.compiled
 	touch $(STAMP)
 
 run: $(STAMP)

@@ -76,7 +76,7 @@ def read_csv(path: str | Path) -> list[dict[str, str]]:
         raise DataError(f"{path.name}: not a UTF-8 text file") from None
 
 
-def _require_columns(rows: list[Mapping[str, Any]], columns: Iterable[str], source: str) -> None:
+def require_columns(rows: list[Mapping[str, Any]], columns: Iterable[str], source: str) -> None:
     if not rows:
         raise DataError(f"{source}: no rows")
     present = set(rows[0].keys())
@@ -85,18 +85,18 @@ def _require_columns(rows: list[Mapping[str, Any]], columns: Iterable[str], sour
         raise DataError(f"{source}: missing column {', '.join(repr(c) for c in missing)}")
 
 
-def _text(cell: Any) -> str:
+def text_cell(cell: Any) -> str:
     """A cell as text, without a spreadsheet-neutralising leading apostrophe."""
     text = "" if cell is None else str(cell).strip()
     return text[1:] if text.startswith("'") else text
 
 
-def _number(cell: Any, column: str, where: str) -> float:
+def number_cell(cell: Any, column: str, where: str) -> float:
     if isinstance(cell, (int, float)) and not isinstance(cell, bool):
         value = float(cell)
     else:
         try:
-            value = float(_text(cell))
+            value = float(text_cell(cell))
         except ValueError:
             raise DataError(f"{where}: {column} {cell!r} is not a number") from None
     if not math.isfinite(value):
@@ -104,8 +104,8 @@ def _number(cell: Any, column: str, where: str) -> float:
     return value
 
 
-def _integer(cell: Any, column: str, where: str) -> int:
-    value = _number(cell, column, where)
+def integer_cell(cell: Any, column: str, where: str) -> int:
+    value = number_cell(cell, column, where)
     if value != int(value):
         raise DataError(f"{where}: {column} {cell!r} is not a whole number")
     return int(value)
@@ -113,8 +113,8 @@ def _integer(cell: Any, column: str, where: str) -> int:
 
 def participant_status(rows: list[Mapping[str, Any]], source: str = "participants.csv") -> dict[str, str]:
     """participant_id -> status (e.g. "completed", "active", "abandoned")."""
-    _require_columns(rows, PARTICIPANT_COLUMNS, source)
-    return {_text(r["participant_id"]): _text(r["status"]) for r in rows}
+    require_columns(rows, PARTICIPANT_COLUMNS, source)
+    return {text_cell(r["participant_id"]): text_cell(r["status"]) for r in rows}
 
 
 def measure_sample(
@@ -135,30 +135,30 @@ def measure_sample(
     `keep_status` None keeps every participant; `keep_cohort` None keeps every cohort.
     `first_line` numbers rows in messages (2 for a CSV with a header, as a spreadsheet shows it).
     """
-    _require_columns(responses, RESPONSE_COLUMNS, source)
-    facts = facts or infer_facts(responses, _text, _integer)
+    require_columns(responses, RESPONSE_COLUMNS, source)
+    facts = facts or infer_facts(responses, text_cell, integer_cell)
     measure = measure or Measure(episode=facts.final_episode, step=facts.first_step)
     has_cohort = "cohort" in responses[0]
     chosen: dict[str, tuple[str, float, str]] = {}
     for index, row in enumerate(responses):
         where = f"{source} line {index + first_line}"
-        value = _number(row["value"], "value", where)
+        value = number_cell(row["value"], "value", where)
         low, high = facts.slider_min, facts.slider_max
         if not low <= value <= high:
             raise DataError(f"{where}: value {value:g} outside [{low:g}, {high:g}]")
-        if _text(row["phase"]) != measure.phase:
+        if text_cell(row["phase"]) != measure.phase:
             continue
-        if _integer(row["episode"], "episode", where) != measure.episode:
+        if integer_cell(row["episode"], "episode", where) != measure.episode:
             continue
-        if _integer(row["step"], "step", where) != measure.step:
+        if integer_cell(row["step"], "step", where) != measure.step:
             continue
-        condition = _text(row["condition"])
+        condition = text_cell(row["condition"])
         if condition not in facts.conditions:
             raise DataError(f"{where}: unknown condition {condition!r} (expected {', '.join(facts.conditions)})")
-        pid = _text(row["participant_id"])
+        pid = text_cell(row["participant_id"])
         if pid in chosen and chosen[pid][1] != value:
             raise DataError(f"{where}: participant {pid} has two different answers for the measured trial")
-        chosen[pid] = (condition, value, _text(row["cohort"]) if has_cohort else "")
+        chosen[pid] = (condition, value, text_cell(row["cohort"]) if has_cohort else "")
 
     use_status = statuses is not None and keep_status is not None
     use_cohort = has_cohort and keep_cohort is not None

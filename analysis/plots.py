@@ -117,7 +117,7 @@ def save_figure(fig: Figure, out_dir: str | Path, stem: str = "feedback_first_st
 
 
 def power_figure(sizes, *, title: str = "Power of the planned tests") -> Figure:
-    """Rejection share against sample size, one line per test (`analysis.power.PowerAtSize` list),
+    """Rejection share against sample size, one line per test (`analysis.dog.power.PowerAtSize` list),
     with the 80 % and 90 % marks and 95 % Monte Carlo bands."""
     n = np.array([s.participants for s in sizes])
     curves = {"Kruskal-Wallis": [s.kruskal_wallis for s in sizes]}

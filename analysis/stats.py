@@ -20,6 +20,9 @@ from scipy.stats import chi2, norm, rankdata
 
 ALTERNATIVES = ("two-sided", "greater", "less")
 
+ALPHA = 0.05
+"""The level at which every report claims a direction unless told otherwise."""
+
 
 @dataclass(frozen=True)
 class WilcoxonResult:

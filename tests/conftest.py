@@ -22,9 +22,9 @@ import pytest
 import uvicorn
 from sqlalchemy import create_engine, text
 
-from server.config import Settings
-from server.main import create_app
-from server.serving import ServerConfig
+from server.core.config import Settings
+from server.core.app import create_app
+from server.core.serving import ServerConfig
 
 ROOT = Path(__file__).resolve().parent.parent
 PG_SERVER = "postgresql+psycopg://postgres@127.0.0.1:5432"

@@ -60,17 +60,18 @@ def synthetic_export(folder, *, kind: str = "policy-dependent", participants: in
                      protocol=None):
     """responses.csv, participants.csv and study.json as `coachlab export` writes them (cohort
     "synthetic"), for a crowd simulated offline with the simulator's people and slider noise. `kind` is a trainer of
-    study.trainers.dog, or "reward" (feedback = 8 x the task reward of the cell entered) or
+    study.dog.trainers, or "reward" (feedback = 8 x the task reward of the cell entered) or
     "constant" (nothing but each person's bias). Returns the folder."""
     import json
     from pathlib import Path
 
     import numpy as np
 
-    from server.export import PARTICIPANT_COLUMNS, RESPONSE_COLUMNS, to_csv
-    from study.experiments.dog.power import intended_along, split
-    from study.protocol import Protocol
-    from study.trainers.dog import Move, draw_person, judged_moves, model_for, respond_many
+    from server.core.export import to_csv
+    from server.dog.export import PARTICIPANT_COLUMNS, RESPONSE_COLUMNS
+    from study.dog.power import intended_along, split
+    from study.dog.protocol import Protocol
+    from study.dog.trainers import Move, draw_person, judged_moves, model_for, respond_many
 
     protocol = protocol or Protocol()
     model = model_for("policy-independent" if kind in ("reward", "constant") else kind)
@@ -114,10 +115,10 @@ def synthetic_robot_export(folder, people, *, behavior: str = "follow", seconds:
                            test_episodes: int = 2):
     """live_sessions.csv, live_events.csv and robot_participants.csv as `coachlab export` writes them
     (cohort "synthetic"), for robot-study participants simulated offline: each of `people` is
-    (participant_id, algorithm, seed, trainer) with `trainer` a study.trainers.press_models
-    ModelTrainerConfig or a study.trainers.robot TrainerConfig. Each session is made and stored by
+    (participant_id, algorithm, seed, trainer) with `trainer` a study.robot.press_judging
+    ModelTrainerConfig or a study.robot.trainers TrainerConfig. Each session is made and stored by
     the live store's own functions (server.live.store) in a SQLite file beside the CSVs
-    (`live.db`), driven in-process with every hand's move an event (study.crowd.robot_offline), and
+    (`live.db`), driven in-process with every hand's move an event (study.live.offline_trainer), and
     scored on `test_episodes` episodes of the test set. Returns the folder."""
     from pathlib import Path
 
@@ -125,17 +126,17 @@ def synthetic_robot_export(folder, people, *, behavior: str = "follow", seconds:
     from sqlalchemy import create_engine
     from sqlalchemy.orm import Session
 
-    from server.db import Base
-    from server.export import to_csv
+    from server.core.db import Base
+    from server.core.export import to_csv
     from server.live import store
     from server.live.export import EVENT_COLUMNS, SESSION_COLUMNS, event_rows_from, session_rows_from
-    from server.robot.export import PARTICIPANT_COLUMNS
-    from study.crowd.robot_offline import drive
-    from study.envs.turtlebot import DT
+    from server.robot_study.export import PARTICIPANT_COLUMNS
+    from study.live.offline_trainer import drive
+    from study.robot.turtlebot import DT
     from study.robot_study.evaluation import success_share
     from study.robot_study.measures import summarize
-    from study.trainers.press_models import ModelTrainer, ModelTrainerConfig
-    from study.trainers.robot import Trainer
+    from study.robot.press_judging import ModelTrainer, ModelTrainerConfig
+    from study.robot.trainers import Trainer
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

@@ -27,7 +27,7 @@ def test_an_installed_wheel_serves_the_study_page(tmp_path):
                    check=True)
     port = free_port()
     env = {**os.environ, "PYTHONPATH": str(target), "COACHLAB_ADMIN_TOKEN": "t" * 32}
-    code = ("import sys, server, uvicorn; from server.main import create_app; from server.config import Settings; "
+    code = ("import sys, server, uvicorn; from server.core.app import create_app; from server.core.config import Settings; "
             f"assert server.__file__.startswith({str(target)!r}), server.__file__; "
             f"uvicorn.run(create_app(Settings(database_url='sqlite:///{tmp_path}/x.db')), port={port}, log_level='warning')")
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=tmp_path, env=env)

@@ -12,15 +12,31 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 # (package folder, what its modules must never import, why)
+STUDIES = ("study.dog", "study.cliff", "study.robot", "study.robot_study", "study.live")
+"""The studies' homes in study/ (the live sessions' loop counts as one: it is the TurtleBot's)."""
+
+
+def _others(home: str, *allowed: str) -> tuple[str, ...]:
+    return tuple(s for s in STUDIES if s != home and s not in allowed)
+
+
+# (package folder, what its modules must never import, why)
 RULES = [
     ("study", ("server",), "the learning code never imports the web package"),
     ("analysis", ("server", "study"), "the analysis reads exported data: no web package, no learner"),
-    ("study/envs", ("study.agents", "study.trainers", "study.experiments"), "environments import no agent"),
-    ("study/agents", ("study.trainers", "study.experiments"), "an update rule knows no trainer or experiment"),
-    ("study/trainers", ("study.experiments",), "library code never imports the experiments"),
-    ("study/crowd", ("study.experiments",), "library code never imports the experiments"),
+    ("study/envs", ("study.agents",) + STUDIES, "a shared environment imports no agent and no study"),
+    ("study/agents", STUDIES, "an update rule knows no study"),
+    ("study/dog", _others("study.dog"), "the dog study uses shared code only"),
+    ("study/cliff", _others("study.cliff"), "the cliff world uses shared code only"),
+    ("study/robot", _others("study.robot", "study.live"), "the TurtleBot knows no crowd study"),
+    ("study/live", _others("study.live", "study.robot"), "a live session is the TurtleBot's, in no study"),
+    ("server/core", ("server.cli", "server.reports"), "the core serves requests: no command, no report"),
+    ("server/dog", ("server.robot_study", "server.live", "server.cli", "server.reports"), "one feature folder per study"),
+    ("server/live", ("server.dog", "server.robot_study", "server.cli", "server.reports"), "live sessions belong to no study"),
+    ("server/robot_study", ("server.dog", "server.cli", "server.reports"), "one feature folder per study"),
+    ("server/participants", ("server.dog", "server.robot_study", "server.live", "server.cli", "server.reports"),
+     "what every study's participants share knows no study"),
 ]
-
 
 def imported(path: Path) -> set[str]:
     """Dotted names a module imports (absolute imports only: the house uses no relative ones)."""
@@ -50,6 +66,6 @@ def test_import_rule(folder, forbidden, why):
 
 def test_the_rule_checker_sees_an_offence(tmp_path):
     bad = tmp_path / "bad.py"
-    bad.write_text("from server.db import make_engine\nimport study.agents.coach\n")
+    bad.write_text("from server.core.db import make_engine\nimport study.agents.coach\n")
     names = imported(bad)
     assert any(breaks(n, "server") for n in names) and any(breaks(n, "study.agents") for n in names)

@@ -29,13 +29,30 @@ def check_range(value, flag: str, low, high=None) -> None:
         raise UsageError(str(e)) from None
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse, but a bad command line is a UsageError (one line, exit 2) naming where to look."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.set_defaults(command_prog=self.prog)  # the deepest subcommand's wins: its --help is the one to read
+
+    def parse_args(self, args=None, namespace=None):
+        parsed, extra = self.parse_known_args(args, namespace)
+        if extra:
+            raise UsageError(f"unrecognized arguments: {' '.join(extra)} (`{parsed.command_prog} --help` lists the options)")
+        return parsed
+
+    def error(self, message: str):
+        raise UsageError(f"{message} (`{self.prog} --help` lists the options)")
+
+
 def fail(reason: str) -> int:
     print(f"coachlab: error: {reason}", file=sys.stderr)
     return 2
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="coachlab",
         description="CoachLab: human-feedback RL studies after COACH (ICML 2017).",
     )
@@ -52,10 +69,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    from server.cli.report import legacy_argv
+    from server.reports.sources import ReportError
+
     try:
+        args = build_parser().parse_args(legacy_argv(sys.argv[1:] if argv is None else list(argv)))
         return int(args.handler(args) or 0)
-    except UsageError as exc:
+    except (UsageError, ReportError) as exc:
         return fail(str(exc))
     except KeyboardInterrupt:
         return 130

@@ -18,7 +18,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from server.backup import BackupError, backup
+    from server.core.backup import BackupError, backup
     from server.cli.serve import settings_from
 
     settings = settings_from(args)

@@ -9,8 +9,8 @@ from server.cli import UsageError, check_range
 
 TRAINERS = {"dog": ("policy-dependent", "policy-independent"), "robot": ("scripted", "quality", "advantage")}
 """Each study's simulated trainers, the first the default (named here so the parser loads no numpy): the
-feedback models of study.trainers.dog; the robot's scripted trainer (study.trainers.robot) or one whose
-presses follow the quality or the advantage of the decision judged (study.trainers.press_models)."""
+feedback models of study.dog.trainers; the robot's scripted trainer (study.robot.trainers) or one whose
+presses follow the quality or the advantage of the decision judged (study.robot.press_judging)."""
 
 
 def register(subparsers) -> None:
@@ -54,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--url {args.url!r} must start with http:// or https://")
     if args.study == "robot":
         return _robot(args, url, tqdm)
-    from study.crowd.dog import CrowdError, run_crowd
+    from study.crowd import CrowdError
+    from study.dog.crowd import run_crowd
 
     result = _with_bar(args, tqdm, CrowdError, lambda done: run_crowd(
         url, args.participants, trainer=args.trainer, concurrency=args.concurrency, seed=args.seed, on_done=done))
@@ -88,8 +89,8 @@ def _failures(errors) -> int:
 
 
 def _robot(args: argparse.Namespace, url: str, tqdm) -> int:
-    from study.crowd.dog import CrowdError
-    from study.crowd.robot_study import run_crowd
+    from study.crowd import CrowdError
+    from study.robot_study.crowd import run_crowd
 
     if args.budget_seconds is not None:
         check_range(args.budget_seconds, "--budget-seconds", 5, 3600)

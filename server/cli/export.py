@@ -20,16 +20,17 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from server import export
     from server.cli.serve import settings_from
+    from server.core.export import UnreadableDatabase
+    from server.dog import export
     from server.live import export as live_export
-    from server.robot import export as robot_export
+    from server.robot_study import export as robot_export
 
     settings = settings_from(args)
     try:
         files = export.export_files(database_url=settings.database_url,
                                     exports={**export.EXPORTS, **live_export.EXPORTS, **robot_export.EXPORTS})
-    except export.UnreadableDatabase as exc:
+    except UnreadableDatabase as exc:
         raise UsageError(str(exc)) from None
     if args.out == "-":
         sys.stdout.write(files["responses.csv"][0])

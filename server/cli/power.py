@@ -1,11 +1,11 @@
 """`coachlab power`: how many participants the dog study needs, by simulating it offline.
 
 The orchestration lives here because it needs both sides and only the command line
-may touch both: `study.experiments.dog.power` simulates whole studies (the protocol's
-trials, the simulated participants of `study.trainers.dog`), and `analysis.power`
+may touch both: `study.dog.power` simulates whole studies (the protocol's
+trials, the simulated participants of `study.dog.trainers`), and `analysis.dog.power`
 runs on each simulated study the code `coachlab report` runs. With `--pilot`, the
 simulated participants' parameters are first fitted to a pilot export by
-`analysis.models_report.fit_population`.
+`analysis.dog.feedback_models_report.fit_population`.
 """
 
 from __future__ import annotations
@@ -54,9 +54,9 @@ def _sizes(text: str) -> list[int]:
 
 def pilot_model(folder: str, protocol, trainer: str):
     """The simulator's FeedbackModel fitted to a pilot export, and the fit's numbers to print."""
-    from analysis.models_report import fit_population
-    from server.cli.features import pilot_answers
-    from study.trainers.dog import model_for
+    from analysis.dog.feedback_models_report import fit_population
+    from server.reports.answers import pilot_answers
+    from study.dog.trainers import model_for
 
     population, pooled = fit_population(pilot_answers(folder, protocol))
     fitted = {"task_weight": population.task_weight, "improvement_weight": population.improvement_weight,
@@ -87,15 +87,15 @@ def run(args: argparse.Namespace) -> int:
 
     from analysis.facts import facts_from
     from analysis.load import Measure
-    from analysis.power import rejection_rates, to_json, to_markdown
-    from server.cli.features import load_protocol_or_fail
-    from study.experiments.dog.power import simulate_studies
-    from study.trainers.dog import model_for
+    from analysis.dog.power import rejection_rates, to_json, to_markdown
+    from server.reports.answers import protocol_from
+    from study.dog.power import simulate_studies
+    from study.dog.trainers import model_for
 
     sizes = _sizes(args.participants)
     check_range(args.reps, "--reps", 1)
     check_range(args.alpha, "--alpha", 1e-9, 0.5)
-    protocol = load_protocol_or_fail(args.protocol)
+    protocol = protocol_from(args.protocol)
     facts = facts_from(protocol.facts(), "the protocol's facts")  # what the report reads from study.json
     if sizes[0] < len(facts.conditions):
         raise UsageError(f"--participants: each size needs at least one participant per condition "

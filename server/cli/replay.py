@@ -19,7 +19,7 @@ def register(subparsers) -> None:
 
 def load(database_url: str, session_id: str, reader):
     """reader(session, row) on the stored live session; UsageError for an unreadable database or an unknown id."""
-    from server import export
+    from server.core.export import UnreadableDatabase, read_database
     from server.live import store
 
     def read(session):
@@ -27,8 +27,8 @@ def load(database_url: str, session_id: str, reader):
         return None if row is None else reader(session, row)
 
     try:
-        out = export.read_database(database_url, read)
-    except export.UnreadableDatabase as exc:
+        out = read_database(database_url, read)
+    except UnreadableDatabase as exc:
         raise UsageError(str(exc)) from None
     if out is None:
         raise UsageError(f"unknown live session {session_id}")

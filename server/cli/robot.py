@@ -1,6 +1,6 @@
 """`coachlab robot train|unlearning|bench|table|credit|live|evaluate`: the simulated TurtleBot case study.
 
-Thin wrappers over study.experiments.robot.train*; all figures are simulated seconds of a
+Thin wrappers over study.robot.experiments.train*; all figures are simulated seconds of a
 seeded run, so the same command prints the same numbers (wall_seconds aside).
 """
 
@@ -10,7 +10,7 @@ import json
 from pathlib import Path
 
 from server.cli import UsageError, check_range
-from study.readings import PIECES, READINGS
+from study.robot.readings import PIECES, READINGS
 
 BEHAVIORS = ("push-pull", "hide", "follow", "alternate", "cylinder")
 ALGORITHMS = ("coach", "tamer")
@@ -131,8 +131,8 @@ def _reading(args, agents: dict) -> tuple[tuple, dict, dict]:
     from study.agents.realtime_coach import RealtimeCoachConfig
     from study.agents.realtime_tamer import RealtimeTamerConfig
     from study.checks import settings_from
-    from study.envs.turtlebot import RobotConfig
-    from study.readings import pieces, settings_of
+    from study.robot.turtlebot import RobotConfig
+    from study.robot.readings import pieces, settings_of
 
     try:
         names = pieces(args.reading, args.with_, args.without)
@@ -168,7 +168,7 @@ def _agent_overrides(text: str | None, algorithm: str, flag: str) -> dict:
 
 
 def _trainer_overrides(text: str | None) -> dict:
-    from study.trainers.robot import TrainerConfig
+    from study.robot.trainers import TrainerConfig
 
     return _overrides(text, TrainerConfig, "--trainer-config")
 
@@ -191,7 +191,7 @@ def run_train(args) -> int:
 
     from tqdm import tqdm
 
-    from study.experiments.robot.train import RunSettings, format_train, run, settings_label
+    from study.robot.experiments.train import RunSettings, format_train, run, settings_label
 
     _seconds(args.seconds)
     _count(args.episodes, "episodes")
@@ -214,7 +214,7 @@ def run_train(args) -> int:
 
 
 def run_unlearning(args) -> int:
-    from study.experiments.robot.unlearning import format_unlearning, unlearning
+    from study.robot.experiments.unlearning import format_unlearning, unlearning
 
     check_range(args.seed, "--seed", 0)
     r = unlearning(args.algorithm, args.seed)
@@ -225,7 +225,7 @@ def run_unlearning(args) -> int:
 
 
 def run_bench(args) -> int:
-    from study.experiments.robot.bench import bench, format_bench
+    from study.robot.experiments.bench import bench, format_bench
 
     _count(args.steps, "steps")
     r = bench(steps=args.steps)
@@ -234,7 +234,7 @@ def run_bench(args) -> int:
 
 
 def run_table(args) -> int:
-    from study.experiments.robot.table import ablation, format_ablation, format_table, table
+    from study.robot.experiments.table import ablation, format_ablation, format_table, table
 
     _count(args.seeds, "seeds")
     check_range(args.first_seed, "--first-seed", 0)
@@ -262,9 +262,9 @@ def run_table(args) -> int:
 
 
 def run_credit(args) -> int:
-    from study.experiments.robot.train import settings_label
-    from study.experiments.robot.credit import JournalTrainer, credit, format_credit
-    from study.trainers.robot import TrainerConfig
+    from study.robot.experiments.train import settings_label
+    from study.robot.experiments.credit import JournalTrainer, credit, format_credit
+    from study.robot.trainers import TrainerConfig
 
     _count(args.seeds, "seeds")
     _seconds(args.seconds)
@@ -288,7 +288,7 @@ def run_credit(args) -> int:
 
 
 def run_live(args) -> int:
-    from study.crowd.robot import LiveError, create_session, drive
+    from study.live.socket_trainer import LiveError, create_session, drive
 
     _seconds(args.seconds)
     check_range(args.seed, "--seed", 0, 2**31 - 1)
@@ -323,7 +323,7 @@ def run_evaluate(args) -> int:
     from server.cli.replay import load
     from server.cli.serve import settings_from
     from server.live import store
-    from study import scoring
+    from study.robot import scoring
 
     _count(args.episodes, "episodes")
     live, row = load(settings_from(args).database_url, args.session_id,

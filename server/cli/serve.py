@@ -29,7 +29,7 @@ def register(subparsers) -> None:
 
 def settings_from(args):
     """Settings from COACHLAB_* variables, overridden by the flags given."""
-    from server.config import Settings
+    from server.core.config import Settings
 
     from pydantic import ValidationError
 
@@ -57,15 +57,15 @@ def check_port_free(host: str, port: int) -> None:
 
 
 def run(args) -> int:
-    from server.admin_token import WeakAdminToken, resolve_admin_token
-    from server.db import make_engine, make_session_factory
-    from server.export import facts_conflict
-    from server.main import create_app
-    from server.migrate import DatabaseMissing, mark_created, refuse_fresh, upgrade
-    from server.serving import serve
-    from study.protocol import ProtocolError, load_protocol
+    from server.core.admin_token import WeakAdminToken, resolve_admin_token
+    from server.core.db import make_engine, make_session_factory
+    from server.dog.export import facts_conflict
+    from server.core.app import create_app
+    from server.core.migrate import DatabaseMissing, mark_created, refuse_fresh, upgrade
+    from server.core.serving import serve
+    from study.dog.protocol import ProtocolError, load_protocol
     from study.robot_study.protocol import RobotProtocol
-    from study.texts import DEFAULT_CONSENT
+    from study.dog.texts import DEFAULT_CONSENT
 
     check_range(args.workers, "--workers", 1)
     check_range(args.port, "--port", 1, 65535)
@@ -122,6 +122,6 @@ def run(args) -> int:
         if settings.robot_protocol_file:
             os.environ["COACHLAB_ROBOT_PROTOCOL_FILE"] = str(settings.robot_protocol_file)
         os.environ["COACHLAB_HEADER_TIMEOUT_S"] = str(settings.header_timeout_s)
-        serve("server.main:app_from_env", host=args.host, port=args.port, header_timeout=settings.header_timeout_s,
+        serve("server.core.app:app_from_env", host=args.host, port=args.port, header_timeout=settings.header_timeout_s,
               workers=args.workers, log_level="info")
     return 0

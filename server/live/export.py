@@ -7,9 +7,9 @@ import json
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from server.db import utcnow
-from server.export import _time
-from server.live.models import LiveEventRow, LiveSessionRow
+from server.core.db import utcnow
+from server.core.export import iso_time
+from server.live.tables import LiveEventRow, LiveSessionRow
 
 SESSION_COLUMNS = ["session_id", "algorithm", "seed", "label", "created_at", "updated_at", "step", "t", "paused",
                    "mode", "feedback_plus1", "feedback_plus4", "feedback_minus1", "events", "agent_config", "limit_step",
@@ -27,7 +27,7 @@ def session_rows_from(session: Session) -> list[dict]:
     rows = []
     for s in session.scalars(select(LiveSessionRow).order_by(LiveSessionRow.created_at, LiveSessionRow.id)):
         rows.append({"session_id": s.id, "algorithm": s.algorithm, "seed": s.seed, "label": s.label or "",
-                     "created_at": _time(s.created_at), "updated_at": _time(s.updated_at), "step": s.step,
+                     "created_at": iso_time(s.created_at), "updated_at": iso_time(s.updated_at), "step": s.step,
                      "t": round(s.t, 3), "paused": int(s.paused), "mode": s.mode, "feedback_plus1": s.n_plus1,
                      "feedback_plus4": s.n_plus4, "feedback_minus1": s.n_minus1, "events": s.n_events,
                      "agent_config": json.dumps(s.agent_config, sort_keys=True), "limit_step": _blank(s.limit_step),
@@ -43,7 +43,7 @@ def event_rows_from(session: Session) -> list[dict]:
                      "y": _blank(e.y), "heading": _blank(e.heading), "mode": e.mode or "",
                      "credited_step": _blank(e.credited_step), "trace": _blank(e.trace),
                      "probs": "" if e.probs is None else json.dumps(e.probs),
-                     "shares": "" if e.shares is None else json.dumps(e.shares), "received_at": _time(e.received_at)})
+                     "shares": "" if e.shares is None else json.dumps(e.shares), "received_at": iso_time(e.received_at)})
     return rows
 
 
@@ -58,6 +58,6 @@ def summaries_from(session: Session) -> list[dict]:
         out.append({"session_id": s.id, "algorithm": s.algorithm, "step": s.step, "t": round(s.t, 3),
                     "paused": s.paused, "mode": s.mode,
                     "feedback": {"+1": s.n_plus1, "+4": s.n_plus4, "-1": s.n_minus1}, "seed": s.seed,
-                    "label": s.label, "created_at": _time(s.created_at), "updated_at": _time(s.updated_at),
+                    "label": s.label, "created_at": iso_time(s.created_at), "updated_at": iso_time(s.updated_at),
                     "events": s.n_events, "driven": s.lease_until is not None and s.lease_until > now})
     return out

@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from study.envs.turtlebot import TurtleBotEnv
+from study.robot.turtlebot import TurtleBotEnv
 
 UNKNOWN_LIVE = "unknown live session"
 LIVE_CREATE = "live sessions need the admin token or a participant's token"

@@ -23,14 +23,14 @@ from sqlalchemy import Update, bindparam, insert, select, update
 from sqlalchemy.orm import Session
 from sqlalchemy.orm.util import identity_key
 
-from server.db import utcnow
-from server.live.models import LiveActionsRow, LiveCheckpointRow, LiveEventRow, LiveSessionRow
-from study.agents.realtime import agent_config
+from server.core.db import utcnow
+from server.live.tables import LiveActionsRow, LiveCheckpointRow, LiveEventRow, LiveSessionRow
+from study.robot.learners import agent_config
 from study.checks import settings_from
-from study.envs.turtlebot import RobotConfig
+from study.robot.turtlebot import RobotConfig
 from study.live import Event, LiveSession, Mismatch, Outcome, replay
 from study.live.replay import LoggedEvent
-from study.readings import configs_of
+from study.robot.readings import configs_of
 
 __all__ = ["Batch", "LeaseLost", "OutOfStep", "new_session", "find", "token_matches", "build", "recover", "stored_log",
            "write", "take_lease", "worker_name", "status", "replay_from_seed"]
@@ -91,7 +91,7 @@ def _hash(token: str) -> str:
 def new_session(*, session: Session, algorithm: str, seed: int | None, label: str | None,
                 agent_overrides: dict | None = None, limit_step: int | None = None,
                 token: str | None = None, setup: Sequence[Event] = (), reading: str = "paper") -> tuple[LiveSessionRow, str]:
-    """A new session row and its token (`token`, or a fresh one); `reading` (study.readings) sets the
+    """A new session row and its token (`token`, or a fresh one); `reading` (study.robot.readings) sets the
     learner's and the robot's settings, `agent_overrides` change the learner's on top, `limit_step`
     ends the session after that decision, `setup` are its first events (stored at step 0, applied
     when it first runs: e.g. no cylinder)."""

@@ -1,10 +1,10 @@
-"""Alembic environment: run with the connection `server.migrate` hands over."""
+"""Alembic environment: run with the connection `server.core.migrate` hands over."""
 
 from alembic import context
 
-import server.live.models  # noqa: F401  (the live tables join Base.metadata)
-import server.robot.models  # noqa: F401  (and the robot study's)
-from server.models import Base
+import server.live.tables  # noqa: F401  (the live tables join Base.metadata)
+import server.robot_study.tables  # noqa: F401  (and the robot study's)
+from server.participants.tables import Base
 
 connection = context.config.attributes["connection"]
 context.configure(connection=connection, target_metadata=Base.metadata, render_as_batch=True)

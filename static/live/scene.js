@@ -1,9 +1,9 @@
 // The arena as the page sees it: sizes, the action order, and metres <-> canvas pixels.
-// The numbers mirror study/envs/turtlebot.py (TurtleBotEnv); tests/static/test_live_page.py
+// The numbers mirror study/robot/turtlebot.py (TurtleBotEnv); tests/static/test_live_page.py
 // checks that they still do. The server may report the arena's side; ARENA is the fallback.
 
 export const ARENA = 4.0;          // side of the square arena, m; (0, 0) is its centre, +y is up
-export const DT = 0.033;           // simulated seconds per decision (study.envs.turtlebot.DT)
+export const DT = 0.033;           // simulated seconds per decision (study.robot.turtlebot.DT)
 export const RADIUS = { robot: 0.175, ball: 0.10, cylinder: 0.12 };
 // TurtleBotEnv.ACTIONS, in the environment's order (the order of a frame's "probs")
 export const ACTIONS = ["forward", "backward", "rotate_cw", "rotate_ccw", "nothing"];

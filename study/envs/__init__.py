@@ -10,7 +10,7 @@ from gymnasium.envs.registration import register, registry
 _ENVS = {
     "coachlab/CliffWorld-v0": dict(entry_point="study.envs.grid:GridWorldEnv", kwargs={"layout": "cliff"}, max_episode_steps=1000),
     "coachlab/DogWorld-v0": dict(entry_point="study.envs.grid:GridWorldEnv", kwargs={"layout": "dog"}, max_episode_steps=1000),
-    "coachlab/TurtleBot-v0": dict(entry_point="study.envs.turtlebot:TurtleBotEnv", max_episode_steps=1800),  # 60 s
+    "coachlab/TurtleBot-v0": dict(entry_point="study.robot.turtlebot:TurtleBotEnv", max_episode_steps=1800),  # 60 s
 }
 
 for _id, _spec in _ENVS.items():

@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
-from study.envs.turtlebot import ACTIONS
+from study.robot.turtlebot import ACTIONS
 from study.live.events import Event, Frame
 from study.live.session import LiveSession
 

@@ -1,7 +1,7 @@
 """A live training session: the TurtleBot scene, a real-time learner and their random streams.
 
 One synchronous, seeded object, without asyncio or a database, that the offline training
-(study.experiments.robot.train), the web runner (server/live/), `coachlab replay` and the
+(study.robot.experiments.train), the web runner (server/live/), `coachlab replay` and the
 scripted trainer over the socket all drive. `tick(events)` applies the events in order,
 then, unless paused, takes the next decision:
 
@@ -15,7 +15,7 @@ its event log (`docs/live.md`). A session may have a time budget (`limit_step`, 
 decision; simulated time runs only while it decides, so pauses do not count): once spent,
 the session pauses itself for good and refuses feedback and resuming ("time is up").
 Placing and removing objects is checked (inside the walls, clear of the other bodies);
-the offline trainer's own hands (study.envs.scenes) work on `session.env` directly, as a
+the offline trainer's own hands (study.robot.scenes) work on `session.env` directly, as a
 person's between bouts.
 """
 
@@ -28,9 +28,9 @@ import zlib
 import numpy as np
 
 from study.agents.feedback import Credit, Press
-from study.agents.realtime import make_agent
-from study.envs import scenes
-from study.envs.turtlebot import RobotConfig, TurtleBotEnv
+from study.robot.learners import make_agent
+from study.robot import scenes
+from study.robot.turtlebot import RobotConfig, TurtleBotEnv
 from study.live.events import FEEDBACK_VALUES, MODES, Event, Frame, Outcome, Refused
 
 __all__ = ["LiveSession", "seed_streams"]
@@ -59,7 +59,7 @@ class LiveSession:
                  env: TurtleBotEnv | None = None, limit_step: int | None = None, robot_config: RobotConfig | None = None):
         """`agent_config`: the learner's settings (RealtimeCoachConfig / RealtimeTamerConfig; None: defaults);
         `robot_config`: the robot's (speeds, command period, features; None: defaults; a reading's:
-        study.readings.configs_of); `agent` and `env` replace the learner and the scene outright (diagnostics);
+        study.robot.readings.configs_of); `agent` and `env` replace the learner and the scene outright (diagnostics);
         `limit_step`: the session's last decision (a time budget): after it the session pauses itself for good."""
         if limit_step is not None and limit_step < 1:
             raise ValueError("limit_step must be at least 1")

@@ -1,6 +1,6 @@
 """Scoring a participant's robot: the watched test, the probe set, and the learner along the way.
 
-All three use the offline study's success measure (study.scoring.episode, greedy, learning
+All three use the offline study's success measure (study.robot.scoring.episode, greedy, learning
 off). Each episode k of a set draws its placements from its own generator,
 `default_rng([seed, k])`, so that an episode can be computed on its own (the test is
 streamed to the page one episode at a time) and every participant's robot meets the same
@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from study import scoring
-from study.envs.turtlebot import TurtleBotEnv
+from study.robot import scoring
+from study.robot.turtlebot import TurtleBotEnv
 from study.live import LiveSession, Mismatch, replay
 from study.live.replay import LoggedEvent
 

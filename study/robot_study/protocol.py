@@ -2,7 +2,7 @@
 the test and probe sets, and the page's texts.
 
 `coachlab serve --robot-protocol FILE` reads one from JSON (any field may be left out;
-study.protocol.load_protocol checks it, with the same one-line errors as the dog study's);
+study.dog.protocol.load_protocol checks it, with the same one-line errors as the dog study's);
 without a file the defaults below run: follow, COACH against TAMER, 3 minutes of
 training. Times are simulated seconds, which run only while the robot runs.
 """
@@ -14,7 +14,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from study.envs.turtlebot import DT
+from study.robot.turtlebot import DT
 from study.robot_study.texts import RobotTexts, fill
 
 __all__ = ["RobotProtocol", "BEHAVIORS", "PRACTICE_LEARNER", "steps", "duration"]

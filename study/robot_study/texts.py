@@ -1,6 +1,6 @@
 """The robot study's words on its page, as validated data, and their defaults.
 
-The parts are the dog study's (study.texts: consent, instructions-like screens, the
+The parts are the shared ones (study.texts: consent, instructions-like screens, the
 questionnaire, the debrief), so a protocol file writes them the same way and the page
 fills them with the same code. Texts may name the study's figures with placeholders,
 filled in by the server: `{goal}` (what the robot is to learn, from `goals`), `{budget}`
@@ -18,7 +18,7 @@ import re
 
 from pydantic import Field, model_validator
 
-from study.texts import Consent, Debrief, Instructions, PlainText, Questionnaire, QuestionnaireItem, _Part
+from study.texts import Consent, Debrief, Instructions, PlainText, Questionnaire, QuestionnaireItem, TextPart
 
 __all__ = ["RobotTexts", "PLACEHOLDERS", "fill"]
 
@@ -124,7 +124,7 @@ DEFAULT_DEBRIEF = Debrief(
 )
 
 
-class RobotTexts(_Part):
+class RobotTexts(TextPart):
     """Every text of the robot study's page; each part defaults to the wording above."""
 
     title: PlainText = "Teach a robot"

@@ -106,7 +106,7 @@ def test_missing_files_and_columns_of_participants(tmp_path, seed_like):
 
 
 def test_only_one_cohort_is_analysed_and_the_others_are_counted(seed_like, response_rows):
-    from analysis.report import build_report, to_markdown
+    from analysis.dog.report import build_report, to_markdown
 
     rows = response_rows(seed_like)
     marks = {"imp-0": "pilot", "imp-1": "pilot", "ste-0": "synthetic", "deg-0": "synthetic", "deg-1": "synthetic"}

@@ -19,7 +19,7 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 import uvicorn
 
-from server.db import make_engine
+from server.core.db import make_engine
 
 
 class Base(DeclarativeBase):

@@ -1,6 +1,6 @@
 """Throughput of the study API under a synthetic crowd: responses/s by concurrency.
 
-Runs `study.crowd.dog.run_crowd` against a real uvicorn (in a thread, access log off,
+Runs `study.dog.crowd.run_crowd` against a real uvicorn (in a thread, access log off,
 a fresh SQLite file per run) or against `--url`. Prints one line per concurrency.
 The machine's 2 cores are shared with the server thread and other work, so the
 figures are pessimistic for a real deployment.
@@ -20,9 +20,9 @@ from pathlib import Path
 
 import uvicorn
 
-from server.config import Settings
-from study.crowd.dog import run_crowd
-from server.main import create_app
+from server.core.config import Settings
+from study.dog.crowd import run_crowd
+from server.core.app import create_app
 
 
 @contextmanager

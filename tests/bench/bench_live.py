@@ -37,12 +37,12 @@ import httpx
 import websockets
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout, for the tests' own helpers
-from server.config import Settings  # noqa: E402
+from server.core.config import Settings  # noqa: E402
 from tests.conftest import PG_SERVER, free_port, fresh_postgres_database  # noqa: E402
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 DEFAULT_MAX_SESSIONS = Settings.model_fields["live_max_sessions"].default  # what a worker holds unless told
-FRAME, ACK = '{"type":"frame"', '{"type":"ack"'  # how the server writes them (server/live/protocol.py)
+FRAME, ACK = '{"type":"frame"', '{"type":"ack"'  # how the server writes them (server/live/messages.py)
 ADMIN = "bench-admin-token-0123456789abcdefghijklmnop"
 
 

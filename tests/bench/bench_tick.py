@@ -2,7 +2,7 @@
 
 Drives one LiveSession per configuration (coach and tamer, the paper's features and the
 authors' tiles) for `--ticks` decisions with a +1/-1/+4 press every 30, and times
-separately what the driver adds per frame it sends (server.live.protocol: the frame's
+separately what the driver adds per frame it sends (server.live.messages: the frame's
 JSON, and the camera PNG on one frame in six, as at the defaults). CPU time
 (time.process_time), best of `--repeats`, so a busy machine inflates the figures less
 than wall-clock time would; the load average is printed beside them. It uses only the
@@ -18,8 +18,8 @@ import sys
 import time
 from pathlib import Path
 
-from server.live.protocol import frame_json, png_data_url
-from study.envs.turtlebot import RobotConfig
+from server.live.messages import frame_json, png_data_url
+from study.robot.turtlebot import RobotConfig
 from study.live import Event, LiveSession
 
 CAMERA_EVERY = 6  # server.live.driver.CAMERA_TICKS

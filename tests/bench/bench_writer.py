@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout, for the tests' own helpers
-from server.db import Base, make_engine, make_session_factory  # noqa: E402
+from server.core.db import Base, make_engine, make_session_factory  # noqa: E402
 from server.live import store  # noqa: E402
 from study.agents.feedback import Credit  # noqa: E402
 from study.live import Event, Outcome  # noqa: E402

@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout, for the tests' own helpers
-from analysis.models import _Crowd, calibrate_lrt, fit_model, pooled_lrt  # noqa: E402
-from tests.analysis.test_models import _crowd  # noqa: E402
+from analysis.dog.feedback_models import AnswerStack, calibrate_lrt, fit_model, pooled_lrt  # noqa: E402
+from tests.analysis.dog.test_feedback_models import _crowd  # noqa: E402
 
 
 def main() -> None:
@@ -27,7 +27,7 @@ def main() -> None:
     seeds = range(100, 116)
     for seed in seeds:
         people = _crowd("policy-independent", 90, seed)
-        crowd = _Crowd(people)
+        crowd = AnswerStack(people)
         task = fit_model(crowd, "task")
         observed = pooled_lrt(crowd, task)
         line = f"seed {seed}: LR {observed.statistic:.2f} p {observed.pvalue:.3f}"

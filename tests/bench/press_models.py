@@ -25,15 +25,15 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout, for the tests' own helpers
 from server.cli import main as coachlab  # noqa: E402
-from study.crowd.robot_study import Person  # noqa: E402
-from study.trainers.press_models import ModelTrainerConfig  # noqa: E402
+from study.robot_study.crowd import Person  # noqa: E402
+from study.robot.press_judging import ModelTrainerConfig  # noqa: E402
 from tests.factories import synthetic_robot_export  # noqa: E402
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trainer", choices=("advantage", "quality", "scripted"), default="advantage",
-                        help="a study.trainers.press_models trainer, or the robot crowd's scripted person")
+                        help="a study.robot.press_judging trainer, or the robot crowd's scripted person")
     parser.add_argument("--algorithm", choices=("coach", "tamer"), default="coach")
     parser.add_argument("--people", type=int, default=10)
     parser.add_argument("--seconds", type=float, default=60.0)

@@ -10,7 +10,7 @@ import pytest
 from sqlalchemy import create_engine, text
 
 from analysis.load import read_csv
-from server.config import Settings
+from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import bearer, current_trial, register
 

@@ -103,7 +103,7 @@ def test_a_worker_on_another_assignment_is_refused_before_consent(api):
 
 
 def test_a_pilot_server_marks_everyone_pilot_but_a_simulation_stays_synthetic(tmp_path):
-    from server.config import Settings
+    from server.core.config import Settings
     from tests.conftest import ADMIN_TOKEN, LiveServer
 
     settings = Settings(database_url=f"sqlite:///{tmp_path / 'p.db'}", admin_token=ADMIN_TOKEN, cohort="pilot")

@@ -13,11 +13,11 @@ from html.parser import HTMLParser
 import httpx
 import pytest
 
-from server.config import Settings
+from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer
 
 PAGES = ["/study/", "/robot-study/", "/live/"]
-"""The participant pages (server.main mounts them; /live/ is served from static/ as a whole)."""
+"""The participant pages (server.core.app mounts them; /live/ is served from static/ as a whole)."""
 MTURK_FRAMING = "'self' https://www.mturk.com https://workersandbox.mturk.com"
 
 

@@ -15,7 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 import httpx
 import pytest
 
-from study.crowd.dog import run_crowd
+from study.dog.crowd import run_crowd
 from tests.conftest import free_port
 from tests.factories import bearer
 from tests.server.test_serve_crash import CRASH_ADMIN as ADMIN, start_server

@@ -8,9 +8,9 @@ from alembic import command
 from alembic.config import Config
 from sqlalchemy import text
 
-from server.db import make_engine
-from server.migrate import MIGRATIONS, upgrade
-from study.protocol import Protocol
+from server.core.db import make_engine
+from server.core.migrate import MIGRATIONS, upgrade
+from study.dog.protocol import Protocol
 
 
 def _to(engine, revision: str, step=command.upgrade) -> None:

@@ -19,7 +19,7 @@ from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import (content_type_conformance, response_headers_conformance,
                                                response_schema_conformance, status_code_conformance)
 
-from server.config import Settings
+from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer
 
 pytestmark = pytest.mark.slow

@@ -7,7 +7,7 @@ import threading
 
 import pytest
 
-from server.config import Settings
+from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, CHROMIUM_FLAGS, LiveServer
 
 SIZES = {

@@ -17,12 +17,12 @@ import time
 import httpx
 from PIL import Image
 
-from study.envs.turtlebot import TurtleBotEnv
+from study.robot.turtlebot import TurtleBotEnv
 from tests.conftest import ADMIN_TOKEN
 from tests.factories import bearer
 from tests.static.pages import wait_until
 
-PINK, BLUE, ORANGE = (255, 60, 170), (30, 60, 160), (255, 130, 0)  # as study/envs/topdown.py draws them
+PINK, BLUE, ORANGE = (255, 60, 170), (30, 60, 160), (255, 130, 0)  # as study/robot/topdown.py draws them
 SIZES = {"desktop": (1280, 800), "tablet": (1024, 768), "tablet-portrait": (768, 1024)}
 
 

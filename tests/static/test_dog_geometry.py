@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import pytest
 
-from server.config import Settings
-from study.protocol import Protocol
+from server.core.config import Settings
+from study.dog.protocol import Protocol
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.static.conftest import SIZES
 from tests.static.pages import answer_everything, pass_check, shot, start, wait_until, wait_for_turn

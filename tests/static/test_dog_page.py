@@ -5,8 +5,8 @@ from __future__ import annotations
 import httpx
 import pytest
 
-from server.config import Settings
-from study.texts import DEFAULT_DEBRIEF
+from server.core.config import Settings
+from study.dog.texts import DEFAULT_DEBRIEF
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import bearer
 from tests.static.pages import (answer_everything, exported, fill_questionnaire, pass_check, saved_participant, wait_until,

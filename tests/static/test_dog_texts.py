@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from server.config import Settings
+from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.static.pages import RIGHT, answer_everything, exported, pass_check, saved_participant, shot
 

@@ -11,8 +11,8 @@ import math
 import httpx
 import pytest
 
-from server.config import Settings
-from study.envs.turtlebot import ACTIONS, TurtleBotEnv
+from server.core.config import Settings
+from study.robot.turtlebot import ACTIONS, TurtleBotEnv
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import bearer
 from tests.static.conftest import Blip

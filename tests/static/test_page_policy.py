@@ -12,7 +12,7 @@ from __future__ import annotations
 import pytest
 
 from tests.conftest import CHROMIUM_FLAGS
-from tests.server.robot.conftest import short_robot_server
+from tests.server.robot_study.conftest import short_robot_server
 from tests.static.conftest import REPORT_VIOLATIONS
 from tests.static.live_helpers import Socket, press_and_see_ack, start as start_live
 from tests.static.pages import pass_check, set_by_keyboard, wait_until, wait_for_turn

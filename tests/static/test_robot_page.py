@@ -15,7 +15,7 @@ import pytest
 from server.cli import main
 from tests.conftest import ADMIN_TOKEN
 from tests.factories import bearer
-from tests.server.robot.conftest import short_robot_server
+from tests.server.robot_study.conftest import short_robot_server
 from tests.static.live_helpers import SIZES, Socket, to_screen
 from tests.static.pages import exported, shot, wait_until
 

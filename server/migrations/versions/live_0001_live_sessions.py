@@ -1,6 +1,6 @@
 """Live training sessions: sessions, events, action log, checkpoints.
 
-A branch of its own off 0001 (server.migrate upgrades every head), so it merges with
+A branch of its own off 0001 (server.core.migrate upgrades every head), so it merges with
 the dog study's migrations in any order.
 
 Revision ID: live_0001

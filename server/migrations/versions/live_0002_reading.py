@@ -1,6 +1,6 @@
 """Live sessions record their reading of the robot (docs/robot.md, "Two readings") and the robot's settings.
 
-Off 0003; `server.migrate` upgrades every head, so it merges with other branches in any order.
+Off 0003; `server.core.migrate` upgrades every head, so it merges with other branches in any order.
 Sessions made before it are the paper reading with the default robot (robot_config NULL).
 
 Revision ID: live_0002

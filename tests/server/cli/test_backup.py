@@ -12,7 +12,7 @@ import httpx
 import pytest
 
 from server.cli import main
-from server.config import Settings
+from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer, free_port
 from tests.factories import bearer, current_trial, register
 from tests.server.test_serve_crash import COACHLAB, CRASH_ADMIN, start_server

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from server.cli import main
-from study.trainers.dog import model_for
+from study.dog.trainers import model_for
 from tests.factories import synthetic_export
 
 

@@ -9,7 +9,7 @@ import json
 import pytest
 
 from server.cli import main
-from study.trainers.press_models import ModelTrainerConfig
+from study.robot.press_judging import ModelTrainerConfig
 from tests.factories import synthetic_robot_export
 
 PEOPLE = [("adv", "coach", 1, ModelTrainerConfig("advantage")),
@@ -78,10 +78,10 @@ def _live_files(folder):
 
 
 @pytest.mark.parametrize("extra, reason", [
-    ([], "--study live needs --behavior: what the sessions taught (push-pull, hide, follow, alternate, cylinder)"),
+    ([], "the following arguments are required: --behavior (`coachlab report live --help` lists the options)"),
     (["--behavior", "dance"], "--behavior 'dance': not a behaviour; known: push-pull, hide, follow, alternate, cylinder"),
     (["--behavior", "follow", "--session", "nope"], "--session nope: no such session in the export"),
-    (["--behavior", "follow", "--models-bootstrap", "5"], "--models-bootstrap is for the dog study's report, not --study live"),
+    (["--behavior", "follow", "--models-bootstrap", "5"], "unrecognized arguments: --models-bootstrap 5 (`coachlab report live --help` lists the options)"),
 ])
 def test_bad_input_for_the_live_press_models_exits_2_with_one_line(tmp_path, capsys, extra, reason):
     assert main(["report", "--study", "live", "--csv", str(_live_files(tmp_path)), *extra]) == 2
@@ -89,8 +89,8 @@ def test_bad_input_for_the_live_press_models_exits_2_with_one_line(tmp_path, cap
 
 
 def test_the_robot_report_asks_for_the_live_files_it_replays(tmp_path, capsys):
-    from server.robot.export import PARTICIPANT_COLUMNS
-    from tests.analysis.test_robot_report import rows
+    from server.robot_study.export import PARTICIPANT_COLUMNS
+    from tests.analysis.robot_study.test_report import rows
     from tests.server.cli.test_robot_report import write
 
     table = write(tmp_path / "robot_participants.csv", rows(), PARTICIPANT_COLUMNS)
@@ -98,4 +98,4 @@ def test_the_robot_report_asks_for_the_live_files_it_replays(tmp_path, capsys):
     assert capsys.readouterr().err == ("coachlab: error: --models needs live_sessions.csv and live_events.csv beside "
                                        "robot_participants.csv (`coachlab export` writes them)\n")
     assert main(["report", "--csv", str(table), "--session", "s1"]) == 2
-    assert capsys.readouterr().err == "coachlab: error: --session goes with --study live\n"
+    assert capsys.readouterr().err == "coachlab: error: unrecognized arguments: --session s1 (`coachlab report dog --help` lists the options)\n"

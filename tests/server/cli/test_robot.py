@@ -75,7 +75,7 @@ def test_cli_table_records_the_settings_it_changed(capsys):
 
 def test_train_shows_progress_and_describes_each_behaviour(capsys):
     from server.cli.robot import BEHAVIOR_HELP
-    from study.trainers.robot import BEHAVIORS
+    from study.robot.trainers import BEHAVIORS
 
     assert main(["robot", "train", "--behavior", "follow", "--algorithm", "tamer", "--seconds", "4",
                  "--episodes", "1", "--format", "json"]) == 0

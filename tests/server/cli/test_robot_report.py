@@ -8,8 +8,8 @@ import json
 import pytest
 
 from server.cli import main
-from server.robot.export import CURVE_COLUMNS, PARTICIPANT_COLUMNS
-from tests.analysis.test_robot_report import curves, rows
+from server.robot_study.export import CURVE_COLUMNS, PARTICIPANT_COLUMNS
+from tests.analysis.robot_study.test_report import curves, rows
 
 
 def write(path, data, columns):
@@ -36,8 +36,8 @@ def test_the_report_comes_out_in_three_formats_with_its_figure(tmp_path, capsys)
 
 
 @pytest.mark.parametrize("extra, reason", [
-    (["--episode", "2"], "--episode is for the dog study's report, not --study robot"),
-    (["--alternative", "coach=less"], "--alternative is for the dog study's report, not --study robot"),
+    (["--episode", "2"], "unrecognized arguments: --episode 2 (`coachlab report robot --help` lists the options)"),
+    (["--alternative", "coach=less"], "unrecognized arguments: --alternative coach=less (`coachlab report robot --help` lists the options)"),
     (["--behavior", "hide"], "robot_participants.csv: no participant with a score taught 'hide'"),
     (["--alpha", "2"], "--alpha must be between 0 and 1, not 2"),
 ])
@@ -49,7 +49,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, extra, reason):
 
 def test_the_dog_report_refuses_the_robot_flags_and_a_missing_file_is_named(tmp_path, capsys):
     assert main(["report", "--csv", str(tmp_path / "responses.csv"), "--curves", "x.csv"]) == 2
-    assert capsys.readouterr().err == "coachlab: error: --curves and --behavior go with --study robot\n"
+    assert capsys.readouterr().err == "coachlab: error: unrecognized arguments: --curves x.csv (`coachlab report dog --help` lists the options)\n"
     assert main(["report", "--study", "robot", "--csv", str(tmp_path / "nope.csv")]) == 2
     assert capsys.readouterr().err == f"coachlab: error: {tmp_path / 'nope.csv'}: no such file\n"
     assert main(["report", "--study", "robot", "--database-url", f"sqlite:///{tmp_path / 'none.db'}"]) == 2

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from server.cli import main
-from server.config import Settings
+from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer, free_port
 from tests.factories import answer_all, register
 
@@ -68,7 +68,7 @@ def test_serve_refuses_bad_flags_in_one_line(argv, reason, capsys):
 
 @pytest.mark.slow
 def test_serve_makes_and_keeps_an_admin_token(tmp_path):
-    from server.admin_token import resolve_admin_token
+    from server.core.admin_token import resolve_admin_token
 
     settings = Settings(database_url=f"sqlite:///{tmp_path / 'study.db'}", admin_token=None)
     token, path = resolve_admin_token(settings)
@@ -105,7 +105,7 @@ def test_serve_refuses_another_protocol_once_participants_joined(tmp_path):
     database would make the export describe the first study's answers wrongly."""
     import json
 
-    from tests.study.crowd.test_dog import README_EXAMPLE
+    from tests.study.dog.test_crowd import README_EXAMPLE
 
     url = f"sqlite:///{tmp_path / 'study.db'}"
     with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as server, httpx.Client(base_url=server.url) as client:
@@ -125,11 +125,11 @@ def test_serve_refuses_another_protocol_once_participants_joined(tmp_path):
 def test_a_protocol_may_change_before_anyone_joins(tmp_path):
     import json
 
-    from server.db import make_engine, make_session_factory
-    from server.export import facts_conflict, save_study_facts, study_facts_from
-    from server.migrate import upgrade
-    from study.protocol import Protocol
-    from tests.study.crowd.test_dog import README_EXAMPLE
+    from server.core.db import make_engine, make_session_factory
+    from server.dog.export import facts_conflict, save_study_facts, study_facts_from
+    from server.core.migrate import upgrade
+    from study.dog.protocol import Protocol
+    from tests.study.dog.test_crowd import README_EXAMPLE
 
     engine = make_engine(f"sqlite:///{tmp_path / 'study.db'}")
     try:

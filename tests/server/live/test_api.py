@@ -11,9 +11,9 @@ import httpx
 import pytest
 from starlette.requests import Request
 
-from server.config import Settings
-from server.main import create_app
-from server.routes.live import check_may_create
+from server.core.config import Settings
+from server.core.app import create_app
+from server.live.routes import check_may_create
 from tests.conftest import ADMIN_TOKEN, LiveServer, unavailable
 from tests.factories import bearer, live_session, register
 

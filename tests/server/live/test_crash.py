@@ -13,7 +13,7 @@ import httpx
 import pytest
 
 from server.cli import main
-from server.export import read_database
+from server.core.export import read_database
 from server.live.export import event_rows_from
 from tests.conftest import free_port
 from tests.factories import LiveSocket, bearer, live_session

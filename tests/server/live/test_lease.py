@@ -11,9 +11,9 @@ import time
 import httpx
 import pytest
 
-from server.db import make_engine, make_session_factory
+from server.core.db import make_engine, make_session_factory
 from server.live import store
-from server.migrate import upgrade
+from server.core.migrate import upgrade
 from tests.conftest import free_port, fresh_postgres_database
 from tests.factories import LiveSocket, bearer, live_session
 from tests.server.test_serve_crash import start_server

@@ -1,4 +1,4 @@
-"""The socket's frame text, written out by hand (server.live.protocol.frame_json): valid JSON, the documented fields."""
+"""The socket's frame text, written out by hand (server.live.messages.frame_json): valid JSON, the documented fields."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import json
 import numpy as np
 from PIL import Image
 
-from server.live.protocol import frame_json, png_data_url
-from study.envs.camera import PALETTE
+from server.live.messages import frame_json, png_data_url
+from study.robot.camera import PALETTE
 from study.live import Frame, LiveSession
 
 

@@ -14,7 +14,7 @@ from PIL import Image
 from sqlalchemy import create_engine, text
 
 from server.cli import main
-from server.config import Settings
+from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import LiveSocket, bearer, live_session, settled
 

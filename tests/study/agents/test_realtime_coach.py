@@ -98,7 +98,7 @@ def test_acting_samples_from_pi_and_greedy_takes_the_argmax():
 
 
 def test_save_and_load_round_trip(tmp_path):
-    from study.agents.realtime import load_agent, save_agent
+    from study.robot.learners import load_agent, save_agent
 
     a = agent()
     a.model.W[:] = np.arange(6).reshape(3, 2)
@@ -157,7 +157,7 @@ def test_the_authors_trace_decays_and_as_coded_it_never_does():
 
 def test_on_the_tiles_one_press_moves_the_credited_preference_by_about_alpha_times_four():
     """Three tiles on per visible object plus the bias (gradient 1 at theta 0): 0.1 x (3 + 1) = 0.4."""
-    from study.envs.turtlebot import ROTATE_CCW, RobotConfig, TurtleBotEnv
+    from study.robot.turtlebot import ROTATE_CCW, RobotConfig, TurtleBotEnv
 
     env = TurtleBotEnv(config=RobotConfig(features="tiles"))
     env.reset(seed=0, options={"robot": (0.0, 0.0, 0.0), "ball": (1.2, 0.3), "cylinder": None})

@@ -7,7 +7,7 @@ import copy
 import numpy as np
 import pytest
 
-from study import scoring
+from study.robot import scoring
 from study.live import Event, LiveSession
 from study.live.replay import LoggedEvent
 from study.robot_study.evaluation import curve_steps, learners_at, placements, success_share, watched_episode

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from study.protocol import ProtocolError, load_protocol
+from study.dog.protocol import ProtocolError, load_protocol
 from study.robot_study.protocol import RobotProtocol, duration, steps
 
 

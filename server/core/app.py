@@ -1,0 +1,134 @@
+"""The FastAPI app: `create_app(settings)` wires database, protocol, routes and error bodies.
+
+Every error is JSON `{"detail": ...}`: a database that cannot take the request now (a lock
+or connection that did not come in time, a server that went away) is 503 with
+Retry-After, anything unforeseen a JSON 500 (and a traceback in the log).
+"""
+
+from __future__ import annotations
+
+import logging
+import random
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse, RedirectResponse
+from fastapi.staticfiles import StaticFiles
+from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import TimeoutError as PoolTimeout
+from starlette.exceptions import HTTPException
+
+from server.core.admin_token import resolve_admin_token
+from server.core.config import Settings, get_settings
+from server.core.db import make_engine, make_session_factory
+from server.core.docs_page import add_docs
+from server.core.errors import (BAD_BODY, DB_UNAVAILABLE, INTERNAL, OVERLOADED, TOO_LARGE, StudyError, Unavailable,
+                           described_errors, documented)
+from server.live.runner import LiveRunner
+from server.core.migrate import upgrade
+from server.dog.export import save_study_facts
+from server.robot_study.jobs import RobotJobs
+from server.dog import admin_routes as admin
+from server.dog import routes as dog
+from server.participants import form_routes as forms
+from server.core import health
+from server.live import routes as live
+from server.live import admin_routes as live_admin
+from server.dog import participant_routes as participants
+from server.robot_study import routes as robot
+from server.robot_study import admin_routes as robot_admin
+from server.core.transactions import LANE_CONNECTIONS, Database
+from server.core.web import BodyLimit, SecurityHeaders
+from study.dog.protocol import load_protocol
+from study.robot_study.protocol import RobotProtocol
+
+STATIC = Path(__file__).resolve().parents[2] / "static"
+BACKGROUND_CONNECTIONS = 4
+"""Pooled connections beyond the requests' slots, for live sessions and robot-study jobs."""
+log = logging.getLogger("coachlab")
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or get_settings()
+    protocol = load_protocol(settings.protocol_file)
+    robot_protocol = load_protocol(settings.robot_protocol_file, RobotProtocol)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        engine = make_engine(settings.database_url, pool_size=settings.db_slots + LANE_CONNECTIONS + BACKGROUND_CONNECTIONS)
+        upgrade(engine)
+        app.state.database = Database(engine, slots=settings.db_slots, wait_s=settings.db_wait_s)
+        app.state.session_factory = make_session_factory(engine)
+        save_study_facts(app.state.session_factory, protocol.facts())
+        app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
+        await app.state.live.start()
+        app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, robot_protocol,
+                                         settings.robot_workers)
+        await app.state.robot_jobs.start()
+        yield
+        await app.state.robot_jobs.stop()
+        await app.state.live.stop()
+        engine.dispose()
+
+    app = FastAPI(title="CoachLab", version="0.1.0", lifespan=lifespan, docs_url=None, redoc_url=None,
+                  responses=documented((400, BAD_BODY), (413, TOO_LARGE), (503, OVERLOADED), (503, DB_UNAVAILABLE)),
+                  description="Crowd studies of human feedback after COACH (MacGlashan et al., ICML 2017).")
+    fastapi_openapi = app.openapi
+    app.openapi = lambda: described_errors(fastapi_openapi())  # FastAPI caches its document; this edits it in place
+    app.state.settings = settings
+    app.state.protocol = protocol
+    app.state.robot_protocol = robot_protocol
+    app.state.trials = {c: protocol.trials(c) for c in protocol.conditions}
+    app.state.admin_token, _ = resolve_admin_token(settings)
+    app.state.rng = random.Random()
+
+    @app.exception_handler(RequestValidationError)
+    async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
+        # loc/msg/type only: the echoed input may be NaN or huge, and is the client's anyway
+        errors = [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
+        return JSONResponse({"detail": errors}, status_code=422)
+
+    @app.exception_handler(StudyError)
+    async def _study_error(_request: Request, exc: StudyError) -> JSONResponse:
+        return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=exc.headers)
+
+    @app.exception_handler(HTTPException)
+    async def _http_error(_request: Request, exc: HTTPException) -> JSONResponse:
+        detail = {413: TOO_LARGE, 400: BAD_BODY}.get(exc.status_code, exc.detail)
+        headers = {**(exc.headers or {}), **({"Connection": "close"} if exc.status_code == 413 else {})}
+        return JSONResponse({"detail": detail}, status_code=exc.status_code, headers=headers)
+
+    @app.exception_handler(OperationalError)
+    @app.exception_handler(PoolTimeout)
+    async def _database_unavailable(request: Request, exc: Exception) -> JSONResponse:
+        log.warning("%s %s: database unavailable: %s", request.method, request.url.path,
+                    str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+        return await _study_error(request, Unavailable(DB_UNAVAILABLE))
+
+    @app.exception_handler(Exception)
+    async def _internal(_request: Request, _exc: Exception) -> JSONResponse:
+        return JSONResponse({"detail": INTERNAL}, status_code=500)
+
+    for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin):
+        app.include_router(module.router)
+
+    @app.get("/", include_in_schema=False)
+    async def index(request: Request) -> RedirectResponse:
+        query = f"?{request.url.query}" if request.url.query else ""
+        return RedirectResponse(f"/study/{query}")
+
+    add_docs(app)  # Swagger UI from the installed package, not a CDN (server/core/docs_page.py)
+    app.add_middleware(BodyLimit)
+    app.add_middleware(SecurityHeaders)  # outermost: a 413 gets the headers too
+    # The dog study's page lives in static/dog/; /study/ is its public URL (links already posted on platforms).
+    app.mount("/study", StaticFiles(directory=STATIC / "dog", html=True), name="dog")
+    app.mount("/robot-study", StaticFiles(directory=STATIC / "robot", html=True), name="robot")
+    app.mount("/", StaticFiles(directory=STATIC, html=True), name="static")
+    return app
+
+
+def app_from_env() -> FastAPI:
+    """Factory for `uvicorn --factory server.core.app:app_from_env` (multi-worker serving)."""
+    return create_app(get_settings())

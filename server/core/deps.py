@@ -1,0 +1,89 @@
+"""The only home of request dependencies: the database, settings, protocol, tokens and admin auth.
+
+Every dependency here is `async def` and does no I/O, so none of them takes a worker
+thread: the one thread a request uses is the one its transaction runs in (see
+`server.core.transactions`). Routes find their participant inside that transaction
+(`participant_of`), so the row lock it takes is released by the same thread's commit.
+"""
+
+from __future__ import annotations
+
+import random
+import secrets
+from types import SimpleNamespace
+from typing import Annotated
+
+from fastapi import Depends, Request
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from sqlalchemy.orm import Session
+
+from server.core.config import Settings
+from server.core.errors import ADMIN_ONLY, BAD_TOKEN, OTHER_PARTICIPANT, OTHER_STUDY, Forbidden, Unauthorized
+from server.participants.tables import Participant
+from server.participants.service import find_by_token
+from server.core.transactions import Database
+from study.dog.protocol import Protocol, Trial
+from study.robot_study.protocol import RobotProtocol
+
+bearer = HTTPBearer(auto_error=False)
+
+
+async def get_database(request: Request) -> Database:
+    return request.app.state.database
+
+
+async def get_settings(request: Request) -> Settings:
+    return request.app.state.settings
+
+
+async def get_protocol(request: Request) -> Protocol:
+    return request.app.state.protocol
+
+
+async def get_robot_protocol(request: Request) -> RobotProtocol:
+    return request.app.state.robot_protocol
+
+
+async def get_trials(request: Request) -> dict[str, list[Trial]]:
+    """Each condition's trials, computed once per app."""
+    return request.app.state.trials
+
+
+async def get_rng(request: Request) -> random.Random:
+    return request.app.state.rng
+
+
+async def get_token(credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]) -> str | None:
+    return credentials.credentials if credentials is not None else None
+
+
+DatabaseDep = Annotated[Database, Depends(get_database)]
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+ProtocolDep = Annotated[Protocol, Depends(get_protocol)]
+RobotProtocolDep = Annotated[RobotProtocol, Depends(get_robot_protocol)]
+TrialsDep = Annotated[dict[str, list[Trial]], Depends(get_trials)]
+RngDep = Annotated[random.Random, Depends(get_rng)]
+TokenDep = Annotated[str | None, Depends(get_token)]
+
+
+def participant_of(session: Session, participant_id: str, token: str | None, study: str = "dog",
+                   lock: bool = True, record: bool = False) -> Participant | SimpleNamespace:
+    """The participant the path names, if the bearer token is theirs and of this study (401 unknown,
+    403 someone else's or the other study's).
+
+    `lock`: its row stays locked until this transaction commits, so one participant's answers are
+    decided in turn; call it inside the work `Database.run` runs, never across requests' threads.
+    `record`: a plain copy of the row instead of an ORM object (find_by_token)."""
+    participant = find_by_token(session=session, token=token, lock=lock, record=record) if token else None
+    if participant is None:
+        raise Unauthorized(BAD_TOKEN)
+    if participant.id != participant_id:
+        raise Forbidden(OTHER_PARTICIPANT)
+    if participant.study != study:
+        raise Forbidden(OTHER_STUDY)
+    return participant
+
+
+async def require_admin(request: Request, token: TokenDep) -> None:
+    if token is None or not secrets.compare_digest(token.encode(), request.app.state.admin_token.encode()):
+        raise Unauthorized(ADMIN_ONLY)

@@ -1,0 +1,71 @@
+"""Serving a participant's current trial and recording answers, exactly once each."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from sqlalchemy import insert, or_, select, update
+from sqlalchemy.orm import Session
+
+from server.core.db import utcnow
+from server.core.errors import NOT_CURRENT, OTHER_VALUE, STUDY_DONE, Conflict
+from server.participants.tables import Participant, Response
+from server.dog.schemas import Answer
+from study.dog.protocol import Trial
+
+PARTICIPANTS, RESPONSES = Participant.__table__, Response.__table__
+
+
+def current_trial(*, participant: Participant | SimpleNamespace, trials: list[Trial]) -> tuple[int, Trial] | None:
+    """The trial to answer next, or None when all are answered (reads only: see `mark_shown`)."""
+    index = participant.n_responses
+    if index >= len(trials):
+        return None
+    return index, trials[index]
+
+
+def mark_shown(*, session: Session, participant_id: str, index: int) -> None:
+    """Note when trial `index` was first served: only while it is still the current one and not noted yet,
+    so a late or repeated call changes nothing."""
+    p = PARTICIPANTS.c
+    session.execute(update(PARTICIPANTS).where(
+        p.id == participant_id, p.n_responses == index, or_(p.shown_index.is_(None), p.shown_index != index),
+    ).values(shown_index=index, shown_at=utcnow()))
+
+
+def record_response(*, session: Session, participant: SimpleNamespace, body: Answer, trials: list[Trial],
+                    next_shown: bool = False) -> tuple[SimpleNamespace, bool]:
+    """Store an answer to the current trial: (row, created). A retry of a stored answer is (row, False).
+
+    `participant` is the locked row as a record (find_by_token(record=True)); it is updated to match
+    what was written. `next_shown`: the reply serves the next trial, so note it as shown now.
+    Core statements, as few as the rules allow: this runs once per answer, and the ORM's unit of
+    work cost more than the statements. An answer to the current trial cannot be stored already
+    ((episode, step) is unique within a sequence, study.dog.protocol), so only an answer to another
+    trial, a retry or a mistake, needs the lookup."""
+    index, trial = current_trial(participant=participant, trials=trials) or (None, None)
+    if trial is None or (trial.episode, trial.step) != (body.episode, body.step):
+        r = RESPONSES.c
+        stored = session.execute(select(r.episode, r.step, r.value, r.answered_at).where(
+            r.participant_id == participant.id, r.episode == body.episode, r.step == body.step)).first()
+        if stored is None:
+            raise Conflict(STUDY_DONE if trial is None else NOT_CURRENT)
+        if stored.value != body.value:
+            raise Conflict(OTHER_VALUE)
+        return SimpleNamespace(**stored._asdict()), False
+    now = utcnow()
+    session.execute(insert(RESPONSES).values(
+        participant_id=participant.id, trial_index=index, condition=participant.condition, phase=trial.phase,
+        episode=trial.episode, step=trial.step, state=list(trial.state), action=trial.action,
+        next_state=list(trial.next_state), value=body.value, touched=body.touched,
+        shown_at=participant.shown_at if participant.shown_index == index else None,
+        answered_at=now, client_ms=body.client_ms,
+    ))
+    changed = {"n_responses": index + 1}
+    if index + 1 == len(trials):
+        changed |= {"status": "completed", "completed_at": now}
+    elif next_shown:
+        changed |= {"shown_index": index + 1, "shown_at": now}
+    session.execute(update(PARTICIPANTS).where(PARTICIPANTS.c.id == participant.id).values(**changed))
+    vars(participant).update(changed)
+    return SimpleNamespace(episode=trial.episode, step=trial.step, value=body.value, answered_at=now), True

@@ -1,0 +1,100 @@
+"""The live socket's messages as JSON text (docs/live.md): parsing what the page sends, writing frames.
+
+`parse` turns one client message into a study.live Event or raises BadMessage with a
+stable detail (not JSON, too large, unknown type, unexpected field); the values
+themselves (a feedback of 1, 4 or -1, finite coordinates inside the arena, a known mode)
+are the session's own checks, the same for every driver. `frame_json` writes a frame, with the camera image as a PNG
+data URL when given.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import struct
+import zlib
+
+import numpy as np
+
+from study.robot.turtlebot import ACTIONS
+from study.live import Event, Frame
+
+__all__ = ["BadMessage", "parse", "frame_json", "ack_json", "error_json", "png_data_url", "MAX_BYTES"]
+
+MAX_BYTES = 512
+FIELDS = {"feedback": {"value"}, "pause": set(), "resume": set(), "place_ball": {"x", "y"}, "remove_ball": set(),
+          "place_cylinder": {"x", "y"}, "remove_cylinder": set(), "reset_robot": set(), "mode": {"mode"}}
+
+
+class BadMessage(ValueError):
+    """A message the socket refuses before the session sees it; str() is the stable detail, `of` its type
+    (None when it could not be read as one of the protocol's messages)."""
+
+    def __init__(self, detail: str, of: str | None = None):
+        super().__init__(detail)
+        self.of = of
+
+
+def parse(text: str | None) -> Event:
+    """One client message (a JSON text frame; None for a binary one) as an Event."""
+    if text is None:
+        raise BadMessage("message is not JSON")
+    if len(text) > MAX_BYTES or len(text.encode()) > MAX_BYTES:
+        raise BadMessage("message too large")
+    try:
+        msg = json.loads(text)
+    except ValueError:
+        raise BadMessage("message is not JSON") from None
+    kind = msg.get("type") if isinstance(msg, dict) else None
+    if not isinstance(kind, str) or kind not in FIELDS:
+        raise BadMessage("unknown message type")
+    if set(msg) - {"type"} - FIELDS[kind]:
+        raise BadMessage("unexpected field", kind)
+    return Event(kind, value=msg.get("value"), x=msg.get("x"), y=msg.get("y"), mode=msg.get("mode"))
+
+
+def _num(v: float, digits: int) -> str:
+    """A finite number rounded to `digits` decimals, written as json.dumps writes a float."""
+    return repr(round(float(v), digits))
+
+
+def _xy(p) -> str:
+    return "null" if p is None else f'{{"x":{_num(p[0], 4)},"y":{_num(p[1], 4)}}}'
+
+
+def frame_json(frame: Frame, camera: str | None = None) -> str:
+    """A frame as compact JSON, written out directly: every value is a number, a boolean, null or one of
+    the protocol's own strings (action and mode names, a base64 data URL), none needing escapes, and a
+    worker writes up to 30 frames a second per session (json.dumps of a dict costs several times more).
+    Numbers are rounded as Python floats (numpy's rounding of a tuple costs more than the whole frame)."""
+    x, y, heading = frame.robot
+    action = "null" if frame.action is None else f'"{ACTIONS[frame.action]}"'
+    probs = ",".join([_num(p, 4) for p in frame.probs])
+    camera = "" if camera is None else f',"camera":"{camera}"'
+    return (f'{{"type":"frame","step":{int(frame.step)},"t":{_num(frame.t, 3)},'
+            f'"robot":{{"x":{_num(x, 4)},"y":{_num(y, 4)},"heading":{_num(heading, 4)}}},'
+            f'"ball":{_xy(frame.ball)},"cylinder":{_xy(frame.cylinder)},"action":{action},"probs":[{probs}],'
+            f'"paused":{"true" if frame.paused else "false"},"mode":"{frame.mode}"{camera}}}')
+
+
+def ack_json(value: float, step: int) -> str:
+    return json.dumps({"type": "ack", "value": int(value), "step": step}, separators=(",", ":"))
+
+
+def error_json(detail: str, of: str | None) -> str:
+    """An error frame: the stable detail and the type of the message it answers (None: unreadable)."""
+    return json.dumps({"type": "error", "detail": detail, "of": of}, separators=(",", ":"))
+
+
+def _chunk(tag: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+
+def png_data_url(image: np.ndarray) -> str:
+    """An (H, W, 3) uint8 image as a data:image/png;base64 URL (8-bit RGB, no filtering: flat colours pack well,
+    already at zlib's fastest level, which a worker sending a few images a second per session can afford best)."""
+    h, w, _ = image.shape
+    rows = np.concatenate([np.zeros((h, 1), np.uint8), image.reshape(h, w * 3)], axis=1)  # filter byte 0 per row
+    png = (b"\x89PNG\r\n\x1a\n" + _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+           + _chunk(b"IDAT", zlib.compress(rows.tobytes(), 1)) + _chunk(b"IEND", b""))
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")

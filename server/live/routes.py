@@ -1,0 +1,72 @@
+"""Live training sessions: create one, read its state, and drive it over a WebSocket (docs/live.md)."""
+
+import ipaddress
+import secrets
+
+from fastapi import APIRouter, Request, WebSocket, status
+
+from sqlalchemy.orm import Session
+
+from server.core.deps import DatabaseDep, TokenDep
+from server.core.errors import BAD_TOKEN, NotFound, Unauthorized, documented
+from server.live import store
+from server.live.schemas import LIVE_CREATE, LIVE_CREATE_ADMIN, UNKNOWN_LIVE, LiveCreate, LiveCreated, LiveStatus
+from server.participants.service import find_by_token
+
+router = APIRouter(tags=["live"])
+
+
+def _loopback(address) -> bool:
+    try:
+        return address is not None and ipaddress.ip_address(address[0]).is_loopback
+    except ValueError:
+        return False
+
+
+def _is_admin(request: Request, token: str | None) -> bool:
+    return token is not None and secrets.compare_digest(token.encode(), request.app.state.admin_token.encode())
+
+
+def check_may_create(request: Request, session: Session, token: str | None) -> None:
+    """COACHLAB_LIVE_CREATE: open, open on loopback (auto), the admin's or a participant's token, the admin's only."""
+    rule = request.app.state.settings.live_create
+    if rule == "open" or (rule == "auto" and _loopback(request.scope.get("server")) and _loopback(request.scope.get("client"))):
+        return
+    if _is_admin(request, token):
+        return
+    if rule == "admin":
+        raise Unauthorized(LIVE_CREATE_ADMIN)
+    if token is None or find_by_token(session=session, token=token) is None:
+        raise Unauthorized(LIVE_CREATE)
+
+
+@router.post("/api/live-sessions", response_model=LiveCreated, status_code=status.HTTP_201_CREATED,
+             responses=documented((401, LIVE_CREATE), (401, LIVE_CREATE_ADMIN)))
+async def create_live_session(body: LiveCreate, request: Request, db: DatabaseDep, token: TokenDep) -> LiveCreated:
+    """Start a live training session; its token reads it and drives it."""
+
+    def work(session: Session) -> LiveCreated:
+        check_may_create(request, session, token)
+        row, secret = store.new_session(session=session, algorithm=body.algorithm, seed=body.seed, label=body.label,
+                                         reading=body.reading)
+        return LiveCreated(session_id=row.id, token=secret)
+
+    return await db.run(work)
+
+
+@router.get("/api/live-sessions/{session_id}", response_model=LiveStatus,
+            responses=documented((401, BAD_TOKEN), (404, UNKNOWN_LIVE)))
+async def get_live_session(session_id: str, request: Request, db: DatabaseDep, token: TokenDep) -> LiveStatus:
+    """Step, clock, pause and mode, and the feedback acknowledged so far."""
+    row = await db.run(store.find, kind="read", session_id=session_id)
+    if row is None:
+        raise NotFound(UNKNOWN_LIVE)
+    if not (store.token_matches(row, token) or _is_admin(request, token)):
+        raise Unauthorized(BAD_TOKEN)
+    return LiveStatus(**(request.app.state.live.status(session_id) or store.status(row)))
+
+
+@router.websocket("/ws/live/{session_id}")
+async def live_socket(websocket: WebSocket, session_id: str, token: str | None = None) -> None:
+    """Frames out, feedback and scene changes in (docs/live.md)."""
+    await websocket.app.state.live.serve(websocket, session_id, token)

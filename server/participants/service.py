@@ -1,0 +1,209 @@
+"""Registering participants: balanced, race-safe condition assignment and resume.
+
+Both studies' participants share one table (`study`: "dog" or "robot"), so the rules
+about who may take part hold across them: a worker takes part once, in one study.
+Balance is counted within a study and a cohort."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import random
+import re
+import secrets
+from collections import Counter
+from collections.abc import Iterable, Mapping
+from datetime import timedelta
+from types import SimpleNamespace
+
+from sqlalchemy import func, or_, select
+from sqlalchemy.orm import Session
+
+from server.core.db import lock_assignment, utcnow
+from server.core.errors import ALREADY_PARTICIPATED, OTHER_PARTICIPANT, WEAK_TOKEN, Conflict, Forbidden, Invalid
+from server.participants.tables import Participant, Response
+from server.participants.schemas import Done, Registration
+
+CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"  # no 0/O, 1/I: codes get typed by hand
+
+
+TOKEN_RE = re.compile(r"[A-Za-z0-9_-]{32,128}")
+TOKEN_MIN_BITS = 100
+"""A page-made token (43 random URL-safe characters) carries about 180 bits by this measure,
+a random 32-character one at least 120; "a" * 32 carries none."""
+
+
+def random_enough(token: str) -> bool:
+    """URL-safe, 32-128 characters, and not visibly patterned: its length times the Shannon
+    entropy of its characters is at least TOKEN_MIN_BITS (a screen against "a" * 32 or "abab...",
+    not a proof of randomness)."""
+    if not TOKEN_RE.fullmatch(token):
+        return False
+    bits = -sum(n * math.log2(n / len(token)) for n in Counter(token).values())
+    return bits >= TOKEN_MIN_BITS
+
+
+def hash_token(token: str) -> str:
+    return hashlib.sha256(token.encode()).hexdigest()
+
+
+def _counting(active_minutes: float):
+    """Who holds a place in the balance: completed, or started within the active window."""
+    cutoff = utcnow() - timedelta(minutes=active_minutes)
+    return or_(Participant.status == "completed", (Participant.status == "active") & (Participant.started_at >= cutoff))
+
+
+COHORTS = ("live", "pilot", "synthetic")
+"""In order of marking: a participant gets the more marked of the link's and the server's cohort."""
+
+
+def cohort_of(requested: str | None, server_default: str) -> str:
+    """The link may mark a participant pilot or synthetic, never unmark a pilot server's."""
+    return max(requested or "live", server_default, key=COHORTS.index)
+
+
+def same_place(participant: Participant, body: Registration) -> bool:
+    """Whether a registration comes from where the participant took part: the same platform and
+    worker and, on MTurk the same assignment, on Prolific the same session. Only then may a
+    stored token resume (a worker on a new assignment must not get the old completion code)."""
+    if (participant.platform, participant.worker_id) != (body.platform, body.worker_id):
+        return False
+    if body.platform == "mturk":
+        return participant.assignment_id == body.assignment_id
+    if body.platform == "prolific":
+        return participant.session_id == body.session_id
+    return True
+
+
+def balance_counts(*, session: Session, conditions: Iterable[str], active_minutes: float, cohort: str = "live",
+                   study: str = "dog") -> dict[str, int]:
+    """Completed plus recently started participants per condition (the balance target), within a study
+    and a cohort: a pilot run leaves the live study's balance alone."""
+    rows = session.execute(select(Participant.condition, func.count())
+                           .where(_counting(active_minutes), Participant.cohort == cohort, Participant.study == study)
+                           .group_by(Participant.condition))
+    counts = dict.fromkeys(conditions, 0)
+    counts.update({c: n for c, n in rows if c in counts})
+    return counts
+
+
+def eligibility(*, session: Session, body: Registration, token: str | None) -> str:
+    """Asked before consent: "resume" (the token's own participant, same place), "new", or
+    Conflict(ALREADY_PARTICIPATED) for a worker who took part already (e.g. on another assignment)."""
+    mine = find_by_token(session=session, token=token) if token else None
+    if mine is not None and same_place(mine, body):
+        return "resume"
+    if body.worker_id is not None and session.scalar(select(Participant.id).where(
+            Participant.platform == body.platform, Participant.worker_id == body.worker_id)) is not None:
+        raise Conflict(ALREADY_PARTICIPATED)
+    return "new"
+
+
+def register(*, session: Session, body: Registration, token: str | None, conditions: Mapping[str, str],
+             active_minutes: float, rng: random.Random, cohort: str = "live", study: str = "dog",
+             ) -> tuple[Participant, str, bool]:
+    """A new participant (created=True), or the one this token already belongs to.
+
+    `conditions`: the study's conditions and what each participant is told (the dog's prior label).
+
+    The page makes its token itself and stores it before the first request, so a
+    registration whose answer was lost can be retried and lands on the same row.
+    The assignment lock comes first: registrations are decided one after the other.
+    """
+    lock_assignment(session)
+    mine = find_by_token(session=session, token=token) if token else None
+    if mine is not None and same_place(mine, body) and mine.study == study:
+        return mine, token, False
+    if body.worker_id is not None:
+        existing = session.scalar(select(Participant).where(Participant.platform == body.platform, Participant.worker_id == body.worker_id))
+        if existing is not None:
+            raise Conflict(ALREADY_PARTICIPATED)
+    if mine is not None:
+        raise Forbidden(OTHER_PARTICIPANT)
+    if token is not None and not random_enough(token):
+        raise Invalid(WEAK_TOKEN)
+    cohort = cohort_of(body.cohort, cohort)
+    counts = _batch_balance(session, conditions, active_minutes, cohort, study)
+    fewest = min(counts.values())
+    condition = rng.choice(sorted(c for c, n in counts.items() if n == fewest))
+    token = token or secrets.token_urlsafe(32)
+    participant = Participant(
+        id=secrets.token_hex(8),
+        token_hash=hash_token(token),
+        platform=body.platform,
+        worker_id=body.worker_id,
+        assignment_id=body.assignment_id,
+        hit_id=body.hit_id,
+        study_id=body.study_id,
+        session_id=body.session_id,
+        study=study,
+        condition=condition,
+        cohort=cohort,
+        prior_label=conditions[condition],
+        status="active",
+        started_at=utcnow(),
+        completion_code="".join(secrets.choice(CODE_ALPHABET) for _ in range(10)),
+        n_responses=0,
+    )
+    session.add(participant)  # flushed by the next query that could see it (autoflush), or at commit with its batch
+    counts[condition] += 1
+    return participant, token, True
+
+
+def _batch_balance(session: Session, conditions: Mapping[str, str], active_minutes: float, cohort: str,
+                   study: str) -> dict[str, int]:
+    """balance_counts, counted once per transaction: the registrations batched into it
+    (server.core.transactions) add theirs as they go, and decide in turn under the assignment lock.
+    A participant completing in the same instant counts from the next transaction on, as one
+    completing in a concurrent transaction always did."""
+    transaction = session.get_transaction()  # None: nothing begun yet, so nothing to share (counted afresh)
+    key = (transaction, tuple(conditions), active_minutes, cohort, study)
+    cached = session.info.setdefault("balance", {})
+    if transaction is None or key not in cached:
+        cached[key] = balance_counts(session=session, conditions=conditions, active_minutes=active_minutes,
+                                     cohort=cohort, study=study)
+    return cached[key]
+
+
+def completion(participant: Participant, prolific_completion_url: str | None) -> Done:
+    """The end of the path: the completion code, and where the platform takes it (Prolific's link, MTurk's assignment)."""
+    return Done(completion_code=participant.completion_code,
+                redirect_url=prolific_completion_url if participant.platform == "prolific" else None,
+                assignment_id=participant.assignment_id if participant.platform == "mturk" else None)
+
+
+def find_by_token(*, session: Session, token: str, lock: bool = False, record: bool = False
+                  ) -> Participant | SimpleNamespace | None:
+    """The token's participant; `lock` holds its row until commit (PostgreSQL: FOR UPDATE).
+
+    `record`: the row as a plain namespace of its columns, read by SQLAlchemy Core without the
+    ORM's loading and identity map: the answer path runs once per answer, and writes back with
+    Core statements of its own (server.dog.responses)."""
+    if record:
+        table = Participant.__table__
+        query = select(table).where(table.c.token_hash == hash_token(token))
+        row = session.execute(query.with_for_update() if lock else query).first()
+        return None if row is None else SimpleNamespace(**row._asdict())
+    query = select(Participant).where(Participant.token_hash == hash_token(token))
+    return session.scalar(query.with_for_update() if lock else query)
+
+
+def summary(*, session: Session, conditions: Iterable[str], active_minutes: float, study: str = "dog") -> dict:
+    """Per condition of a study: started, completed, active (holding a place) and abandoned (the rest);
+    the number of responses stored, and the study's participants per cohort."""
+    holding = _counting(active_minutes)
+    rows = session.execute(select(
+        Participant.condition,
+        func.count(),
+        func.count().filter(Participant.status == "completed"),
+        func.count().filter(holding & (Participant.status != "completed")),
+    ).where(Participant.study == study).group_by(Participant.condition))
+    out = {c: {"started": 0, "completed": 0, "active": 0, "abandoned": 0} for c in conditions}
+    for condition, started, completed, active in rows:
+        out[condition] = {"started": started, "completed": completed, "active": active,
+                          "abandoned": started - completed - active}
+    cohorts = dict.fromkeys(COHORTS, 0)
+    cohorts.update(session.execute(select(Participant.cohort, func.count()).where(Participant.study == study)
+                                   .group_by(Participant.cohort)).all())
+    return {"conditions": out, "responses": session.scalar(select(func.count()).select_from(Response)),
+            "cohorts": cohorts}

@@ -1,0 +1,136 @@
+"""The robot study's participant side: its texts, registration, the phases, the test, the questionnaire.
+
+Each route's database work is one transaction in one worker thread (`db.run`), the
+participant found inside it (`participant_of`), so no lock outlives its thread call."""
+
+from fastapi import APIRouter, BackgroundTasks, Query, Request, Response, status
+from sqlalchemy.orm import Session
+
+from server.core.deps import DatabaseDep, RngDep, RobotProtocolDep, SettingsDep, TokenDep, participant_of
+from server.core.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NO_QUESTIONNAIRE, OTHER_ANSWERS, OTHER_PARTICIPANT,
+                           OPTIONAL_BEARER, OTHER_STUDY, WEAK_TOKEN, documented)
+from server.robot_study import service
+from server.robot_study.schemas import RobotRegistered, RobotRegistration, RobotState, RobotStudyOut, TestEpisodes
+from server.participants.schemas import QuestionnaireAnswers, QuestionnaireStored
+from study.robot_study.protocol import RobotProtocol
+
+router = APIRouter(prefix="/api/robot-study", tags=["robot study"])
+AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT), (403, OTHER_STUDY))
+
+
+@router.get("", response_model=RobotStudyOut)
+async def get_study(protocol: RobotProtocolDep) -> RobotStudyOut:
+    """The page's texts and the study's figures (the algorithms stay blind)."""
+    return RobotStudyOut(behavior=protocol.behavior, objects=protocol.objects, budget_seconds=protocol.budget_seconds,
+                         practice_seconds=protocol.practice_seconds, test_episodes=protocol.test_episodes,
+                         playback_speed=protocol.playback_speed, texts=protocol.page_texts())
+
+
+@router.post("/participants", response_model=RobotRegistered, status_code=status.HTTP_201_CREATED,
+             openapi_extra=OPTIONAL_BEARER,
+             responses={200: {"description": "Resumed: the token's own participant, same body"},
+                        **documented((409, ALREADY_PARTICIPATED), (403, OTHER_PARTICIPANT), (422, WEAK_TOKEN),
+                                     (422, service.OWN_BUDGET))})
+async def register(body: RobotRegistration, db: DatabaseDep, protocol: RobotProtocolDep, token: TokenDep,
+                   settings: SettingsDep, rng: RngDep, response: Response) -> RobotRegistered:
+    """Start a participant on the least-filled algorithm (not told), with their practice robot; or resume (200)."""
+    participant, token, created = await db.run(service.register, kind="assign", batch=True, body=body, token=token,
+                                               protocol=protocol, active_minutes=settings.active_minutes, rng=rng,
+                                               cohort=settings.cohort)
+    if not created:
+        response.status_code = status.HTTP_200_OK
+    return RobotRegistered(participant_id=participant.id, token=token, cohort=participant.cohort)
+
+
+def _state(session: Session, participant, token: str, protocol: RobotProtocol, prolific_url: str | None) -> RobotState:
+    return RobotState(**service.state(session=session, participant=participant, token=token, protocol=protocol,
+                                      prolific_completion_url=prolific_url))
+
+
+def _then_state(step):
+    """Work for db.run: find the participant (locked), take `step`, and answer the new state."""
+
+    def work(*, session: Session, participant_id: str, token: str | None, protocol: RobotProtocol,
+             prolific_url: str | None) -> RobotState:
+        participant = participant_of(session, participant_id, token, "robot")
+        if step is not None:
+            step(session=session, participant=participant, token=token)
+        return _state(session, participant, token, protocol, prolific_url)
+
+    return work
+
+
+def _read_state(*, session: Session, participant_id: str, token: str | None, protocol: RobotProtocol,
+                prolific_url: str | None) -> RobotState:
+    participant = participant_of(session, participant_id, token, "robot", lock=False)
+    return _state(session, participant, token, protocol, prolific_url)
+
+
+@router.get("/participants/{participant_id}", response_model=RobotState, responses=documented(*AUTH))
+async def get_state(participant_id: str, db: DatabaseDep, token: TokenDep, protocol: RobotProtocolDep,
+                    settings: SettingsDep) -> RobotState:
+    """Where the participant is: the page resumes from this."""
+    return await db.run(_read_state, kind="read", participant_id=participant_id, token=token, protocol=protocol,
+                        prolific_url=settings.prolific_completion_url)
+
+
+_TRAINING = _then_state(service.start_training)
+_TEST = _then_state(lambda *, session, participant, token: service.start_test(session=session, participant=participant))
+
+
+@router.post("/participants/{participant_id}/training", response_model=RobotState,
+             responses=documented(*AUTH, (409, service.PRACTICE_NOT_OVER)))
+async def start_training(participant_id: str, db: DatabaseDep, token: TokenDep, protocol: RobotProtocolDep,
+                         settings: SettingsDep) -> RobotState:
+    """After the practice: the training robot, learning with the assigned algorithm, and its budget."""
+    return await db.run(_TRAINING, participant_id=participant_id, token=token, protocol=protocol,
+                        prolific_url=settings.prolific_completion_url)
+
+
+@router.post("/participants/{participant_id}/test", response_model=RobotState,
+             responses=documented(*AUTH, (409, service.PRACTICE_FIRST), (409, service.TRAINING_NOT_OVER)))
+async def start_test(participant_id: str, db: DatabaseDep, token: TokenDep, protocol: RobotProtocolDep,
+                     settings: SettingsDep, request: Request, background: BackgroundTasks) -> RobotState:
+    """Once the training budget is spent: test the robot (computed as it is watched), then measure its curve."""
+    state = await db.run(_TEST, participant_id=participant_id, token=token, protocol=protocol,
+                         prolific_url=settings.prolific_completion_url)
+    background.add_task(request.app.state.robot_jobs.kick, participant_id)  # after the commit
+    return state
+
+
+def _test(*, session: Session, participant_id: str, token: str | None, first: int) -> tuple[dict, list[dict]]:
+    participant = participant_of(session, participant_id, token, "robot", lock=False)
+    return (service.test_progress(session=session, participant=participant),
+            service.test_episodes(session=session, participant=participant, first=first))
+
+
+@router.get("/participants/{participant_id}/test", response_model=TestEpisodes, responses=documented(*AUTH))
+async def get_test(participant_id: str, db: DatabaseDep, token: TokenDep, request: Request,
+                   background: BackgroundTasks,
+                   first: int = Query(0, ge=0, le=1000, description="The first episode wanted.")) -> TestEpisodes:
+    """The test episodes computed so far (from `first` on), to replay; the score once all are done."""
+    state, episodes = await db.run(_test, kind="read", participant_id=participant_id, token=token, first=first)
+    jobs = request.app.state.robot_jobs
+    if state["testing"] and not jobs.busy(participant_id):  # e.g. the server restarted mid-test
+        background.add_task(jobs.kick, participant_id)
+    return TestEpisodes(episodes=episodes, total=state["total"], score=state["score"])
+
+
+def _questionnaire(*, session: Session, participant_id: str, token: str | None, body: QuestionnaireAnswers,
+                   protocol: RobotProtocol) -> tuple[int, bool]:
+    participant = participant_of(session, participant_id, token, "robot")
+    return service.record_questionnaire(session=session, participant=participant, body=body, protocol=protocol)
+
+
+@router.post("/participants/{participant_id}/questionnaire", response_model=QuestionnaireStored,
+             status_code=status.HTTP_201_CREATED,
+             responses={200: {"description": "The same answers again: stored once"},
+                        **documented(*AUTH, (404, NO_QUESTIONNAIRE), (409, service.TEST_FIRST), (409, OTHER_ANSWERS))})
+async def post_questionnaire(participant_id: str, body: QuestionnaireAnswers, db: DatabaseDep, token: TokenDep,
+                             protocol: RobotProtocolDep, response: Response) -> QuestionnaireStored:
+    """The questionnaire's answers after the test; then the state carries the debrief and the completion code."""
+    items, created = await db.run(_questionnaire, participant_id=participant_id, token=token, body=body,
+                                  protocol=protocol)
+    if not created:
+        response.status_code = status.HTTP_200_OK
+    return QuestionnaireStored(items=items)

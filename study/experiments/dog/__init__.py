@@ -1,1 +1,0 @@
-"""The dog study simulated offline: `power` runs many whole studies at once for `coachlab power`."""
