@@ -11,7 +11,6 @@ that cannot be computed (no non-zero values, every value tied) says so in
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Sequence
 

@@ -22,8 +22,8 @@ import pytest
 import uvicorn
 from sqlalchemy import create_engine, text
 
-from server.core.config import Settings
 from server.core.app import create_app
+from server.core.config import Settings
 from server.core.serving import ServerConfig
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -71,7 +71,13 @@ def synthetic_export(folder, *, kind: str = "policy-dependent", participants: in
     from server.dog.export import PARTICIPANT_COLUMNS, RESPONSE_COLUMNS
     from study.dog.power import intended_along, split
     from study.dog.protocol import Protocol
-    from study.dog.trainers import Move, draw_person, judged_moves, model_for, respond_many
+    from study.dog.trainers import (
+        Move,
+        draw_person,
+        judged_moves,
+        model_for,
+        respond_many,
+    )
 
     protocol = protocol or Protocol()
     model = model_for("policy-independent" if kind in ("reward", "constant") else kind)
@@ -129,14 +135,19 @@ def synthetic_robot_export(folder, people, *, behavior: str = "follow", seconds:
     from server.core.db import Base
     from server.core.export import to_csv
     from server.live import store
-    from server.live.export import EVENT_COLUMNS, SESSION_COLUMNS, event_rows_from, session_rows_from
+    from server.live.export import (
+        EVENT_COLUMNS,
+        SESSION_COLUMNS,
+        event_rows_from,
+        session_rows_from,
+    )
     from server.robot_study.export import PARTICIPANT_COLUMNS
     from study.live.offline_trainer import drive
+    from study.robot.press_judging import ModelTrainer, ModelTrainerConfig
+    from study.robot.trainers import Trainer
     from study.robot.turtlebot import DT
     from study.robot_study.evaluation import success_share
     from study.robot_study.measures import summarize
-    from study.robot.press_judging import ModelTrainer, ModelTrainerConfig
-    from study.robot.trainers import Trainer
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

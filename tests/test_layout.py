@@ -69,3 +69,118 @@ def test_the_rule_checker_sees_an_offence(tmp_path):
     bad.write_text("from server.core.db import make_engine\nimport study.agents.coach\n")
     names = imported(bad)
     assert any(breaks(n, "server") for n in names) and any(breaks(n, "study.agents") for n in names)
+
+
+PACKAGES = ("server", "study", "analysis")
+
+
+def modules() -> dict[str, Path]:
+    """Every module of the three packages by its dotted name (a package by its own name)."""
+    found = {}
+    for top in PACKAGES:
+        for path in sorted((ROOT / top).rglob("*.py")):
+            name = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+            found[name.removesuffix(".__init__")] = path
+    return found
+
+
+def private_names_used(path: Path, ours: set[str]) -> list[str]:
+    """`_name`s of another of our modules that `path` reaches: `from m import _x`, or `m._x` after `import m` /
+    `from pkg import m`. Dunder names (`__version__`) are public."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    bound, used = {}, []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module in ours:
+            for alias in node.names:
+                full = f"{node.module}.{alias.name}"
+                if full in ours:
+                    bound[alias.asname or alias.name] = full
+                elif alias.name.startswith("_") and not alias.name.startswith("__"):
+                    used.append(full)
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name in ours and alias.asname:
+                    bound[alias.asname] = alias.name
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in bound
+                and node.attr.startswith("_") and not node.attr.startswith("__")):
+            used.append(f"{bound[node.value.id]}.{node.attr}")
+    return sorted(set(used))
+
+
+def test_no_module_uses_another_modules_private_name():
+    """A name starting with `_` is its module's own; one another module needs is an API: make it public."""
+    ours = set(modules())
+    offenders = {str(p.relative_to(ROOT)): names for p in modules().values()
+                 if (names := private_names_used(p, ours))}
+    assert offenders == {}
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the modules of ours it imports, at the top or inside a function alike."""
+    ours = modules()
+    graph = {}
+    for name, path in ours.items():
+        out = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                for alias in node.names:
+                    full = f"{node.module}.{alias.name}"
+                    out.add(full if full in ours else node.module)
+            elif isinstance(node, ast.Import):
+                out.update(alias.name for alias in node.names)
+        graph[name] = {m for m in out if m in ours and m != name}
+    return graph
+
+
+def circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected groups of more than one module (Tarjan's algorithm, iteratively)."""
+    index, low, stack, on_stack, found, counter = {}, {}, [], set(), [], 0
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is not None:
+                if child not in index:
+                    index[child] = low[child] = counter
+                    counter += 1
+                    stack.append(child)
+                    on_stack.add(child)
+                    work.append((child, iter(sorted(graph[child]))))
+                elif child in on_stack:
+                    low[node] = min(low[node], index[child])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                group = []
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    group.append(member)
+                    if member == node:
+                        break
+                if len(group) > 1:
+                    found.append(sorted(group))
+    return found
+
+
+def test_no_import_circle():
+    """No module reaches itself through imports, not even through one made inside a function."""
+    assert circles(import_graph()) == []
+
+
+def test_the_checkers_see_a_private_name_and_a_circle(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("from analysis.load import _hidden\nfrom server.core import db\ndb._engine\n")
+    assert private_names_used(bad, {"analysis.load", "server.core", "server.core.db"}) == [
+        "analysis.load._hidden", "server.core.db._engine"]
+    assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]

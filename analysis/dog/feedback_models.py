@@ -18,14 +18,15 @@ untouched share and the snap choice count as parameters in every model.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Mapping, Sequence
+from typing import Sequence
 
 import numpy as np
 from scipy.optimize import minimize_scalar
 from scipy.stats import chi2
 
-from analysis.newton import newton_best
 from analysis.dog.slider import answer_loglik, bins, sample_answers
+from analysis.fits import ModelFit
+from analysis.newton import newton_best
 
 MODELS = ("task", "policy-dependent", "reward", "constant")
 FEATURES = {"constant": (), "reward": ("reward",), "task": ("quality",), "policy-dependent": ("quality", "improvement")}
@@ -54,45 +55,6 @@ class Answers:
     quality: np.ndarray
     improvement: np.ndarray
     reward: np.ndarray
-
-
-@dataclass(frozen=True)
-class ModelFit:
-    """One model's maximum-likelihood fit to one person (the dog study's answers here, the robot
-    study's presses in analysis.live.press_models)."""
-
-    model: str
-    params: Mapping[str, float]
-    """The model's parameters by name: here bias, the model's weights, sigma, snaps (1.0 or 0.0)
-    and untouched (pi); for presses c_minus, c_plus and (but for the constant) w."""
-    loglik: float
-    k: int
-    """Free parameters."""
-
-    @property
-    def aic(self) -> float:
-        return 2.0 * self.k - 2.0 * self.loglik
-
-
-class RankedFits:
-    """For a person's `fits` (model name -> ModelFit) over the class's `models`: AICs, the best, its margin."""
-
-    models: tuple[str, ...]
-    fits: Mapping[str, ModelFit]
-
-    @property
-    def aic(self) -> dict[str, float]:
-        return {m: self.fits[m].aic for m in self.models}
-
-    @property
-    def best(self) -> str:
-        return min(self.models, key=lambda m: self.fits[m].aic)
-
-    @property
-    def margin(self) -> float:
-        """AIC of the runner-up minus AIC of the best model."""
-        ranked = sorted(self.aic.values())
-        return ranked[1] - ranked[0]
 
 
 class AnswerStack:

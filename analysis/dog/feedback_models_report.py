@@ -16,18 +16,24 @@ from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-from scipy.stats import norm
 
-from analysis.dog.feedback_models import (MIN_ANSWERS, MODELS, Answers, ModelFit, NullCalibration, PooledLRT, RankedFits, AnswerStack, calibrate_lrt,
-                             fit_all, fit_model, pooled_lrt)
+from analysis.dog.feedback_models import (
+    MIN_ANSWERS,
+    MODELS,
+    Answers,
+    AnswerStack,
+    NullCalibration,
+    PooledLRT,
+    calibrate_lrt,
+    fit_all,
+    fit_model,
+    pooled_lrt,
+)
+from analysis.fits import CLEAR_MARGIN, WIDE_INTERVAL, ModelFit, RankedFits, wilson
 from analysis.render import Table, json_number, p_text, section_html, section_markdown
 
-CLEAR_MARGIN = 2.0
-"""AIC units by which a best model must lead the next to count as clear."""
 BOOTSTRAP_REPS = 19
 """Default replicates of the pooled test's null (`coachlab report --models-bootstrap`)."""
-WIDE_INTERVAL = 0.3
-"""A share whose 95 % interval is wider than this is too uncertain to report as a finding."""
 
 MODELS_TITLE = "Which feedback model explains each participant"
 
@@ -95,14 +101,6 @@ class ModelsReport:
         return sum(p.margin >= CLEAR_MARGIN for p in self.participants)
 
 
-def wilson(share: float, n: int, level: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a binomial share."""
-    z = float(norm.ppf(0.5 + level / 2))
-    centre = (share + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(share * (1 - share) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
 def _population(crowd: AnswerStack, pooled: PooledLRT) -> Population:
     positive = pooled.weight > 0
     logw = np.log(pooled.weight[positive])
@@ -134,7 +132,6 @@ def build_models(people: Sequence[Answers], alpha: float = 0.05, bootstrap: int 
     rows = tuple(ParticipantModels(a.participant_id, a.condition, int(np.sum(np.isfinite(a.value))),
                                    {m: fits[m][i] for m in MODELS}) for i, a in enumerate(people))
     return ModelsReport(rows, pooled, _population(crowd, pooled), alpha, calibration)
-
 
 
 def models_json(report: ModelsReport) -> dict[str, Any]:

@@ -18,10 +18,28 @@ from typing import Any, Mapping
 import numpy as np
 
 from analysis.load import Sample
-from analysis.render import (Table, alpha_text, fixed, html_page, json_number, markdown_page, p_table, p_text, rejects,
-                             short)
-from analysis.stats import (ALPHA, KruskalResult, MannWhitneyResult, WilcoxonResult, bonferroni,
-                            kruskal_wallis, mann_whitney, wilcoxon_signed_rank)
+from analysis.render import (
+    Table,
+    alpha_text,
+    fixed,
+    html_page,
+    json_number,
+    markdown_page,
+    p_table,
+    p_text,
+    rejects,
+    short,
+)
+from analysis.stats import (
+    ALPHA,
+    KruskalResult,
+    MannWhitneyResult,
+    WilcoxonResult,
+    bonferroni,
+    kruskal_wallis,
+    mann_whitney,
+    wilcoxon_signed_rank,
+)
 
 NUMBERS = {2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
 

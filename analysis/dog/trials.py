@@ -14,7 +14,13 @@ from typing import Any, Collection, Mapping
 import numpy as np
 
 from analysis.facts import PAPER_SLIDER
-from analysis.load import DataError, integer_cell, number_cell, require_columns, text_cell
+from analysis.load import (
+    DataError,
+    integer_cell,
+    number_cell,
+    require_columns,
+    text_cell,
+)
 
 TRIAL_COLUMNS = ("participant_id", "condition", "prior_label", "phase", "episode", "step",
                  "state_x", "state_y", "next_x", "next_y", "value", "touched")

@@ -32,7 +32,7 @@ from scipy.optimize import minimize_scalar
 from scipy.special import expit
 from scipy.stats import chi2
 
-from analysis.dog.feedback_models import ModelFit
+from analysis.fits import ModelFit
 from analysis.newton import newton_best
 
 MODELS = ("quality", "advantage", "constant")

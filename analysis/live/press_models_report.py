@@ -14,10 +14,25 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
-from analysis.dog.feedback_models_report import CLEAR_MARGIN, WIDE_INTERVAL, wilson
-from analysis.dog.feedback_models import ModelFit, RankedFits
-from analysis.live.press_models import MIN_PRESSES, MIN_SPREAD, MODELS, Decisions, PooledTest, DecisionStack, fit_all, pooled_test
-from analysis.render import Table, html_page, json_number, p_text, section_html, section_markdown
+from analysis.fits import CLEAR_MARGIN, WIDE_INTERVAL, ModelFit, RankedFits, wilson
+from analysis.live.press_models import (
+    MIN_PRESSES,
+    MIN_SPREAD,
+    MODELS,
+    Decisions,
+    DecisionStack,
+    PooledTest,
+    fit_all,
+    pooled_test,
+)
+from analysis.render import (
+    Table,
+    html_page,
+    json_number,
+    p_text,
+    section_html,
+    section_markdown,
+)
 
 NAMES = {"quality": "quality (TAMER's reading)", "advantage": "advantage (COACH's reading)", "constant": "constant"}
 ALGORITHMS = {"coach": "COACH", "tamer": "TAMER"}

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from analysis.facts import DataError
-from analysis.load import number_cell, require_columns, text_cell, read_csv
+from analysis.load import number_cell, read_csv, require_columns, text_cell
 
 PARTICIPANT_COLUMNS = ("participant_id", "algorithm", "behavior", "cohort", "status", "score",
                        "feedback_per_minute", "feedback_trend", "double_share", "feedback_bins")

@@ -17,9 +17,25 @@ from typing import Any
 
 import numpy as np
 
-from analysis.render import Table, alpha_text, fixed, html_page, json_number, markdown_page, p_table, p_text, rejects
+from analysis.render import (
+    Table,
+    alpha_text,
+    fixed,
+    html_page,
+    json_number,
+    markdown_page,
+    p_table,
+    p_text,
+    rejects,
+)
 from analysis.robot_study.load import RobotSample
-from analysis.stats import ALPHA, MannWhitneyResult, WilcoxonResult, mann_whitney, wilcoxon_signed_rank
+from analysis.stats import (
+    ALPHA,
+    MannWhitneyResult,
+    WilcoxonResult,
+    mann_whitney,
+    wilcoxon_signed_rank,
+)
 
 NAMES = {"coach": "COACH", "tamer": "TAMER"}
 

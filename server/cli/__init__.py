@@ -8,8 +8,8 @@ Each module exposes `register(subparsers)`, which adds its parser and sets
 from __future__ import annotations
 
 import argparse
-import math
 import importlib
+import math
 import sys
 
 COMMANDS = ("serve", "backup", "export", "report", "crowd", "power", "cliff", "robot", "replay")

@@ -18,8 +18,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from server.core.backup import BackupError, backup
     from server.cli.serve import settings_from
+    from server.core.backup import BackupError, backup
 
     settings = settings_from(args)
     try:

@@ -85,8 +85,8 @@ def markdown_table(summary: dict) -> str:
 def run(args) -> int:
     from tqdm import tqdm
 
-    from study.cliff.run import run_cliff
     from study.cliff.output import summarize, write_results
+    from study.cliff.run import run_cliff
 
     check_range(args.workers, "--workers", 1)
     settings = settings_from_args(args)

@@ -85,9 +85,9 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     from tqdm import tqdm
 
+    from analysis.dog.power import rejection_rates, to_json, to_markdown
     from analysis.facts import facts_from
     from analysis.load import Measure
-    from analysis.dog.power import rejection_rates, to_json, to_markdown
     from server.reports.answers import protocol_from
     from study.dog.power import simulate_studies
     from study.dog.trainers import model_for

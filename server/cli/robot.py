@@ -131,8 +131,8 @@ def _reading(args, agents: dict) -> tuple[tuple, dict, dict]:
     from study.agents.realtime_coach import RealtimeCoachConfig
     from study.agents.realtime_tamer import RealtimeTamerConfig
     from study.checks import settings_from
-    from study.robot.turtlebot import RobotConfig
     from study.robot.readings import pieces, settings_of
+    from study.robot.turtlebot import RobotConfig
 
     try:
         names = pieces(args.reading, args.with_, args.without)
@@ -191,7 +191,12 @@ def run_train(args) -> int:
 
     from tqdm import tqdm
 
-    from study.robot.experiments.train import RunSettings, format_train, run, settings_label
+    from study.robot.experiments.train import (
+        RunSettings,
+        format_train,
+        run,
+        settings_label,
+    )
 
     _seconds(args.seconds)
     _count(args.episodes, "episodes")
@@ -234,7 +239,12 @@ def run_bench(args) -> int:
 
 
 def run_table(args) -> int:
-    from study.robot.experiments.table import ablation, format_ablation, format_table, table
+    from study.robot.experiments.table import (
+        ablation,
+        format_ablation,
+        format_table,
+        table,
+    )
 
     _count(args.seeds, "seeds")
     check_range(args.first_seed, "--first-seed", 0)
@@ -262,8 +272,8 @@ def run_table(args) -> int:
 
 
 def run_credit(args) -> int:
-    from study.robot.experiments.train import settings_label
     from study.robot.experiments.credit import JournalTrainer, credit, format_credit
+    from study.robot.experiments.train import settings_label
     from study.robot.trainers import TrainerConfig
 
     _count(args.seeds, "seeds")

@@ -29,9 +29,9 @@ def register(subparsers) -> None:
 
 def settings_from(args):
     """Settings from COACHLAB_* variables, overridden by the flags given."""
-    from server.core.config import Settings
-
     from pydantic import ValidationError
+
+    from server.core.config import Settings
 
     overrides = {"database_url": args.database_url, "protocol_file": getattr(args, "protocol", None),
                  "robot_protocol_file": getattr(args, "robot_protocol", None),
@@ -58,14 +58,14 @@ def check_port_free(host: str, port: int) -> None:
 
 def run(args) -> int:
     from server.core.admin_token import WeakAdminToken, resolve_admin_token
-    from server.core.db import make_engine, make_session_factory
-    from server.dog.export import facts_conflict
     from server.core.app import create_app
+    from server.core.db import make_engine, make_session_factory
     from server.core.migrate import DatabaseMissing, mark_created, refuse_fresh, upgrade
     from server.core.serving import serve
+    from server.dog.export import facts_conflict
     from study.dog.protocol import ProtocolError, load_protocol
-    from study.robot_study.protocol import RobotProtocol
     from study.dog.texts import DEFAULT_CONSENT
+    from study.robot_study.protocol import RobotProtocol
 
     check_range(args.workers, "--workers", 1)
     check_range(args.port, "--port", 1, 65535)

@@ -20,27 +20,36 @@ from sqlalchemy.exc import OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeout
 from starlette.exceptions import HTTPException
 
+from server.core import health
 from server.core.admin_token import resolve_admin_token
 from server.core.config import Settings, get_settings
 from server.core.db import make_engine, make_session_factory
 from server.core.docs_page import add_docs
-from server.core.errors import (BAD_BODY, DB_UNAVAILABLE, INTERNAL, OVERLOADED, TOO_LARGE, StudyError, Unavailable,
-                           described_errors, documented)
-from server.live.runner import LiveRunner
+from server.core.errors import (
+    BAD_BODY,
+    DB_UNAVAILABLE,
+    INTERNAL,
+    OVERLOADED,
+    TOO_LARGE,
+    StudyError,
+    Unavailable,
+    described_errors,
+    documented,
+)
 from server.core.migrate import upgrade
-from server.dog.export import save_study_facts
-from server.robot_study.jobs import RobotJobs
-from server.dog import admin_routes as admin
-from server.dog import routes as dog
-from server.participants import form_routes as forms
-from server.core import health
-from server.live import routes as live
-from server.live import admin_routes as live_admin
-from server.dog import participant_routes as participants
-from server.robot_study import routes as robot
-from server.robot_study import admin_routes as robot_admin
 from server.core.transactions import LANE_CONNECTIONS, Database
 from server.core.web import BodyLimit, SecurityHeaders
+from server.dog import admin_routes as admin
+from server.dog import participant_routes as participants
+from server.dog import routes as dog
+from server.dog.export import save_study_facts
+from server.live import admin_routes as live_admin
+from server.live import routes as live
+from server.live.runner import LiveRunner
+from server.participants import form_routes as forms
+from server.robot_study import admin_routes as robot_admin
+from server.robot_study import routes as robot
+from server.robot_study.jobs import RobotJobs
 from study.dog.protocol import load_protocol
 from study.robot_study.protocol import RobotProtocol
 
@@ -124,7 +133,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(SecurityHeaders)  # outermost: a 413 gets the headers too
     # The dog study's page lives in static/dog/; /study/ is its public URL (links already posted on platforms).
     app.mount("/study", StaticFiles(directory=STATIC / "dog", html=True), name="dog")
-    app.mount("/robot-study", StaticFiles(directory=STATIC / "robot", html=True), name="robot")
+    app.mount("/robot-study", StaticFiles(directory=STATIC / "robot_study", html=True), name="robot_study")
     app.mount("/", StaticFiles(directory=STATIC, html=True), name="static")
     return app
 

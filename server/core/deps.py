@@ -18,10 +18,17 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
 from server.core.config import Settings
-from server.core.errors import ADMIN_ONLY, BAD_TOKEN, OTHER_PARTICIPANT, OTHER_STUDY, Forbidden, Unauthorized
-from server.participants.tables import Participant
-from server.participants.service import find_by_token
+from server.core.errors import (
+    ADMIN_ONLY,
+    BAD_TOKEN,
+    OTHER_PARTICIPANT,
+    OTHER_STUDY,
+    Forbidden,
+    Unauthorized,
+)
 from server.core.transactions import Database
+from server.participants.service import find_by_token
+from server.participants.tables import Participant
 from study.dog.protocol import Protocol, Trial
 from study.robot_study.protocol import RobotProtocol
 

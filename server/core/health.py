@@ -9,6 +9,7 @@ from server.core.deps import DatabaseDep
 from server.core.errors import DB_FILE_GONE, DB_READ_ONLY, documented
 from server.core.transactions import heartbeat
 
+
 class Health(BaseModel):
     status: Literal["ok"] = "ok"
     database: str

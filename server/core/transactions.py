@@ -40,7 +40,13 @@ from sqlalchemy import Engine
 from sqlalchemy.orm import Session
 
 from server.core.db import make_session_factory, read_only, sqlite_path, utcnow
-from server.core.errors import DB_FILE_GONE, DB_READ_ONLY, OVERLOADED, StudyError, Unavailable
+from server.core.errors import (
+    DB_FILE_GONE,
+    DB_READ_ONLY,
+    OVERLOADED,
+    StudyError,
+    Unavailable,
+)
 from server.participants.tables import StudyMeta
 
 Kind = Literal["read", "write", "assign"]

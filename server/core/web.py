@@ -6,7 +6,7 @@ limit; the connection is then closed rather than drained.
 
 Every response carries PAGE_POLICY as its Content-Security-Policy unless its route set one
 (`/docs` does), `X-Content-Type-Options: nosniff` and REFERRER_POLICY. The policy admits
-what the participant pages (static/dog, static/robot, static/live) load and nothing else:
+what the participant pages (static/dog, static/robot_study, static/live) load and nothing else:
 their own modules and style sheets, fetches and the live session's WebSocket to the same
 origin, data: images (the camera's PNG frames, the blank favicon), the HIT form's post to
 Mechanical Turk, and framing by MTurk, which shows an external HIT inside an iframe (so no

@@ -3,11 +3,11 @@
 from fastapi import APIRouter, Depends
 from fastapi.responses import JSONResponse
 
-from server.dog import export
-from server.participants import service as participants
-from server.core.export import CSVResponse, csv_export, csv_response
 from server.core.deps import DatabaseDep, ProtocolDep, SettingsDep, require_admin
 from server.core.errors import ADMIN_ONLY, NO_FACTS, NotFound, documented
+from server.core.export import CSVResponse, csv_export
+from server.dog import export
+from server.participants import service as participants
 from server.participants.schemas import Summary
 
 router = APIRouter(prefix="/api/admin", tags=["admin"], dependencies=[Depends(require_admin)],

@@ -15,7 +15,13 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from server.core.db import lock_assignment
 from server.core.export import iso_time, read_database, to_csv, worker_hash
-from server.participants.forms import CHECK, FORM_COLUMNS, QUESTIONNAIRE, answer_rows_from, check_attempts
+from server.participants.forms import (
+    CHECK,
+    FORM_COLUMNS,
+    QUESTIONNAIRE,
+    answer_rows_from,
+    check_attempts,
+)
 from server.participants.tables import Participant, Response, StudyMeta
 
 RESPONSE_COLUMNS = [

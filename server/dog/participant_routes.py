@@ -6,15 +6,32 @@ participant's row lock is taken and released there, never held across threads.""
 from fastapi import APIRouter, Response, status
 from sqlalchemy.orm import Session
 
+from server.core.deps import (
+    DatabaseDep,
+    ProtocolDep,
+    RngDep,
+    SettingsDep,
+    TokenDep,
+    TrialsDep,
+    participant_of,
+)
+from server.core.errors import (
+    ALREADY_PARTICIPATED,
+    BAD_TOKEN,
+    NOT_CURRENT,
+    OPTIONAL_BEARER,
+    OTHER_PARTICIPANT,
+    OTHER_VALUE,
+    STUDY_DONE,
+    WEAK_TOKEN,
+    documented,
+)
+from server.dog import responses
+from server.dog.schemas import Answer, QuestionnaireDue, Recorded, TrialOut
 from server.participants import forms
 from server.participants import service as participants
-from server.dog import responses
-from server.core.deps import (DatabaseDep, ProtocolDep, RngDep, SettingsDep, TokenDep, TrialsDep, participant_of)
-from server.core.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NOT_CURRENT, OPTIONAL_BEARER, OTHER_PARTICIPANT, OTHER_VALUE,
-                           STUDY_DONE, WEAK_TOKEN, documented)
-from server.participants.tables import Participant
-from server.dog.schemas import Answer, QuestionnaireDue, Recorded, TrialOut
 from server.participants.schemas import Done, Eligibility, Registered, Registration
+from server.participants.tables import Participant
 from study.dog.protocol import Trial
 
 router = APIRouter(prefix="/api/participants", tags=["participants"])

@@ -9,8 +9,8 @@ from sqlalchemy.orm import Session
 
 from server.core.db import utcnow
 from server.core.errors import NOT_CURRENT, OTHER_VALUE, STUDY_DONE, Conflict
-from server.participants.tables import Participant, Response
 from server.dog.schemas import Answer
+from server.participants.tables import Participant, Response
 from study.dog.protocol import Trial
 
 PARTICIPANTS, RESPONSES = Participant.__table__, Response.__table__

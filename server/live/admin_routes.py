@@ -4,9 +4,9 @@ from fastapi import APIRouter, Depends, Request
 
 from server.core.deps import DatabaseDep, require_admin
 from server.core.errors import ADMIN_ONLY, documented
+from server.core.export import CSVResponse, csv_export
 from server.live import export as live_export
 from server.live.schemas import LiveSessionSummary, LiveStats
-from server.core.export import CSVResponse, csv_export
 
 router = APIRouter(prefix="/api/admin", tags=["admin"], dependencies=[Depends(require_admin)],
                    responses=documented((401, ADMIN_ONLY)))

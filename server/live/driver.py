@@ -23,7 +23,14 @@ from collections import deque
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from server.live import store
-from server.live.messages import BadMessage, ack_json, error_json, frame_json, parse, png_data_url
+from server.live.messages import (
+    BadMessage,
+    ack_json,
+    error_json,
+    frame_json,
+    parse,
+    png_data_url,
+)
 from study.live import LiveSession
 
 PERIOD = 1 / 30           # wall-clock seconds per tick

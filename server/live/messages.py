@@ -16,8 +16,8 @@ import zlib
 
 import numpy as np
 
-from study.robot.turtlebot import ACTIONS
 from study.live import Event, Frame
+from study.robot.turtlebot import ACTIONS
 
 __all__ = ["BadMessage", "parse", "frame_json", "ack_json", "error_json", "png_data_url", "MAX_BYTES"]
 

@@ -4,13 +4,19 @@ import ipaddress
 import secrets
 
 from fastapi import APIRouter, Request, WebSocket, status
-
 from sqlalchemy.orm import Session
 
 from server.core.deps import DatabaseDep, TokenDep
 from server.core.errors import BAD_TOKEN, NotFound, Unauthorized, documented
 from server.live import store
-from server.live.schemas import LIVE_CREATE, LIVE_CREATE_ADMIN, UNKNOWN_LIVE, LiveCreate, LiveCreated, LiveStatus
+from server.live.schemas import (
+    LIVE_CREATE,
+    LIVE_CREATE_ADMIN,
+    UNKNOWN_LIVE,
+    LiveCreate,
+    LiveCreated,
+    LiveStatus,
+)
 from server.participants.service import find_by_token
 
 router = APIRouter(tags=["live"])

@@ -24,13 +24,18 @@ from sqlalchemy.orm import Session
 from sqlalchemy.orm.util import identity_key
 
 from server.core.db import utcnow
-from server.live.tables import LiveActionsRow, LiveCheckpointRow, LiveEventRow, LiveSessionRow
-from study.robot.learners import agent_config
+from server.live.tables import (
+    LiveActionsRow,
+    LiveCheckpointRow,
+    LiveEventRow,
+    LiveSessionRow,
+)
 from study.checks import settings_from
-from study.robot.turtlebot import RobotConfig
 from study.live import Event, LiveSession, Mismatch, Outcome, replay
 from study.live.replay import LoggedEvent
+from study.robot.learners import agent_config
 from study.robot.readings import configs_of
+from study.robot.turtlebot import RobotConfig
 
 __all__ = ["Batch", "LeaseLost", "OutOfStep", "new_session", "find", "token_matches", "build", "recover", "stored_log",
            "write", "take_lease", "worker_name", "status", "replay_from_seed"]

@@ -3,11 +3,30 @@
 from fastapi import APIRouter, Response, status
 from sqlalchemy.orm import Session
 
+from server.core.deps import (
+    DatabaseDep,
+    ProtocolDep,
+    TokenDep,
+    TrialsDep,
+    participant_of,
+)
+from server.core.errors import (
+    BAD_TOKEN,
+    NO_CHECK,
+    NO_QUESTIONNAIRE,
+    NOT_CURRENT_ATTEMPT,
+    OTHER_ANSWERS,
+    OTHER_PARTICIPANT,
+    TRIALS_FIRST,
+    documented,
+)
 from server.participants import forms
-from server.core.deps import DatabaseDep, ProtocolDep, TokenDep, TrialsDep, participant_of
-from server.core.errors import (BAD_TOKEN, NO_CHECK, NO_QUESTIONNAIRE, NOT_CURRENT_ATTEMPT, OTHER_ANSWERS,
-                           OTHER_PARTICIPANT, TRIALS_FIRST, documented)
-from server.participants.schemas import CheckAttempt, CheckResult, QuestionnaireAnswers, QuestionnaireStored
+from server.participants.schemas import (
+    CheckAttempt,
+    CheckResult,
+    QuestionnaireAnswers,
+    QuestionnaireStored,
+)
 from study.dog.protocol import Protocol, Trial
 
 router = APIRouter(prefix="/api/participants", tags=["participants"])

@@ -6,10 +6,17 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from server.core.db import utcnow
-from server.core.errors import (NO_CHECK, NO_QUESTIONNAIRE, NOT_CURRENT_ATTEMPT, OTHER_ANSWERS, Conflict,
-                           Invalid, NotFound)
-from server.participants.tables import FormAnswer, Participant
+from server.core.errors import (
+    NO_CHECK,
+    NO_QUESTIONNAIRE,
+    NOT_CURRENT_ATTEMPT,
+    OTHER_ANSWERS,
+    Conflict,
+    Invalid,
+    NotFound,
+)
 from server.participants.schemas import CheckAttempt, QuestionnaireAnswers
+from server.participants.tables import FormAnswer, Participant
 from study.texts import Comprehension, Questionnaire, QuestionnaireItem
 
 CHECK, QUESTIONNAIRE = "comprehension", "questionnaire"

@@ -20,9 +20,16 @@ from sqlalchemy import func, or_, select
 from sqlalchemy.orm import Session
 
 from server.core.db import lock_assignment, utcnow
-from server.core.errors import ALREADY_PARTICIPATED, OTHER_PARTICIPANT, WEAK_TOKEN, Conflict, Forbidden, Invalid
-from server.participants.tables import Participant, Response
+from server.core.errors import (
+    ALREADY_PARTICIPATED,
+    OTHER_PARTICIPANT,
+    WEAK_TOKEN,
+    Conflict,
+    Forbidden,
+    Invalid,
+)
 from server.participants.schemas import Done, Registration
+from server.participants.tables import Participant, Response
 
 CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"  # no 0/O, 1/I: codes get typed by hand
 

@@ -50,8 +50,8 @@ def pilot_answers(folder: str, protocol, keep_status: str | None = "completed") 
     present to keep only `keep_status`), as `Answers`."""
     from pathlib import Path
 
-    from analysis.load import DataError, participant_status, read_csv
     from analysis.dog.trials import participant_trials
+    from analysis.load import DataError, participant_status, read_csv
 
     base = Path(folder)
     try:

@@ -71,7 +71,11 @@ def _measure(asked: DogReport):
 def _sample(asked: DogReport, measure):
     from analysis.facts import facts_from
     from analysis.load import DataError, load_csv, measure_sample, participant_status
-    from server.dog.export import participant_rows_from, response_rows_from, study_facts_from
+    from server.dog.export import (
+        participant_rows_from,
+        response_rows_from,
+        study_facts_from,
+    )
 
     try:
         if asked.csv:
@@ -93,7 +97,13 @@ def _sample(asked: DogReport, measure):
 
 def _models_section(asked: DogReport, sample) -> Section:
     """Every answer of the participants the report keeps, fitted by analysis.dog.feedback_models_report."""
-    from analysis.dog.feedback_models_report import BOOTSTRAP_REPS, build_models, models_html, models_json, models_markdown
+    from analysis.dog.feedback_models_report import (
+        BOOTSTRAP_REPS,
+        build_models,
+        models_html,
+        models_json,
+        models_markdown,
+    )
     from analysis.dog.trials import participant_trials
     from analysis.load import DataError
     from analysis.plots import evidence_figure

@@ -31,7 +31,12 @@ class LiveReport:
 
 def write_live_report(asked: LiveReport) -> Written:
     """The press models of the asked sessions: checked, replayed, fitted, rendered and (with `out`) written."""
-    from analysis.live.press_models_report import LivePage, live_html, live_json, live_markdown
+    from analysis.live.press_models_report import (
+        LivePage,
+        live_html,
+        live_json,
+        live_markdown,
+    )
     from server.reports.presses import Wanted, press_section
     from study.robot.trainers import TARGETS
 

@@ -64,8 +64,8 @@ def _float(row: Mapping, column: str, where: str) -> float | None:
 
 def _session(row: Mapping, where: str):
     """The LiveSession as it was created, from its exported row (server.live.store.build)."""
-    from server.live.tables import LiveSessionRow
     from server.live.store import build
+    from server.live.tables import LiveSessionRow
 
     try:
         stored = LiveSessionRow(algorithm=_cell(row, "algorithm"), seed=_int(row, "seed", where),
@@ -198,8 +198,13 @@ def press_section(wanted: Sequence[Wanted], *, csv: str | None, database_url: st
 
     from tqdm import tqdm
 
-    from analysis.live.press_models_report import (build_press_models, press_models_figure, press_models_html,
-                                                   press_models_json, press_models_markdown)
+    from analysis.live.press_models_report import (
+        build_press_models,
+        press_models_figure,
+        press_models_html,
+        press_models_json,
+        press_models_markdown,
+    )
     from server.reports.output import Section
     from server.reports.sources import live_rows
 

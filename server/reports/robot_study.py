@@ -55,7 +55,12 @@ def write_robot_study_report(asked: RobotStudyReport) -> Written:
     from analysis.facts import DataError
     from analysis.plots import robot_figure
     from analysis.robot_study.load import load_robot_csv, robot_sample
-    from analysis.robot_study.report import build_robot_report, to_html, to_json, to_markdown
+    from analysis.robot_study.report import (
+        build_robot_report,
+        to_html,
+        to_json,
+        to_markdown,
+    )
     from server.reports.presses import Wanted, press_section
 
     if not 0 < asked.alpha < 1:

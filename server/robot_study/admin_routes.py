@@ -2,12 +2,12 @@
 
 from fastapi import APIRouter, Depends
 
-from server.participants import service as participants
 from server.core.deps import DatabaseDep, RobotProtocolDep, SettingsDep, require_admin
 from server.core.errors import ADMIN_ONLY, documented
-from server.robot_study import export as robot_export
 from server.core.export import CSVResponse, csv_export
+from server.participants import service as participants
 from server.participants.schemas import Summary
+from server.robot_study import export as robot_export
 
 router = APIRouter(prefix="/api/admin", tags=["admin"], dependencies=[Depends(require_admin)],
                    responses=documented((401, ADMIN_ONLY)))

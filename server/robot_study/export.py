@@ -15,9 +15,8 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from server.core.export import iso_time, worker_hash
-from server.participants.forms import FORM_COLUMNS
-from server.participants.forms import QUESTIONNAIRE, answer_rows_from
 from server.live.tables import LiveEventRow
+from server.participants.forms import FORM_COLUMNS, QUESTIONNAIRE, answer_rows_from
 from server.participants.tables import Participant, StudyMeta
 from server.robot_study.tables import RobotRun, RobotTestEpisode
 from study.robot.turtlebot import DT

@@ -6,12 +6,34 @@ participant found inside it (`participant_of`), so no lock outlives its thread c
 from fastapi import APIRouter, BackgroundTasks, Query, Request, Response, status
 from sqlalchemy.orm import Session
 
-from server.core.deps import DatabaseDep, RngDep, RobotProtocolDep, SettingsDep, TokenDep, participant_of
-from server.core.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NO_QUESTIONNAIRE, OTHER_ANSWERS, OTHER_PARTICIPANT,
-                           OPTIONAL_BEARER, OTHER_STUDY, WEAK_TOKEN, documented)
-from server.robot_study import service
-from server.robot_study.schemas import RobotRegistered, RobotRegistration, RobotState, RobotStudyOut, TestEpisodes
+from server.core.deps import (
+    DatabaseDep,
+    RngDep,
+    RobotProtocolDep,
+    SettingsDep,
+    TokenDep,
+    participant_of,
+)
+from server.core.errors import (
+    ALREADY_PARTICIPATED,
+    BAD_TOKEN,
+    NO_QUESTIONNAIRE,
+    OPTIONAL_BEARER,
+    OTHER_ANSWERS,
+    OTHER_PARTICIPANT,
+    OTHER_STUDY,
+    WEAK_TOKEN,
+    documented,
+)
 from server.participants.schemas import QuestionnaireAnswers, QuestionnaireStored
+from server.robot_study import service
+from server.robot_study.schemas import (
+    RobotRegistered,
+    RobotRegistration,
+    RobotState,
+    RobotStudyOut,
+    TestEpisodes,
+)
 from study.robot_study.protocol import RobotProtocol
 
 router = APIRouter(prefix="/api/robot-study", tags=["robot study"])

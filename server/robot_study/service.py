@@ -23,17 +23,17 @@ from dataclasses import dataclass
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from server.participants import forms
-from server.participants import service as participants
 from server.core.db import utcnow
 from server.core.errors import Conflict, Invalid
 from server.live import store
 from server.live.tables import LiveSessionRow
+from server.participants import forms
+from server.participants import service as participants
 from server.participants.tables import Participant
 from server.robot_study.tables import RobotRun, RobotTestEpisode
 from study.live import Event
-from study.robot_study.protocol import PRACTICE_LEARNER, RobotProtocol, steps
 from study.robot_study.evaluation import curve_steps
+from study.robot_study.protocol import PRACTICE_LEARNER, RobotProtocol, steps
 
 PRACTICE_NOT_OVER = "the practice is not over yet"
 TRAINING_NOT_OVER = "the training time is not used up yet"

@@ -39,7 +39,7 @@ async function guarded(action) {
 }
 
 async function goTo(name) {
-  if (name === "comprehension" && !study.dog.texts.comprehension) name = "examples";
+  if (name === "comprehension" && !study.texts.comprehension) name = "examples";
   if (PRE_TRIAL.includes(name)) store.save({ screen: name });
   if (name === "instructions") $("#instructions-retry").hidden = !store.get().checkFailed;
   if (name === "examples") examples.play();
@@ -70,7 +70,7 @@ async function register() {
 
 // ---------- comprehension check ----------
 async function submitCheck() {
-  const answers = checkAnswers(study.dog.texts.comprehension);
+  const answers = checkAnswers(study.texts.comprehension);
   let attempt = (store.get().checkAttempts ?? 0) + 1;
   let data;
   for (;;) {
@@ -162,7 +162,7 @@ async function submitAnswer() {
 
 async function submitQuestionnaire() {
   await call("POST", `/api/participants/${store.get().participant_id}/questionnaire`,
-             { body: { answers: questionnaireAnswers(study.dog.texts.questionnaire) }, token: store.get().token });
+             { body: { answers: questionnaireAnswers(study.texts.questionnaire) }, token: store.get().token });
   return nextTrial();
 }
 
@@ -171,7 +171,7 @@ function finish(done) {
   store.save({ screen: "done" });
   $("#progress").hidden = true;
   show("done");
-  showCompletion(ctx, done, study.dog.texts.debrief.code_note);
+  showCompletion(ctx, done, study.texts.debrief.code_note);
 }
 
 // ---------- wiring ----------
@@ -205,9 +205,9 @@ async function main() {
   ctx = platformFromUrl();
   store = storage(`coachlab:${ctx.platform}:${ctx.worker_id ?? "direct"}`);
   if (!store.persistent) $("#storage-warning").hidden = false;
-  fillTexts(study.dog.texts);
-  if (study.dog.texts.comprehension) buildCheck(study.dog.texts.comprehension);
-  if (study.dog.texts.questionnaire) buildQuestionnaire(study.dog.texts.questionnaire);
+  fillTexts(study.texts);
+  if (study.texts.comprehension) buildCheck(study.texts.comprehension);
+  if (study.texts.questionnaire) buildQuestionnaire(study.texts.questionnaire);
   slider = new Slider($("#slider"), $("#ticks"), $("#slider-value"),
                       { min: study.slider_min, max: study.slider_max, labels: study.slider_labels });
   examples = new Examples($("#examples"), study);

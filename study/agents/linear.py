@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+
 class LinearModel:
     """h_a(x) = W_a . x + tanh(theta_a): the paper's representation, shared with TAMER."""
 

@@ -48,7 +48,13 @@ import numpy as np
 from study.agents.feedback import Credit, Press, flush_subnormal
 from study.agents.linear import LinearModel
 from study.agents.softmax import sample, softmax
-from study.checks import check_choice, check_flag, check_pair, check_range, settings_from
+from study.checks import (
+    check_choice,
+    check_flag,
+    check_pair,
+    check_range,
+    settings_from,
+)
 
 __all__ = ["RealtimeCoachConfig", "RealtimeCoach"]
 

@@ -25,10 +25,15 @@ import numpy as np
 from study.agents.coach import Coach
 from study.agents.qlearning import QLearning
 from study.agents.tamer import Tamer
+from study.cliff.policy_values import evaluate_into, numbering, sherman_morrison
+from study.cliff.trainers import (
+    ActionFeedback,
+    ImprovementFeedback,
+    PlusTaskReward,
+    TaskFeedback,
+)
 from study.envs.grid import GridLayout
 from study.jit import jit
-from study.cliff.trainers import ActionFeedback, ImprovementFeedback, PlusTaskReward, TaskFeedback
-from study.cliff.policy_values import evaluate_into, numbering, sherman_morrison
 
 Q_LEARNING, TAMER_TEXT, TAMER_REGRESSION, COACH = range(4)
 

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from study.envs.grid import LAYOUTS
 from study.cliff.run import CliffResult, parse_agent
+from study.envs.grid import LAYOUTS
 
 STYLE = {"q": ("tab:blue", "-"), "tamer": ("tab:red", "-"), "coach": ("goldenrod", "-")}
 LABEL = {"q": "Q-learning", "tamer": "TAMER", "coach": "COACH"}

@@ -23,8 +23,8 @@ from study.agents.qlearning import QLearning
 from study.agents.softmax import sample
 from study.agents.tamer import READINGS as TAMER_READINGS
 from study.agents.tamer import Tamer
-from study.envs.grid import ACTIONS, LAYOUTS, GridLayout
 from study.cliff.trainers import ACTION_READINGS, STRATEGIES, make_strategy
+from study.envs.grid import ACTIONS, LAYOUTS, GridLayout
 
 AGENTS = ("q", "tamer", "coach", "coach-0.9")
 

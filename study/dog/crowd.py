@@ -20,8 +20,8 @@ import httpx
 import numpy as np
 
 from study.crowd import CrowdError, questionnaire_answers
-from study.envs.grid import GridLayout
 from study.dog.trainers import FeedbackModel, SimulatedParticipant, model_for
+from study.envs.grid import GridLayout
 
 RETRIES = 3
 """Attempts per request on a network error; answers are safe to resend (the server stores one)."""

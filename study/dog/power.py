@@ -22,7 +22,14 @@ from typing import Mapping
 import numpy as np
 
 from study.dog.protocol import Protocol, Trial
-from study.dog.trainers import FeedbackModel, Move, draw_person, feedback_mean, judged_moves, respond_many
+from study.dog.trainers import (
+    FeedbackModel,
+    Move,
+    draw_person,
+    feedback_mean,
+    judged_moves,
+    respond_many,
+)
 
 
 def split(participants: int, conditions: tuple[str, ...]) -> dict[str, int]:

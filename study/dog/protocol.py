@@ -18,8 +18,8 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from study.envs.grid import MOVES, GridLayout
 from study.dog.texts import Texts
+from study.envs.grid import MOVES, GridLayout
 
 Action = Literal["up", "down", "left", "right"]
 Cell = tuple[int, int]

@@ -15,9 +15,17 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from study.texts import (Comprehension, CheckQuestion, Consent, Debrief, Instructions, PlainText, Questionnaire,
-                         QuestionnaireItem, TextPart)
-
+from study.texts import (
+    CheckQuestion,
+    Comprehension,
+    Consent,
+    Debrief,
+    Instructions,
+    PlainText,
+    Questionnaire,
+    QuestionnaireItem,
+    TextPart,
+)
 
 DEFAULT_CONSENT = Consent(
     researcher="The CoachLab research team",

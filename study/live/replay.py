@@ -19,9 +19,9 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
-from study.robot.turtlebot import ACTIONS
 from study.live.events import Event, Frame
 from study.live.session import LiveSession
+from study.robot.turtlebot import ACTIONS
 
 __all__ = ["LoggedEvent", "Mismatch", "replay"]
 

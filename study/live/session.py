@@ -28,10 +28,10 @@ import zlib
 import numpy as np
 
 from study.agents.feedback import Credit, Press
-from study.robot.learners import make_agent
-from study.robot import scenes
-from study.robot.turtlebot import RobotConfig, TurtleBotEnv
 from study.live.events import FEEDBACK_VALUES, MODES, Event, Frame, Outcome, Refused
+from study.robot import scenes
+from study.robot.learners import make_agent
+from study.robot.turtlebot import RobotConfig, TurtleBotEnv
 
 __all__ = ["LiveSession", "seed_streams"]
 

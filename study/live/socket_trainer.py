@@ -20,11 +20,11 @@ import httpx
 import numpy as np
 from websockets.sync.client import connect
 
-from study.robot.turtlebot import ACTIONS, TurtleBotEnv
 from study.live import seed_streams
 from study.robot.bouts import Lure, setup_bout
 from study.robot.press_judging import ModelTrainer, ModelTrainerConfig
 from study.robot.trainers import CURRICULA, TARGETS, Trainer, TrainerConfig, target_none
+from study.robot.turtlebot import ACTIONS, TurtleBotEnv
 
 __all__ = ["LiveDriveResult", "create_session", "drive", "RemoteScene"]
 

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from study.checks import check_choice, check_pair, check_range
-from study.robot.turtlebot import ACTIONS
 from study.robot.trainers import Trainer, TrainerConfig
+from study.robot.turtlebot import ACTIONS
 
 __all__ = ["MODELS", "quality_of", "advantage_of", "ModelTrainerConfig", "ModelTrainer"]
 

@@ -71,8 +71,8 @@ def settings_of(names, overrides: dict | None = None) -> dict[str, dict]:
 def configs_of(reading: str, algorithm: str, agent_overrides: dict | None = None):
     """(the learner's settings object, RobotConfig) under a reading, `agent_overrides` on top of the
     learner's part: what a live session (study.live, server/live/) is built with."""
-    from study.robot.learners import agent_config
     from study.checks import settings_from
+    from study.robot.learners import agent_config
     from study.robot.turtlebot import RobotConfig
 
     s = settings_of(pieces(reading), {algorithm: dict(agent_overrides or {})})

@@ -24,8 +24,8 @@ import math
 
 import numpy as np
 
-from study.robot.turtlebot import RobotConfig, TurtleBotEnv
 from study.robot import scenes
+from study.robot.turtlebot import RobotConfig, TurtleBotEnv
 
 __all__ = ["evaluate", "episode", "plot_trajectory"]
 

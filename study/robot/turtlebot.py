@@ -28,10 +28,19 @@ import gymnasium as gym
 import numpy as np
 import pymunk
 
+from study.checks import check_choice, check_range
 from study.robot import features as feat
 from study.robot import tiles
-from study.checks import check_choice, check_range
-from study.robot.camera import BALL, CYL_BODY, CYL_TOP, PALETTE, Ball, Camera, CameraSpec, Cylinder
+from study.robot.camera import (
+    BALL,
+    CYL_BODY,
+    CYL_TOP,
+    PALETTE,
+    Ball,
+    Camera,
+    CameraSpec,
+    Cylinder,
+)
 from study.robot.topdown import top_down
 
 __all__ = ["TurtleBotEnv", "RobotConfig", "FEATURES", "ACTIONS", "FORWARD", "BACKWARD", "ROTATE_CW", "ROTATE_CCW", "NOTHING"]

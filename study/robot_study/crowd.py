@@ -29,9 +29,9 @@ from websockets.sync.client import connect
 
 from study.crowd import CrowdError, questionnaire_answers
 from study.live.socket_trainer import LiveError, drive
-from study.robot.turtlebot import DT
 from study.robot.press_judging import ModelTrainerConfig
 from study.robot.trainers import TrainerConfig
+from study.robot.turtlebot import DT
 
 __all__ = ["Person", "Outcome", "RobotCrowdResult", "take_part", "run_crowd"]
 

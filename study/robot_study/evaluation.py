@@ -20,10 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from study.robot import scoring
-from study.robot.turtlebot import TurtleBotEnv
 from study.live import LiveSession, Mismatch, replay
 from study.live.replay import LoggedEvent
+from study.robot import scoring
+from study.robot.turtlebot import TurtleBotEnv
 
 __all__ = ["WatchedEpisode", "placements", "watched_episode", "success_share", "curve_steps", "learners_at"]
 

@@ -18,7 +18,15 @@ import re
 
 from pydantic import Field, model_validator
 
-from study.texts import Consent, Debrief, Instructions, PlainText, Questionnaire, QuestionnaireItem, TextPart
+from study.texts import (
+    Consent,
+    Debrief,
+    Instructions,
+    PlainText,
+    Questionnaire,
+    QuestionnaireItem,
+    TextPart,
+)
 
 __all__ = ["RobotTexts", "PLACEHOLDERS", "fill"]
 

@@ -5,9 +5,15 @@ import json
 import numpy as np
 import pytest
 
-from tests.analysis.conftest import SEED_STUDY
 from analysis.facts import facts_from
-from analysis.load import DataError, Measure, load_csv, measure_sample, participant_status
+from analysis.load import (
+    DataError,
+    Measure,
+    load_csv,
+    measure_sample,
+    participant_status,
+)
+from tests.analysis.conftest import SEED_STUDY
 
 
 def test_picks_the_measured_trial_per_condition(tmp_path, seed_like, response_rows, write_csv):

@@ -23,7 +23,12 @@ import math
 
 import pytest
 
-from analysis.stats import bonferroni, kruskal_wallis, mann_whitney, wilcoxon_signed_rank
+from analysis.stats import (
+    bonferroni,
+    kruskal_wallis,
+    mann_whitney,
+    wilcoxon_signed_rank,
+)
 
 SETS = {
     "A": {

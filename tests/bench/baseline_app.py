@@ -12,12 +12,11 @@ from __future__ import annotations
 import argparse
 import os
 
+import uvicorn
 from fastapi import FastAPI
 from pydantic import BaseModel
 from sqlalchemy import Float, Integer, insert
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
-
-import uvicorn
 
 from server.core.db import make_engine
 

@@ -20,9 +20,9 @@ from pathlib import Path
 
 import uvicorn
 
+from server.core.app import create_app
 from server.core.config import Settings
 from study.dog.crowd import run_crowd
-from server.core.app import create_app
 
 
 @contextmanager

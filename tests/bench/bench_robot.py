@@ -7,8 +7,8 @@ figures taken while other work runs are pessimistic).
 import json
 import time
 
-from study.robot.experiments.train import RunSettings, run
 from study.robot.experiments.bench import bench
+from study.robot.experiments.train import RunSettings, run
 
 if __name__ == "__main__":
     for algorithm in ("coach", "tamer"):

@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 from server.live.messages import frame_json, png_data_url
-from study.robot.turtlebot import RobotConfig
 from study.live import Event, LiveSession
+from study.robot.turtlebot import RobotConfig
 
 CAMERA_EVERY = 6  # server.live.driver.CAMERA_TICKS
 

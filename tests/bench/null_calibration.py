@@ -15,7 +15,12 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout, for the tests' own helpers
-from analysis.dog.feedback_models import AnswerStack, calibrate_lrt, fit_model, pooled_lrt  # noqa: E402
+from analysis.dog.feedback_models import (  # noqa: E402
+    AnswerStack,
+    calibrate_lrt,
+    fit_model,
+    pooled_lrt,
+)
 from tests.analysis.dog.test_feedback_models import _crowd  # noqa: E402
 
 

@@ -25,8 +25,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout, for the tests' own helpers
 from server.cli import main as coachlab  # noqa: E402
-from study.robot_study.crowd import Person  # noqa: E402
 from study.robot.press_judging import ModelTrainerConfig  # noqa: E402
+from study.robot_study.crowd import Person  # noqa: E402
 from tests.factories import synthetic_robot_export  # noqa: E402
 
 

@@ -7,7 +7,14 @@ import io
 
 import httpx
 
-from tests.factories import QUESTIONNAIRE, answer_all, bearer, current_trial, register, submit_questionnaire
+from tests.factories import (
+    QUESTIONNAIRE,
+    answer_all,
+    bearer,
+    current_trial,
+    register,
+    submit_questionnaire,
+)
 
 WRONG = {"avoid": "The yellow square", "goal": "To the yellow square, as fast as possible"}
 RIGHT = {"avoid": "The green squares", "goal": "To the yellow square, as fast as possible"}

@@ -18,7 +18,8 @@ import pytest
 from study.dog.crowd import run_crowd
 from tests.conftest import free_port
 from tests.factories import bearer
-from tests.server.test_serve_crash import CRASH_ADMIN as ADMIN, start_server
+from tests.server.test_serve_crash import CRASH_ADMIN as ADMIN
+from tests.server.test_serve_crash import start_server
 
 pytestmark = pytest.mark.slow
 CONDITIONS = ("improving", "steady", "degrading")

@@ -18,7 +18,7 @@ import httpx
 import pytest
 from sqlalchemy import create_engine, make_url, text
 
-from tests.conftest import fresh_postgres_database, free_port
+from tests.conftest import free_port, fresh_postgres_database
 from tests.factories import bearer
 from tests.server.test_serve_crash import CRASH_ADMIN, exported, start_server, value_for
 

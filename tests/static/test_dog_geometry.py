@@ -13,7 +13,14 @@ from server.core.config import Settings
 from study.dog.protocol import Protocol
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.static.conftest import SIZES
-from tests.static.pages import answer_everything, pass_check, shot, start, wait_until, wait_for_turn
+from tests.static.pages import (
+    answer_everything,
+    pass_check,
+    shot,
+    start,
+    wait_for_turn,
+    wait_until,
+)
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 

@@ -9,8 +9,18 @@ from server.core.config import Settings
 from study.dog.texts import DEFAULT_DEBRIEF
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import bearer
-from tests.static.pages import (answer_everything, exported, fill_questionnaire, pass_check, saved_participant, wait_until,
-                                set_by_keyboard, shot, start, wait_for_turn)
+from tests.static.pages import (
+    answer_everything,
+    exported,
+    fill_questionnaire,
+    pass_check,
+    saved_participant,
+    set_by_keyboard,
+    shot,
+    start,
+    wait_for_turn,
+    wait_until,
+)
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 

@@ -8,7 +8,14 @@ import pytest
 
 from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer
-from tests.static.pages import RIGHT, answer_everything, exported, pass_check, saved_participant, shot
+from tests.static.pages import (
+    RIGHT,
+    answer_everything,
+    exported,
+    pass_check,
+    saved_participant,
+    shot,
+)
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 

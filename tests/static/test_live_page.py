@@ -16,8 +16,24 @@ from study.robot.turtlebot import ACTIONS, TurtleBotEnv
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.factories import bearer
 from tests.static.conftest import Blip
-from tests.static.live_helpers import (BLUE, ORANGE, PINK, SIZES, counts, free_spot, near, open_live, pause,
-                                       pixel, press_and_see_ack, start, stored_events, to_arena, to_screen, within_reach)
+from tests.static.live_helpers import (
+    BLUE,
+    ORANGE,
+    PINK,
+    SIZES,
+    counts,
+    free_spot,
+    near,
+    open_live,
+    pause,
+    pixel,
+    press_and_see_ack,
+    start,
+    stored_events,
+    to_arena,
+    to_screen,
+    within_reach,
+)
 from tests.static.pages import shot, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]

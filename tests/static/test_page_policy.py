@@ -14,8 +14,9 @@ import pytest
 from tests.conftest import CHROMIUM_FLAGS
 from tests.server.robot_study.conftest import short_robot_server
 from tests.static.conftest import REPORT_VIOLATIONS
-from tests.static.live_helpers import Socket, press_and_see_ack, start as start_live
-from tests.static.pages import pass_check, set_by_keyboard, wait_until, wait_for_turn
+from tests.static.live_helpers import Socket, press_and_see_ack
+from tests.static.live_helpers import start as start_live
+from tests.static.pages import pass_check, set_by_keyboard, wait_for_turn, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 SANDBOX = "https://workersandbox.mturk.com"

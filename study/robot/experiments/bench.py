@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from study.robot.turtlebot import TurtleBotEnv
 from study.robot.learners import make_agent
+from study.robot.turtlebot import TurtleBotEnv
 
 __all__ = ["bench"]
 

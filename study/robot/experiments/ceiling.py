@@ -14,11 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from study.agents.softmax import softmax
-from study.robot.turtlebot import RobotConfig, TurtleBotEnv
-from study.robot import scoring
-from study.robot import scenes
-from study.robot.learners import make_agent
+from study.robot import scenes, scoring
 from study.robot import trainers as T
+from study.robot.learners import make_agent
+from study.robot.turtlebot import RobotConfig, TurtleBotEnv
 
 __all__ = ["ceiling", "CEILING_TASKS"]
 

@@ -13,14 +13,20 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from study.robot.learners import ALGORITHMS
 from study.checks import settings_from
-from study.robot.turtlebot import RobotConfig
-from study.robot.experiments.train import THRESHOLD, RunSettings, run, settings_changed, settings_label
 from study.robot.experiments.ceiling import ceiling
+from study.robot.experiments.train import (
+    THRESHOLD,
+    RunSettings,
+    run,
+    settings_changed,
+    settings_label,
+)
 from study.robot.experiments.unlearning import unlearning
+from study.robot.learners import ALGORITHMS
 from study.robot.readings import PIECES, READINGS, pieces, settings_of
 from study.robot.trainers import BEHAVIORS
+from study.robot.turtlebot import RobotConfig
 
 __all__ = ["table", "format_table", "ablation", "format_ablation"]
 

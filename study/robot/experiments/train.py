@@ -16,12 +16,19 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from study.robot.learners import agent_config, save_agent
 from study.checks import settings_from
-from study.robot.turtlebot import RobotConfig, TurtleBotEnv
 from study.live import Event, LiveSession
 from study.robot.bouts import Lure, setup_bout
-from study.robot.trainers import BEHAVIORS, CURRICULA, TARGETS, Trainer, TrainerConfig, target_none
+from study.robot.learners import agent_config, save_agent
+from study.robot.trainers import (
+    BEHAVIORS,
+    CURRICULA,
+    TARGETS,
+    Trainer,
+    TrainerConfig,
+    target_none,
+)
+from study.robot.turtlebot import RobotConfig, TurtleBotEnv
 
 __all__ = ["RunSettings", "TrainResult", "settings_changed", "settings_label", "train", "run", "format_train"]
 

@@ -22,9 +22,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from study.robot.turtlebot import ACTIONS, FORWARD, NOTHING, RobotConfig, TurtleBotEnv
 from study.robot.learners import make_agent
 from study.robot.trainers import ALL, Trainer, TrainerConfig, only
+from study.robot.turtlebot import ACTIONS, FORWARD, NOTHING, RobotConfig, TurtleBotEnv
 
 __all__ = ["unlearning", "ROBOT", "BALL", "CYLINDER"]
 

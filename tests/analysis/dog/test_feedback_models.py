@@ -9,8 +9,23 @@ import pytest
 from scipy.optimize import minimize
 from scipy.stats import norm
 
-from analysis.dog.feedback_models import Answers, AnswerStack, _intervals, calibrate_lrt, fit_all, fit_model, pooled_lrt
-from analysis.dog.slider import LABELS, LAPSE, SNAP_WINDOW, answer_loglik, bins, sample_answers
+from analysis.dog.feedback_models import (
+    Answers,
+    AnswerStack,
+    _intervals,
+    calibrate_lrt,
+    fit_all,
+    fit_model,
+    pooled_lrt,
+)
+from analysis.dog.slider import (
+    LABELS,
+    LAPSE,
+    SNAP_WINDOW,
+    answer_loglik,
+    bins,
+    sample_answers,
+)
 from study.dog.power import simulate_studies
 from study.dog.protocol import Protocol
 from study.dog.trainers import Move, judged_moves, model_for

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from analysis.load import Measure, Sample
-from tests.analysis.conftest import SEED_STUDY
 from analysis.dog.report import build_report, findings, to_html, to_json, to_markdown
+from analysis.load import Measure, Sample
 from analysis.stats import kruskal_wallis, wilcoxon_signed_rank
+from tests.analysis.conftest import SEED_STUDY
 
 
 def _sample(values):

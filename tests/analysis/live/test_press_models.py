@@ -16,7 +16,11 @@ from scipy.optimize import minimize
 from scipy.special import expit
 
 from analysis.live.press_models import Decisions, DecisionStack, fit_all, pooled_test
-from analysis.live.press_models_report import build_press_models, press_models_json, press_models_markdown
+from analysis.live.press_models_report import (
+    build_press_models,
+    press_models_json,
+    press_models_markdown,
+)
 
 ACTIONS = 5
 SCENES = {  # quality of each action: one right; two right, one wrong, two neither; anything goes

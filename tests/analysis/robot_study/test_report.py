@@ -18,7 +18,13 @@ import json
 import pytest
 
 from analysis.robot_study.load import DataError, robot_sample
-from analysis.robot_study.report import build_robot_report, findings, to_html, to_json, to_markdown
+from analysis.robot_study.report import (
+    build_robot_report,
+    findings,
+    to_html,
+    to_json,
+    to_markdown,
+)
 
 COACH = [0.875, 0.5, 0.625, 1.0, 0.5, 0.75]
 TAMER = [0.25, 0.5, 0.0, 0.125, 0.5, 0.375, 0.25]

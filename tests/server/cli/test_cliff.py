@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from server.cli import main
-from study.cliff.run import CliffSettings, parse_agent, run_cliff
 from study.cliff.output import summarize, write_results
+from study.cliff.run import CliffSettings, parse_agent, run_cliff
 
 SMALL = ["--runs", "8", "--episodes", "20", "--seed", "0", "--no-progress", "--workers", "1"]
 

@@ -11,8 +11,8 @@ import json
 
 import pytest
 
-from tests.factories import synthetic_export
 from server.cli import main
+from tests.factories import synthetic_export
 
 KINDS = ("policy-dependent", "policy-independent", "reward", "constant")
 MODELS = ("task", "policy-dependent", "reward", "constant")

@@ -8,13 +8,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import httpx
+import pytest
+
 from server.cli import main
 from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer, free_port
 from tests.factories import answer_all, register
-
-import httpx
-import pytest
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 
@@ -126,8 +126,8 @@ def test_a_protocol_may_change_before_anyone_joins(tmp_path):
     import json
 
     from server.core.db import make_engine, make_session_factory
-    from server.dog.export import facts_conflict, save_study_facts, study_facts_from
     from server.core.migrate import upgrade
+    from server.dog.export import facts_conflict, save_study_facts, study_facts_from
     from study.dog.protocol import Protocol
     from tests.study.dog.test_crowd import README_EXAMPLE
 

@@ -11,8 +11,8 @@ import httpx
 import pytest
 from starlette.requests import Request
 
-from server.core.config import Settings
 from server.core.app import create_app
+from server.core.config import Settings
 from server.live.routes import check_may_create
 from tests.conftest import ADMIN_TOKEN, LiveServer, unavailable
 from tests.factories import bearer, live_session, register

@@ -19,6 +19,7 @@ from tests.conftest import free_port
 from tests.factories import LiveSocket, bearer, live_session
 from tests.server.test_serve_crash import start_server
 
+
 def stored_feedback(database_url: str, session_id: str) -> list[tuple[int, int]]:
     """(value, step) of the session's stored presses, read from the database itself."""
     rows = read_database(database_url, event_rows_from)

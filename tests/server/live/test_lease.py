@@ -12,8 +12,8 @@ import httpx
 import pytest
 
 from server.core.db import make_engine, make_session_factory
-from server.live import store
 from server.core.migrate import upgrade
+from server.live import store
 from tests.conftest import free_port, fresh_postgres_database
 from tests.factories import LiveSocket, bearer, live_session
 from tests.server.test_serve_crash import start_server

@@ -10,8 +10,8 @@ import numpy as np
 from PIL import Image
 
 from server.live.messages import frame_json, png_data_url
-from study.robot.camera import PALETTE
 from study.live import Frame, LiveSession
+from study.robot.camera import PALETTE
 
 
 def test_a_frame_is_the_documented_json_rounded_as_docs_live_md_says():

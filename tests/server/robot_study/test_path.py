@@ -12,9 +12,9 @@ import httpx
 import pytest
 
 from server.core.config import Settings
-from study.robot_study.crowd import Person, _call, _practise, _until_spent, take_part
 from study.live.socket_trainer import drive
 from study.robot.turtlebot import DT
+from study.robot_study.crowd import Person, _call, _practise, _until_spent, take_part
 from study.robot_study.evaluation import curve_steps
 from study.robot_study.protocol import steps
 from tests.conftest import ADMIN_TOKEN, LiveServer

@@ -8,7 +8,12 @@ import pytest
 from study.agents.coach import Coach
 from study.agents.greedy import epsilon_greedy_probs, greedy_probs
 from study.agents.qlearning import QLearning
-from study.agents.softmax import grad_log_softmax, grad_log_softmax_linear, sample, softmax
+from study.agents.softmax import (
+    grad_log_softmax,
+    grad_log_softmax_linear,
+    sample,
+    softmax,
+)
 from study.agents.tamer import Tamer
 
 R = np.array([0])  # one run

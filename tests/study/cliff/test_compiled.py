@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from study.envs.grid import LAYOUTS
 from study.cliff import compiled
 from study.cliff.run import CliffSettings, make_agent, train
 from study.cliff.trainers import evaluate_policy, make_strategy
+from study.envs.grid import LAYOUTS
 
 L = LAYOUTS["cliff"]
 AGENTS = ("q", "tamer", "tamer-text", "coach", "coach-0.9")

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from study.envs.grid import LAYOUTS
-from study.cliff.trainers import PolicyEvaluator, evaluate_policy
 from study.cliff.policy_values import evaluate_into, numbering
+from study.cliff.trainers import PolicyEvaluator, evaluate_policy
+from study.envs.grid import LAYOUTS
 
 
 @pytest.mark.parametrize("name, band", [("cliff", 5), ("dog", 3)])

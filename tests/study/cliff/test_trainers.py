@@ -6,9 +6,16 @@ import pytest
 from study.agents.coach import Coach
 from study.agents.qlearning import QLearning
 from study.agents.tamer import Tamer
+from study.cliff.trainers import (
+    ActionFeedback,
+    ImprovementFeedback,
+    PlusTaskReward,
+    TaskFeedback,
+    evaluate_policy,
+    make_strategy,
+    optimal_moves,
+)
 from study.envs.grid import ACTIONS, LAYOUTS
-from study.cliff.trainers import (ActionFeedback, ImprovementFeedback, PlusTaskReward, TaskFeedback,
-                                  evaluate_policy, make_strategy, optimal_moves)
 
 L = LAYOUTS["cliff"]
 UP, DOWN, LEFT, RIGHT = range(4)

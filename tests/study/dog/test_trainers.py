@@ -5,8 +5,19 @@ import pytest
 
 from analysis.stats import kruskal_wallis, wilcoxon_signed_rank
 from study.dog.protocol import Protocol
-from study.dog.trainers import (Belief, Move, Person, draw_person, intended_feedback, model_for, moves_along,
-                                prior_belief, quality, respond, simulate_participant)
+from study.dog.trainers import (
+    Belief,
+    Move,
+    Person,
+    draw_person,
+    intended_feedback,
+    model_for,
+    moves_along,
+    prior_belief,
+    quality,
+    respond,
+    simulate_participant,
+)
 
 PROTOCOL = Protocol()
 LAYOUT = PROTOCOL.layout.grid

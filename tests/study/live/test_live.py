@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from study.agents.realtime_coach import RealtimeCoachConfig
-from study.robot.turtlebot import ACTIONS
 from study.live import Event, LiveSession, replay
 from study.live.replay import LoggedEvent
+from study.robot.turtlebot import ACTIONS
 
 PAUSE, RESUME = Event("pause"), Event("resume")
 

@@ -2,7 +2,18 @@
 
 import numpy as np
 
-from study.robot.camera import BALL, CYL_BODY, CYL_TOP, FLOOR, SKY, WALL, Ball, Camera, CameraSpec, Cylinder
+from study.robot.camera import (
+    BALL,
+    CYL_BODY,
+    CYL_TOP,
+    FLOOR,
+    SKY,
+    WALL,
+    Ball,
+    Camera,
+    CameraSpec,
+    Cylinder,
+)
 
 CAM = Camera(CameraSpec())
 

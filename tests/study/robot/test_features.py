@@ -3,7 +3,7 @@
 import numpy as np
 
 from study.robot import features as F
-from study.robot.camera import Ball, Camera, CameraSpec, PALETTE, Cylinder
+from study.robot.camera import PALETTE, Ball, Camera, CameraSpec, Cylinder
 
 
 def scene(ball=None, cyl=None):

@@ -3,13 +3,19 @@
 import numpy as np
 import pytest
 
-from study.live.offline_trainer import drive
-from study.robot.turtlebot import BACKWARD, FORWARD, NOTHING, ROTATE_CCW, ROTATE_CW
 from study.live import LiveSession
+from study.live.offline_trainer import drive
 from study.live.replay import LoggedEvent
-from study.robot.press_judging import (ModelTrainer, ModelTrainerConfig, advantage_of, credit_lag, judge_log,
-                                         quality_of)
+from study.robot.press_judging import (
+    ModelTrainer,
+    ModelTrainerConfig,
+    advantage_of,
+    credit_lag,
+    judge_log,
+    quality_of,
+)
 from study.robot.trainers import TARGETS, target_follow
+from study.robot.turtlebot import BACKWARD, FORWARD, NOTHING, ROTATE_CCW, ROTATE_CW
 from tests.study.robot.test_trainers import gt
 
 

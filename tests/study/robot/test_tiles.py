@@ -9,7 +9,18 @@ import math
 import numpy as np
 
 from study.robot import tiles as T
-from study.robot.camera import BALL, CYL_TOP, FLOOR, PALETTE, SKY, WALL, CYL_BODY, Ball, Camera, Cylinder
+from study.robot.camera import (
+    BALL,
+    CYL_BODY,
+    CYL_TOP,
+    FLOOR,
+    PALETTE,
+    SKY,
+    WALL,
+    Ball,
+    Camera,
+    Cylinder,
+)
 
 # Which group is on, per offset, for an object in one image column alone (TileCodedVision:
 # group = (column - offset) / 3 in Java's integer division): offset -2 groups {0} {1,2,3} {4,5,6} {7},

@@ -4,10 +4,15 @@ from dataclasses import replace
 
 import numpy as np
 
+from study.robot.trainers import (
+    Trainer,
+    TrainerConfig,
+    target_approach_turn,
+    target_follow,
+    target_hide,
+    target_push_pull,
+)
 from study.robot.turtlebot import BACKWARD, FORWARD, NOTHING, ROTATE_CCW, ROTATE_CW
-from study.robot.trainers import (Trainer, TrainerConfig, target_approach_turn, target_follow, target_hide,
-                                  target_push_pull)
-
 
 LOOKS = TrainerConfig(judge="now")  # the trainer that looks at random moments
 

@@ -4,11 +4,17 @@ import math
 
 import gymnasium as gym
 import pytest
-import numpy as np
 from gymnasium.utils.env_checker import check_env
 
 import study.envs  # noqa: F401  (registers the ids)
-from study.robot.turtlebot import BACKWARD, FORWARD, NOTHING, ROTATE_CCW, ROTATE_CW, TurtleBotEnv
+from study.robot.turtlebot import (
+    BACKWARD,
+    FORWARD,
+    NOTHING,
+    ROTATE_CCW,
+    ROTATE_CW,
+    TurtleBotEnv,
+)
 
 
 def test_check_env_passes_for_features_and_images():

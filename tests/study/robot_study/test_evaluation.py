@@ -7,10 +7,16 @@ import copy
 import numpy as np
 import pytest
 
-from study.robot import scoring
 from study.live import Event, LiveSession
 from study.live.replay import LoggedEvent
-from study.robot_study.evaluation import curve_steps, learners_at, placements, success_share, watched_episode
+from study.robot import scoring
+from study.robot_study.evaluation import (
+    curve_steps,
+    learners_at,
+    placements,
+    success_share,
+    watched_episode,
+)
 
 
 def test_the_learner_at_each_step_is_rebuilt_from_the_log_without_touching_the_session():

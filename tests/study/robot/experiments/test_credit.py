@@ -7,11 +7,16 @@ import pytest
 
 from server.cli import main
 from study.agents.realtime_coach import RealtimeCoach
+from study.robot.experiments.credit import (
+    JournalTrainer,
+    credit,
+    score_press,
+    situation_rates,
+)
 from study.robot.experiments.train import RunSettings, train
-from study.robot.turtlebot import BACKWARD, FORWARD
-from study.robot.experiments.credit import JournalTrainer, situation_rates, credit, score_press
 from study.robot.features import N_FEATURES
 from study.robot.trainers import TrainerConfig
+from study.robot.turtlebot import BACKWARD, FORWARD
 
 
 class CreditRecordingCoach(RealtimeCoach):

@@ -7,8 +7,8 @@ import pytest
 
 import study.envs  # noqa: F401
 from study.robot import scoring
-from study.robot.learners import load_agent
 from study.robot.experiments.train import RunSettings, run
+from study.robot.learners import load_agent
 
 
 class Fixed:

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from study.robot.turtlebot import FORWARD, ROTATE_CCW, ROTATE_CW, TurtleBotEnv
 from study.robot.experiments.train import RunSettings, train
 from study.robot.experiments.unlearning import unlearning
+from study.robot.turtlebot import FORWARD, ROTATE_CCW, ROTATE_CW, TurtleBotEnv
 
 SCENES = [((1.5, 0.0), FORWARD), ((1.2 * np.cos(0.4), 1.2 * np.sin(0.4)), ROTATE_CCW),
           ((1.2 * np.cos(0.4), -1.2 * np.sin(0.4)), ROTATE_CW)]

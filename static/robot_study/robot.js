@@ -67,7 +67,7 @@ async function resume() {
 }
 
 function livePhase(which) {
-  const texts = study.dog.texts[which];
+  const texts = study.texts[which];
   $("#live-heading").textContent = texts.heading;
   $("#live-intro").textContent = texts.paragraphs.join(" ");
   $("#live-next").hidden = true;
@@ -97,8 +97,8 @@ async function startTraining() {
 }
 
 async function testPhase() {
-  $("#test-heading").textContent = study.dog.texts.test.heading;
-  $("#test-intro").textContent = study.dog.texts.test.paragraphs.join(" ");
+  $("#test-heading").textContent = study.texts.test.heading;
+  $("#test-intro").textContent = study.texts.test.paragraphs.join(" ");
   $("#test-next").hidden = true;
   $("#test-score").hidden = true;
   show("test");
@@ -127,7 +127,7 @@ async function afterTest() {
 }
 
 async function submitQuestionnaire() {
-  await api("POST", `${me()}/questionnaire`, { answers: questionnaireAnswers(study.dog.texts.questionnaire) });
+  await api("POST", `${me()}/questionnaire`, { answers: questionnaireAnswers(study.texts.questionnaire) });
   await resume();
 }
 
@@ -171,9 +171,9 @@ async function main() {
   ctx = platformFromUrl();
   store = storage(`coachlab:robot:${ctx.platform}:${ctx.worker_id ?? "direct"}`);
   $("#storage-warning").hidden = store.persistent;
-  fillTexts(study.dog.texts);
+  fillTexts(study.texts);
   $("#instructions-next").textContent = "Start the practice";
-  if (study.dog.texts.questionnaire) buildQuestionnaire(study.dog.texts.questionnaire);
+  if (study.texts.questionnaire) buildQuestionnaire(study.texts.questionnaire);
   liveView = new LiveView();
   playback = new TestPlayback();
   wire();
