@@ -32,7 +32,7 @@ from server.export import save_study_facts
 from server.robot.jobs import RobotJobs
 from server.routes import admin, dog, forms, health, live, live_admin, participants, robot, robot_admin
 from server.transactions import LANE_CONNECTIONS, Database
-from server.web import BodyLimit, SecurityHeaders
+from server.web import AllowMethods, BodyLimit, SecurityHeaders
 from study.protocol import load_protocol
 from study.robot_study.protocol import RobotProtocol
 
@@ -112,12 +112,21 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return RedirectResponse(f"/study/{query}")
 
     add_docs(app)  # Swagger UI from the installed package, not a CDN (server/docs_page.py)
+    app.add_middleware(AllowMethods)
     app.add_middleware(BodyLimit)
     app.add_middleware(SecurityHeaders)  # outermost: a 413 gets the headers too
     # The dog study's page lives in static/dog/; /study/ is its public URL (links already posted on platforms).
     app.mount("/study", StaticFiles(directory=STATIC / "dog", html=True), name="dog")
     app.mount("/robot-study", StaticFiles(directory=STATIC / "robot", html=True), name="robot")
-    app.mount("/", StaticFiles(directory=STATIC, html=True), name="static")
+    # The rest of static/ answers what no route or mount takes, as the router's default: a mount at "/"
+    # would match every path fully, ahead of a route that matches it with another method (an OPTIONS
+    # for an API route got the files' 405, a HEAD their 404), and ahead of the router's slash redirects.
+    pages, not_found = StaticFiles(directory=STATIC, html=True), app.router.not_found
+
+    async def pages_last(scope, receive, send) -> None:
+        await (pages if scope["type"] == "http" else not_found)(scope, receive, send)
+
+    app.router.default = pages_last
     return app
 
 

@@ -1,5 +1,6 @@
 """Security headers over real HTTP: the participant pages' Content-Security-Policy (MTurk may frame
-them, nothing else loads), nosniff and Referrer-Policy on every response, and `/docs` from local files.
+them, nothing else loads), nosniff and Referrer-Policy on every response, and `/docs` from local files;
+a 405's `Allow`, on every route.
 
 That the pages still work under the policy, with nothing refused, is checked in Chromium
 (tests/static/test_page_policy.py); here, what the server sends and what the pages' HTML asks for.
@@ -14,6 +15,7 @@ import httpx
 import pytest
 
 from server.config import Settings
+from server.web import METHODS
 from tests.conftest import ADMIN_TOKEN, LiveServer
 
 PAGES = ["/study/", "/robot-study/", "/live/"]
@@ -121,3 +123,35 @@ def test_docs_load_swagger_ui_from_this_server_only(client):
     assert policy["connect-src"] == ["'self'"] and policy["frame-ancestors"] == ["'none'"]
     assert "validatorUrl" in page.text  # the badge that would call swagger.io is off
     assert client.get("/redoc").status_code == 404  # ReDoc would load its script and Google's fonts from CDNs
+
+
+UNDOCUMENTED_ROUTES = {"/": {"GET"}, "/docs": {"GET"}, "/openapi.json": {"GET", "HEAD"}}
+"""The routes the OpenAPI document leaves out, and their methods (Starlette's own route adds HEAD)."""
+
+
+def test_a_method_a_route_does_not_take_is_405_naming_the_ones_it_does(client):
+    spec = client.get("/openapi.json").json()
+    routes = {path: {m.upper() for m in item} for path, item in spec["paths"].items()} | UNDOCUMENTED_ROUTES
+    assert routes["/api/robot-study/participants/{participant_id}/test"] == {"GET", "POST"}  # two routes, one path
+    for path, methods in routes.items():
+        url = re.sub(r"\{[a-z_]+\}", "x1", path)
+        for method in sorted(set(METHODS) - methods):
+            reply = client.request(method, url, json={} if method in ("POST", "PUT", "PATCH") else None)
+            assert (reply.status_code, reply.headers.get("allow")) == (405, ", ".join(sorted(methods))), (method, path)
+            if method != "HEAD":
+                assert reply.json() == {"detail": "Method Not Allowed"}
+            assert reply.headers["x-content-type-options"] == "nosniff"
+
+
+@pytest.mark.parametrize("path", [*PAGES, "/study/dog.js", "/docs/assets/swagger-ui.css"])
+def test_the_pages_take_get_and_head_only(client, path):
+    assert client.head(path).status_code == 200
+    for method in ("OPTIONS", "POST", "PUT", "DELETE"):
+        reply = client.request(method, path)
+        assert (reply.status_code, reply.headers.get("allow"), reply.json()) == (405, "GET, HEAD", {"detail": "Method Not Allowed"})
+
+
+def test_a_page_without_its_slash_redirects_to_it_with_the_query(client):
+    for page in PAGES:
+        reply = client.get(f"{page.rstrip('/')}?PROLIFIC_PID=abc&STUDY_ID=s")
+        assert (reply.status_code, reply.headers["location"]) == (307, f"{client.base_url}{page}?PROLIFIC_PID=abc&STUDY_ID=s")
