@@ -6,7 +6,7 @@ import re
 import unicodedata
 from typing import Annotated, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from study.protocol import SLIDER_LABELS, SLIDER_MAX, SLIDER_MIN, Cell, Layout
 from study.texts import Texts
@@ -38,6 +38,28 @@ PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE"
 """The assignment id MTurk gives a worker previewing a HIT (who has not accepted it)."""
 INT32_MAX = 2**31 - 1
 """The largest value an INTEGER column holds on every backend (PostgreSQL's is 32-bit)."""
+
+
+def _whole(value):
+    """A float with no fractional part as the int it is; anything else as it came, for the int check."""
+    return int(value) if isinstance(value, float) and value.is_integer() else value
+
+
+def whole_number(**bounds):
+    """The type of an integer field of a request body, within Field's `bounds` (ge, le, lt):
+    `3`, `3.0` and `3e0` are the same number, 3.
+
+    JSON has one kind of number, and JSON Schema (2020-12) counts one with a zero fractional part
+    as an integer: the document's `"type": "integer"` admits 20910.0, and a client whose numbers
+    are floats (Python's json writes a float 3 as `3.0`) sends it. A schema cannot say "integer
+    literals only" (no validator or generator could honour it), so the server takes what the
+    schema says: a whole number however written. A fraction (1.5), a string ("3") or a boolean is
+    still refused, as the strict models refuse them. The bounds keep every value below 2**53,
+    where a float holds each whole number exactly.
+
+    The bounds come before the validator: after it, pydantic writes them into the schema of an
+    optional field as `ge` and `lt`, which JSON Schema does not know."""
+    return Annotated[int, Field(**bounds), BeforeValidator(_whole)]
 
 
 class Registration(BaseModel):
@@ -110,7 +132,7 @@ class QuestionnaireDue(BaseModel):
 class CheckAttempt(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
-    attempt: int = Field(ge=1, le=100, description="1 for the first try; a repeat of a stored attempt is a retry.")
+    attempt: whole_number(ge=1, le=100) = Field(description="1 for the first try; a repeat of a stored attempt is a retry.")
     answers: dict[str, str] = Field(description="Question id -> the chosen choice, every question.")
 
 
@@ -122,7 +144,7 @@ class CheckResult(BaseModel):
 class QuestionnaireAnswers(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
-    answers: dict[str, Annotated[str, Field(max_length=2000)] | int] = Field(
+    answers: dict[str, Annotated[str, Field(max_length=2000)] | whole_number()] = Field(
         description="Item id -> text, a choice, or a whole number on the scale; optional items may be left out.")
 
 
@@ -135,8 +157,8 @@ class Answer(BaseModel):
 
     model_config = ConfigDict(extra="forbid", strict=True)
 
-    episode: int = Field(ge=0, le=INT32_MAX)
-    step: int = Field(ge=0, le=INT32_MAX)
+    episode: whole_number(ge=0, le=INT32_MAX)
+    step: whole_number(ge=0, le=INT32_MAX)
     value: float = Field(ge=SLIDER_MIN, le=SLIDER_MAX, allow_inf_nan=False)
     touched: bool = False
     client_ms: float | None = Field(None, ge=0, le=1e12, allow_inf_nan=False)

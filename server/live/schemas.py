@@ -6,6 +6,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from server.schemas import whole_number
 from study.envs.turtlebot import TurtleBotEnv
 
 UNKNOWN_LIVE = "unknown live session"
@@ -19,7 +20,8 @@ class LiveCreate(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
     algorithm: Literal["coach", "tamer"]
-    seed: int | None = Field(None, ge=0, lt=2**31, description="Seeds the scene and the learner; the server picks one if absent.")
+    seed: whole_number(ge=0, lt=2**31) | None = Field(
+        None, description="Seeds the scene and the learner; the server picks one if absent.")
     label: str | None = Field(None, max_length=128, description="A name for the researcher's records.")
     reading: Literal["paper", "authors"] = Field("paper", description="The robot as the paper's text describes it, "
                                                  "or as the authors' public code runs it (docs/robot.md).")

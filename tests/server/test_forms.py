@@ -63,6 +63,7 @@ def test_the_questionnaire_comes_after_the_last_trial_and_before_the_code(api, a
     stored = submit_questionnaire(api, me)
     assert (stored.status_code, stored.json()) == (201, {"items": 4})
     assert submit_questionnaire(api, me).status_code == 200  # a retry
+    assert submit_questionnaire(api, me, {**QUESTIONNAIRE, "learning": 5.0}).status_code == 200  # 5.0 is 5: a retry too
     assert submit_questionnaire(api, me, {**QUESTIONNAIRE, "learning": 1}).status_code == 409
     assert current_trial(api, me)["phase"] == "done"
     rows = _export(api, admin, "questionnaire.csv")

@@ -7,11 +7,15 @@ named, checked one by one on both backends.
 
 from __future__ import annotations
 
+import csv
+import io
+
 import jsonschema_rs
 import pytest
 import schemathesis
 
-from tests.factories import bearer, register
+from tests.conftest import ADMIN_TOKEN
+from tests.factories import bearer, current_trial, register
 
 REGISTRATIONS = [
     ({"platform": "direct"}, True),
@@ -35,6 +39,12 @@ def component(spec: dict, name: str) -> jsonschema_rs.Validator:
     return jsonschema_rs.validator_for({"$ref": f"#/components/schemas/{name}", "components": spec["components"]})
 
 
+def rows(api, name: str) -> list[dict]:
+    reply = api.get(f"/api/admin/export/{name}", headers=bearer(ADMIN_TOKEN))
+    assert reply.status_code == 200, reply.text
+    return list(csv.DictReader(io.StringIO(reply.text)))
+
+
 @pytest.mark.parametrize("path", ["/api/participants", "/api/participants/eligibility"])
 def test_the_registration_bodies_the_schema_refuses_are_the_ones_the_server_refuses(api, path):
     spec = api.get("/openapi.json").json()
@@ -47,6 +57,45 @@ def test_the_registration_bodies_the_schema_refuses_are_the_ones_the_server_refu
         assert (reply.status_code < 400) == valid, (body, reply.status_code, reply.text)
         if not valid:
             assert reply.status_code == 422
+
+
+@pytest.mark.parametrize("path", ["/api/participants", "/api/participants/eligibility"])
+def test_the_registration_bodies_the_schema_refuses_are_the_ones_the_server_refuses(api, path):
+    spec = api.get("/openapi.json").json()
+    operation = spec["paths"][path]["post"]
+    assert operation["requestBody"]["content"]["application/json"]["schema"] == {"$ref": "#/components/schemas/Registration"}
+    schema = component(spec, "Registration")
+    for body, valid in REGISTRATIONS:
+        assert schema.is_valid(body) == valid, body
+        reply = api.post(path, json=body)
+        assert (reply.status_code < 400) == valid, (body, reply.status_code, reply.text)
+        if not valid:
+            assert reply.status_code == 422
+
+
+def test_a_whole_number_is_an_integer_however_it_is_written(api):
+    """JSON Schema's integer admits 20910.0: the server takes it as 20910 (server.schemas.whole_number) and
+    refuses a fraction, a string or a boolean as before, storing nothing."""
+    me = register(api)
+    pid, token = me["participant_id"], {**bearer(me["token"]), "Content-Type": "application/json"}
+    trial = current_trial(api, me)
+    url = f"/api/participants/{pid}/responses"
+    for episode in (b"0.5", b'"0"', b"true"):
+        reply = api.post(url, content=b'{"episode": %s, "step": %d, "value": 10}' % (episode, trial["step"]), headers=token)
+        assert (reply.status_code, reply.json()["detail"][0]["loc"]) == (422, ["body", "episode"]), reply.text
+    assert rows(api, "responses.csv") == []
+    reply = api.post(url, content=b'{"episode": %d.0, "step": %de0, "value": 10}' % (trial["episode"], trial["step"]),
+                     headers=token)
+    assert reply.status_code == 201, reply.text
+    assert (reply.json()["episode"], reply.json()["step"]) == (trial["episode"], trial["step"])
+    assert [(r["episode"], r["step"]) for r in rows(api, "responses.csv")] == [(str(trial["episode"]), str(trial["step"]))]
+    reply = api.post(f"/api/participants/{pid}/comprehension", content=b'{"attempt": 1.0, "answers": {"avoid": "The '
+                     b'green squares", "goal": "To the yellow square, as fast as possible"}}', headers=token)
+    assert (reply.status_code, reply.json()) == (201, {"attempt": 1, "passed": True})
+    live = api.post("/api/live-sessions", content=b'{"algorithm": "coach", "seed": 536870913.0}', headers=token)
+    assert live.status_code == 201, live.text
+    listed = api.get("/api/admin/live-sessions", headers=bearer(ADMIN_TOKEN)).json()
+    assert [s["seed"] for s in listed if s["session_id"] == live.json()["session_id"]] == [536870913]
 
 
 def test_each_documented_refusal_answers_as_its_schema_says(api):
