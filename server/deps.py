@@ -66,6 +66,10 @@ RngDep = Annotated[random.Random, Depends(get_rng)]
 TokenDep = Annotated[str | None, Depends(get_token)]
 
 
+PARTICIPANT_AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT), (403, OTHER_STUDY))
+"""What `participant_of` refuses with, for a route's documented responses."""
+
+
 def participant_of(session: Session, participant_id: str, token: str | None, study: str = "dog",
                    lock: bool = True, record: bool = False) -> Participant | SimpleNamespace:
     """The participant the path names, if the bearer token is theirs and of this study (401 unknown,

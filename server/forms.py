@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import functools
+import sys
+
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
@@ -13,6 +16,16 @@ from server.schemas import CheckAttempt, QuestionnaireAnswers
 from study.texts import Comprehension, Questionnaire, QuestionnaireItem
 
 CHECK, QUESTIONNAIRE = "comprehension", "questionnaire"
+CHECK_INCOMPLETE = "answer every question of the check: {questions}"
+NOT_A_CHOICE = "{choice} is not a choice of question {question}"
+NOT_ON_SCALE = "item {item}: a whole number from {low} to {high}"
+NOT_WORDS = "item {item}: an answer in words"
+NOT_ITS_CHOICE = "item {item}: {value} is not one of its choices"
+UNKNOWN_ITEM = "no questionnaire item {item}"
+NEEDS_ANSWER = "item {item} needs an answer"
+CHECK_REFUSALS = (CHECK_INCOMPLETE, NOT_A_CHOICE)
+QUESTIONNAIRE_REFUSALS = (UNKNOWN_ITEM, NOT_ON_SCALE, NOT_WORDS, NOT_ITS_CHOICE, NEEDS_ANSWER)
+"""The details of a well-formed body's answers refused (422), the fields in braces (quoted ids and values)."""
 
 
 def _stored(session: Session, participant: Participant, form: str, attempt: int) -> dict[str, FormAnswer]:
@@ -35,10 +48,10 @@ def record_check(*, session: Session, participant: Participant, body: CheckAttem
         raise NotFound(NO_CHECK)
     questions = {q.id: q for q in check.questions}
     if set(body.answers) != set(questions):
-        raise Invalid(f"answer every question of the check: {', '.join(questions)}")
+        raise Invalid(CHECK_INCOMPLETE.format(questions=", ".join(questions)))
     for qid, choice in body.answers.items():
         if choice not in questions[qid].choices:
-            raise Invalid(f"{choice!r} is not a choice of question {qid!r}")
+            raise Invalid(NOT_A_CHOICE.format(choice=repr(choice), question=repr(qid)))
     stored = _stored(session, participant, CHECK, body.attempt)
     if stored:
         if {k: r.answer for k, r in stored.items()} != body.answers:
@@ -57,12 +70,12 @@ def _checked(item: QuestionnaireItem, value: str | int) -> str:
     """One answer as stored text; a bad one is Invalid with the item named."""
     if item.kind == "scale":
         if isinstance(value, str) or not item.scale_min <= value <= item.scale_max:
-            raise Invalid(f"item {item.id!r}: a whole number from {item.scale_min} to {item.scale_max}")
+            raise Invalid(NOT_ON_SCALE.format(item=repr(item.id), low=item.scale_min, high=item.scale_max))
         return str(value)
     if not isinstance(value, str):
-        raise Invalid(f"item {item.id!r}: an answer in words")
+        raise Invalid(NOT_WORDS.format(item=repr(item.id)))
     if item.kind == "choice" and value not in item.choices:
-        raise Invalid(f"item {item.id!r}: {value!r} is not one of its choices")
+        raise Invalid(NOT_ITS_CHOICE.format(item=repr(item.id), value=repr(value)))
     return value.strip()
 
 
@@ -78,12 +91,12 @@ def record_questionnaire(*, session: Session, participant: Participant, body: Qu
     items = {i.id: i for i in questionnaire.items}
     unknown = sorted(set(body.answers) - set(items))
     if unknown:
-        raise Invalid(f"no questionnaire item {unknown[0]!r}")
+        raise Invalid(UNKNOWN_ITEM.format(item=repr(unknown[0])))
     answers = {k: _checked(items[k], v) for k, v in body.answers.items()}
     answers = {k: v for k, v in answers.items() if v != ""}
     missing = [i.id for i in questionnaire.items if i.required and i.id not in answers]
     if missing:
-        raise Invalid(f"item {missing[0]!r} needs an answer")
+        raise Invalid(NEEDS_ANSWER.format(item=repr(missing[0])))
     stored = _stored(session, participant, QUESTIONNAIRE, 1)
     if stored:
         if {k: r.answer for k, r in stored.items() if k != DONE_ITEM} != answers:
@@ -118,3 +131,31 @@ def answer_rows_from(session: Session, form: str, study: str = "dog") -> list[di
              "item": a.item, "answer": a.answer, "correct": "" if a.correct is None else int(a.correct),
              "answered_at": a.answered_at.isoformat(timespec="milliseconds")}
             for a, cohort, condition in session.execute(query)]
+
+
+@functools.cache
+def not_blank() -> str:
+    """A JSON Schema pattern for text that `str.strip` leaves non-empty: a character Python does not count
+    as white space (JSON Schema's \\S knows other ones: U+FEFF is white space to it, U+001C not)."""
+    space = (chr(c) for c in range(sys.maxunicode + 1) if chr(c).isspace())
+    return "[^" + "".join(f"\\u{ord(c):04x}" for c in space) + "]"
+
+
+def check_schema(check: Comprehension) -> dict:
+    """The JSON Schema of a CheckAttempt's answers that `record_check` takes: one of its choices for every question."""
+    return {"type": "object", "additionalProperties": False, "required": [q.id for q in check.questions],
+            "properties": {q.id: {"enum": list(q.choices)} for q in check.questions}}
+
+
+def questionnaire_schema(questionnaire: Questionnaire) -> dict:
+    """The JSON Schema of QuestionnaireAnswers' answers that `record_questionnaire` takes: its items only, a
+    whole number on a scale, one of a choice item's choices, text (not blank where the item is required)."""
+    def item(i: QuestionnaireItem) -> dict:
+        if i.kind == "scale":
+            return {"type": "integer", "minimum": i.scale_min, "maximum": i.scale_max}
+        if i.kind == "choice":
+            return {"enum": list(i.choices)}
+        return {"type": "string", "maxLength": 2000, **({"pattern": not_blank()} if i.required else {})}
+
+    return {"type": "object", "additionalProperties": False, "required": [i.id for i in questionnaire.items if i.required],
+            "properties": {i.id: item(i) for i in questionnaire.items}}

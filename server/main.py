@@ -68,7 +68,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   responses=documented((400, BAD_BODY), (413, TOO_LARGE), (503, OVERLOADED), (503, DB_UNAVAILABLE)),
                   description="Crowd studies of human feedback after COACH (MacGlashan et al., ICML 2017).")
     fastapi_openapi = app.openapi
-    app.openapi = lambda: described_errors(fastapi_openapi())  # FastAPI caches its document; this edits it in place
+
+    def openapi() -> dict:
+        """FastAPI's document (cached), edited in place to say what this server takes: its protocols' forms,
+        its rule for live sessions, and every refusal as a Problem."""
+        spec = described_errors(fastapi_openapi())
+        forms.document_forms(spec, protocol)
+        robot.document_questionnaire(spec, robot_protocol)
+        return live.document_create_rule(spec, settings.live_create)
+
+    app.openapi = openapi
     app.state.settings = settings
     app.state.protocol = protocol
     app.state.robot_protocol = robot_protocol

@@ -4,13 +4,29 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, ConfigDict, Field
 
 from server.schemas import Done, Registration
+
+OWN_BUDGET_RULE = {
+    "if": {"anyOf": [{"required": [name], "properties": {name: {"type": "number"}}}
+                     for name in ("budget_seconds", "practice_seconds")]},
+    "then": {"required": ["platform", "cohort"],
+             "properties": {"platform": {"const": "direct"}, "cohort": {"const": "synthetic"}}},
+}
+"""JSON Schema for the service's OWN_BUDGET refusal: a budget (not null) needs platform direct and cohort synthetic."""
+
+
+def _with_own_budget(schema: dict) -> None:
+    rules = Registration.model_config["json_schema_extra"]
+    schema.update(rules, allOf=[*rules["allOf"], OWN_BUDGET_RULE], description=(
+        f"{rules['description']} budget_seconds and practice_seconds are for cohort synthetic from platform direct only."))
 
 
 class RobotRegistration(Registration):
     """The dog study's registration; a synthetic participant from a direct link may bring budgets of its own."""
+
+    model_config = ConfigDict(json_schema_extra=_with_own_budget)
 
     budget_seconds: float | None = Field(None, ge=5, le=3600, strict=True, description="Synthetic runs only: the training time.")
     practice_seconds: float | None = Field(None, ge=1, le=600, strict=True, description="Synthetic runs only: the practice time.")

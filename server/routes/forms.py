@@ -4,14 +4,30 @@ from fastapi import APIRouter, Response, status
 from sqlalchemy.orm import Session
 
 from server import forms
-from server.deps import DatabaseDep, ProtocolDep, TokenDep, TrialsDep, participant_of
-from server.errors import (BAD_TOKEN, NO_CHECK, NO_QUESTIONNAIRE, NOT_CURRENT_ATTEMPT, OTHER_ANSWERS,
-                           OTHER_PARTICIPANT, TRIALS_FIRST, documented)
+from server.deps import PARTICIPANT_AUTH, DatabaseDep, ProtocolDep, TokenDep, TrialsDep, participant_of
+from server.errors import NO_CHECK, NO_QUESTIONNAIRE, NOT_CURRENT_ATTEMPT, OTHER_ANSWERS, TRIALS_FIRST, documented
 from server.schemas import CheckAttempt, CheckResult, QuestionnaireAnswers, QuestionnaireStored
 from study.protocol import Protocol, Trial
 
 router = APIRouter(prefix="/api/participants", tags=["participants"])
-AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT))
+
+
+def narrow_answers(spec: dict, path: str, answers: dict) -> None:
+    """The OpenAPI document's body of POST `path` with its `answers` as `answers` says (the protocol's form)."""
+    media = spec["paths"][path]["post"]["requestBody"]["content"]["application/json"]
+    model = media["schema"]["allOf"][0] if "allOf" in media["schema"] else media["schema"]  # idempotent
+    media["schema"] = {"allOf": [model, {"properties": {"answers": answers}}]}
+
+
+def document_forms(spec: dict, protocol: Protocol) -> dict:
+    """The OpenAPI document with the check's and the questionnaire's answers as this protocol's forms take them."""
+    if protocol.texts.comprehension is not None:
+        narrow_answers(spec, f"{router.prefix}/{{participant_id}}/comprehension",
+                       forms.check_schema(protocol.texts.comprehension))
+    if protocol.texts.questionnaire is not None:
+        narrow_answers(spec, f"{router.prefix}/{{participant_id}}/questionnaire",
+                       forms.questionnaire_schema(protocol.texts.questionnaire))
+    return spec
 
 
 def _check(*, session: Session, participant_id: str, token: str | None, body: CheckAttempt, protocol: Protocol):
@@ -21,7 +37,8 @@ def _check(*, session: Session, participant_id: str, token: str | None, body: Ch
 
 @router.post("/{participant_id}/comprehension", response_model=CheckResult, status_code=status.HTTP_201_CREATED,
              responses={200: {"description": "The same attempt again: stored once"},
-                        **documented(*AUTH, (404, NO_CHECK), (409, NOT_CURRENT_ATTEMPT), (409, OTHER_ANSWERS))})
+                        **documented(*PARTICIPANT_AUTH, (404, NO_CHECK), (409, NOT_CURRENT_ATTEMPT), (409, OTHER_ANSWERS),
+                                    *((422, d) for d in forms.CHECK_REFUSALS))})
 async def post_check(participant_id: str, body: CheckAttempt, token: TokenDep, db: DatabaseDep, protocol: ProtocolDep,
                      response: Response) -> CheckResult:
     """Mark and store one attempt at the comprehension check."""
@@ -42,7 +59,8 @@ def _questionnaire(*, session: Session, participant_id: str, token: str | None, 
 @router.post("/{participant_id}/questionnaire", response_model=QuestionnaireStored,
              status_code=status.HTTP_201_CREATED,
              responses={200: {"description": "The same answers again: stored once"},
-                        **documented(*AUTH, (404, NO_QUESTIONNAIRE), (409, TRIALS_FIRST), (409, OTHER_ANSWERS))})
+                        **documented(*PARTICIPANT_AUTH, (404, NO_QUESTIONNAIRE), (409, TRIALS_FIRST), (409, OTHER_ANSWERS),
+                                    *((422, d) for d in forms.QUESTIONNAIRE_REFUSALS))})
 async def post_questionnaire(participant_id: str, body: QuestionnaireAnswers, token: TokenDep, db: DatabaseDep,
                              protocol: ProtocolDep, trials: TrialsDep, response: Response) -> QuestionnaireStored:
     """Store the questionnaire's answers (after the last trial); then the trial call gives the completion code."""

@@ -7,7 +7,7 @@ from fastapi import APIRouter, Request, WebSocket, status
 
 from sqlalchemy.orm import Session
 
-from server.deps import DatabaseDep, TokenDep
+from server.deps import DatabaseDep, TokenDep, bearer
 from server.errors import BAD_TOKEN, NotFound, Unauthorized, documented
 from server.live import store
 from server.live.schemas import LIVE_CREATE, LIVE_CREATE_ADMIN, UNKNOWN_LIVE, LiveCreate, LiveCreated, LiveStatus
@@ -40,8 +40,33 @@ def check_may_create(request: Request, session: Session, token: str | None) -> N
         raise Unauthorized(LIVE_CREATE)
 
 
+CREATE_RULES = {
+    "open": ([{}], "anyone, with or without a token.", ()),
+    "auto": ([{bearer.scheme_name: []}, {}],
+             "no token is needed over a loopback connection (client and server on this machine); "
+             "from elsewhere, the admin token or a participant's.", (LIVE_CREATE,)),
+    "token": ([{bearer.scheme_name: []}], "the admin token or a participant's.", (LIVE_CREATE,)),
+    "admin": ([{bearer.scheme_name: []}], "the admin token.", (LIVE_CREATE_ADMIN,)),
+}
+"""COACHLAB_LIVE_CREATE -> who may create a live session, as the OpenAPI document says it (check_may_create
+decides): the security alternatives ({} is none), the sentence, the 401's details."""
+
+
+def document_create_rule(spec: dict, rule: str) -> dict:
+    """The OpenAPI document with POST /api/live-sessions saying this server's rule (`CREATE_RULES`). Idempotent."""
+    security, sentence, refusals = CREATE_RULES[rule]
+    operation = spec["paths"]["/api/live-sessions"]["post"]
+    operation["security"] = security
+    operation["description"] = (f"{create_live_session.__doc__}\n\n"
+                                f"Who may create one (COACHLAB_LIVE_CREATE={rule}): {sentence}")
+    operation["responses"].pop("401", None)
+    if refusals:
+        operation["responses"]["401"] = documented(*((401, detail) for detail in refusals))[401]
+    return spec
+
+
 @router.post("/api/live-sessions", response_model=LiveCreated, status_code=status.HTTP_201_CREATED,
-             responses=documented((401, LIVE_CREATE), (401, LIVE_CREATE_ADMIN)))
+             responses=documented((401, LIVE_CREATE), (401, LIVE_CREATE_ADMIN)))  # this server's: document_create_rule
 async def create_live_session(body: LiveCreate, request: Request, db: DatabaseDep, token: TokenDep) -> LiveCreated:
     """Start a live training session; its token reads it and drives it."""
 

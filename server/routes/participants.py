@@ -7,16 +7,16 @@ from fastapi import APIRouter, Response, status
 from sqlalchemy.orm import Session
 
 from server import forms, participants, responses
-from server.deps import (DatabaseDep, ProtocolDep, RngDep, SettingsDep, TokenDep, TrialsDep, participant_of)
-from server.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NOT_CURRENT, OPTIONAL_BEARER, OTHER_PARTICIPANT, OTHER_VALUE,
-                           STUDY_DONE, WEAK_TOKEN, documented)
+from server.deps import (PARTICIPANT_AUTH, DatabaseDep, ProtocolDep, RngDep, SettingsDep, TokenDep, TrialsDep,
+                         participant_of)
+from server.errors import (ALREADY_PARTICIPATED, NOT_CURRENT, OPTIONAL_BEARER, OTHER_PARTICIPANT, OTHER_VALUE, STUDY_DONE,
+                           WEAK_TOKEN, documented)
 from server.models import Participant
 from server.schemas import (Answer, Done, Eligibility, QuestionnaireDue, Recorded, Registered, Registration,
                             TrialOut)
 from study.protocol import Trial
 
 router = APIRouter(prefix="/api/participants", tags=["participants"])
-AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT))
 
 
 @router.post("", response_model=Registered, status_code=status.HTTP_201_CREATED, openapi_extra=OPTIONAL_BEARER,
@@ -60,7 +60,8 @@ def _facing(session: Session, participant: Participant, trials: dict[str, list[T
     return TrialOut(**trial.model_dump(), index=index, total=len(mine)), participant.shown_index != index
 
 
-@router.get("/{participant_id}/trial", response_model=TrialOut | QuestionnaireDue | Done, responses=documented(*AUTH))
+@router.get("/{participant_id}/trial", response_model=TrialOut | QuestionnaireDue | Done,
+            responses=documented(*PARTICIPANT_AUTH))
 async def get_trial(participant_id: str, token: TokenDep, db: DatabaseDep, trials: TrialsDep, settings: SettingsDep,
                     protocol: ProtocolDep) -> TrialOut | QuestionnaireDue | Done:
     """The move to answer now, then the questionnaire (if the protocol has one), then the completion code."""
@@ -88,7 +89,7 @@ def _answer(*, session: Session, participant_id: str, token: str | None, body: A
 
 @router.post("/{participant_id}/responses", response_model=Recorded, status_code=status.HTTP_201_CREATED,
              responses={200: {"description": "The same answer again: stored once"},
-                        **documented(*AUTH, (409, OTHER_VALUE), (409, NOT_CURRENT), (409, STUDY_DONE))})
+                        **documented(*PARTICIPANT_AUTH, (409, OTHER_VALUE), (409, NOT_CURRENT), (409, STUDY_DONE))})
 async def post_response(participant_id: str, body: Answer, token: TokenDep, db: DatabaseDep, trials: TrialsDep,
                         settings: SettingsDep, protocol: ProtocolDep, response: Response) -> Recorded:
     """Record the answer to the current trial and return what comes next (as GET .../trial would);

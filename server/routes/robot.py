@@ -6,16 +6,25 @@ participant found inside it (`participant_of`), so no lock outlives its thread c
 from fastapi import APIRouter, BackgroundTasks, Query, Request, Response, status
 from sqlalchemy.orm import Session
 
-from server.deps import DatabaseDep, RngDep, RobotProtocolDep, SettingsDep, TokenDep, participant_of
-from server.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NO_QUESTIONNAIRE, OTHER_ANSWERS, OTHER_PARTICIPANT,
-                           OPTIONAL_BEARER, OTHER_STUDY, WEAK_TOKEN, documented)
+from server import forms
+from server.deps import PARTICIPANT_AUTH, DatabaseDep, RngDep, RobotProtocolDep, SettingsDep, TokenDep, participant_of
+from server.errors import (ALREADY_PARTICIPATED, NO_QUESTIONNAIRE, OTHER_ANSWERS, OTHER_PARTICIPANT, OPTIONAL_BEARER,
+                           WEAK_TOKEN, documented)
 from server.robot import service
+from server.routes.forms import narrow_answers
 from server.robot.schemas import RobotRegistered, RobotRegistration, RobotState, RobotStudyOut, TestEpisodes
 from server.schemas import QuestionnaireAnswers, QuestionnaireStored
 from study.robot_study.protocol import RobotProtocol
 
 router = APIRouter(prefix="/api/robot-study", tags=["robot study"])
-AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT), (403, OTHER_STUDY))
+
+
+def document_questionnaire(spec: dict, protocol: RobotProtocol) -> dict:
+    """The OpenAPI document with the questionnaire's answers as this protocol's questionnaire takes them."""
+    if protocol.texts.questionnaire is not None:
+        narrow_answers(spec, f"{router.prefix}/participants/{{participant_id}}/questionnaire",
+                       forms.questionnaire_schema(protocol.texts.questionnaire))
+    return spec
 
 
 @router.get("", response_model=RobotStudyOut)
@@ -66,7 +75,7 @@ def _read_state(*, session: Session, participant_id: str, token: str | None, pro
     return _state(session, participant, token, protocol, prolific_url)
 
 
-@router.get("/participants/{participant_id}", response_model=RobotState, responses=documented(*AUTH))
+@router.get("/participants/{participant_id}", response_model=RobotState, responses=documented(*PARTICIPANT_AUTH))
 async def get_state(participant_id: str, db: DatabaseDep, token: TokenDep, protocol: RobotProtocolDep,
                     settings: SettingsDep) -> RobotState:
     """Where the participant is: the page resumes from this."""
@@ -79,7 +88,7 @@ _TEST = _then_state(lambda *, session, participant, token: service.start_test(se
 
 
 @router.post("/participants/{participant_id}/training", response_model=RobotState,
-             responses=documented(*AUTH, (409, service.PRACTICE_NOT_OVER)))
+             responses=documented(*PARTICIPANT_AUTH, (409, service.PRACTICE_NOT_OVER)))
 async def start_training(participant_id: str, db: DatabaseDep, token: TokenDep, protocol: RobotProtocolDep,
                          settings: SettingsDep) -> RobotState:
     """After the practice: the training robot, learning with the assigned algorithm, and its budget."""
@@ -88,7 +97,7 @@ async def start_training(participant_id: str, db: DatabaseDep, token: TokenDep, 
 
 
 @router.post("/participants/{participant_id}/test", response_model=RobotState,
-             responses=documented(*AUTH, (409, service.PRACTICE_FIRST), (409, service.TRAINING_NOT_OVER)))
+             responses=documented(*PARTICIPANT_AUTH, (409, service.PRACTICE_FIRST), (409, service.TRAINING_NOT_OVER)))
 async def start_test(participant_id: str, db: DatabaseDep, token: TokenDep, protocol: RobotProtocolDep,
                      settings: SettingsDep, request: Request, background: BackgroundTasks) -> RobotState:
     """Once the training budget is spent: test the robot (computed as it is watched), then measure its curve."""
@@ -104,7 +113,7 @@ def _test(*, session: Session, participant_id: str, token: str | None, first: in
             service.test_episodes(session=session, participant=participant, first=first))
 
 
-@router.get("/participants/{participant_id}/test", response_model=TestEpisodes, responses=documented(*AUTH))
+@router.get("/participants/{participant_id}/test", response_model=TestEpisodes, responses=documented(*PARTICIPANT_AUTH))
 async def get_test(participant_id: str, db: DatabaseDep, token: TokenDep, request: Request,
                    background: BackgroundTasks,
                    first: int = Query(0, ge=0, le=1000, description="The first episode wanted.")) -> TestEpisodes:
@@ -125,7 +134,8 @@ def _questionnaire(*, session: Session, participant_id: str, token: str | None, 
 @router.post("/participants/{participant_id}/questionnaire", response_model=QuestionnaireStored,
              status_code=status.HTTP_201_CREATED,
              responses={200: {"description": "The same answers again: stored once"},
-                        **documented(*AUTH, (404, NO_QUESTIONNAIRE), (409, service.TEST_FIRST), (409, OTHER_ANSWERS))})
+                        **documented(*PARTICIPANT_AUTH, (404, NO_QUESTIONNAIRE), (409, service.TEST_FIRST), (409, OTHER_ANSWERS),
+                                    *((422, d) for d in forms.QUESTIONNAIRE_REFUSALS))})
 async def post_questionnaire(participant_id: str, body: QuestionnaireAnswers, db: DatabaseDep, token: TokenDep,
                              protocol: RobotProtocolDep, response: Response) -> QuestionnaireStored:
     """The questionnaire's answers after the test; then the state carries the debrief and the completion code."""

@@ -148,7 +148,8 @@ def test_the_pages_take_get_and_head_only(client, path):
     assert client.head(path).status_code == 200
     for method in ("OPTIONS", "POST", "PUT", "DELETE"):
         reply = client.request(method, path)
-        assert (reply.status_code, reply.headers.get("allow"), reply.json()) == (405, "GET, HEAD", {"detail": "Method Not Allowed"})
+        assert (reply.status_code, reply.headers.get("allow")) == (405, "GET, HEAD"), (method, path)
+        assert reply.json() == {"detail": "Method Not Allowed"}
 
 
 def test_a_page_without_its_slash_redirects_to_it_with_the_query(client):

@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import csv
 import io
+import secrets
 
 import jsonschema_rs
 import pytest
 import schemathesis
 
+from server.forms import not_blank
 from tests.conftest import ADMIN_TOKEN
-from tests.factories import bearer, current_trial, register
+from tests.factories import QUESTIONNAIRE, bearer, current_trial, register
 
 REGISTRATIONS = [
     ({"platform": "direct"}, True),
@@ -39,6 +41,12 @@ def component(spec: dict, name: str) -> jsonschema_rs.Validator:
     return jsonschema_rs.validator_for({"$ref": f"#/components/schemas/{name}", "components": spec["components"]})
 
 
+def request_body(spec: dict, path: str) -> jsonschema_rs.Validator:
+    """A validator for the JSON body the document gives POST `path`, its references resolved within the document."""
+    schema = spec["paths"][path]["post"]["requestBody"]["content"]["application/json"]["schema"]
+    return jsonschema_rs.validator_for({**schema, "components": spec["components"]})
+
+
 def rows(api, name: str) -> list[dict]:
     reply = api.get(f"/api/admin/export/{name}", headers=bearer(ADMIN_TOKEN))
     assert reply.status_code == 200, reply.text
@@ -59,18 +67,82 @@ def test_the_registration_bodies_the_schema_refuses_are_the_ones_the_server_refu
             assert reply.status_code == 422
 
 
-@pytest.mark.parametrize("path", ["/api/participants", "/api/participants/eligibility"])
-def test_the_registration_bodies_the_schema_refuses_are_the_ones_the_server_refuses(api, path):
+ROBOT_REGISTRATIONS = [
+    ({"platform": "direct"}, True),
+    ({"platform": "direct", "cohort": "synthetic", "budget_seconds": 10, "practice_seconds": 2}, True),
+    ({"platform": "direct", "cohort": "synthetic", "practice_seconds": 2}, True),
+    ({"platform": "direct", "budget_seconds": None, "practice_seconds": None}, True),
+    ({"platform": "direct", "budget_seconds": 10}, False),  # a budget of its own: synthetic runs from a direct link only
+    ({"platform": "direct", "cohort": "pilot", "practice_seconds": 2}, False),
+    ({"platform": "prolific", "worker_id": "p9", "study_id": "S", "session_id": "X", "cohort": "synthetic",
+      "budget_seconds": 10}, False),
+    ({"platform": "direct", "cohort": "synthetic", "budget_seconds": 4}, False),  # under 5 s
+]
+
+
+def test_the_robot_registrations_the_schema_refuses_are_the_ones_the_server_refuses(api):
     spec = api.get("/openapi.json").json()
-    operation = spec["paths"][path]["post"]
-    assert operation["requestBody"]["content"]["application/json"]["schema"] == {"$ref": "#/components/schemas/Registration"}
-    schema = component(spec, "Registration")
-    for body, valid in REGISTRATIONS:
+    schema = request_body(spec, "/api/robot-study/participants")
+    for body, valid in ROBOT_REGISTRATIONS:
         assert schema.is_valid(body) == valid, body
-        reply = api.post(path, json=body)
-        assert (reply.status_code < 400) == valid, (body, reply.status_code, reply.text)
-        if not valid:
-            assert reply.status_code == 422
+        reply = api.post("/api/robot-study/participants", json=body)
+        assert reply.status_code == (201 if valid else 422), (body, reply.text)
+    started = api.get("/api/admin/robot-study/summary", headers=bearer(ADMIN_TOKEN)).json()["conditions"]
+    assert sum(c["started"] for c in started.values()) == sum(valid for _, valid in ROBOT_REGISTRATIONS)
+
+
+RIGHT = {"avoid": "The green squares", "goal": "To the yellow square, as fast as possible"}
+CHECKS = [
+    (RIGHT, True),
+    ({**RIGHT, "avoid": "The yellow square"}, True),  # a wrong answer, but one of the choices
+    ({"avoid": "The green squares"}, False),  # every question
+    ({**RIGHT, "avoid": "lava"}, False),  # one of its choices
+    ({**RIGHT, "colour": "green"}, False),  # its questions only
+    ({**RIGHT, "avoid": 1}, False),
+]
+QUESTIONNAIRES = [
+    ({**QUESTIONNAIRE, "learning": 8}, False),  # on the scale
+    ({**QUESTIONNAIRE, "learning": 4.5}, False),  # a whole number
+    ({**QUESTIONNAIRE, "learning": "5"}, False),
+    ({**QUESTIONNAIRE, "change": "sideways"}, False),  # one of its choices
+    ({**QUESTIONNAIRE, "mood": "ok"}, False),  # its items only
+    ({k: v for k, v in QUESTIONNAIRE.items() if k != "change"}, False),  # every required item
+    ({**QUESTIONNAIRE, "strategy": 3}, False),  # an answer in words
+    ({**QUESTIONNAIRE, "strategy": " ", "comments": "x" * 2000}, True),  # optional text may be blank
+]
+
+
+def test_the_forms_answers_the_schema_refuses_are_the_ones_the_server_refuses(api):
+    """The check's and the questionnaire's bodies as the protocol's forms take them (server.routes.forms.document_forms)."""
+    spec = api.get("/openapi.json").json()
+    me = register(api)
+    pid, token = me["participant_id"], bearer(me["token"])
+    check = request_body(spec, "/api/participants/{participant_id}/comprehension")
+    attempt = 0
+    for answers, valid in CHECKS:
+        body = {"attempt": attempt + 1, "answers": answers}
+        assert check.is_valid(body) == valid, answers
+        reply = api.post(f"/api/participants/{pid}/comprehension", json=body, headers=token)
+        assert reply.status_code == (201 if valid else 422), (answers, reply.text)
+        attempt += valid
+    assert {r["attempt"] for r in rows(api, "comprehension.csv")} == {"1", "2"}
+    while (trial := current_trial(api, me))["phase"] in ("tutorial", "training"):
+        api.post(f"/api/participants/{pid}/responses", json={"episode": trial["episode"], "step": trial["step"], "value": 0},
+                 headers=token).raise_for_status()
+    questionnaire = request_body(spec, "/api/participants/{participant_id}/questionnaire")
+    for answers, valid in QUESTIONNAIRES:
+        assert questionnaire.is_valid({"answers": answers}) == valid, answers
+        reply = api.post(f"/api/participants/{pid}/questionnaire", json={"answers": answers}, headers=token)
+        assert reply.status_code == (201 if valid else 422), (answers, reply.text)
+    assert {r["item"] for r in rows(api, "questionnaire.csv")} == {"learning", "change", "dog_owner", "comments"}
+
+
+def test_required_text_is_blank_to_the_schema_as_it_is_to_the_server():
+    """JSON Schema's \\s is not Python's white space (U+FEFF is white space to it, U+001C not): not_blank() is
+    the server's rule, str.strip, written as a pattern."""
+    pattern = jsonschema_rs.validator_for({"type": "string", "pattern": not_blank()})
+    for text in ["a", " a ", "\ufeff", "\u200b", "\x1c", "\x85", "\u3000", "\t\n\r ", " \u00a0\u2028", ""]:
+        assert pattern.is_valid(text) == bool(text.strip()), repr(text)
 
 
 def test_a_whole_number_is_an_integer_however_it_is_written(api):
@@ -102,6 +174,8 @@ def test_each_documented_refusal_answers_as_its_schema_says(api):
     schema = schemathesis.openapi.from_dict(api.get("/openapi.json").json())
     me = register(api)
     pid, token = me["participant_id"], bearer(me["token"])
+    robot_token = secrets.token_urlsafe(32)
+    robot = api.post("/api/robot-study/participants", json={"platform": "direct"}, headers=bearer(robot_token)).json()
     json_body = {"Content-Type": "application/json"}
     cases = [  # (operation, request, status, detail)
         ("POST /api/participants/{participant_id}/comprehension",
@@ -123,6 +197,9 @@ def test_each_documented_refusal_answers_as_its_schema_says(api):
         ("GET /api/participants/{participant_id}/trial", dict(url=f"/api/participants/{pid}/trial"),
          401, "missing or invalid token"),
         ("GET /api/admin/summary", dict(url="/api/admin/summary", headers=token), 401, "admin token required"),
+        ("GET /api/participants/{participant_id}/trial",
+         dict(url=f"/api/participants/{robot['participant_id']}/trial", headers=bearer(robot_token)),
+         403, "token belongs to the other study's participant"),
     ]
     for label, request, status, detail in cases:
         method = label.split()[0]

@@ -13,6 +13,7 @@ from starlette.requests import Request
 
 from server.config import Settings
 from server.main import create_app
+from server.live.schemas import LIVE_CREATE, LIVE_CREATE_ADMIN
 from server.routes.live import check_may_create
 from tests.conftest import ADMIN_TOKEN, LiveServer, unavailable
 from tests.factories import bearer, live_session, register
@@ -137,4 +138,24 @@ def test_admin_only_creation_refuses_participants(tmp_path):
         participant = register(c)
         r = c.post("/api/live-sessions", json={"algorithm": "coach"}, headers=bearer(participant["token"]))
         assert (r.status_code, r.json()) == (401, {"detail": "live sessions need the admin token"})
+        assert c.post("/api/live-sessions", json={"algorithm": "coach"}, headers=bearer(ADMIN_TOKEN)).status_code == 201
+
+
+@pytest.mark.parametrize("rule, anonymous", [("auto", 201), ("open", 201), ("token", 401), ("admin", 401)])
+def test_the_document_says_who_may_create_a_live_session(tmp_path, rule, anonymous):
+    """On loopback: COACHLAB_LIVE_CREATE=auto and open take no token, token and admin refuse none; the
+    document's security has the empty alternative where that is so, and its 401 says the refusal."""
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'live.db'}", admin_token=ADMIN_TOKEN, live_create=rule)
+    with LiveServer(settings) as server, httpx.Client(base_url=server.url, timeout=30) as c:
+        operation = c.get("/openapi.json").json()["paths"]["/api/live-sessions"]["post"]
+        r = c.post("/api/live-sessions", json={"algorithm": "coach"})
+        assert r.status_code == anonymous, r.text
+        assert ({} in operation["security"]) == (anonymous == 201)
+        assert {"HTTPBearer": []} in operation["security"] or rule == "open"
+        refusal = {"auto": LIVE_CREATE, "token": LIVE_CREATE, "admin": LIVE_CREATE_ADMIN}.get(rule)  # auto: away from loopback
+        if anonymous == 401:
+            assert r.json() == {"detail": refusal}
+        documented = operation["responses"].get("401")
+        assert (documented and documented["content"]["application/json"]["example"]) == (refusal and {"detail": refusal})
+        assert f"(COACHLAB_LIVE_CREATE={rule})" in operation["description"]
         assert c.post("/api/live-sessions", json={"algorithm": "coach"}, headers=bearer(ADMIN_TOKEN)).status_code == 201
