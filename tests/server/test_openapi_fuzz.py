@@ -1,65 +1,75 @@
-"""Schemathesis over `/openapi.json`, against a real server: requests made from the schema, valid and
-invalid ones, to every operation, with no token and with the admin's, answer no 5xx, and every answer
-conforms to the schema (a documented status, its media type, its body's schema, its required headers).
+"""Schemathesis over `/openapi.json` as an outside client runs it: its command line with every check
+(`--checks all`) and every phase (examples, coverage, fuzzing, stateful) against a real `coachlab serve`
+process, with the admin token the server printed as a header, and with no token. Zero failures: every
+answer is documented (status, media type, body, headers), a body the schema admits is not refused as
+invalid (422) nor one it refuses accepted, a 405 names the path's methods in `Allow`, and a route
+documented as needing a token refuses a request without one.
 
-Bounded and deterministic: EXAMPLES cases per operation and caller, hypothesis derandomised, no
-example database. The operations are driven one by one through `APIOperation.as_strategy` (schemathesis's
-pytest plugin cannot load a schema from a fixture under pytest 9.2), and every operation's failure is
-reported, not only the first.
+Bounded and reproducible: EXAMPLES cases per operation, a fixed seed, no example database. The issue's
+run, by hand, used 40 examples and a random seed (docs/notebook/openapi.md).
 """
 
 from __future__ import annotations
 
-import hypothesis
-import pytest
-import schemathesis
-from hypothesis import strategies as st
-from schemathesis import GenerationMode
-from schemathesis.checks import not_a_server_error
-from schemathesis.specs.openapi.checks import (content_type_conformance, response_headers_conformance,
-                                               response_schema_conformance, status_code_conformance)
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
-from server.config import Settings
-from tests.conftest import ADMIN_TOKEN, LiveServer
+import httpx
+import pytest
+
+from tests.conftest import free_port
 
 pytestmark = pytest.mark.slow
-CHECKS = [not_a_server_error, status_code_conformance, content_type_conformance, response_schema_conformance,
-          response_headers_conformance]
-EXAMPLES = 10
-"""Cases per operation and caller, valid and invalid ones together."""
+BIN = Path(sys.executable).parent
+EXAMPLES = {"admin": 40, "anonymous": 20}
+"""Cases per operation (schemathesis's --max-examples); the anonymous run meets most routes' 401 only."""
+SEED = 2017
 
 
 @pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    url = f"sqlite:///{tmp_path_factory.mktemp('fuzz') / 'study.db'}"
-    with LiveServer(Settings(database_url=url, admin_token=ADMIN_TOKEN)) as live:
-        yield live
+def serving(tmp_path_factory):
+    """`coachlab serve` on a new SQLite database, as a researcher starts it: (url, the admin token it printed)."""
+    folder = tmp_path_factory.mktemp("fuzz")
+    port, log = free_port(), folder / "serve.log"
+    env = {k: v for k, v in os.environ.items() if not k.startswith("COACHLAB_")}
+    proc = subprocess.Popen([BIN / "coachlab", "serve", "--port", str(port), "--database-url",
+                             f"sqlite:///{folder / 'study.db'}"], stdout=log.open("wb"), stderr=subprocess.STDOUT,
+                            env=env, cwd=folder)
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 90  # a busy shared machine can take that long to import and start
+    while True:
+        try:
+            if httpx.get(f"{url}/healthz", timeout=1).status_code == 200:
+                break
+        except httpx.TransportError:
+            pass
+        if time.monotonic() > deadline or proc.poll() is not None:
+            proc.kill()
+            raise RuntimeError(f"coachlab serve did not come up:\n{log.read_text(errors='replace')}")
+        time.sleep(0.1)
+    token = re.search(r"^Admin token: +(\S+)", log.read_text(), re.MULTILINE).group(1)
+    yield url, token
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=30)
 
 
-def failure(operation, headers: dict | None) -> str | None:
-    """The first failing case of `operation` (hypothesis's shrunk report), or None."""
-    cases = st.one_of(operation.as_strategy(generation_mode=GenerationMode.POSITIVE),
-                      operation.as_strategy(generation_mode=GenerationMode.NEGATIVE))
-
-    @hypothesis.given(case=cases)
-    @hypothesis.settings(max_examples=EXAMPLES, derandomize=True, database=None, deadline=None,
-                         suppress_health_check=list(hypothesis.HealthCheck), phases=[
-                             hypothesis.Phase.explicit, hypothesis.Phase.generate, hypothesis.Phase.shrink])
-    def check(case) -> None:
-        case.call_and_validate(headers=headers, checks=CHECKS, timeout=30)
-
-    try:
-        check()
-    except Exception as exc:  # noqa: BLE001 - a check's failure group, or an error calling the server
-        return f"{operation.label}: {exc}"
-    return None
-
-
-@pytest.mark.parametrize("caller", ["anonymous", "admin"])
-def test_every_answer_conforms_to_the_schema_and_none_is_5xx(server, caller):
-    schema = schemathesis.openapi.from_url(f"{server.url}/openapi.json")
-    headers = {"Authorization": f"Bearer {ADMIN_TOKEN}"} if caller == "admin" else None
-    operations = [result.ok() for result in schema.get_all_operations()]
-    assert len(operations) > 25  # every route of the API, not an empty or partial schema
-    failures = [f for f in (failure(op, headers) for op in operations) if f]
-    assert failures == [], "\n\n".join(failures)
+@pytest.mark.parametrize("caller", ["admin", "anonymous"])
+def test_schemathesis_finds_nothing_with_every_check_and_phase(serving, caller, tmp_path):
+    url, token = serving
+    operations = sum(len(item) for item in httpx.get(f"{url}/openapi.json").json()["paths"].values())
+    command = [str(BIN / "schemathesis"), "run", f"{url}/openapi.json", "--checks", "all",
+               "--phases", "examples,coverage,fuzzing,stateful", "--max-examples", str(EXAMPLES[caller]),
+               "--seed", str(SEED), "--generation-database", "none", "--no-color", "--request-timeout", "30",
+               *(["-H", f"Authorization: Bearer {token}"] if caller == "admin" else [])]
+    run = subprocess.run(command, capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    out = run.stdout + run.stderr
+    assert run.returncode == 0, out
+    assert re.search(rf"Selected: {operations}/{operations}\s+Tested: {operations}\b", out), out
+    assert re.search(r"✅\s+Stateful \(in [^)]+\)\s+Scenarios:\s+[1-9]", out), out  # the stateful phase ran and passed
+    cases = re.search(r"(\d+) generated, (\d+) passed", out)
+    assert cases and cases[1] == cases[2] and int(cases[1]) > 10 * operations, out
