@@ -38,7 +38,7 @@ from server.core.errors import (
 )
 from server.core.migrate import upgrade
 from server.core.transactions import LANE_CONNECTIONS, Database
-from server.core.web import BodyLimit, SecurityHeaders
+from server.core.web import AllowMethods, BodyLimit, SecurityHeaders
 from server.dog import admin_routes as admin
 from server.dog import participant_routes as participants
 from server.dog import routes as dog
@@ -85,7 +85,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   responses=documented((400, BAD_BODY), (413, TOO_LARGE), (503, OVERLOADED), (503, DB_UNAVAILABLE)),
                   description="Crowd studies of human feedback after COACH (MacGlashan et al., ICML 2017).")
     fastapi_openapi = app.openapi
-    app.openapi = lambda: described_errors(fastapi_openapi())  # FastAPI caches its document; this edits it in place
+
+    def openapi() -> dict:
+        """FastAPI's document (cached), edited in place to say what this server takes: its protocols' forms,
+        its rule for live sessions, and every refusal as a Problem."""
+        spec = described_errors(fastapi_openapi())
+        forms.document_forms(spec, protocol)
+        robot.document_questionnaire(spec, robot_protocol)
+        return live.document_create_rule(spec, settings.live_create)
+
+    app.openapi = openapi
     app.state.settings = settings
     app.state.protocol = protocol
     app.state.robot_protocol = robot_protocol
@@ -129,12 +138,21 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return RedirectResponse(f"/study/{query}")
 
     add_docs(app)  # Swagger UI from the installed package, not a CDN (server/core/docs_page.py)
+    app.add_middleware(AllowMethods)
     app.add_middleware(BodyLimit)
     app.add_middleware(SecurityHeaders)  # outermost: a 413 gets the headers too
     # The dog study's page lives in static/dog/; /study/ is its public URL (links already posted on platforms).
     app.mount("/study", StaticFiles(directory=STATIC / "dog", html=True), name="dog")
     app.mount("/robot-study", StaticFiles(directory=STATIC / "robot_study", html=True), name="robot_study")
-    app.mount("/", StaticFiles(directory=STATIC, html=True), name="static")
+    # The rest of static/ answers what no route or mount takes, as the router's default: a mount at "/"
+    # would match every path fully, ahead of a route that matches it with another method (an OPTIONS
+    # for an API route got the files' 405, a HEAD their 404), and ahead of the router's slash redirects.
+    pages, not_found = StaticFiles(directory=STATIC, html=True), app.router.not_found
+
+    async def pages_last(scope, receive, send) -> None:
+        await (pages if scope["type"] == "http" else not_found)(scope, receive, send)
+
+    app.router.default = pages_last
     return app
 
 

@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from server.participants.schemas import INT32_MAX, Done
+from server.participants.schemas import INT32_MAX, Done, whole_number
 from study.dog.protocol import SLIDER_LABELS, SLIDER_MAX, SLIDER_MIN, Cell, Layout
 from study.dog.texts import Texts
 
@@ -35,8 +35,8 @@ class Answer(BaseModel):
 
     model_config = ConfigDict(extra="forbid", strict=True)
 
-    episode: int = Field(ge=0, le=INT32_MAX)
-    step: int = Field(ge=0, le=INT32_MAX)
+    episode: whole_number(ge=0, le=INT32_MAX)
+    step: whole_number(ge=0, le=INT32_MAX)
     value: float = Field(ge=SLIDER_MIN, le=SLIDER_MAX, allow_inf_nan=False)
     touched: bool = False
     client_ms: float | None = Field(None, ge=0, le=1e12, allow_inf_nan=False)
