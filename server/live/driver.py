@@ -20,10 +20,11 @@ import logging
 import time
 from collections import deque
 
-from starlette.websockets import WebSocket, WebSocketDisconnect
+from starlette.websockets import WebSocket, WebSocketDisconnect, WebSocketDisconnected
 
 from server.live import store
-from server.live.messages import BadMessage, ack_json, error_json, frame_json, parse, png_data_url
+from server.live.messages import (DATABASE_UNAVAILABLE, DRIVEN, BadMessage, Close, ack_json, error_json, frame_json,
+                                  parse, png_data_url)
 from study.live import LiveSession
 
 PERIOD = 1 / 30           # wall-clock seconds per tick
@@ -34,6 +35,12 @@ PAUSED_FRAME_TICKS = 6    # a paused session's frame rate: 5 Hz
 MAX_PER_TICK = 20         # messages one tick takes; more are refused
 SKIP_AFTER = 5            # ticks behind after which the clock skips ahead instead of bursting
 LEASE_SECONDS = 5.0
+DRAIN_SECONDS = 0.1       # how long a stopping driver lets the acks already due go out
+
+PAGE_GONE = (WebSocketDisconnect, WebSocketDisconnected)
+"""What starlette raises once the page has gone: WebSocketDisconnect (code 1006) when a send fails
+underneath (uvicorn's ClientDisconnected, an OSError, whichever of its protocols runs the socket), and
+WebSocketDisconnected, a RuntimeError, on sending to or receiving from a socket already closed."""
 
 log = logging.getLogger("coachlab.live")
 
@@ -45,22 +52,29 @@ class Driver:
         self.runner, self.ws, self.session_id = runner, websocket, session_id
         self.closing = False
         self.done = asyncio.Event()
-        self.close_code: tuple[int, str] | None = None
+        self.close_with: Close | None = None
+        self.failed = False  # a batch failed: nothing more is stored
+        # the session (run() binds it, once recovered) and what of it is not stored yet
         self.live: LiveSession | None = None
-        self.inbox: list = []
-        self.control: deque[str] = deque()
-        self.frame: tuple | None = None  # (Frame, camera label map or None), not yet sent
-        self.wake = asyncio.Event()
-        self.pending: set[asyncio.Future] = set()
-        self.failed = False
+        self.seq = 0                   # the last applied event's number
+        self.stored_step = 0           # the last decision stored
+        self.actions: list[str] = []   # decisions taken since
+        self.events: list = []         # (seq, outcome) applied since
+        self.pending: set[asyncio.Future] = set()  # batches submitted, not committed yet
+        self.ticks = self.since_flush = self.since_checkpoint = 0
+        # the socket's two directions
+        self.inbox: list = []                          # events received since the last tick
+        self.control: deque[str] = deque()             # acks and errors, never dropped
+        self.frame: tuple | None = None                # (Frame, camera label map or None), not yet sent
+        self.camera_version, self.since_camera = None, CAMERA_TICKS
+        self.wake = asyncio.Event()                    # something to send
+        self.sent = asyncio.Event()                    # everything posted is sent
+        self.sent.set()
 
     # ----------------------------------------------------------------- life
     async def run(self, live: LiveSession, seq: int, start: float) -> None:
-        self.live, self.seq = live, seq
-        self.stored_step, self.actions = live.step, []
-        self.events: list = []
-        self.since_flush = self.since_checkpoint = self.ticks = 0
-        self.camera_version, self.since_camera = None, CAMERA_TICKS
+        """Drive `live` (recovered, its last event numbered `seq`) with tick 1 at start + PERIOD, until stopped."""
+        self.live, self.seq, self.stored_step = live, seq, live.step
         reader = asyncio.create_task(self._receive())
         sender = asyncio.create_task(self._send())
         try:
@@ -73,14 +87,15 @@ class Driver:
                 await self._flush(final=True)
                 await asyncio.gather(*self.pending, return_exceptions=True)
             await self._drain(sender)
-            if self.close_code is not None:
+            if self.close_with is not None:
                 with contextlib.suppress(Exception):
-                    await self.ws.close(*self.close_code)
+                    await self.ws.close(*self.close_with)
 
-    def stop(self, code: int | None = None, reason: str = "") -> None:
+    def stop(self, close: Close | None = None) -> None:
+        """Stop ticking; close the socket with `close` (the first one given), or leave it to the page."""
         self.closing = True
-        if code is not None and self.close_code is None:
-            self.close_code = (code, reason)
+        if close is not None and self.close_with is None:
+            self.close_with = close
 
     async def _ticks(self, start: float) -> None:
         """Tick n at start + n x PERIOD, on time.monotonic(): the event loop's own clock (uvloop's) counts
@@ -156,10 +171,7 @@ class Driver:
                 self._post(ack)
             return
         self.failed = True
-        if isinstance(exc, store.LeaseLost):
-            self.stop(4409, "session already driven from another connection")
-        else:
-            self.stop(1011, "database unavailable")
+        self.stop(DRIVEN if isinstance(exc, store.LeaseLost) else DATABASE_UNAVAILABLE)
 
     async def _flush(self, final: bool) -> None:
         if self.live is not None and not self.failed:  # after a failed batch nothing more is stored
@@ -168,6 +180,7 @@ class Driver:
     # --------------------------------------------------------------- socket
     def _post(self, message: str) -> None:
         self.control.append(message)
+        self.sent.clear()
         self.wake.set()
 
     def _post_frame(self, frame, force: bool = False) -> None:
@@ -180,6 +193,7 @@ class Driver:
             self.runner.stats.dropped += 1
             camera = self.frame[1] if camera is None else camera
         self.frame = (frame, camera)
+        self.sent.clear()
         self.wake.set()
 
     async def _send(self) -> None:
@@ -197,20 +211,20 @@ class Driver:
                         self.runner.stats.frames += 1
                     await self.ws.send_text(message)
                     self.runner.stats.bytes += len(message)
-        except Exception as exc:  # the page is gone (the reader sees it too), or a bug: either way this socket is done
+                self.sent.set()
+        except PAGE_GONE:  # the reader sees it too
             self.closing = True
-            if not isinstance(exc, (WebSocketDisconnect, OSError, RuntimeError)) and \
-                    not type(exc).__name__.startswith("ConnectionClosed"):
-                log.exception("live session %s: sending failed", self.session_id)
+        except Exception:  # a bug: this socket is done all the same
+            self.closing = True
+            log.exception("live session %s: sending failed", self.session_id)
 
     async def _drain(self, sender: asyncio.Task) -> None:
-        """Let the sender deliver the acks already due (briefly), then stop it."""
+        """Let the sender deliver the acks already due (at most DRAIN_SECONDS), then stop it."""
         self.frame = None
-        with contextlib.suppress(Exception):
-            for _ in range(20):
-                if not self.control or sender.done():
-                    break
-                await asyncio.sleep(0.005)
+        if self.control:
+            sent = asyncio.ensure_future(self.sent.wait())
+            await asyncio.wait((sent, sender), timeout=DRAIN_SECONDS, return_when=asyncio.FIRST_COMPLETED)
+            sent.cancel()
         sender.cancel()
         with contextlib.suppress(asyncio.CancelledError, Exception):
             await sender
@@ -230,7 +244,9 @@ class Driver:
                     self._post(error_json("too many messages", event.kind))
                     continue
                 self.inbox.append(event)
-        except (WebSocketDisconnect, RuntimeError):
+        except PAGE_GONE:
             pass
+        except Exception:
+            log.exception("live session %s: receiving failed", self.session_id)
         finally:
             self.closing = True

@@ -4,7 +4,7 @@
 stable detail (not JSON, too large, unknown type, unexpected field); the values
 themselves (a feedback of 1, 4 or -1, finite coordinates inside the arena, a known mode)
 are the session's own checks, the same for every driver. `frame_json` writes a frame, with the camera image as a PNG
-data URL when given.
+data URL when given. The codes the server closes the socket with are named here too, every one of them.
 """
 
 from __future__ import annotations
@@ -13,17 +13,38 @@ import base64
 import json
 import struct
 import zlib
+from typing import NamedTuple
 
 import numpy as np
 
 from study.robot.turtlebot import ACTIONS
 from study.live import Event, Frame
 
-__all__ = ["BadMessage", "parse", "frame_json", "ack_json", "error_json", "png_data_url", "MAX_BYTES"]
+__all__ = ["BadMessage", "parse", "frame_json", "ack_json", "error_json", "png_data_url", "MAX_BYTES", "Close",
+           "BAD_TOKEN", "UNKNOWN_SESSION", "DRIVEN", "FULL", "DATABASE_UNAVAILABLE", "SHUTTING_DOWN"]
 
 MAX_BYTES = 512
 FIELDS = {"feedback": {"value"}, "pause": set(), "resume": set(), "place_ball": {"x", "y"}, "remove_ball": set(),
           "place_cylinder": {"x", "y"}, "remove_cylinder": set(), "reset_robot": set(), "mode": {"mode"}}
+
+
+class Close(NamedTuple):
+    """A code and reason the server closes the socket with (docs/live.md, the socket's closes)."""
+
+    code: int
+    reason: str
+
+
+BAD_TOKEN = Close(4401, "missing or invalid token")
+UNKNOWN_SESSION = Close(4404, "unknown live session")
+DRIVEN = Close(4409, "session already driven from another connection")
+FULL = Close(4503, "too many live sessions")
+"""This worker already ticks COACHLAB_LIVE_MAX_SESSIONS sessions."""
+DATABASE_UNAVAILABLE = Close(1011, "database unavailable")
+"""Recovering the session or committing a batch failed; nothing acknowledged is lost."""
+SHUTTING_DOWN = Close(1001, "server shutting down")
+"""The worker stops (its lifespan ends) with a socket still open: the driver stores its last batch, then closes.
+Under uvicorn the page sees 1012 instead: uvicorn closes every socket itself before the lifespan ends."""
 
 
 class BadMessage(ValueError):

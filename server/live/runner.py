@@ -23,14 +23,10 @@ from starlette.websockets import WebSocket
 
 from server.live import store
 from server.live.driver import LEASE_SECONDS, PERIOD, Driver
+from server.live.messages import BAD_TOKEN, DATABASE_UNAVAILABLE, DRIVEN, FULL, SHUTTING_DOWN, UNKNOWN_SESSION
 from server.live.writer import Writer
 
 log = logging.getLogger("coachlab.live")
-
-UNKNOWN = (4404, "unknown live session")
-BAD_TOKEN = (4401, "missing or invalid token")
-DRIVEN = (4409, "session already driven from another connection")
-FULL = (4503, "too many live sessions")
 
 
 @dataclass
@@ -73,7 +69,7 @@ class LiveRunner:
         """Stop every driver (each stores its last batch and a checkpoint), then the writer."""
         drivers = list(self.drivers.values())
         for driver in drivers:
-            driver.stop(1001, "server shutting down")
+            driver.stop(SHUTTING_DOWN)
         for driver in drivers:
             await driver.done.wait()
         await self.writer.stop()
@@ -114,7 +110,7 @@ class LiveRunner:
         await ws.accept()
         row = await asyncio.to_thread(self._read, store.find, session_id=session_id)
         if row is None:
-            return await ws.close(*UNKNOWN)
+            return await ws.close(*UNKNOWN_SESSION)
         if not store.token_matches(row, token):
             return await ws.close(*BAD_TOKEN)
         while (existing := self.drivers.get(session_id)) is not None:
@@ -131,7 +127,7 @@ class LiveRunner:
                 live, seq, mismatch = await asyncio.to_thread(self._recover, session_id)
             except Exception:
                 log.exception("live session %s: recovery failed", session_id)
-                return await ws.close(1011, "database unavailable")
+                return await ws.close(*DATABASE_UNAVAILABLE)
             if mismatch is not None:
                 log.warning("live session %s: replay disagrees with its log at %s", session_id, mismatch)
             await driver.run(live, seq, self._first_deadline(session_id))

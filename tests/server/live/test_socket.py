@@ -6,6 +6,9 @@ import base64
 import csv
 import io
 import json
+import logging
+import socket
+import struct
 import time
 
 import httpx
@@ -173,6 +176,21 @@ def test_closes_for_a_bad_token_an_unknown_session_and_a_second_driver(live_serv
         assert first.frame(lambda f: f["step"] > step + 5)  # the first driver goes on
 
 
+def test_a_page_that_vanishes_without_a_close_is_let_go_quietly(live_server, client, caplog):
+    """A connection reset mid-session (no closing handshake): no error logged, the session stored and free
+    to drive again where it stopped."""
+    made = live_session(client, seed=8)
+    page = LiveSocket(live_server.url, made)
+    page.frame(lambda f: f["step"] >= 10)
+    page.ws.socket.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+    page.ws.socket.close()  # a reset
+    stopped = settled(client, made["session_id"], ADMIN_TOKEN)
+    assert not stopped["driven"] and stopped["step"] >= 10
+    assert [r.getMessage() for r in caplog.records if r.name == "coachlab.live" and r.levelno >= logging.ERROR] == []
+    with LiveSocket(live_server.url, made) as again:
+        assert again.frame()["step"] == stopped["step"]
+
+
 @pytest.mark.slow
 def test_a_reload_reconnects_to_the_same_session_where_it_stopped(live_server, client):
     made = live_session(client, seed=7)
@@ -229,6 +247,22 @@ def test_a_worker_ticks_at_most_its_maximum_and_closes_the_next_with_4503(tmp_pa
             assert LiveSocket(server.url, b).closed_with() == (4503, "too many live sessions")
         with LiveSocket(server.url, b) as later:  # a place is free again once the first page has gone
             assert later.frame()["step"] == 0
+
+
+def test_a_server_that_stops_closes_the_socket_with_1012_after_storing_the_session(tmp_path):
+    database_url = f"sqlite:///{tmp_path / 'live.db'}"
+    with LiveServer(Settings(database_url=database_url, admin_token=ADMIN_TOKEN)) as server, \
+            httpx.Client(base_url=server.url, timeout=30) as c:
+        made = live_session(c, seed=9)
+        page = LiveSocket(server.url, made)
+        seen = page.frame(lambda f: f["step"] >= 10)["step"]
+    assert page.closed_with() == (1012, "")  # uvicorn's own close (docs/live.md)
+    engine = create_engine(database_url)
+    with engine.connect() as conn:
+        step, owner = conn.execute(text("SELECT step, lease_owner FROM live_sessions WHERE id = :id"),
+                                   {"id": made["session_id"]}).one()
+    engine.dispose()
+    assert step >= seen and owner is None
 
 
 @pytest.mark.slow
