@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import random
 import secrets
-from types import SimpleNamespace
 from typing import Annotated
 
 from fastapi import Depends, Request
@@ -19,8 +18,7 @@ from sqlalchemy.orm import Session
 
 from server.core.config import Settings
 from server.core.errors import ADMIN_ONLY, BAD_TOKEN, OTHER_PARTICIPANT, OTHER_STUDY, Forbidden, Unauthorized
-from server.participants.tables import Participant
-from server.participants.service import find_by_token
+from server.participants.service import ParticipantRecord, find_by_token
 from server.core.transactions import Database
 from study.dog.protocol import Protocol, Trial
 from study.robot_study.protocol import RobotProtocol
@@ -67,14 +65,13 @@ TokenDep = Annotated[str | None, Depends(get_token)]
 
 
 def participant_of(session: Session, participant_id: str, token: str | None, study: str = "dog",
-                   lock: bool = True, record: bool = False) -> Participant | SimpleNamespace:
+                   lock: bool = True) -> ParticipantRecord:
     """The participant the path names, if the bearer token is theirs and of this study (401 unknown,
     403 someone else's or the other study's).
 
     `lock`: its row stays locked until this transaction commits, so one participant's answers are
-    decided in turn; call it inside the work `Database.run` runs, never across requests' threads.
-    `record`: a plain copy of the row instead of an ORM object (find_by_token)."""
-    participant = find_by_token(session=session, token=token, lock=lock, record=record) if token else None
+    decided in turn; call it inside the work `Database.run` runs, never across requests' threads."""
+    participant = find_by_token(session=session, token=token, lock=lock) if token else None
     if participant is None:
         raise Unauthorized(BAD_TOKEN)
     if participant.id != participant_id:
@@ -84,6 +81,11 @@ def participant_of(session: Session, participant_id: str, token: str | None, stu
     return participant
 
 
+def is_admin(request: Request, token: str | None) -> bool:
+    """Whether the bearer token is the admin token (compared in constant time)."""
+    return token is not None and secrets.compare_digest(token.encode(), request.app.state.admin_token.encode())
+
+
 async def require_admin(request: Request, token: TokenDep) -> None:
-    if token is None or not secrets.compare_digest(token.encode(), request.app.state.admin_token.encode()):
+    if not is_admin(request, token):
         raise Unauthorized(ADMIN_ONLY)

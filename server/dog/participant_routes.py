@@ -12,7 +12,7 @@ from server.dog import responses
 from server.core.deps import (DatabaseDep, ProtocolDep, RngDep, SettingsDep, TokenDep, TrialsDep, participant_of)
 from server.core.errors import (ALREADY_PARTICIPATED, BAD_TOKEN, NOT_CURRENT, OPTIONAL_BEARER, OTHER_PARTICIPANT, OTHER_VALUE,
                            STUDY_DONE, WEAK_TOKEN, documented)
-from server.participants.tables import Participant
+from server.participants.service import ParticipantRecord
 from server.dog.schemas import Answer, QuestionnaireDue, Recorded, TrialOut
 from server.participants.schemas import Done, Eligibility, Registered, Registration
 from study.dog.protocol import Trial
@@ -50,7 +50,7 @@ def _view(*, session: Session, participant_id: str, token: str | None, trials: d
                    prolific_url)
 
 
-def _facing(session: Session, participant: Participant, trials: dict[str, list[Trial]], questionnaire: bool,
+def _facing(session: Session, participant: ParticipantRecord, trials: dict[str, list[Trial]], questionnaire: bool,
             prolific_url: str | None) -> tuple[TrialOut | QuestionnaireDue | Done, bool]:
     mine = trials[participant.condition]
     current = responses.current_trial(participant=participant, trials=mine)
@@ -77,10 +77,10 @@ async def get_trial(participant_id: str, token: TokenDep, db: DatabaseDep, trial
 def _answer(*, session: Session, participant_id: str, token: str | None, body: Answer, trials: dict[str, list[Trial]],
             questionnaire: bool, prolific_url: str | None):
     """Record the answer and, in the same transaction, serve what comes next (noting when a trial is first shown)."""
-    participant = participant_of(session, participant_id, token, record=True)
+    participant = participant_of(session, participant_id, token)
     mine = trials[participant.condition]
-    row, created = responses.record_response(session=session, participant=participant, body=body, trials=mine,
-                                             next_shown=True)
+    row, created, participant = responses.record_response(session=session, participant=participant, body=body,
+                                                          trials=mine, next_shown=True)
     following, first_time = _facing(session, participant, trials, questionnaire, prolific_url)
     if first_time:  # only for a retry: a new answer notes the trial it serves next itself
         responses.mark_shown(session=session, participant_id=participant.id, index=following.index)

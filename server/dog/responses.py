@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from types import SimpleNamespace
 
 from sqlalchemy import insert, or_, select, update
@@ -9,14 +10,15 @@ from sqlalchemy.orm import Session
 
 from server.core.db import utcnow
 from server.core.errors import NOT_CURRENT, OTHER_VALUE, STUDY_DONE, Conflict
-from server.participants.tables import Participant, Response
+from server.participants.service import PARTICIPANTS, ParticipantRecord
+from server.participants.tables import Response
 from server.dog.schemas import Answer
 from study.dog.protocol import Trial
 
-PARTICIPANTS, RESPONSES = Participant.__table__, Response.__table__
+RESPONSES = Response.__table__
 
 
-def current_trial(*, participant: Participant | SimpleNamespace, trials: list[Trial]) -> tuple[int, Trial] | None:
+def current_trial(*, participant: ParticipantRecord, trials: list[Trial]) -> tuple[int, Trial] | None:
     """The trial to answer next, or None when all are answered (reads only: see `mark_shown`)."""
     index = participant.n_responses
     if index >= len(trials):
@@ -33,12 +35,13 @@ def mark_shown(*, session: Session, participant_id: str, index: int) -> None:
     ).values(shown_index=index, shown_at=utcnow()))
 
 
-def record_response(*, session: Session, participant: SimpleNamespace, body: Answer, trials: list[Trial],
-                    next_shown: bool = False) -> tuple[SimpleNamespace, bool]:
-    """Store an answer to the current trial: (row, created). A retry of a stored answer is (row, False).
+def record_response(*, session: Session, participant: ParticipantRecord, body: Answer, trials: list[Trial],
+                    next_shown: bool = False) -> tuple[SimpleNamespace, bool, ParticipantRecord]:
+    """Store an answer to the current trial: (row, created, the participant as it now stands). A retry of a
+    stored answer is (row, False, participant).
 
-    `participant` is the locked row as a record (find_by_token(record=True)); it is updated to match
-    what was written. `next_shown`: the reply serves the next trial, so note it as shown now.
+    `participant` is the locked row (participant_of). `next_shown`: the reply serves the next trial, so
+    note it as shown now.
     Core statements, as few as the rules allow: this runs once per answer, and the ORM's unit of
     work cost more than the statements. An answer to the current trial cannot be stored already
     ((episode, step) is unique within a sequence, study.dog.protocol), so only an answer to another
@@ -52,7 +55,7 @@ def record_response(*, session: Session, participant: SimpleNamespace, body: Ans
             raise Conflict(STUDY_DONE if trial is None else NOT_CURRENT)
         if stored.value != body.value:
             raise Conflict(OTHER_VALUE)
-        return SimpleNamespace(**stored._asdict()), False
+        return SimpleNamespace(**stored._asdict()), False, participant
     now = utcnow()
     session.execute(insert(RESPONSES).values(
         participant_id=participant.id, trial_index=index, condition=participant.condition, phase=trial.phase,
@@ -67,5 +70,5 @@ def record_response(*, session: Session, participant: SimpleNamespace, body: Ans
     elif next_shown:
         changed |= {"shown_index": index + 1, "shown_at": now}
     session.execute(update(PARTICIPANTS).where(PARTICIPANTS.c.id == participant.id).values(**changed))
-    vars(participant).update(changed)
-    return SimpleNamespace(episode=trial.episode, step=trial.step, value=body.value, answered_at=now), True
+    return (SimpleNamespace(episode=trial.episode, step=trial.step, value=body.value, answered_at=now), True,
+            dataclasses.replace(participant, **changed))

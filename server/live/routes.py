@@ -1,13 +1,12 @@
 """Live training sessions: create one, read its state, and drive it over a WebSocket (docs/live.md)."""
 
 import ipaddress
-import secrets
 
 from fastapi import APIRouter, Request, WebSocket, status
 
 from sqlalchemy.orm import Session
 
-from server.core.deps import DatabaseDep, TokenDep
+from server.core.deps import DatabaseDep, TokenDep, is_admin
 from server.core.errors import BAD_TOKEN, NotFound, Unauthorized, documented
 from server.live import store
 from server.live.schemas import LIVE_CREATE, LIVE_CREATE_ADMIN, UNKNOWN_LIVE, LiveCreate, LiveCreated, LiveStatus
@@ -23,16 +22,12 @@ def _loopback(address) -> bool:
         return False
 
 
-def _is_admin(request: Request, token: str | None) -> bool:
-    return token is not None and secrets.compare_digest(token.encode(), request.app.state.admin_token.encode())
-
-
 def check_may_create(request: Request, session: Session, token: str | None) -> None:
     """COACHLAB_LIVE_CREATE: open, open on loopback (auto), the admin's or a participant's token, the admin's only."""
     rule = request.app.state.settings.live_create
     if rule == "open" or (rule == "auto" and _loopback(request.scope.get("server")) and _loopback(request.scope.get("client"))):
         return
-    if _is_admin(request, token):
+    if is_admin(request, token):
         return
     if rule == "admin":
         raise Unauthorized(LIVE_CREATE_ADMIN)
@@ -61,7 +56,7 @@ async def get_live_session(session_id: str, request: Request, db: DatabaseDep, t
     row = await db.run(store.find, kind="read", session_id=session_id)
     if row is None:
         raise NotFound(UNKNOWN_LIVE)
-    if not (store.token_matches(row, token) or _is_admin(request, token)):
+    if not (store.token_matches(row, token) or is_admin(request, token)):
         raise Unauthorized(BAD_TOKEN)
     return LiveStatus(**(request.app.state.live.status(session_id) or store.status(row)))
 

@@ -8,6 +8,7 @@ from sqlalchemy.orm import Session
 from server.core.db import utcnow
 from server.core.errors import (NO_CHECK, NO_QUESTIONNAIRE, NOT_CURRENT_ATTEMPT, OTHER_ANSWERS, Conflict,
                            Invalid, NotFound)
+from server.participants.service import ParticipantRecord
 from server.participants.tables import FormAnswer, Participant
 from server.participants.schemas import CheckAttempt, QuestionnaireAnswers
 from study.texts import Comprehension, Questionnaire, QuestionnaireItem
@@ -15,20 +16,20 @@ from study.texts import Comprehension, Questionnaire, QuestionnaireItem
 CHECK, QUESTIONNAIRE = "comprehension", "questionnaire"
 
 
-def _stored(session: Session, participant: Participant, form: str, attempt: int) -> dict[str, FormAnswer]:
+def _stored(session: Session, participant: ParticipantRecord, form: str, attempt: int) -> dict[str, FormAnswer]:
     rows = session.scalars(select(FormAnswer).where(FormAnswer.participant_id == participant.id,
                                                     FormAnswer.form == form, FormAnswer.attempt == attempt))
     return {r.item: r for r in rows}
 
 
-def _store(session: Session, participant: Participant, form: str, attempt: int, answers: dict[str, tuple[str, bool | None]]) -> None:
+def _store(session: Session, participant: ParticipantRecord, form: str, attempt: int, answers: dict[str, tuple[str, bool | None]]) -> None:
     now = utcnow()
     session.add_all(FormAnswer(participant_id=participant.id, form=form, attempt=attempt, item=item, answer=answer,
                                correct=correct, answered_at=now) for item, (answer, correct) in answers.items())
     session.flush()
 
 
-def record_check(*, session: Session, participant: Participant, body: CheckAttempt,
+def record_check(*, session: Session, participant: ParticipantRecord, body: CheckAttempt,
                  check: Comprehension | None) -> tuple[bool, bool]:
     """Mark and store one attempt at the check: (passed, created). The same attempt again is a retry."""
     if check is None:
@@ -66,7 +67,7 @@ def _checked(item: QuestionnaireItem, value: str | int) -> str:
     return value.strip()
 
 
-def record_questionnaire(*, session: Session, participant: Participant, body: QuestionnaireAnswers,
+def record_questionnaire(*, session: Session, participant: ParticipantRecord, body: QuestionnaireAnswers,
                          questionnaire: Questionnaire | None, not_yet: str | None = None) -> tuple[int, bool]:
     """Store the questionnaire once its time has come: (items stored, created). The same answers again are a retry.
 
@@ -100,7 +101,7 @@ DONE_ITEM = "_submitted"
 """A row marking the questionnaire as submitted, so that one with every optional item left blank counts as done."""
 
 
-def questionnaire_done(*, session: Session, participant: Participant) -> bool:
+def questionnaire_done(*, session: Session, participant: ParticipantRecord) -> bool:
     return session.scalar(select(FormAnswer.id).where(
         FormAnswer.participant_id == participant.id, FormAnswer.form == QUESTIONNAIRE,
         FormAnswer.item == DONE_ITEM)) is not None

@@ -6,6 +6,7 @@ Balance is counted within a study and a cohort."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import random
@@ -13,10 +14,9 @@ import re
 import secrets
 from collections import Counter
 from collections.abc import Iterable, Mapping
-from datetime import timedelta
-from types import SimpleNamespace
+from datetime import datetime, timedelta
 
-from sqlalchemy import func, or_, select
+from sqlalchemy import func, or_, select, update
 from sqlalchemy.orm import Session
 
 from server.core.db import lock_assignment, utcnow
@@ -25,6 +25,38 @@ from server.participants.tables import Participant, Response
 from server.participants.schemas import Done, Registration
 
 CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"  # no 0/O, 1/I: codes get typed by hand
+PARTICIPANTS = Participant.__table__
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class ParticipantRecord:
+    """A participant's row as read, the columns of `server.participants.tables.Participant`: what
+    `find_by_token`, `register` and `server.core.deps.participant_of` give every caller.
+
+    A plain copy, not an ORM object: read by one Core statement, without the ORM's loading and
+    identity map (the answer path reads one per answer). Changes to the row are statements of
+    their own (`complete`, `server.dog.responses.record_response`); a function that changes it
+    returns the record as it now stands."""
+
+    id: str
+    token_hash: str
+    platform: str
+    worker_id: str | None
+    assignment_id: str | None
+    hit_id: str | None
+    study_id: str | None
+    session_id: str | None
+    study: str
+    condition: str
+    cohort: str
+    prior_label: str
+    status: str
+    started_at: datetime
+    completed_at: datetime | None
+    completion_code: str
+    n_responses: int
+    shown_index: int | None
+    shown_at: datetime | None
 
 
 TOKEN_RE = re.compile(r"[A-Za-z0-9_-]{32,128}")
@@ -62,7 +94,7 @@ def cohort_of(requested: str | None, server_default: str) -> str:
     return max(requested or "live", server_default, key=COHORTS.index)
 
 
-def same_place(participant: Participant, body: Registration) -> bool:
+def same_place(participant: ParticipantRecord, body: Registration) -> bool:
     """Whether a registration comes from where the participant took part: the same platform and
     worker and, on MTurk the same assignment, on Prolific the same session. Only then may a
     stored token resume (a worker on a new assignment must not get the old completion code)."""
@@ -101,7 +133,7 @@ def eligibility(*, session: Session, body: Registration, token: str | None) -> s
 
 def register(*, session: Session, body: Registration, token: str | None, conditions: Mapping[str, str],
              active_minutes: float, rng: random.Random, cohort: str = "live", study: str = "dog",
-             ) -> tuple[Participant, str, bool]:
+             ) -> tuple[ParticipantRecord, str, bool]:
     """A new participant (created=True), or the one this token already belongs to.
 
     `conditions`: the study's conditions and what each participant is told (the dog's prior label).
@@ -127,7 +159,7 @@ def register(*, session: Session, body: Registration, token: str | None, conditi
     fewest = min(counts.values())
     condition = rng.choice(sorted(c for c, n in counts.items() if n == fewest))
     token = token or secrets.token_urlsafe(32)
-    participant = Participant(
+    participant = ParticipantRecord(
         id=secrets.token_hex(8),
         token_hash=hash_token(token),
         platform=body.platform,
@@ -142,10 +174,14 @@ def register(*, session: Session, body: Registration, token: str | None, conditi
         prior_label=conditions[condition],
         status="active",
         started_at=utcnow(),
+        completed_at=None,
         completion_code="".join(secrets.choice(CODE_ALPHABET) for _ in range(10)),
         n_responses=0,
+        shown_index=None,
+        shown_at=None,
     )
-    session.add(participant)  # flushed by the next query that could see it (autoflush), or at commit with its batch
+    # flushed by the next query that could see it (autoflush), or at commit with its batch
+    session.add(Participant(**dataclasses.asdict(participant)))
     counts[condition] += 1
     return participant, token, True
 
@@ -165,27 +201,25 @@ def _batch_balance(session: Session, conditions: Mapping[str, str], active_minut
     return cached[key]
 
 
-def completion(participant: Participant, prolific_completion_url: str | None) -> Done:
+def completion(participant: ParticipantRecord, prolific_completion_url: str | None) -> Done:
     """The end of the path: the completion code, and where the platform takes it (Prolific's link, MTurk's assignment)."""
     return Done(completion_code=participant.completion_code,
                 redirect_url=prolific_completion_url if participant.platform == "prolific" else None,
                 assignment_id=participant.assignment_id if participant.platform == "mturk" else None)
 
 
-def find_by_token(*, session: Session, token: str, lock: bool = False, record: bool = False
-                  ) -> Participant | SimpleNamespace | None:
-    """The token's participant; `lock` holds its row until commit (PostgreSQL: FOR UPDATE).
+def find_by_token(*, session: Session, token: str, lock: bool = False) -> ParticipantRecord | None:
+    """The token's participant; `lock` holds its row until commit (PostgreSQL: FOR UPDATE). A registration
+    not flushed yet is found too (the Session flushes before the query runs)."""
+    query = select(PARTICIPANTS).where(PARTICIPANTS.c.token_hash == hash_token(token))
+    row = session.execute(query.with_for_update() if lock else query).first()
+    return None if row is None else ParticipantRecord(**row._asdict())
 
-    `record`: the row as a plain namespace of its columns, read by SQLAlchemy Core without the
-    ORM's loading and identity map: the answer path runs once per answer, and writes back with
-    Core statements of its own (server.dog.responses)."""
-    if record:
-        table = Participant.__table__
-        query = select(table).where(table.c.token_hash == hash_token(token))
-        row = session.execute(query.with_for_update() if lock else query).first()
-        return None if row is None else SimpleNamespace(**row._asdict())
-    query = select(Participant).where(Participant.token_hash == hash_token(token))
-    return session.scalar(query.with_for_update() if lock else query)
+
+def complete(*, session: Session, participant_id: str, at: datetime) -> None:
+    """Mark the participant completed at `at`."""
+    session.execute(update(PARTICIPANTS).where(PARTICIPANTS.c.id == participant_id)
+                    .values(status="completed", completed_at=at))
 
 
 def summary(*, session: Session, conditions: Iterable[str], active_minutes: float, study: str = "dog") -> dict:

@@ -29,7 +29,7 @@ from server.core.db import utcnow
 from server.core.errors import Conflict, Invalid
 from server.live import store
 from server.live.tables import LiveSessionRow
-from server.participants.tables import Participant
+from server.participants.service import ParticipantRecord
 from server.robot_study.tables import RobotRun, RobotTestEpisode
 from study.live import Event
 from study.robot_study.protocol import PRACTICE_LEARNER, RobotProtocol, steps
@@ -47,7 +47,7 @@ def live_token(participant_token: str, purpose: str) -> str:
     return hmac.new(participant_token.encode(), f"coachlab robot study: {purpose}".encode(), hashlib.sha256).hexdigest()
 
 
-def _run(session: Session, participant: Participant, lock: bool = False) -> RobotRun:
+def _run(session: Session, participant: ParticipantRecord, lock: bool = False) -> RobotRun:
     query = select(RobotRun).where(RobotRun.participant_id == participant.id)
     return session.scalar(query.with_for_update() if lock else query)
 
@@ -58,7 +58,7 @@ def _setup(behavior: str) -> list[Event]:
 
 
 def register(*, session: Session, body, token: str | None, protocol: RobotProtocol, active_minutes: float,
-             rng: random.Random, cohort: str) -> tuple[Participant, str, bool]:
+             rng: random.Random, cohort: str) -> tuple[ParticipantRecord, str, bool]:
     """A new robot-study participant with their practice session, or the token's own (created=False).
 
     `body` is a RobotRegistration: the dog study's Registration plus, for synthetic
@@ -99,7 +99,7 @@ def _spent(session: Session, session_id: str) -> bool:
     return row.limit_step is not None and row.step >= row.limit_step
 
 
-def state(*, session: Session, participant: Participant, token: str, protocol: RobotProtocol,
+def state(*, session: Session, participant: ParticipantRecord, token: str, protocol: RobotProtocol,
           prolific_completion_url: str | None) -> dict:
     """Where the participant is (the page resumes from this), their live sessions and, once done, the debrief."""
     run = _run(session, participant)
@@ -118,7 +118,7 @@ def state(*, session: Session, participant: Participant, token: str, protocol: R
     return out
 
 
-def start_training(*, session: Session, participant: Participant, token: str) -> bool:
+def start_training(*, session: Session, participant: ParticipantRecord, token: str) -> bool:
     """Practice -> training: the training session, with the assigned algorithm and the budget. False: already."""
     run = _run(session, participant, lock=True)
     if run.phase != "practice":
@@ -132,7 +132,7 @@ def start_training(*, session: Session, participant: Participant, token: str) ->
     return True
 
 
-def start_test(*, session: Session, participant: Participant) -> bool:
+def start_test(*, session: Session, participant: ParticipantRecord) -> bool:
     """Training -> testing, once the budget is spent and stored. False: already past it."""
     run = _run(session, participant, lock=True)
     if run.phase == "practice":
@@ -145,34 +145,34 @@ def start_test(*, session: Session, participant: Participant) -> bool:
     return True
 
 
-def test_progress(*, session: Session, participant: Participant) -> dict:
+def test_progress(*, session: Session, participant: ParticipantRecord) -> dict:
     """Whether the test is under way, how many episodes it has and the score once done."""
     run = _run(session, participant)
     return {"testing": run.phase == "testing", "total": run.test_episodes, "score": run.score}
 
 
-def test_episodes(*, session: Session, participant: Participant, first: int) -> list[dict]:
+def test_episodes(*, session: Session, participant: ParticipantRecord, first: int) -> list[dict]:
     """The stored test episodes from number `first` on, in order."""
     rows = session.scalars(select(RobotTestEpisode).where(RobotTestEpisode.participant_id == participant.id,
                                                           RobotTestEpisode.k >= first).order_by(RobotTestEpisode.k))
     return [{"k": e.k, "success": e.success, "seconds": e.seconds, "frames": e.frames} for e in rows]
 
 
-def record_questionnaire(*, session: Session, participant: Participant, body, protocol: RobotProtocol) -> tuple[int, bool]:
+def record_questionnaire(*, session: Session, participant: ParticipantRecord, body, protocol: RobotProtocol) -> tuple[int, bool]:
     """The questionnaire after the test, then done (the participant completed). (items, created)."""
     run = _run(session, participant, lock=True)
     items, created = forms.record_questionnaire(
         session=session, participant=participant, body=body, questionnaire=protocol.texts.questionnaire,
         not_yet=None if run.phase in ("questionnaire", "done") else TEST_FIRST)
     if run.phase == "questionnaire":
-        _finish(run, participant)
+        _finish(session, run, participant.id)
     return items, created
 
 
-def _finish(run: RobotRun, participant: Participant) -> None:
+def _finish(session: Session, run: RobotRun, participant_id: str) -> None:
     now = utcnow()
     run.phase, run.updated_at = "done", now
-    participant.status, participant.completed_at = "completed", now
+    participants.complete(session=session, participant_id=participant_id, at=now)
 
 
 # ----------------------------------------------------------------- the jobs' side (jobs.py)
@@ -221,7 +221,7 @@ def finish_test(*, session: Session, participant_id: str, questionnaire: bool) -
         if questionnaire:
             run.phase = "questionnaire"
         else:
-            _finish(run, session.get(Participant, participant_id))
+            _finish(session, run, participant_id)
 
 
 def store_curve(*, session: Session, participant_id: str, steps: list[int], shares: list[float], dt: float,
