@@ -16,6 +16,7 @@ import zlib
 from typing import NamedTuple
 
 import numpy as np
+import orjson
 
 from study.robot.turtlebot import ACTIONS
 from study.live import Event, Frame
@@ -74,37 +75,33 @@ def parse(text: str | None) -> Event:
     return Event(kind, value=msg.get("value"), x=msg.get("x"), y=msg.get("y"), mode=msg.get("mode"))
 
 
-def _num(v: float, digits: int) -> str:
-    """A finite number rounded to `digits` decimals, written as json.dumps writes a float."""
-    return repr(round(float(v), digits))
-
-
-def _xy(p) -> str:
-    return "null" if p is None else f'{{"x":{_num(p[0], 4)},"y":{_num(p[1], 4)}}}'
+def _xy(p) -> dict | None:
+    return None if p is None else {"x": round(float(p[0]), 4), "y": round(float(p[1]), 4)}
 
 
 def frame_json(frame: Frame, camera: str | None = None) -> str:
-    """A frame as compact JSON, written out directly: every value is a number, a boolean, null or one of
-    the protocol's own strings (action and mode names, a base64 data URL), none needing escapes, and a
-    worker writes up to 30 frames a second per session (json.dumps of a dict costs several times more).
-    Numbers are rounded as Python floats (numpy's rounding of a tuple costs more than the whole frame)."""
+    """A frame as compact JSON (orjson: 7.7 us per frame against 11.0 us for the f-string written by hand before,
+    docs/notebook/live.md). Numbers are rounded as Python floats (`round(float(v), digits)`),
+    so a numpy scalar is written as the same plain number, and numpy's rounding of a tuple, which costs more
+    than the whole frame, is never used."""
     x, y, heading = frame.robot
-    action = "null" if frame.action is None else f'"{ACTIONS[frame.action]}"'
-    probs = ",".join([_num(p, 4) for p in frame.probs])
-    camera = "" if camera is None else f',"camera":"{camera}"'
-    return (f'{{"type":"frame","step":{int(frame.step)},"t":{_num(frame.t, 3)},'
-            f'"robot":{{"x":{_num(x, 4)},"y":{_num(y, 4)},"heading":{_num(heading, 4)}}},'
-            f'"ball":{_xy(frame.ball)},"cylinder":{_xy(frame.cylinder)},"action":{action},"probs":[{probs}],'
-            f'"paused":{"true" if frame.paused else "false"},"mode":"{frame.mode}"{camera}}}')
+    message = {"type": "frame", "step": int(frame.step), "t": round(float(frame.t), 3),
+               "robot": {"x": round(float(x), 4), "y": round(float(y), 4), "heading": round(float(heading), 4)},
+               "ball": _xy(frame.ball), "cylinder": _xy(frame.cylinder),
+               "action": None if frame.action is None else ACTIONS[frame.action],
+               "probs": [round(float(p), 4) for p in frame.probs], "paused": bool(frame.paused), "mode": frame.mode}
+    if camera is not None:
+        message["camera"] = camera
+    return orjson.dumps(message).decode()
 
 
 def ack_json(value: float, step: int) -> str:
-    return json.dumps({"type": "ack", "value": int(value), "step": step}, separators=(",", ":"))
+    return orjson.dumps({"type": "ack", "value": int(value), "step": int(step)}).decode()
 
 
 def error_json(detail: str, of: str | None) -> str:
     """An error frame: the stable detail and the type of the message it answers (None: unreadable)."""
-    return json.dumps({"type": "error", "detail": detail, "of": of}, separators=(",", ":"))
+    return orjson.dumps({"type": "error", "detail": detail, "of": of}).decode()
 
 
 def _chunk(tag: bytes, data: bytes) -> bytes:
@@ -113,7 +110,11 @@ def _chunk(tag: bytes, data: bytes) -> bytes:
 
 def png_data_url(image: np.ndarray) -> str:
     """An (H, W, 3) uint8 image as a data:image/png;base64 URL (8-bit RGB, no filtering: flat colours pack well,
-    already at zlib's fastest level, which a worker sending a few images a second per session can afford best)."""
+    already at zlib's fastest level, which a worker sending a few images a second per session can afford best).
+
+    Written by hand, not Pillow's encoder: on the camera's images Pillow took 150 us per image at this zlib
+    level (212 us at its default) against 49 us here, for the same decoded pixels (tests/bench/bench_messages.py,
+    docs/notebook/live.md); the image is three chunks and one zlib call."""
     h, w, _ = image.shape
     rows = np.concatenate([np.zeros((h, 1), np.uint8), image.reshape(h, w * 3)], axis=1)  # filter byte 0 per row
     png = (b"\x89PNG\r\n\x1a\n" + _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
