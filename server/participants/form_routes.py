@@ -3,10 +3,29 @@
 from fastapi import APIRouter, Response, status
 from sqlalchemy.orm import Session
 
-from server.core.deps import PARTICIPANT_AUTH, DatabaseDep, ProtocolDep, TokenDep, TrialsDep, participant_of
-from server.core.errors import NO_CHECK, NO_QUESTIONNAIRE, NOT_CURRENT_ATTEMPT, OTHER_ANSWERS, TRIALS_FIRST, documented
+from server.core.deps import (
+    PARTICIPANT_AUTH,
+    DatabaseDep,
+    ProtocolDep,
+    TokenDep,
+    TrialsDep,
+    participant_of,
+)
+from server.core.errors import (
+    NO_CHECK,
+    NO_QUESTIONNAIRE,
+    NOT_CURRENT_ATTEMPT,
+    OTHER_ANSWERS,
+    TRIALS_FIRST,
+    documented,
+)
 from server.participants import forms
-from server.participants.schemas import CheckAttempt, CheckResult, QuestionnaireAnswers, QuestionnaireStored
+from server.participants.schemas import (
+    CheckAttempt,
+    CheckResult,
+    QuestionnaireAnswers,
+    QuestionnaireStored,
+)
 from study.dog.protocol import Protocol, Trial
 
 router = APIRouter(prefix="/api/participants", tags=["participants"])
