@@ -15,7 +15,7 @@ from server.cli import UsageError, check_range
 
 # numpy, gymnasium and the experiment load inside the handler, so that building the
 # parser (every `coachlab` command does) stays fast. Options left out take the
-# defaults of study.cliff.run.CliffSettings, which also validates the names;
+# defaults of study.cliff.settings.CliffSettings, which also validates the names;
 # the defaults quoted in the help are checked against it in the tests.
 
 COLUMNS = ("median_first", "median_last", "median_last10", "mean_last10", "never_improved_frac", "fail_last_frac")
@@ -59,7 +59,7 @@ def _names(text: str) -> tuple[str, ...]:
 
 def settings_from_args(args):
     """The CliffSettings the options ask for; an option not given keeps the settings' default."""
-    from study.cliff.run import CliffSettings
+    from study.cliff.settings import CliffSettings
 
     given = {"runs": args.runs, "episodes": args.episodes, "cap": args.cap, "seed": args.seed,
              "agents": None if args.agents is None else _names(args.agents),

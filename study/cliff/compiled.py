@@ -29,6 +29,7 @@ from study.envs.grid import GridLayout
 from study.jit import jit
 from study.cliff.trainers import ActionFeedback, ImprovementFeedback, PlusTaskReward, TaskFeedback
 from study.cliff.policy_values import evaluate_into, numbering, sherman_morrison
+from study.cliff.settings import CliffSettings, play_pair
 
 Q_LEARNING, TAMER_TEXT, TAMER_REGRESSION, COACH = range(4)
 
@@ -243,9 +244,10 @@ def warm() -> None:
     `make` calls this when it builds the environment, so that the first `coachlab cliff` on a
     fresh clone runs at once instead of first spending seconds in the compiler; the types of
     a tiny run are those of the full one, so nothing is compiled again later."""
-    from study.cliff.run import CliffSettings, run_cliff
-
-    run_cliff(CliffSettings(runs=2, episodes=2, cap=20))
+    tiny = CliffSettings(runs=2, episodes=2, cap=20)
+    for strategy_name in tiny.strategies:
+        for agent_name in tiny.agents:
+            play_pair(tiny, strategy_name, agent_name, train)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from study.envs.grid import LAYOUTS
-from study.cliff.run import CliffResult, parse_agent
+from study.cliff.run import CliffResult
+from study.cliff.settings import parse_agent
 
 STYLE = {"q": ("tab:blue", "-"), "tamer": ("tab:red", "-"), "coach": ("goldenrod", "-")}
 LABEL = {"q": "Q-learning", "tamer": "TAMER", "coach": "COACH"}

@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from study.cliff.run import CliffSettings, run_cliff, run_pair, train
+from study.cliff.run import run_cliff, run_pair, train
+from study.cliff.settings import CliffSettings
 
 # the child runs the command and reports its own peak memory (threads included) on stderr
 CHILD = ("import resource, sys; from server.cli import main; code = main(sys.argv[1:]); "

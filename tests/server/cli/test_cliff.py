@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from server.cli import main
-from study.cliff.run import CliffSettings, parse_agent, run_cliff
+from study.cliff.run import run_cliff
+from study.cliff.settings import CliffSettings, parse_agent
 from study.cliff.output import summarize, write_results
 
 SMALL = ["--runs", "8", "--episodes", "20", "--seed", "0", "--no-progress", "--workers", "1"]

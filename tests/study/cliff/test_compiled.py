@@ -5,7 +5,8 @@ import pytest
 
 from study.envs.grid import LAYOUTS
 from study.cliff import compiled
-from study.cliff.run import CliffSettings, make_agent, train
+from study.cliff.run import train
+from study.cliff.settings import CliffSettings, make_agent
 from study.cliff.trainers import evaluate_policy, make_strategy
 
 L = LAYOUTS["cliff"]
