@@ -11,7 +11,34 @@ from __future__ import annotations
 
 import numpy as np
 
-from study.agents.softmax import grad_log_softmax, softmax
+from study.agents.softmax import add_grad_log_softmax, softmax
+from study.jit import jit
+
+
+@jit
+def coach_update(theta, trace, s, a, f, pi, alpha, lam, beta):
+    """e <- lambda e + grad log pi(s,a);  theta <- theta + alpha f e, on one run's theta and
+    trace (states, actions); pi = pi(s, .) when a was chosen, so grad log pi(s,a) is
+    beta (onehot(a) - pi) in row s and 0 elsewhere. With lambda 0, e is this step's gradient
+    alone and the trace is not kept."""
+    if lam == 0.0:
+        add_grad_log_softmax(pi, a, beta, alpha * f, theta[s])
+        return
+    n_s, n_a = theta.shape
+    for x in range(n_s):
+        for b in range(n_a):
+            trace[x, b] = lam * trace[x, b]
+    add_grad_log_softmax(pi, a, beta, 1.0, trace[s])
+    step = alpha * f
+    for x in range(n_s):
+        for b in range(n_a):
+            theta[x, b] += step * trace[x, b]
+
+
+@jit
+def _updates(theta, trace, runs, s, a, f, pi, alpha, lam, beta):
+    for i in range(len(runs)):
+        coach_update(theta[runs[i]], trace[runs[i]], s[i], a[i], f[i], pi[i], alpha, lam, beta)
 
 
 class Coach:
@@ -36,12 +63,6 @@ class Coach:
         return softmax(self.theta[runs], self.beta)
 
     def update(self, runs, s, a, f, s2=None, terminal=None) -> None:
-        """e = lambda e + grad log pi(s,a);  theta += alpha f e."""
-        grad = grad_log_softmax(self.theta[runs, s], a, self.beta)
-        if self.lam == 0.0:  # then e is this step's gradient alone, nonzero in row s only
-            self.theta[runs, s] += self.alpha * f[:, None] * grad
-            return
-        e = self.lam * self.trace[runs]
-        e[np.arange(len(runs)), s] += grad
-        self.trace[runs] = e
-        self.theta[runs] += self.alpha * f[:, None, None] * e
+        """`coach_update` for each run in runs (s, a and f: one entry per run), at the policy before it."""
+        _updates(self.theta, self.trace, runs, s, a, f, self.probs(runs, s), float(self.alpha), float(self.lam),
+                 float(self.beta))

@@ -5,6 +5,27 @@ from __future__ import annotations
 import numpy as np
 
 from study.agents.greedy import EpsilonGreedyTable
+from study.jit import jit
+
+
+@jit
+def q_update(q, s, a, f, s2, terminal, alpha, gamma):
+    """Delta Q(s,a) = alpha [f + gamma max_a' Q(s',a') - Q(s,a)]  (seed, Eq. 3), on one run's
+    table q (states, actions). No bootstrap from the goal: max_a' Q(s',a') counts as 0 when s'
+    is terminal."""
+    future = 0.0
+    if not terminal:
+        future = q[s2, 0]
+        for b in range(1, q.shape[1]):
+            if q[s2, b] > future:
+                future = q[s2, b]
+    q[s, a] += alpha * (f + gamma * future - q[s, a])
+
+
+@jit
+def _updates(q, runs, s, a, f, s2, terminal, alpha, gamma):
+    for i in range(len(runs)):
+        q_update(q[runs[i]], s[i], a[i], f[i], s2[i], terminal[i], alpha, gamma)
 
 
 class QLearning(EpsilonGreedyTable):
@@ -26,9 +47,5 @@ class QLearning(EpsilonGreedyTable):
         return self.table
 
     def update(self, runs, s, a, f, s2, terminal) -> None:
-        """Delta Q(s,a) = alpha [f + gamma max_a' Q(s',a') - Q(s,a)]  (seed, Eq. 3).
-
-        No bootstrap from the goal: max_a' Q(s',a') counts as 0 when s' is terminal.
-        """
-        future = np.where(terminal, 0.0, self.q[runs, s2].max(axis=-1))
-        self.q[runs, s, a] += self.alpha * (f + self.gamma * future - self.q[runs, s, a])
+        """`q_update` for each run in runs (s, a, f, s2 and terminal: one entry per run)."""
+        _updates(self.q, runs, s, a, f, s2, terminal, float(self.alpha), float(self.gamma))

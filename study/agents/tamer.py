@@ -14,8 +14,25 @@ from __future__ import annotations
 import numpy as np
 
 from study.agents.greedy import EpsilonGreedyTable
+from study.jit import jit
 
 READINGS = ("text", "regression")
+
+
+@jit
+def tamer_update(r_h, s, a, f, alpha, regression):
+    """The feedback f credited to the last action, on one run's table r_h (states, actions):
+    text (regression False): Delta R_H(s,a) = alpha f;  regression: Delta R_H(s,a) = alpha (f - R_H(s,a))."""
+    if regression:
+        r_h[s, a] += alpha * (f - r_h[s, a])
+    else:
+        r_h[s, a] += alpha * f
+
+
+@jit
+def _updates(r_h, runs, s, a, f, alpha, regression):
+    for i in range(len(runs)):
+        tamer_update(r_h[runs[i]], s[i], a[i], f[i], alpha, regression)
 
 
 class Tamer(EpsilonGreedyTable):
@@ -38,8 +55,5 @@ class Tamer(EpsilonGreedyTable):
         return self.table
 
     def update(self, runs, s, a, f, s2=None, terminal=None) -> None:
-        """text: Delta R_H(s,a) = alpha f;  regression: Delta R_H(s,a) = alpha (f - R_H(s,a))."""
-        if self.reading == "text":
-            self.r_h[runs, s, a] += self.alpha * f
-        else:
-            self.r_h[runs, s, a] += self.alpha * (f - self.r_h[runs, s, a])
+        """`tamer_update` in this reading for each run in runs (s, a and f: one entry per run)."""
+        _updates(self.r_h, runs, s, a, f, float(self.alpha), self.reading == "regression")

@@ -22,9 +22,11 @@ from typing import Callable
 
 import numpy as np
 
-from study.agents.coach import Coach
-from study.agents.qlearning import QLearning
-from study.agents.tamer import Tamer
+from study.agents.coach import Coach, coach_update
+from study.agents.greedy import epsilon_greedy_row
+from study.agents.qlearning import QLearning, q_update
+from study.agents.softmax import sample_row, softmax_row
+from study.agents.tamer import Tamer, tamer_update
 from study.envs.grid import GridLayout
 from study.jit import jit
 from study.cliff.trainers import ActionFeedback, ImprovementFeedback, PlusTaskReward, TaskFeedback
@@ -37,76 +39,22 @@ Q_LEARNING, TAMER_TEXT, TAMER_REGRESSION, COACH = range(4)
 
 @jit
 def _probs(rule, table, r, s, epsilon, beta, out):
-    """out = run r's action probabilities in state s: softmax(beta theta) for COACH, else
-    epsilon/|A| to every action plus 1 - epsilon shared by the tied maxima (study.agents.greedy)."""
-    n = table.shape[2]
-    top = table[r, s, 0] * beta if rule == COACH else table[r, s, 0]
-    for b in range(1, n):
-        x = table[r, s, b] * beta if rule == COACH else table[r, s, b]
-        if x > top:
-            top = x
+    """out = run r's action probabilities in state s: softmax(beta theta) for COACH, else epsilon-greedy."""
     if rule == COACH:
-        total = 0.0
-        for b in range(n):
-            out[b] = np.exp(beta * table[r, s, b] - top)
-            total += out[b]
-        for b in range(n):
-            out[b] /= total
-        return
-    ties = 0
-    for b in range(n):
-        if table[r, s, b] == top:
-            ties += 1
-    for b in range(n):
-        g = (1.0 if table[r, s, b] == top else 0.0) / ties
-        out[b] = g if epsilon == 0.0 else epsilon / n + (1.0 - epsilon) * g
-
-
-@jit
-def _sample(probs, u):
-    """The inverse-CDF draw of study.agents.softmax.sample for one row and one uniform u."""
-    n = len(probs)
-    total = 0.0
-    for b in range(n):
-        total += probs[b]
-    x, cdf, count = u * total, 0.0, 0
-    for b in range(n):
-        cdf += probs[b]
-        if x >= cdf:
-            count += 1
-    return min(count, n - 1)
+        softmax_row(table[r, s], beta, out)
+    else:
+        epsilon_greedy_row(table[r, s], epsilon, out)
 
 
 @jit
 def _learn(rule, table, trace, r, s, a, f, s2, done, probs, alpha, gamma, lam, beta):
     """Run r's update from feedback f for taking a in s (reaching s2); probs = pi(s, .) before it."""
-    n_a = table.shape[2]
     if rule == Q_LEARNING:
-        future = 0.0
-        if not done:
-            future = table[r, s2, 0]
-            for b in range(1, n_a):
-                if table[r, s2, b] > future:
-                    future = table[r, s2, b]
-        table[r, s, a] += alpha * (f + gamma * future - table[r, s, a])
-    elif rule == TAMER_TEXT:
-        table[r, s, a] += alpha * f
-    elif rule == TAMER_REGRESSION:
-        table[r, s, a] += alpha * (f - table[r, s, a])
-    else:  # COACH: e = lambda e + beta (onehot(a) - pi(s, .)); theta += alpha f e
-        step = alpha * f
-        if lam == 0.0:
-            for b in range(n_a):
-                table[r, s, b] += step * (beta * ((1.0 if b == a else 0.0) - probs[b]))
-            return
-        for i in range(table.shape[1]):
-            for b in range(n_a):
-                trace[r, i, b] = lam * trace[r, i, b]
-        for b in range(n_a):
-            trace[r, s, b] += beta * ((1.0 if b == a else 0.0) - probs[b])
-        for i in range(table.shape[1]):
-            for b in range(n_a):
-                table[r, i, b] += step * trace[r, i, b]
+        q_update(table[r], s, a, f, s2, done, alpha, gamma)
+    elif rule == COACH:
+        coach_update(table[r], trace[r], s, a, f, probs, alpha, lam, beta)
+    else:
+        tamer_update(table[r], s, a, f, alpha, rule == TAMER_REGRESSION)
 
 
 @jit
@@ -130,7 +78,7 @@ def _play(rule, alpha, q_gamma, epsilon, lam, beta, table, trace,
         for i in range(playing):
             r, here = active[i], s[i]
             _probs(rule, table, r, here, epsilon, beta, probs)
-            a = _sample(probs, rng.random())
+            a = sample_row(probs, rng.random())
             s2 = next_state[here, a]
             done = terminal[s2]
             if watches:  # A^pi(s, a) of the policy that chose a
