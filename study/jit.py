@@ -37,3 +37,8 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
 jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 """Decorator for compiled study functions: nopython mode, cached, without the GIL; division by
 zero gives inf or nan as in numpy instead of raising (the check would cost more than the division)."""
+
+jit_inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+"""As `jit`, for a small function that other compiled code calls in its inner loop (an update
+rule, one state's softmax): numba copies its body into each compiled caller instead of calling
+it, which a loop of a few scalar operations per step would notice (docs/notebook/cliff.md)."""

@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 
 from study.agents.softmax import add_grad_log_softmax, softmax
-from study.jit import jit
+from study.jit import jit, jit_inline
 
 
-@jit
+@jit_inline
 def coach_update(theta, trace, s, a, f, pi, alpha, lam, beta):
     """e <- lambda e + grad log pi(s,a);  theta <- theta + alpha f e, on one run's theta and
     trace (states, actions); pi = pi(s, .) when a was chosen, so grad log pi(s,a) is

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from study.jit import jit
+from study.jit import jit, jit_inline
 
 
-@jit
+@jit_inline
 def epsilon_greedy_row(values, epsilon, out):
     """out = epsilon/|A| to every action plus 1 - epsilon shared by the tied maxima of values
     (epsilon 0: uniform over the maxima, i.e. argmax with ties broken at random)."""

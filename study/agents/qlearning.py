@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from study.agents.greedy import EpsilonGreedyTable
-from study.jit import jit
+from study.jit import jit, jit_inline
 
 
-@jit
+@jit_inline
 def q_update(q, s, a, f, s2, terminal, alpha, gamma):
     """Delta Q(s,a) = alpha [f + gamma max_a' Q(s',a') - Q(s,a)]  (seed, Eq. 3), on one run's
     table q (states, actions). No bootstrap from the goal: max_a' Q(s',a') counts as 0 when s'

@@ -15,13 +15,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from study.jit import jit
+from study.jit import jit, jit_inline
 
 __all__ = ["softmax_row", "add_grad_log_softmax", "sample_row",
            "softmax", "grad_log_softmax", "grad_log_softmax_linear", "sample"]
 
 
-@jit
+@jit_inline
 def softmax_row(prefs, beta, out):
     """out = exp(beta x - m) / sum_b exp(beta x_b - m) with m = max_b beta x_b, so it never overflows."""
     n = len(prefs)
@@ -37,14 +37,14 @@ def softmax_row(prefs, beta, out):
         out[b] /= total
 
 
-@jit
+@jit_inline
 def add_grad_log_softmax(pi, a, beta, scale, out):
     """out += scale grad log pi(a) = scale beta (onehot(a) - pi), for one state's probabilities pi."""
     for b in range(len(pi)):
         out[b] += scale * (beta * ((1.0 if b == a else 0.0) - pi[b]))
 
 
-@jit
+@jit_inline
 def sample_row(probs, u):
     """The action whose cumulative probability first exceeds u times the total (u uniform in [0, 1))."""
     n = len(probs)

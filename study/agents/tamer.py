@@ -14,12 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 from study.agents.greedy import EpsilonGreedyTable
-from study.jit import jit
+from study.jit import jit, jit_inline
 
 READINGS = ("text", "regression")
 
 
-@jit
+@jit_inline
 def tamer_update(r_h, s, a, f, alpha, regression):
     """The feedback f credited to the last action, on one run's table r_h (states, actions):
     text (regression False): Delta R_H(s,a) = alpha f;  regression: Delta R_H(s,a) = alpha (f - R_H(s,a))."""

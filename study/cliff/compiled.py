@@ -4,16 +4,21 @@
 same learner's and trainer's arrays: the runs step in the order of their index, one
 uniform each per pass, so they draw the same stream. The numpy loop spends a dozen numpy
 calls on every batched step whatever the number of runs in it; here a step is a few
-scalar operations on one run's tables, with nothing per pass. The rules below restate
-study.agents (qlearning, tamer, coach) and study.cliff.trainers operation for operation,
-in the same order, so under task and action feedback the two loops take the same actions
-and learn the same tables bit for bit (tests/study/cliff/test_compiled.py).
+scalar operations on one run's tables, with nothing per pass.
 
-Improvement feedback keeps V^pi as ImprovementFeedback does (Sherman-Morrison for local
-updates, a fresh solve per step for COACH with a trace), solved by
-study.cliff.policy_values instead of LAPACK: V^pi is the same to rounding, which is
-all a softmax learner sees, but a greedy learner's exact ties can fall otherwise, so
-Q-learning's and TAMER's runs under improvement feedback are not the numpy loop's.
+The update rules are not restated here: a step calls, on the run's own table, the compiled
+functions of study.agents that the agent classes apply to all runs at once
+(softmax_row or epsilon_greedy_row to act, sample_row to draw, q_update, tamer_update or
+coach_update to learn). The trainers' side is this loop's own: the feedback as
+study.cliff.trainers gives it (a lookup in the task or action table; A^pi(s,a) =
+R(s,a) + gamma V^pi(s') - V^pi(s); plus the task reward), and V^pi kept as
+ImprovementFeedback keeps it (Sherman-Morrison for local updates, a fresh solve per step
+for COACH with a trace) but solved by study.cliff.policy_values instead of LAPACK, one
+run at a time. So under task and action feedback the two loops take the same actions and
+learn the same tables bit for bit (tests/study/cliff/test_compiled.py); under improvement
+feedback V^pi is the same to rounding, which is all a softmax learner sees, but a greedy
+learner's exact ties can fall otherwise, so Q-learning's and TAMER's runs under
+improvement feedback are not the numpy loop's.
 """
 
 from __future__ import annotations
