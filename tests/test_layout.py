@@ -69,3 +69,31 @@ def test_the_rule_checker_sees_an_offence(tmp_path):
     bad.write_text("from server.core.db import make_engine\nimport study.agents.coach\n")
     names = imported(bad)
     assert any(breaks(n, "server") for n in names) and any(breaks(n, "study.agents") for n in names)
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the project's modules it imports anywhere in its text (imports inside functions too)."""
+    modules = {}
+    for top in ("study", "server", "analysis"):
+        for path in (ROOT / top).rglob("*.py"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            modules[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return {name: {n for n in imported(path) if n in modules and n != name} for name, path in modules.items()}
+
+
+def test_no_import_circle():
+    """No module reaches itself again by following imports: each file is left once on every path."""
+    graph, done, circles = import_graph(), set(), []
+
+    def visit(name, path):
+        for nxt in sorted(graph[name]):
+            if nxt in path:
+                circles.append(" -> ".join(path[path.index(nxt):] + [nxt]))
+            elif nxt not in done:
+                visit(nxt, path + [nxt])
+        done.add(name)
+
+    for name in sorted(graph):
+        if name not in done:
+            visit(name, [name])
+    assert circles == []
