@@ -11,8 +11,8 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
-	# compile the cliff world's loop now, once, not in the first `coachlab cliff` (docs/cliff.md, Speed)
-	$(BIN)/python -m study.cliff.compiled
+	# compile the cliff loop and the robot's camera and sampling now, once, not in the first run (study/warm.py)
+	$(BIN)/python -m study.warm
 	touch $(STAMP)
 
 run: $(STAMP)

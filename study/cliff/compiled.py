@@ -4,16 +4,21 @@
 same learner's and trainer's arrays: the runs step in the order of their index, one
 uniform each per pass, so they draw the same stream. The numpy loop spends a dozen numpy
 calls on every batched step whatever the number of runs in it; here a step is a few
-scalar operations on one run's tables, with nothing per pass. The rules below restate
-study.agents (qlearning, tamer, coach) and study.cliff.trainers operation for operation,
-in the same order, so under task and action feedback the two loops take the same actions
-and learn the same tables bit for bit (tests/study/cliff/test_compiled.py).
+scalar operations on one run's tables, with nothing per pass.
 
-Improvement feedback keeps V^pi as ImprovementFeedback does (Sherman-Morrison for local
-updates, a fresh solve per step for COACH with a trace), solved by
-study.cliff.policy_values instead of LAPACK: V^pi is the same to rounding, which is
-all a softmax learner sees, but a greedy learner's exact ties can fall otherwise, so
-Q-learning's and TAMER's runs under improvement feedback are not the numpy loop's.
+The update rules are not restated here: a step calls, on the run's own table, the compiled
+functions of study.agents that the agent classes apply to all runs at once
+(softmax_row or epsilon_greedy_row to act, sample_row to draw, q_update, tamer_update or
+coach_update to learn). The trainers' side is this loop's own: the feedback as
+study.cliff.trainers gives it (a lookup in the task or action table; A^pi(s,a) =
+R(s,a) + gamma V^pi(s') - V^pi(s); plus the task reward), and V^pi kept as
+ImprovementFeedback keeps it (Sherman-Morrison for local updates, a fresh solve per step
+for COACH with a trace) but solved by study.cliff.policy_values instead of LAPACK, one
+run at a time. So under task and action feedback the two loops take the same actions and
+learn the same tables bit for bit (tests/study/cliff/test_compiled.py); under improvement
+feedback V^pi is the same to rounding, which is all a softmax learner sees, but a greedy
+learner's exact ties can fall otherwise, so Q-learning's and TAMER's runs under
+improvement feedback are not the numpy loop's.
 """
 
 from __future__ import annotations
@@ -22,18 +27,16 @@ from typing import Callable
 
 import numpy as np
 
-from study.agents.coach import Coach
-from study.agents.qlearning import QLearning
-from study.agents.tamer import Tamer
-from study.cliff.policy_values import evaluate_into, numbering, sherman_morrison
-from study.cliff.trainers import (
-    ActionFeedback,
-    ImprovementFeedback,
-    PlusTaskReward,
-    TaskFeedback,
-)
+from study.agents.coach import Coach, coach_update
+from study.agents.greedy import epsilon_greedy_row
+from study.agents.qlearning import QLearning, q_update
+from study.agents.softmax import sample_row, softmax_row
+from study.agents.tamer import Tamer, tamer_update
 from study.envs.grid import GridLayout
 from study.jit import jit
+from study.cliff.trainers import ActionFeedback, ImprovementFeedback, PlusTaskReward, TaskFeedback
+from study.cliff.policy_values import evaluate_into, numbering, sherman_morrison
+from study.cliff.settings import CliffSettings, play_pair
 
 Q_LEARNING, TAMER_TEXT, TAMER_REGRESSION, COACH = range(4)
 
@@ -41,76 +44,22 @@ Q_LEARNING, TAMER_TEXT, TAMER_REGRESSION, COACH = range(4)
 
 @jit
 def _probs(rule, table, r, s, epsilon, beta, out):
-    """out = run r's action probabilities in state s: softmax(beta theta) for COACH, else
-    epsilon/|A| to every action plus 1 - epsilon shared by the tied maxima (study.agents.greedy)."""
-    n = table.shape[2]
-    top = table[r, s, 0] * beta if rule == COACH else table[r, s, 0]
-    for b in range(1, n):
-        x = table[r, s, b] * beta if rule == COACH else table[r, s, b]
-        if x > top:
-            top = x
+    """out = run r's action probabilities in state s: softmax(beta theta) for COACH, else epsilon-greedy."""
     if rule == COACH:
-        total = 0.0
-        for b in range(n):
-            out[b] = np.exp(beta * table[r, s, b] - top)
-            total += out[b]
-        for b in range(n):
-            out[b] /= total
-        return
-    ties = 0
-    for b in range(n):
-        if table[r, s, b] == top:
-            ties += 1
-    for b in range(n):
-        g = (1.0 if table[r, s, b] == top else 0.0) / ties
-        out[b] = g if epsilon == 0.0 else epsilon / n + (1.0 - epsilon) * g
-
-
-@jit
-def _sample(probs, u):
-    """The inverse-CDF draw of study.agents.softmax.sample for one row and one uniform u."""
-    n = len(probs)
-    total = 0.0
-    for b in range(n):
-        total += probs[b]
-    x, cdf, count = u * total, 0.0, 0
-    for b in range(n):
-        cdf += probs[b]
-        if x >= cdf:
-            count += 1
-    return min(count, n - 1)
+        softmax_row(table[r, s], beta, out)
+    else:
+        epsilon_greedy_row(table[r, s], epsilon, out)
 
 
 @jit
 def _learn(rule, table, trace, r, s, a, f, s2, done, probs, alpha, gamma, lam, beta):
     """Run r's update from feedback f for taking a in s (reaching s2); probs = pi(s, .) before it."""
-    n_a = table.shape[2]
     if rule == Q_LEARNING:
-        future = 0.0
-        if not done:
-            future = table[r, s2, 0]
-            for b in range(1, n_a):
-                if table[r, s2, b] > future:
-                    future = table[r, s2, b]
-        table[r, s, a] += alpha * (f + gamma * future - table[r, s, a])
-    elif rule == TAMER_TEXT:
-        table[r, s, a] += alpha * f
-    elif rule == TAMER_REGRESSION:
-        table[r, s, a] += alpha * (f - table[r, s, a])
-    else:  # COACH: e = lambda e + beta (onehot(a) - pi(s, .)); theta += alpha f e
-        step = alpha * f
-        if lam == 0.0:
-            for b in range(n_a):
-                table[r, s, b] += step * (beta * ((1.0 if b == a else 0.0) - probs[b]))
-            return
-        for i in range(table.shape[1]):
-            for b in range(n_a):
-                trace[r, i, b] = lam * trace[r, i, b]
-        for b in range(n_a):
-            trace[r, s, b] += beta * ((1.0 if b == a else 0.0) - probs[b])
-        for i in range(table.shape[1]):
-            for b in range(n_a):
-                table[r, i, b] += step * trace[r, i, b]
+        q_update(table[r], s, a, f, s2, done, alpha, gamma)
+    elif rule == COACH:
+        coach_update(table[r], trace[r], s, a, f, probs, alpha, lam, beta)
+    else:
+        tamer_update(table[r], s, a, f, alpha, rule == TAMER_REGRESSION)
 
 
 @jit
@@ -134,7 +83,7 @@ def _play(rule, alpha, q_gamma, epsilon, lam, beta, table, trace,
         for i in range(playing):
             r, here = active[i], s[i]
             _probs(rule, table, r, here, epsilon, beta, probs)
-            a = _sample(probs, rng.random())
+            a = sample_row(probs, rng.random())
             s2 = next_state[here, a]
             done = terminal[s2]
             if watches:  # A^pi(s, a) of the policy that chose a
@@ -248,9 +197,10 @@ def warm() -> None:
     `make` calls this when it builds the environment, so that the first `coachlab cliff` on a
     fresh clone runs at once instead of first spending seconds in the compiler; the types of
     a tiny run are those of the full one, so nothing is compiled again later."""
-    from study.cliff.run import CliffSettings, run_cliff
-
-    run_cliff(CliffSettings(runs=2, episodes=2, cap=20))
+    tiny = CliffSettings(runs=2, episodes=2, cap=20)
+    for strategy_name in tiny.strategies:
+        for agent_name in tiny.agents:
+            play_pair(tiny, strategy_name, agent_name, train)
 
 
 if __name__ == "__main__":

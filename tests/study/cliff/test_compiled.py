@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from study.cliff import compiled
-from study.cliff.run import CliffSettings, make_agent, train
+from study.cliff.run import train
+from study.cliff.settings import CliffSettings, make_agent
 from study.cliff.trainers import evaluate_policy, make_strategy
 from study.envs.grid import LAYOUTS
 
