@@ -247,9 +247,12 @@ class LiveSocket:
         return self.until(lambda m: m["type"] == "frame" and check(m), timeout)
 
     def closed_with(self, timeout: float = 20.0) -> tuple[int, str]:
-        """(code, reason) the server closed the socket with."""
+        """(code, reason) the server closed the socket with, within `timeout` seconds in all (a socket
+        that keeps sending frames instead fails the test rather than holding it up)."""
+        deadline = time.monotonic() + timeout
         try:
-            while True:
-                self.read(timeout)
+            while time.monotonic() < deadline:
+                self.read(max(0.01, deadline - time.monotonic()))
         except ConnectionClosed as exc:
             return exc.rcvd.code, exc.rcvd.reason
+        raise AssertionError(f"the server had not closed the socket after {timeout:g} s")
