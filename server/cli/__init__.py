@@ -29,13 +29,35 @@ def check_range(value, flag: str, low, high=None) -> None:
         raise UsageError(str(e)) from None
 
 
+def out_folder(text, flag: str = "--out"):
+    """The output folder a flag names, made now: a place where nothing can be written is refused before the
+    work, not after it."""
+    from pathlib import Path
+
+    out = Path(text)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        reason = "it exists and is not a folder" if isinstance(exc, FileExistsError) else exc.strerror
+        raise UsageError(f"{flag} {text}: cannot make the folder ({reason})") from None
+    return out
+
+
 def fail(reason: str) -> int:
     print(f"coachlab: error: {reason}", file=sys.stderr)
     return 2
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse, but a refused command line is one line on stderr (exit 2) instead of the usage and the error:
+    the house rule for bad input. Every subcommand's parser is one of these (add_subparsers makes its kind)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}; see {self.prog} --help\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="coachlab",
         description="CoachLab: human-feedback RL studies after COACH (ICML 2017).",
     )

@@ -7,10 +7,14 @@ import sys
 
 from server.cli import UsageError, check_range
 
-TRAINERS = {"dog": ("policy-dependent", "policy-independent"), "robot": ("scripted", "quality", "advantage")}
-"""Each study's simulated trainers, the first the default (named here so the parser loads no numpy): the
-feedback models of study.trainers.dog; the robot's scripted trainer (study.trainers.robot) or one whose
-presses follow the quality or the advantage of the decision judged (study.trainers.press_models)."""
+DOG_TRAINERS = ("policy-dependent", "policy-independent")
+"""The dog study's simulated participants' feedback models (study.trainers.dog.TRAINERS), the first the
+default; named here so that building the parser loads no numpy. `coachlab power --trainer` takes them too."""
+ROBOT_TRAINERS = ("scripted", "quality", "advantage")
+"""The robot study's simulated trainers, the first the default: the scripted trainer (study.trainers.robot)
+or one whose presses follow the quality or the advantage of the decision judged (study.trainers.press_models)."""
+TRAINERS_BY_STUDY = {"dog": DOG_TRAINERS, "robot": ROBOT_TRAINERS}
+"""Each study of `coachlab crowd --study` and the trainers `--trainer` may name with it."""
 
 
 def register(subparsers) -> None:
@@ -22,9 +26,9 @@ def register(subparsers) -> None:
                     "the live socket with the scripted trainer (a person-like variation each; or one whose presses "
                     "follow the quality or the advantage of the decision judged), the test and the questionnaire.")
     p.add_argument("--url", required=True, help="the study server, e.g. http://127.0.0.1:8000")
-    p.add_argument("--study", choices=("dog", "robot"), default="dog", help="which study (default dog)")
+    p.add_argument("--study", choices=tuple(TRAINERS_BY_STUDY), default="dog", help="which study (default dog)")
     p.add_argument("--participants", type=int, required=True, metavar="N", help="how many to run")
-    p.add_argument("--trainer", choices=[t for ts in TRAINERS.values() for t in ts], default=None,
+    p.add_argument("--trainer", choices=DOG_TRAINERS + ROBOT_TRAINERS, default=None,
                    help="feedback model: dog policy-dependent (default) or policy-independent; robot scripted "
                         "(default), quality or advantage")
     p.add_argument("--concurrency", type=int, metavar="C", help="participants at once (default: dog 10, robot 4)")
@@ -44,11 +48,12 @@ def run(args: argparse.Namespace) -> int:
     if args.concurrency is None:
         args.concurrency = 10 if args.study == "dog" else 4
     check_range(args.concurrency, "--concurrency", 1)
+    check_range(args.seed, "--seed", 0)
     if args.trainer is None:
-        args.trainer = TRAINERS[args.study][0]
-    if args.trainer not in TRAINERS[args.study]:
+        args.trainer = TRAINERS_BY_STUDY[args.study][0]
+    if args.trainer not in TRAINERS_BY_STUDY[args.study]:
         raise UsageError(f"--trainer {args.trainer} is not one of the {args.study} study's: "
-                         f"{', '.join(TRAINERS[args.study])}")
+                         f"{', '.join(TRAINERS_BY_STUDY[args.study])}")
     url = args.url.rstrip("/")
     if not url.startswith(("http://", "https://")):
         raise UsageError(f"--url {args.url!r} must start with http:// or https://")

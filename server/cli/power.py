@@ -15,8 +15,8 @@ import json
 import sys
 from pathlib import Path
 
-from server.cli import UsageError, check_range
-from server.cli.crowd import TRAINERS
+from server.cli import UsageError, check_range, out_folder
+from server.cli.crowd import DOG_TRAINERS
 
 FIGURE_STEM = "power"
 
@@ -30,7 +30,7 @@ def register(subparsers) -> None:
     p.add_argument("--participants", default="30,60,90,120", metavar="N,N,...",
                    help="total sample sizes, split evenly over the conditions (default 30,60,90,120)")
     p.add_argument("--reps", type=int, default=1000, help="simulated studies per size (default 1000)")
-    p.add_argument("--trainer", choices=TRAINERS, default="policy-dependent",
+    p.add_argument("--trainer", choices=DOG_TRAINERS, default=DOG_TRAINERS[0],
                    help="feedback model of the simulated crowd (default policy-dependent)")
     p.add_argument("--pilot", metavar="DIR", help="fit the simulated participants to this export "
                                                   "(responses.csv, participants.csv) first, and print the fit")
@@ -82,6 +82,12 @@ def _pilot_markdown(facts: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    sizes = _sizes(args.participants)
+    check_range(args.reps, "--reps", 1)
+    check_range(args.alpha, "--alpha", 1e-9, 0.5)
+    check_range(args.seed, "--seed", 0)
+    if args.out:
+        out_folder(args.out)
     import numpy as np
     from tqdm import tqdm
 
@@ -92,9 +98,6 @@ def run(args: argparse.Namespace) -> int:
     from study.experiments.dog.power import simulate_studies
     from study.trainers.dog import model_for
 
-    sizes = _sizes(args.participants)
-    check_range(args.reps, "--reps", 1)
-    check_range(args.alpha, "--alpha", 1e-9, 0.5)
     protocol = load_protocol_or_fail(args.protocol)
     facts = facts_from(protocol.facts(), "the protocol's facts")  # what the report reads from study.json
     if sizes[0] < len(facts.conditions):

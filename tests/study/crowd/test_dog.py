@@ -186,4 +186,5 @@ def test_command_offers_every_feedback_model():
     from study.trainers.dog import TRAINERS
     from study.trainers.press_models import MODELS
 
-    assert crowd_command.TRAINERS == {"dog": TRAINERS, "robot": ("scripted", *MODELS)}
+    assert crowd_command.DOG_TRAINERS == TRAINERS and crowd_command.ROBOT_TRAINERS == ("scripted", *MODELS)
+    assert crowd_command.TRAINERS_BY_STUDY == {"dog": TRAINERS, "robot": ("scripted", *MODELS)}
