@@ -45,6 +45,8 @@ def backup(*, database_url: str, out: Path) -> Backup:
         raise BackupError(f"no database at {path}")
     if out.exists():
         raise BackupError(f"{out} already exists: choose a new file name")
+    if not out.parent.is_dir():
+        raise BackupError(f"cannot write {out}: {out.parent} is not a folder")
     partial = out.with_name(out.name + ".partial")
     source = sqlite3.connect(f"file:{path}?mode=rw", uri=True, timeout=LOCK_TIMEOUT_S)
     try:

@@ -11,7 +11,7 @@ import os
 import sys
 from pathlib import Path
 
-from server.cli import UsageError, check_range
+from server.cli import UsageError, check_range, out_folder
 
 # numpy, gymnasium and the experiment load inside the handler, so that building the
 # parser (every `coachlab` command does) stays fast. Options left out take the
@@ -50,10 +50,10 @@ def register(subparsers) -> None:
     p.set_defaults(handler=run)
 
 
-def _names(text: str) -> tuple[str, ...]:
+def _names(text: str, flag: str) -> tuple[str, ...]:
     names = tuple(n.strip() for n in text.split(",") if n.strip())
     if not names:
-        raise UsageError("empty list")
+        raise UsageError(f"{flag} {text!r}: give at least one name")
     return names
 
 
@@ -62,8 +62,8 @@ def settings_from_args(args):
     from study.experiments.cliff.run import CliffSettings
 
     given = {"runs": args.runs, "episodes": args.episodes, "cap": args.cap, "seed": args.seed,
-             "agents": None if args.agents is None else _names(args.agents),
-             "strategies": None if args.strategies is None else _names(args.strategies),
+             "agents": None if args.agents is None else _names(args.agents, "--agents"),
+             "strategies": None if args.strategies is None else _names(args.strategies, "--strategies"),
              "tamer_reading": args.tamer_reading, "action_reading": args.action_reading,
              "q_epsilon": args.q_epsilon, "plus_reward": args.plus_reward}
     try:
@@ -90,10 +90,14 @@ def run(args) -> int:
 
     check_range(args.workers, "--workers", 1)
     settings = settings_from_args(args)
+    out = out_folder(args.out)
     total = settings.runs * settings.episodes * len(settings.agents) * len(settings.strategies)
     with tqdm(total=total, unit="ep", file=sys.stderr, disable=args.no_progress, desc="cliff") as bar:
         result = run_cliff(settings, progress=bar.update, workers=args.workers)
-    write_results(result, Path(args.out))
+    try:
+        write_results(result, out)
+    except OSError as exc:
+        raise UsageError(f"cannot write to {out}: {exc.strerror}") from None
     summary = summarize(result)
     print(json.dumps(summary, indent=2) if args.format == "json" else markdown_table(summary))
     return 0

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from server.cli import UsageError
+from server.cli import UsageError, check_range, out_folder
 
 if TYPE_CHECKING:  # the real import waits for the handler (see below)
     from analysis.load import Measure, Sample
@@ -22,6 +22,13 @@ if TYPE_CHECKING:  # the real import waits for the handler (see below)
 
 FIGURE_STEM = "feedback_first_step"
 MODELS_STEM = "feedback_models"
+PHASES = ("training", "tutorial")
+"""The phases a dog-study trial belongs to (server.schemas.Phase), the measured one first."""
+STATUSES = ("completed", "active")
+"""What a participant's status can be in an export: completed, or active (started and not finished: still in
+progress, or abandoned)."""
+COHORTS = ("live", "pilot", "synthetic", "all")
+"""The cohorts (server.schemas.Cohort) and all of them."""
 
 
 def register(subparsers) -> None:
@@ -55,12 +62,13 @@ def register(subparsers) -> None:
     p.add_argument("--episode", type=int, metavar="N",
                    help="measured training episode (default: the study's final one)")
     p.add_argument("--step", type=int, metavar="K", help="measured step within it (default 0)")
-    p.add_argument("--phase", default="training", help="measured phase (default training)")
-    p.add_argument("--status", default="completed",
-                   help="participant status to keep when status is known (default completed)")
+    p.add_argument("--phase", choices=PHASES, default="training", help="measured phase (default training)")
+    p.add_argument("--status", choices=STATUSES, default="completed",
+                   help="participant status to keep when status is known: completed (default) or active (started, "
+                        "not finished: in progress or abandoned)")
     p.add_argument("--all-participants", action="store_true",
                    help="ignore status: everyone with an answer for the measured trial")
-    p.add_argument("--cohort", default="live",
+    p.add_argument("--cohort", choices=COHORTS, default="live",
                    help="the cohort to analyse: live (default), pilot, synthetic, or all; the others are counted and left out")
     p.add_argument("--alternative", action="append", default=[], metavar="CONDITION=ALT",
                    help="override a signed-rank alternative, e.g. steady=less "
@@ -136,6 +144,8 @@ def _models(args: argparse.Namespace, sample: Sample):
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.out:
+        out_folder(args.out)
     if args.study == "robot":
         from server.cli.robot_report import run_robot
 
@@ -148,22 +158,27 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--curves and --behavior go with --study robot")
     if args.session:
         raise UsageError("--session goes with --study live")
+    if not 0 < args.alpha < 1:
+        raise UsageError(f"--alpha must be between 0 and 1, not {args.alpha:g}")
+    check_range(args.seed, "--seed", 0)
+    for flag, given in (("--models-bootstrap", args.models_bootstrap is not None), ("--protocol", args.protocol)):
+        if given and not args.models:
+            raise UsageError(f"{flag} goes with --models")
+    if args.models_bootstrap is not None and not 0 <= args.models_bootstrap <= 999:
+        raise UsageError(f"--models-bootstrap must be between 0 and 999, not {args.models_bootstrap}")
+    for flag, value in (("--episode", args.episode), ("--step", args.step)):
+        if value is not None:
+            check_range(value, flag, 0)
     import numpy as np
 
     from analysis.load import DataError, Measure, load_csv
     from analysis.plots import feedback_figure
     from analysis.report import build_report, to_html, to_json, to_markdown
 
-    if not 0 < args.alpha < 1:
-        raise UsageError(f"--alpha must be between 0 and 1, not {args.alpha:g}")
-    if args.models_bootstrap is not None and not args.models:
-        raise UsageError("--models-bootstrap goes with --models")
     if args.models_bootstrap is None:
         from analysis.models_report import BOOTSTRAP_REPS
 
         args.models_bootstrap = BOOTSTRAP_REPS
-    if not 0 <= args.models_bootstrap <= 999:
-        raise UsageError(f"--models-bootstrap must be between 0 and 999, not {args.models_bootstrap}")
     measure = None
     if args.episode is not None or args.step is not None or args.phase != "training":
         if args.episode is None:

@@ -9,11 +9,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from server.cli import UsageError, check_range
+from server.cli import UsageError, check_range, out_folder
 from study.readings import PIECES, READINGS
 
 BEHAVIORS = ("push-pull", "hide", "follow", "alternate", "cylinder")
 ALGORITHMS = ("coach", "tamer")
+REMOVABLE = tuple(piece for piece in PIECES if any(piece in own for own in READINGS.values()))
+"""The pieces --without can take out: those some reading has (trace-as-coded is only ever added)."""
 BEHAVIOR_HELP = {  # the paper's five behaviours, as the scripted trainer rewards them
     "push-pull": "drive to the ball when it is far, back away when it is near",
     "hide": "back away from the ball when it is near, turn away when it is far, then stay hidden",
@@ -119,8 +121,8 @@ def _reading_flags(parser) -> None:
                         help="paper (the paper's text, default) or authors (their public robot code); docs/robot.md")
     parser.add_argument("--with", dest="with_", choices=tuple(PIECES), action="append", default=[], metavar="PIECE",
                         help=f"add one piece of a reading (repeatable): {', '.join(PIECES)}")
-    parser.add_argument("--without", choices=tuple(PIECES), action="append", default=[], metavar="PIECE",
-                        help="take one piece out of the reading (repeatable)")
+    parser.add_argument("--without", choices=REMOVABLE, action="append", default=[], metavar="PIECE",
+                        help=f"take one of the reading's pieces out (repeatable): {', '.join(REMOVABLE)}")
     parser.add_argument("--robot-config", metavar="JSON",
                         help="the robot's settings to change (RobotConfig fields: speeds, command_period, features)")
 
@@ -187,17 +189,17 @@ def _count(value: int, name: str) -> None:
 
 
 def run_train(args) -> int:
+    _seconds(args.seconds)
+    _count(args.episodes, "episodes")
+    check_range(args.seed, "--seed", 0)
+    if args.out is not None:
+        out_folder(args.out)
     import sys
 
     from tqdm import tqdm
 
     from study.experiments.robot.train import RunSettings, format_train, run, settings_label
 
-    _seconds(args.seconds)
-    _count(args.episodes, "episodes")
-    check_range(args.seed, "--seed", 0)
-    if args.out is not None and args.out.exists() and not args.out.is_dir():
-        raise UsageError(f"--out {args.out} exists and is not a folder")
     agent = _agent_overrides(args.agent_config, args.algorithm, "--agent-config")
     trainer = _trainer_overrides(args.trainer_config)
     names, configs, _ = _reading(args, {args.algorithm: agent})
@@ -234,12 +236,12 @@ def run_bench(args) -> int:
 
 
 def run_table(args) -> int:
-    from study.experiments.robot.table import ablation, format_ablation, format_table, table
-
     _count(args.seeds, "seeds")
     check_range(args.first_seed, "--first-seed", 0)
     _seconds(args.seconds)
     _count(args.workers, "workers")
+    from study.experiments.robot.table import ablation, format_ablation, format_table, table
+
     algorithms = tuple(dict.fromkeys(args.algorithm or (("coach",) if args.ablation else ALGORITHMS)))
     for name in ALGORITHMS:
         if getattr(args, f"{name}_config") is not None and name not in algorithms:
@@ -262,12 +264,12 @@ def run_table(args) -> int:
 
 
 def run_credit(args) -> int:
+    _count(args.seeds, "seeds")
+    _seconds(args.seconds)
     from study.experiments.robot.train import settings_label
     from study.experiments.robot.credit import JournalTrainer, credit, format_credit
     from study.trainers.robot import TrainerConfig
 
-    _count(args.seeds, "seeds")
-    _seconds(args.seconds)
     agent = _agent_overrides(args.coach_config, "coach", "--coach-config")
     trainer = _trainer_overrides(args.trainer_config)
     try:

@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from server.cli import UsageError
+from server.cli import UsageError, check_range
 
 FIGURE_STEM = "robot_training"
 PRESS_STEM = "press_models"
@@ -25,6 +25,7 @@ def _refuse_dog_flags(args: argparse.Namespace, study: str) -> None:
         raise UsageError(f"--phase is for the dog study's report, not --study {study}")
     if not 0 < args.alpha < 1:
         raise UsageError(f"--alpha must be between 0 and 1, not {args.alpha:g}")
+    check_range(args.seed, "--seed", 0)
 
 
 def run_robot(args: argparse.Namespace) -> int:

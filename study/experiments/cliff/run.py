@@ -23,6 +23,7 @@ from study.agents.qlearning import QLearning
 from study.agents.softmax import sample
 from study.agents.tamer import READINGS as TAMER_READINGS
 from study.agents.tamer import Tamer
+from study.checks import check_range
 from study.envs.grid import ACTIONS, LAYOUTS, GridLayout
 from study.trainers.cliff import ACTION_READINGS, STRATEGIES, make_strategy
 
@@ -92,6 +93,7 @@ class CliffSettings:
             raise ValueError("q_epsilon must lie in [0, 1]")
         if min(self.runs, self.episodes, self.cap) < 1:
             raise ValueError("runs, episodes and cap must be at least 1")
+        check_range("seed", self.seed, 0)  # numpy's SeedSequence takes no negative seed
 
 
 def parse_agent(name: str) -> tuple[str, dict]:
