@@ -47,7 +47,7 @@ async function goTo(name) {
   if (name === "trial") {
     if (store.get().screen === "prior") store.save({ priorShown: true });
     store.save({ screen: "trial" });
-    return nextTrial();
+    return held ? showNext(held) : nextTrial();
   }
   show(name);
 }
@@ -90,6 +90,7 @@ async function submitCheck() {
 
 // ---------- trials ----------
 let answer = null; // {trial, shownAt}
+let held = null;   // the trial served while the prior screen is up
 
 function describe(t) {
   const where = t.reaches_goal ? ", reaching the goal" : t.enters_green ? ", onto a green square" : "";
@@ -102,16 +103,25 @@ async function showMove(t) {
   $("#replay-move").disabled = false;
 }
 
+/** Ask the server what comes now: on load, after a reload, after the questionnaire, or when an answer's reply
+ *  cannot say (409: answered in another tab). An answer's own reply carries what comes next (showNext). */
 async function nextTrial() {
   const { data: t } = await call("GET", `/api/participants/${store.get().participant_id}/trial`, { token: store.get().token });
+  return showNext(t);
+}
+
+/** Show what the server served: a trial, the questionnaire or the completion code. */
+async function showNext(t) {
   if (t.phase === "done") return finish(t);
   if (t.phase === "questionnaire") return show("questionnaire");
   if (t.phase === "training" && !store.get().priorShown) {
+    held = t; // shown once the participant has read the prior
     store.save({ screen: "prior" });
     $("#prior-label").textContent = store.get().prior_label;
     $("#progress").hidden = true;
     return show("prior");
   }
+  held = null;
   show("trial");
   $("#progress").hidden = false;
   $("#progress").textContent = `${t.index + 1} / ${t.total}`;
@@ -148,16 +158,17 @@ async function submitAnswer() {
   $("#replay-move").disabled = true;
   delete document.body.dataset.awaiting;
   $("#trial-status").textContent = "Saving…";
+  let next = null;
   try {
-    await call("POST", `/api/participants/${store.get().participant_id}/responses`, {
+    ({ data: { next } } = await call("POST", `/api/participants/${store.get().participant_id}/responses`, {
       body, token: store.get().token,
       onRetry: () => { $("#trial-status").textContent = "Connection problem: retrying, your answer is kept…"; },
-    });
+    }));
     store.save({ answered: trial.index + 1 });
   } catch (err) {
     if (!(err instanceof ApiError && err.status === 409)) throw err; // 409: answered already (another tab); resync
   }
-  return nextTrial();
+  return next ? showNext(next) : nextTrial(); // the reply (201, or 200 for a retry) carries what comes next
 }
 
 async function submitQuestionnaire() {

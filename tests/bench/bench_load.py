@@ -2,15 +2,21 @@
 
 Starts `coachlab serve` (and `baseline_app.py`) as subprocesses on 127.0.0.1, drives C
 simulated participants for a bounded time with a lean asyncio HTTP/1.1 client (one
-keep-alive connection each: register, fetch the first trial, answer each trial (one
-POST, which returns the next trial), register again when done), and prints requests/s,
-answers/s, p50/p99 of answers and registrations, the server's CPU time per request (all
-its processes; a busy machine distorts it less than throughput), errors by kind and the
-ratio of answers/s to the baseline's POST/s. The machine is shared: read the load average
-printed beside each row.
+keep-alive connection each), each sending exactly the requests the study page sends
+(static/dog/dog.js, direct link: `participant_path`; tests/static/test_dog_requests.py
+records the page's own requests through a whole study and checks that the two agree):
+the study, registration, the comprehension check, the first trial, one POST per answer
+(its reply carries the next trial), the questionnaire and the completion code, then a
+new participant. It prints requests/s, answers/s, p50/p99 of answers and registrations,
+the server's CPU time per request (all its processes; a busy machine distorts it less
+than throughput), errors by kind and the ratio of answers/s to the baseline's POST/s.
+The machine is shared: read the load average printed beside each row.
+
+`--get-each-trial` drives the page as it was before issue 24 instead: a GET .../trial
+before every answer (the answer's reply not read), two requests per answer.
 
     .venv/bin/python tests/bench/bench_load.py [--seconds 8] [--concurrency 10 100 500]
-        [--configs sqlite:1 postgresql:1 postgresql:2]
+        [--configs sqlite:1 postgresql:1 postgresql:2] [--get-each-trial]
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ import argparse
 import asyncio
 import json
 import os
+import secrets
 import subprocess
 import sys
 import tempfile
@@ -35,16 +42,22 @@ COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 PG = "postgresql+psycopg://postgres@127.0.0.1:5432"
 ADMIN = "bench-admin-token-0123456789abcdef"
 TIMEOUT_S = 10
+KINDS = ("study", "register", "check", "trial", "answer", "questionnaire", "post")
+"""What each request is, for the tally: the page's requests, and the baseline's one POST."""
 
 
 class Connection:
     """One keep-alive HTTP/1.1 connection: just enough client to measure the server, not itself."""
 
-    def __init__(self, port: int):
+    def __init__(self, port: int, log: list[tuple[str, str]] | None = None):
         self.port = port
         self.reader = self.writer = None
+        self.log = log
+        """When a list: every request's (method, path) is appended to it."""
 
     async def request(self, method: str, path: str, body: dict | None = None, token: str | None = None) -> tuple[int, bytes]:
+        if self.log is not None:
+            self.log.append((method, path))
         if self.writer is None:
             self.reader, self.writer = await asyncio.open_connection("127.0.0.1", self.port)
         payload = json.dumps(body).encode() if body is not None else b""
@@ -74,7 +87,7 @@ class Connection:
 
 class Tally:
     def __init__(self):
-        self.latency: dict[str, list[float]] = {"register": [], "trial": [], "answer": [], "post": []}
+        self.latency: dict[str, list[float]] = {kind: [] for kind in KINDS}
         self.errors: Counter = Counter()
         self.requests = 0
 
@@ -96,26 +109,72 @@ class Tally:
         return status, data
 
 
-async def participant(port: int, stop: float, tally: Tally) -> None:
-    conn = Connection(port)
-    while time.monotonic() < stop:
-        reply = await tally.timed("register", conn.request("POST", "/api/participants", {"platform": "direct"}))
+def right_answers() -> dict[str, str]:
+    """The default protocol's comprehension check, answered right (the page's participant passes it)."""
+    from study.texts import DEFAULT_COMPREHENSION
+
+    return {q.id: q.correct for q in DEFAULT_COMPREHENSION.questions}
+
+
+QUESTIONNAIRE = {"learning": 6, "change": "got better", "dog_owner": "yes", "strategy": "praise moves towards the goal"}
+"""The default questionnaire's answers, as tests/static/pages.py fills them in on the page."""
+
+
+async def participant_path(conn: Connection, tally: Tally, stop: float = float("inf"), get_each_trial: bool = False,
+                           check: dict[str, str] | None = None) -> bool:
+    """One participant from the page's first request to its completion code, as static/dog/dog.js sends them
+    (a direct link, no reload, every answer stored at once); True if they got there before `stop`.
+
+    GET /api/study; POST /api/participants (with the page's own token); POST .../comprehension; GET .../trial;
+    one POST .../responses per trial, whose reply carries the next trial (the prior's screen between the
+    tutorial and training sends nothing); POST .../questionnaire; GET .../trial (the completion code).
+    get_each_trial: the page before issue 24, which sent GET .../trial before every answer and read the
+    answer's reply for nothing (and asked twice at the prior's screen)."""
+    if await tally.timed("study", conn.request("GET", "/api/study")) is None:
+        return False
+    token = secrets.token_urlsafe(32)  # as the page's newToken(): 32 random bytes
+    reply = await tally.timed("register", conn.request("POST", "/api/participants", {"platform": "direct"}, token=token))
+    if reply is None:
+        return False
+    base = f"/api/participants/{json.loads(reply[1])['participant_id']}"
+    body = {"attempt": 1, "answers": check if check is not None else right_answers()}
+    if await tally.timed("check", conn.request("POST", f"{base}/comprehension", body, token=token)) is None:
+        return False
+
+    async def ask() -> dict | None:
+        reply = await tally.timed("trial", conn.request("GET", f"{base}/trial", token=token))
+        return json.loads(reply[1]) if reply else None
+
+    trial = await ask()
+    prior_shown = False
+    while trial is not None and trial["phase"] in ("tutorial", "training"):
+        if time.monotonic() >= stop:
+            return False
+        if get_each_trial and trial["phase"] == "training" and not prior_shown:
+            trial = await ask()  # the old page asked again after the prior's screen
+        prior_shown = prior_shown or trial["phase"] == "training"
+        body = {"episode": trial["episode"], "step": trial["step"], "value": float(trial["index"] % 50),
+                "touched": True, "client_ms": 1500.0}
+        reply = await tally.timed("answer", conn.request("POST", f"{base}/responses", body, token=token))
         if reply is None:
-            await asyncio.sleep(0.5)
-            continue
-        me = json.loads(reply[1])
-        base = f"/api/participants/{me['participant_id']}"
-        reply = await tally.timed("trial", conn.request("GET", f"{base}/trial", token=me["token"]))
-        trial = json.loads(reply[1]) if reply else None
-        while trial is not None and trial["phase"] not in ("done", "questionnaire") and time.monotonic() < stop:
-            body = {"episode": trial["episode"], "step": trial["step"], "value": float(trial["index"] % 50)}
-            reply = await tally.timed("answer", conn.request("POST", f"{base}/responses", body, token=me["token"]))
-            if reply is None:
-                break
-            trial = json.loads(reply[1]).get("next")
-            if trial is None:  # a server whose answer does not carry the next trial
-                reply = await tally.timed("trial", conn.request("GET", f"{base}/trial", token=me["token"]))
-                trial = json.loads(reply[1]) if reply else None
+            return False
+        trial = await ask() if get_each_trial else json.loads(reply[1])["next"]
+    if trial is None or trial["phase"] != "questionnaire":
+        return False
+    body = {"answers": QUESTIONNAIRE}
+    if await tally.timed("questionnaire", conn.request("POST", f"{base}/questionnaire", body, token=token)) is None:
+        return False
+    done = await ask()
+    return done is not None and done["phase"] == "done"
+
+
+async def participant(port: int, stop: float, tally: Tally, get_each_trial: bool = False) -> None:
+    """Participants one after another on one connection until `stop`: a new one when one is done."""
+    conn = Connection(port)
+    check = right_answers()
+    while time.monotonic() < stop:
+        if not await participant_path(conn, tally, stop, get_each_trial, check) and time.monotonic() < stop:
+            await asyncio.sleep(0.5)  # a refused or timed-out request: wait, then a new participant
     conn.close()
 
 
@@ -126,11 +185,11 @@ async def baseline_client(port: int, stop: float, tally: Tally) -> None:
     conn.close()
 
 
-def drive(client, port: int, concurrency: int, seconds: float) -> tuple[Tally, float]:
+def drive(client, port: int, concurrency: int, seconds: float, **options) -> tuple[Tally, float]:
     async def run() -> tuple[Tally, float]:
         tally = Tally()
         start = time.monotonic()
-        await asyncio.gather(*(client(port, start + seconds, tally) for _ in range(concurrency)))
+        await asyncio.gather(*(client(port, start + seconds, tally, **options) for _ in range(concurrency)))
         return tally, time.monotonic() - start
     return asyncio.run(run())
 
@@ -216,6 +275,8 @@ def main() -> None:
     parser.add_argument("--concurrency", type=int, nargs="+", default=[10, 100, 500])
     parser.add_argument("--configs", nargs="+", default=["sqlite:1", "postgresql:1", "postgresql:2"],
                         help="backend:workers pairs (default sqlite:1 postgresql:1 postgresql:2)")
+    parser.add_argument("--get-each-trial", action="store_true",
+                        help="the page before issue 24: GET .../trial before every answer")
     args = parser.parse_args()
     print("| config | C | requests/s | answers/s | baseline POST/s | x baseline | answer p50 / p99 ms | "
           "registration p50 / p99 ms | server CPU per request | errors | load avg |")
@@ -236,7 +297,8 @@ def main() -> None:
                     argv = [COACHLAB, "serve", "--port", str(port), "--database-url", url, "--workers", workers]
                     with server(argv, port, "GET /healthz") as proc:
                         cpu = cpu_seconds(proc.pid)
-                        study, study_s = drive(participant, port, c, args.seconds)
+                        study, study_s = drive(participant, port, c, args.seconds,
+                                               get_each_trial=args.get_each_trial)
                         cpu = cpu_seconds(proc.pid) - cpu
                 base_rate = len(base.latency["post"]) / base_s
                 answers = len(study.latency["answer"]) / study_s

@@ -36,6 +36,21 @@ def wait_until(page, expression: str, arg=None, timeout: float = 30_000):
     return value
 
 
+def served_trials(page) -> list[dict]:
+    """Every trial the server serves the page from now on, in order: GET .../trial's answer and each
+    answer's reply (its `next`)."""
+    trials: list[dict] = []
+
+    def seen(response) -> None:
+        if response.ok and response.url.endswith("/trial"):
+            trials.append(response.json())
+        elif response.ok and response.url.endswith("/responses"):
+            trials.append(response.json()["next"])
+
+    page.on("response", seen)
+    return trials
+
+
 def saved_participant(page, key: str = "coachlab:direct:direct") -> str:
     return page.evaluate(f"JSON.parse(localStorage.getItem('{key}')).participant_id")
 

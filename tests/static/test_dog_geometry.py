@@ -13,7 +13,8 @@ from server.config import Settings
 from study.protocol import Protocol
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from tests.static.conftest import SIZES
-from tests.static.pages import answer_everything, pass_check, shot, start, wait_until, wait_for_turn
+from tests.static.pages import (answer_everything, pass_check, served_trials, shot, start, wait_until,
+                                wait_for_turn)
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -84,8 +85,7 @@ def test_the_dog_stands_on_the_named_cell_in_every_trial_and_example(fresh_site,
     options = SIZES[size]
     for n in range(len(Protocol().conditions)):
         page = new_page(**options)
-        trials: list[dict] = []
-        page.on("response", lambda r: trials.append(r.json()) if r.url.endswith("/trial") and r.ok else None)
+        trials = served_trials(page)
         page.goto(f"{fresh_site.url}/study/")
         page.click("#consent")
         g = page.evaluate(GEOMETRY, '[data-grid="instructions"]')
@@ -198,8 +198,7 @@ def test_the_judged_move_stays_visible_and_can_be_replayed(site, new_page, size)
     """Item 4: an arrow from the old cell to the new (contrasting on green) until Submit, the move in words, a replay."""
     options = SIZES[size]
     page = new_page(**options, reduced_motion="no-preference")
-    trials: list[dict] = []
-    page.on("response", lambda r: trials.append(r.json()) if r.url.endswith("/trial") and r.ok else None)
+    trials = served_trials(page)
     _first_trial(page, site)
     for _ in range(3):  # the practice: up, right, down
         assert wait_for_turn(page) == "answer"

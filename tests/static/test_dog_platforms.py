@@ -9,7 +9,7 @@ import pytest
 
 from tests.conftest import ADMIN_TOKEN
 from tests.factories import bearer
-from tests.static.pages import answer_everything, exported, shot, start, wait_for_turn
+from tests.static.pages import answer_everything, exported, shot, start, wait_for_turn, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 SANDBOX = "https%3A%2F%2Fworkersandbox.mturk.com"
@@ -102,9 +102,12 @@ def test_errors_are_sentences_that_say_what_to_do(site, sized_page):
     page.reload()
     start(page)
     assert wait_for_turn(page) == "answer"
-    page.route("**/trial", lambda route: route.fulfill(status=404, content_type="application/json",
-                                                       body=json.dumps({"detail": "Not Found"})))
-    page.keyboard.press("Enter")  # one answer saved, then the next trial cannot be had
+    page.keyboard.press("Enter")  # one answer saved...
+    wait_until(page, "document.querySelector('#progress').textContent.startsWith('2 /')")
+    assert wait_for_turn(page) == "answer"
+    page.route("**/responses", lambda route: route.fulfill(status=404, content_type="application/json",
+                                                           body=json.dumps({"detail": "Not Found"})))
+    page.keyboard.press("Enter")  # ...then the next is refused
     text = _error_text(page)
     assert text.startswith("Something went wrong on our side. Reload the page to try again")
     assert "Your answers so far are saved." in text and "Not Found" not in text
