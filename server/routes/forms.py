@@ -1,4 +1,7 @@
-"""The comprehension check and the questionnaire: the participant's answers besides the trials."""
+"""The comprehension check and the questionnaire: the participant's answers besides the trials.
+
+Both are batched (`Database.run(batch=True)`): their work refuses a request only before it writes, so
+under a crowd they share transactions, and a commit, with the answers."""
 
 from fastapi import APIRouter, Response, status
 from sqlalchemy.orm import Session
@@ -25,7 +28,8 @@ def _check(*, session: Session, participant_id: str, token: str | None, body: Ch
 async def post_check(participant_id: str, body: CheckAttempt, token: TokenDep, db: DatabaseDep, protocol: ProtocolDep,
                      response: Response) -> CheckResult:
     """Mark and store one attempt at the comprehension check."""
-    passed, created = await db.run(_check, participant_id=participant_id, token=token, body=body, protocol=protocol)
+    passed, created = await db.run(_check, batch=True, participant_id=participant_id, token=token, body=body,
+                                   protocol=protocol)
     if not created:
         response.status_code = status.HTTP_200_OK
     return CheckResult(attempt=body.attempt, passed=passed)
@@ -46,7 +50,7 @@ def _questionnaire(*, session: Session, participant_id: str, token: str | None, 
 async def post_questionnaire(participant_id: str, body: QuestionnaireAnswers, token: TokenDep, db: DatabaseDep,
                              protocol: ProtocolDep, trials: TrialsDep, response: Response) -> QuestionnaireStored:
     """Store the questionnaire's answers (after the last trial); then the trial call gives the completion code."""
-    items, created = await db.run(_questionnaire, participant_id=participant_id, token=token, body=body,
+    items, created = await db.run(_questionnaire, batch=True, participant_id=participant_id, token=token, body=body,
                                   protocol=protocol, trials=trials)
     if not created:
         response.status_code = status.HTTP_200_OK
