@@ -16,7 +16,7 @@ from collections.abc import Iterable, Mapping
 from datetime import timedelta
 from types import SimpleNamespace
 
-from sqlalchemy import func, or_, select
+from sqlalchemy import bindparam, func, or_, select
 from sqlalchemy.orm import Session
 
 from server.db import lock_assignment, utcnow
@@ -172,6 +172,13 @@ def completion(participant: Participant, prolific_completion_url: str | None) ->
                 assignment_id=participant.assignment_id if participant.platform == "mturk" else None)
 
 
+_PARTICIPANTS = Participant.__table__
+_BY_TOKEN = {False: select(_PARTICIPANTS).where(_PARTICIPANTS.c.token_hash == bindparam("token_hash"))}
+_BY_TOKEN[True] = _BY_TOKEN[False].with_for_update()
+"""find_by_token(record=True)'s queries, built once: building a statement and its cache key cost more
+than running it (a py-spy profile of the answer path)."""
+
+
 def find_by_token(*, session: Session, token: str, lock: bool = False, record: bool = False
                   ) -> Participant | SimpleNamespace | None:
     """The token's participant; `lock` holds its row until commit (PostgreSQL: FOR UPDATE).
@@ -180,9 +187,7 @@ def find_by_token(*, session: Session, token: str, lock: bool = False, record: b
     ORM's loading and identity map: the answer path runs once per answer, and writes back with
     Core statements of its own (server.responses)."""
     if record:
-        table = Participant.__table__
-        query = select(table).where(table.c.token_hash == hash_token(token))
-        row = session.execute(query.with_for_update() if lock else query).first()
+        row = session.connection().execute(_BY_TOKEN[lock], {"token_hash": hash_token(token)}).first()
         return None if row is None else SimpleNamespace(**row._asdict())
     query = select(Participant).where(Participant.token_hash == hash_token(token))
     return session.scalar(query.with_for_update() if lock else query)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from sqlalchemy import insert, or_, select, update
+from sqlalchemy import bindparam, insert, or_, select, update
 from sqlalchemy.orm import Session
 
 from server.db import utcnow
@@ -14,6 +14,13 @@ from server.schemas import Answer
 from study.protocol import Trial
 
 PARTICIPANTS, RESPONSES = Participant.__table__, Response.__table__
+_INSERT = insert(RESPONSES)
+_STORED = select(RESPONSES.c.episode, RESPONSES.c.step, RESPONSES.c.value, RESPONSES.c.answered_at).where(
+    RESPONSES.c.participant_id == bindparam("pid"), RESPONSES.c.episode == bindparam("ep"),
+    RESPONSES.c.step == bindparam("st"))
+_ANSWERED = update(PARTICIPANTS).where(PARTICIPANTS.c.id == bindparam("pid"))
+"""The answer path's statements, built once and run with parameters (the SET clause from the
+parameters' names): building a statement and its cache key per answer cost more than running it."""
 
 
 def current_trial(*, participant: Participant | SimpleNamespace, trials: list[Trial]) -> tuple[int, Trial] | None:
@@ -44,17 +51,16 @@ def record_response(*, session: Session, participant: SimpleNamespace, body: Ans
     ((episode, step) is unique within a sequence, study.protocol), so only an answer to another
     trial, a retry or a mistake, needs the lookup."""
     index, trial = current_trial(participant=participant, trials=trials) or (None, None)
+    conn = session.connection()
     if trial is None or (trial.episode, trial.step) != (body.episode, body.step):
-        r = RESPONSES.c
-        stored = session.execute(select(r.episode, r.step, r.value, r.answered_at).where(
-            r.participant_id == participant.id, r.episode == body.episode, r.step == body.step)).first()
+        stored = conn.execute(_STORED, {"pid": participant.id, "ep": body.episode, "st": body.step}).first()
         if stored is None:
             raise Conflict(STUDY_DONE if trial is None else NOT_CURRENT)
         if stored.value != body.value:
             raise Conflict(OTHER_VALUE)
         return SimpleNamespace(**stored._asdict()), False
     now = utcnow()
-    session.execute(insert(RESPONSES).values(
+    conn.execute(_INSERT, dict(
         participant_id=participant.id, trial_index=index, condition=participant.condition, phase=trial.phase,
         episode=trial.episode, step=trial.step, state=list(trial.state), action=trial.action,
         next_state=list(trial.next_state), value=body.value, touched=body.touched,
@@ -66,6 +72,6 @@ def record_response(*, session: Session, participant: SimpleNamespace, body: Ans
         changed |= {"status": "completed", "completed_at": now}
     elif next_shown:
         changed |= {"shown_index": index + 1, "shown_at": now}
-    session.execute(update(PARTICIPANTS).where(PARTICIPANTS.c.id == participant.id).values(**changed))
+    conn.execute(_ANSWERED, {"pid": participant.id, **changed})
     vars(participant).update(changed)
     return SimpleNamespace(episode=trial.episode, step=trial.step, value=body.value, answered_at=now), True

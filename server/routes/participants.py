@@ -68,7 +68,7 @@ async def get_trial(participant_id: str, token: TokenDep, db: DatabaseDep, trial
                                     questionnaire=protocol.texts.questionnaire is not None,
                                     prolific_url=settings.prolific_completion_url)
     if first_time:  # the first time this trial is served: note when (a write, but only this once)
-        await db.run(responses.mark_shown, participant_id=participant_id, index=view.index)
+        await db.run(responses.mark_shown, batch=True, participant_id=participant_id, index=view.index)
     return view
 
 
