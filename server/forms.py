@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sqlalchemy import func, select
+from sqlalchemy import bindparam, func, insert, select
 from sqlalchemy.orm import Session
 
 from server.db import utcnow
@@ -15,17 +15,28 @@ from study.texts import Comprehension, Questionnaire, QuestionnaireItem
 CHECK, QUESTIONNAIRE = "comprehension", "questionnaire"
 
 
-def _stored(session: Session, participant: Participant, form: str, attempt: int) -> dict[str, FormAnswer]:
-    rows = session.scalars(select(FormAnswer).where(FormAnswer.participant_id == participant.id,
-                                                    FormAnswer.form == form, FormAnswer.attempt == attempt))
+FORM_ANSWERS = FormAnswer.__table__
+_STORED = select(FORM_ANSWERS.c.item, FORM_ANSWERS.c.answer, FORM_ANSWERS.c.correct).where(
+    FORM_ANSWERS.c.participant_id == bindparam("pid"), FORM_ANSWERS.c.form == bindparam("form_"),
+    FORM_ANSWERS.c.attempt == bindparam("attempt_"))
+_LAST_ATTEMPT = select(func.max(FORM_ANSWERS.c.attempt)).where(
+    FORM_ANSWERS.c.participant_id == bindparam("pid"), FORM_ANSWERS.c.form == bindparam("form_"))
+_INSERT = insert(FORM_ANSWERS)
+"""Built once, run with parameters, on the transaction's connection (Core, as the answers are): a
+participant's check and questionnaire run in the same batched transactions as the crowd's answers."""
+
+
+def _stored(session: Session, participant, form: str, attempt: int) -> dict:
+    """item -> its stored row (answer, correct) of this attempt at the form."""
+    rows = session.connection().execute(_STORED, {"pid": participant.id, "form_": form, "attempt_": attempt})
     return {r.item: r for r in rows}
 
 
-def _store(session: Session, participant: Participant, form: str, attempt: int, answers: dict[str, tuple[str, bool | None]]) -> None:
+def _store(session: Session, participant, form: str, attempt: int, answers: dict[str, tuple[str, bool | None]]) -> None:
     now = utcnow()
-    session.add_all(FormAnswer(participant_id=participant.id, form=form, attempt=attempt, item=item, answer=answer,
-                               correct=correct, answered_at=now) for item, (answer, correct) in answers.items())
-    session.flush()
+    session.connection().execute(_INSERT, [
+        {"participant_id": participant.id, "form": form, "attempt": attempt, "item": item, "answer": answer,
+         "correct": correct, "answered_at": now} for item, (answer, correct) in answers.items()])
 
 
 def record_check(*, session: Session, participant: Participant, body: CheckAttempt,
@@ -44,8 +55,7 @@ def record_check(*, session: Session, participant: Participant, body: CheckAttem
         if {k: r.answer for k, r in stored.items()} != body.answers:
             raise Conflict(OTHER_ANSWERS)
         return all(r.correct for r in stored.values()), False
-    last = session.scalar(select(func.max(FormAnswer.attempt)).where(
-        FormAnswer.participant_id == participant.id, FormAnswer.form == CHECK)) or 0
+    last = session.connection().execute(_LAST_ATTEMPT, {"pid": participant.id, "form_": CHECK}).scalar() or 0
     if body.attempt != last + 1:
         raise Conflict(NOT_CURRENT_ATTEMPT)
     marked = {qid: (choice, choice == questions[qid].correct) for qid, choice in body.answers.items()}

@@ -18,7 +18,7 @@ AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT))
 
 
 def _check(*, session: Session, participant_id: str, token: str | None, body: CheckAttempt, protocol: Protocol):
-    participant = participant_of(session, participant_id, token)
+    participant = participant_of(session, participant_id, token, record=True)
     return forms.record_check(session=session, participant=participant, body=body, check=protocol.texts.comprehension)
 
 
@@ -37,7 +37,7 @@ async def post_check(participant_id: str, body: CheckAttempt, token: TokenDep, d
 
 def _questionnaire(*, session: Session, participant_id: str, token: str | None, body: QuestionnaireAnswers,
                    protocol: Protocol, trials: dict[str, list[Trial]]):
-    participant = participant_of(session, participant_id, token)
+    participant = participant_of(session, participant_id, token, record=True)
     not_yet = TRIALS_FIRST if participant.n_responses < len(trials[participant.condition]) else None
     return forms.record_questionnaire(session=session, participant=participant, body=body,
                                       questionnaire=protocol.texts.questionnaire, not_yet=not_yet)
