@@ -29,6 +29,20 @@ def check_range(value, flag: str, low, high=None) -> None:
         raise UsageError(str(e)) from None
 
 
+def out_folder(text, flag: str = "--out"):
+    """The output folder a flag names, made now: a place where nothing can be written is refused before the
+    work, not after it."""
+    from pathlib import Path
+
+    out = Path(text)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        reason = "it exists and is not a folder" if isinstance(exc, FileExistsError) else exc.strerror
+        raise UsageError(f"{flag} {text}: cannot make the folder ({reason})") from None
+    return out
+
+
 class Parser(argparse.ArgumentParser):
     """argparse, but a bad command line is a UsageError (one line, exit 2) naming where to look."""
 

@@ -8,7 +8,16 @@ from __future__ import annotations
 import argparse
 import sys
 
+from server.cli import check_range, out_folder
+
 REPORTS = ("dog", "robot", "live")
+PHASES = ("training", "tutorial")
+"""The phases a dog-study trial belongs to (server.dog.schemas.Phase), the measured one first."""
+STATUSES = ("completed", "active")
+"""What a participant's status can be in an export: completed, or active (started and not finished: still in
+progress, or abandoned)."""
+COHORTS = ("live", "pilot", "synthetic", "all")
+"""The cohorts (server.participants.schemas.Cohort) and all of them."""
 
 
 def legacy_argv(argv: list[str]) -> list[str]:
@@ -42,10 +51,11 @@ def _output(p: argparse.ArgumentParser) -> None:
 
 
 def _who(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--status", default="completed",
-                   help="participant status to keep when status is known (default completed)")
+    p.add_argument("--status", choices=STATUSES, default="completed",
+                   help="participant status to keep when status is known: completed (default) or active (started, "
+                        "not finished: in progress or abandoned)")
     p.add_argument("--all-participants", action="store_true", help="ignore status: every participant")
-    p.add_argument("--cohort", default="live",
+    p.add_argument("--cohort", choices=COHORTS, default="live",
                    help="the cohort to analyse: live (default), pilot, synthetic, or all; the others are counted and left out")
     p.add_argument("--seed", type=int, default=0, help="seed of the jitter in the figure (default 0)")
 
@@ -69,7 +79,7 @@ def register(subparsers) -> None:
                      help="study.json, the study's facts (with --csv; default: the study.json beside the CSV, if any)")
     dog.add_argument("--episode", type=int, metavar="N", help="measured training episode (default: the study's final one)")
     dog.add_argument("--step", type=int, metavar="K", help="measured step within it (default 0)")
-    dog.add_argument("--phase", default="training", help="measured phase (default training)")
+    dog.add_argument("--phase", choices=PHASES, default="training", help="measured phase (default training)")
     dog.add_argument("--alternative", action="append", default=[], metavar="CONDITION=ALT",
                      help="override a signed-rank alternative, e.g. steady=less (defaults: the protocol's planned "
                           "tests; the paper's improving=greater, steady=two-sided, degrading=less)")
@@ -112,6 +122,17 @@ def register(subparsers) -> None:
     live.set_defaults(handler=run_live)
 
 
+def _checked(args: argparse.Namespace) -> None:
+    """What the command line alone can refuse, before any work: the folder to write, the seed, the trial."""
+    if args.out:
+        out_folder(args.out)
+    if getattr(args, "seed", 0) is not None:
+        check_range(getattr(args, "seed", 0), "--seed", 0)
+    for flag in ("episode", "step"):
+        if getattr(args, flag, None) is not None:
+            check_range(getattr(args, flag), f"--{flag}", 0)
+
+
 def _print(written, out: str | None) -> int:
     sys.stdout.write(written.text)
     if out:
@@ -120,6 +141,7 @@ def _print(written, out: str | None) -> int:
 
 
 def run_dog(args: argparse.Namespace) -> int:
+    _checked(args)
     from server.reports.dog import DogReport, write_dog_report
 
     return _print(write_dog_report(DogReport(
@@ -131,6 +153,7 @@ def run_dog(args: argparse.Namespace) -> int:
 
 
 def run_robot(args: argparse.Namespace) -> int:
+    _checked(args)
     from server.reports.robot_study import RobotStudyReport, write_robot_study_report
 
     return _print(write_robot_study_report(RobotStudyReport(
@@ -140,6 +163,7 @@ def run_robot(args: argparse.Namespace) -> int:
 
 
 def run_live(args: argparse.Namespace) -> int:
+    _checked(args)
     from server.reports.live import LiveReport, write_live_report
 
     return _print(write_live_report(LiveReport(

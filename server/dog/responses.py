@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from types import SimpleNamespace
 
-from sqlalchemy import insert, or_, select, update
+from sqlalchemy import bindparam, insert, or_, select, update
 from sqlalchemy.orm import Session
 
 from server.core.db import utcnow
@@ -16,6 +16,13 @@ from server.participants.tables import Response
 from study.dog.protocol import Trial
 
 RESPONSES = Response.__table__
+_INSERT = insert(RESPONSES)
+_STORED = select(RESPONSES.c.episode, RESPONSES.c.step, RESPONSES.c.value, RESPONSES.c.answered_at).where(
+    RESPONSES.c.participant_id == bindparam("pid"), RESPONSES.c.episode == bindparam("ep"),
+    RESPONSES.c.step == bindparam("st"))
+_ANSWERED = update(PARTICIPANTS).where(PARTICIPANTS.c.id == bindparam("pid"))
+"""The answer path's statements, built once and run with parameters (the SET clause from the
+parameters' names): building a statement and its cache key per answer cost more than running it."""
 
 
 def current_trial(*, participant: ParticipantRecord, trials: list[Trial]) -> tuple[int, Trial] | None:
@@ -47,17 +54,16 @@ def record_response(*, session: Session, participant: ParticipantRecord, body: A
     ((episode, step) is unique within a sequence, study.dog.protocol), so only an answer to another
     trial, a retry or a mistake, needs the lookup."""
     index, trial = current_trial(participant=participant, trials=trials) or (None, None)
+    conn = session.connection()
     if trial is None or (trial.episode, trial.step) != (body.episode, body.step):
-        r = RESPONSES.c
-        stored = session.execute(select(r.episode, r.step, r.value, r.answered_at).where(
-            r.participant_id == participant.id, r.episode == body.episode, r.step == body.step)).first()
+        stored = conn.execute(_STORED, {"pid": participant.id, "ep": body.episode, "st": body.step}).first()
         if stored is None:
             raise Conflict(STUDY_DONE if trial is None else NOT_CURRENT)
         if stored.value != body.value:
             raise Conflict(OTHER_VALUE)
         return SimpleNamespace(**stored._asdict()), False, participant
     now = utcnow()
-    session.execute(insert(RESPONSES).values(
+    conn.execute(_INSERT, dict(
         participant_id=participant.id, trial_index=index, condition=participant.condition, phase=trial.phase,
         episode=trial.episode, step=trial.step, state=list(trial.state), action=trial.action,
         next_state=list(trial.next_state), value=body.value, touched=body.touched,
@@ -69,6 +75,6 @@ def record_response(*, session: Session, participant: ParticipantRecord, body: A
         changed |= {"status": "completed", "completed_at": now}
     elif next_shown:
         changed |= {"shown_index": index + 1, "shown_at": now}
-    session.execute(update(PARTICIPANTS).where(PARTICIPANTS.c.id == participant.id).values(**changed))
+    conn.execute(_ANSWERED, {"pid": participant.id, **changed})
     return (SimpleNamespace(episode=trial.episode, step=trial.step, value=body.value, answered_at=now), True,
             dataclasses.replace(participant, **changed))

@@ -16,7 +16,7 @@ from collections import Counter
 from collections.abc import Iterable, Mapping
 from datetime import datetime, timedelta
 
-from sqlalchemy import func, or_, select, update
+from sqlalchemy import bindparam, func, or_, select, update
 from sqlalchemy.orm import Session
 
 from server.core.db import lock_assignment, utcnow
@@ -215,11 +215,16 @@ def completion(participant: ParticipantRecord, prolific_completion_url: str | No
                 assignment_id=participant.assignment_id if participant.platform == "mturk" else None)
 
 
+_BY_TOKEN = {False: select(PARTICIPANTS).where(PARTICIPANTS.c.token_hash == bindparam("token_hash"))}
+_BY_TOKEN[True] = _BY_TOKEN[False].with_for_update()
+"""find_by_token's queries, built once: building a statement and its cache key cost more than running
+it (a py-spy profile of the answer path)."""
+
+
 def find_by_token(*, session: Session, token: str, lock: bool = False) -> ParticipantRecord | None:
     """The token's participant; `lock` holds its row until commit (PostgreSQL: FOR UPDATE). A registration
     not flushed yet is found too (the Session flushes before the query runs)."""
-    query = select(PARTICIPANTS).where(PARTICIPANTS.c.token_hash == hash_token(token))
-    row = session.execute(query.with_for_update() if lock else query).first()
+    row = session.execute(_BY_TOKEN[lock], {"token_hash": hash_token(token)}).first()
     return None if row is None else ParticipantRecord(**row._asdict())
 
 

@@ -139,8 +139,9 @@ def write_dog_report(asked: DogReport) -> Written:
 
     if not 0 < asked.alpha < 1:
         raise ReportError(f"--alpha must be between 0 and 1, not {asked.alpha:g}")
-    if asked.models_bootstrap is not None and not asked.models:
-        raise ReportError("--models-bootstrap goes with --models")
+    for flag, given in (("--models-bootstrap", asked.models_bootstrap is not None), ("--protocol", asked.protocol)):
+        if given and not asked.models:
+            raise ReportError(f"{flag} goes with --models")
     sample = _sample(asked, _measure(asked))
     report = build_report(sample, _alternatives(asked.alternatives, sample.conditions), alpha=asked.alpha)
     m = sample.measure

@@ -32,11 +32,16 @@ from study.agents.greedy import epsilon_greedy_row
 from study.agents.qlearning import QLearning, q_update
 from study.agents.softmax import sample_row, softmax_row
 from study.agents.tamer import Tamer, tamer_update
-from study.envs.grid import GridLayout
-from study.jit import jit
-from study.cliff.trainers import ActionFeedback, ImprovementFeedback, PlusTaskReward, TaskFeedback
 from study.cliff.policy_values import evaluate_into, numbering, sherman_morrison
 from study.cliff.settings import CliffSettings, play_pair
+from study.cliff.trainers import (
+    ActionFeedback,
+    ImprovementFeedback,
+    PlusTaskReward,
+    TaskFeedback,
+)
+from study.envs.grid import GridLayout
+from study.jit import jit
 
 Q_LEARNING, TAMER_TEXT, TAMER_REGRESSION, COACH = range(4)
 

@@ -19,9 +19,10 @@ from typing import Callable
 import numpy as np
 
 from study.agents.softmax import sample
-from study.envs.grid import GridLayout
 from study.cliff import compiled
 from study.cliff.settings import CliffSettings, parse_agent, play_pair
+from study.envs.grid import GridLayout
+
 
 def train(layout: GridLayout, agent, strategy, *, runs: int, episodes: int, cap: int,
           rng: np.random.Generator, progress: Callable[[int], None] | None = None) -> np.ndarray:

@@ -113,7 +113,7 @@ QUESTIONNAIRES = [
 
 
 def test_the_forms_answers_the_schema_refuses_are_the_ones_the_server_refuses(api):
-    """The check's and the questionnaire's bodies as the protocol's forms take them (server.routes.forms.document_forms)."""
+    """The check's and the questionnaire's bodies as the protocol's forms take them (server.participants.form_routes.document_forms)."""
     spec = api.get("/openapi.json").json()
     me = register(api)
     pid, token = me["participant_id"], bearer(me["token"])
@@ -146,7 +146,7 @@ def test_required_text_is_blank_to_the_schema_as_it_is_to_the_server():
 
 
 def test_a_whole_number_is_an_integer_however_it_is_written(api):
-    """JSON Schema's integer admits 20910.0: the server takes it as 20910 (server.schemas.whole_number) and
+    """JSON Schema's integer admits 20910.0: the server takes it as 20910 (server.participants.schemas.whole_number) and
     refuses a fraction, a string or a boolean as before, storing nothing."""
     me = register(api)
     pid, token = me["participant_id"], {**bearer(me["token"]), "Content-Type": "application/json"}
