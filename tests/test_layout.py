@@ -34,6 +34,8 @@ RULES = [
     ("server/dog", ("server.robot_study", "server.live", "server.cli", "server.reports"), "one feature folder per study"),
     ("server/live", ("server.dog", "server.robot_study", "server.cli", "server.reports"), "live sessions belong to no study"),
     ("server/robot_study", ("server.dog", "server.cli", "server.reports"), "one feature folder per study"),
+    ("server/studies", ("server.live", "server.cli", "server.reports"),
+     "the studies know their kinds' protocols and pages, no command or report"),
     ("server/participants", ("server.dog", "server.robot_study", "server.live", "server.cli", "server.reports"),
      "what every study's participants share knows no study"),
 ]

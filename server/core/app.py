@@ -50,6 +50,7 @@ from server.participants import form_routes as forms
 from server.robot_study import admin_routes as robot_admin
 from server.robot_study import routes as robot
 from server.robot_study.jobs import RobotJobs
+from server.studies.service import StudyProtocols, ensure_default_studies, protocol_file_data
 from study.dog.protocol import load_protocol
 from study.robot_study.protocol import RobotProtocol
 
@@ -71,6 +72,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.database = Database(engine, slots=settings.db_slots, wait_s=settings.db_wait_s)
         app.state.session_factory = make_session_factory(engine)
         save_study_facts(app.state.session_factory, protocol.facts())
+        with app.state.session_factory() as session, session.begin():
+            ensure_default_studies(session=session, protocols={
+                "dog": protocol_file_data(settings.protocol_file), "robot": protocol_file_data(settings.robot_protocol_file)})
         app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
         await app.state.live.start()
         app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, robot_protocol,
@@ -101,6 +105,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.trials = {c: protocol.trials(c) for c in protocol.conditions}
     app.state.admin_token, _ = resolve_admin_token(settings)
     app.state.rng = random.Random()
+    app.state.studies = StudyProtocols()
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:

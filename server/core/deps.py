@@ -23,12 +23,16 @@ from server.core.errors import (
     BAD_TOKEN,
     OTHER_PARTICIPANT,
     OTHER_STUDY,
+    STUDY_CLOSED,
+    Conflict,
     Forbidden,
     Unauthorized,
 )
 from server.core.transactions import Database
 from server.participants.service import find_by_token
 from server.participants.tables import Participant
+from server.studies.service import Served, StudyProtocols
+from server.studies.tables import Study
 from study.dog.protocol import Protocol, Trial
 from study.robot_study.protocol import RobotProtocol
 
@@ -60,6 +64,10 @@ async def get_rng(request: Request) -> random.Random:
     return request.app.state.rng
 
 
+async def get_studies(request: Request) -> StudyProtocols:
+    return request.app.state.studies
+
+
 async def get_token(credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]) -> str | None:
     return credentials.credentials if credentials is not None else None
 
@@ -71,16 +79,17 @@ RobotProtocolDep = Annotated[RobotProtocol, Depends(get_robot_protocol)]
 TrialsDep = Annotated[dict[str, list[Trial]], Depends(get_trials)]
 RngDep = Annotated[random.Random, Depends(get_rng)]
 TokenDep = Annotated[str | None, Depends(get_token)]
+StudiesDep = Annotated[StudyProtocols, Depends(get_studies)]
 
 
-PARTICIPANT_AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT), (403, OTHER_STUDY))
+PARTICIPANT_AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT), (403, OTHER_STUDY), (409, STUDY_CLOSED))
 """What `participant_of` refuses with, for a route's documented responses."""
 
 
-def participant_of(session: Session, participant_id: str, token: str | None, study: str = "dog",
+def participant_of(session: Session, participant_id: str, token: str | None, kind: str = "dog",
                    lock: bool = True, record: bool = False) -> Participant | SimpleNamespace:
-    """The participant the path names, if the bearer token is theirs and of this study (401 unknown,
-    403 someone else's or the other study's).
+    """The participant the path names, if the bearer token is theirs and their study is of this kind (401
+    unknown, 403 someone else's or another kind's study's; 409 their study is closed and they had not finished).
 
     `lock`: its row stays locked until this transaction commits, so one participant's answers are
     decided in turn; call it inside the work `Database.run` runs, never across requests' threads.
@@ -90,9 +99,17 @@ def participant_of(session: Session, participant_id: str, token: str | None, stu
         raise Unauthorized(BAD_TOKEN)
     if participant.id != participant_id:
         raise Forbidden(OTHER_PARTICIPANT)
-    if participant.study != study:
+    study = session.get(Study, participant.study)
+    if study.kind != kind:
         raise Forbidden(OTHER_STUDY)
+    if study.status == "closed" and participant.status != "completed":
+        raise Conflict(STUDY_CLOSED)
     return participant
+
+
+def served_of(session: Session, studies: StudyProtocols, participant: Participant | SimpleNamespace) -> Served:
+    """The participant's study as served: its protocol and trials (after participant_of)."""
+    return studies.served(session.get(Study, participant.study))
 
 
 async def require_admin(request: Request, token: TokenDep) -> None:

@@ -26,13 +26,34 @@ class DatabaseMissing(RuntimeError):
 
 
 def upgrade(engine: Engine) -> None:
+    migrate(engine, "heads")
+
+
+def migrate(engine: Engine, revision: str, step=command.upgrade) -> None:
+    """Alembic's `step` (upgrade or downgrade) to `revision`, in one transaction.
+
+    SQLite: with foreign keys off while it runs (checked before the commit), as Alembic's batch mode
+    needs: a batch change rebuilds a table, and dropping the old copy of one that others reference
+    ON DELETE CASCADE (participants) would delete their rows (a PRAGMA is ignored inside a transaction,
+    so it is set on the connection before it begins)."""
     config = Config()
     config.set_main_option("script_location", str(MIGRATIONS))
-    with engine.begin() as connection:
-        if connection.dialect.name == "postgresql":
-            connection.execute(text("SELECT pg_advisory_xact_lock(20170805)"))
-        config.attributes["connection"] = connection
-        command.upgrade(config, "heads")
+    with engine.connect() as connection:
+        sqlite = connection.dialect.name == "sqlite"
+        raw = connection.connection.dbapi_connection
+        if sqlite:
+            raw.execute("PRAGMA foreign_keys=OFF")
+        try:
+            with connection.begin():
+                if connection.dialect.name == "postgresql":
+                    connection.execute(text("SELECT pg_advisory_xact_lock(20170805)"))
+                config.attributes["connection"] = connection
+                step(config, revision)
+                if sqlite and (broken := connection.exec_driver_sql("PRAGMA foreign_key_check").first()):
+                    raise RuntimeError(f"migrating to {revision} left a broken foreign key: {tuple(broken)}")
+        finally:
+            if sqlite:
+                raw.execute("PRAGMA foreign_keys=ON")
 
 
 def behind(engine: Engine) -> bool:

@@ -4,6 +4,7 @@ from alembic import context
 
 import server.live.tables  # noqa: F401  (the live tables join Base.metadata)
 import server.robot_study.tables  # noqa: F401  (and the robot study's)
+import server.studies.tables  # noqa: F401  (and the studies)
 from server.participants.tables import Base
 
 connection = context.config.attributes["connection"]

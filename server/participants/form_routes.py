@@ -3,11 +3,12 @@
 from fastapi import APIRouter, Response, status
 from sqlalchemy.orm import Session
 
-from server.core.deps import PARTICIPANT_AUTH, DatabaseDep, ProtocolDep, TokenDep, TrialsDep, participant_of
+from server.core.deps import PARTICIPANT_AUTH, DatabaseDep, StudiesDep, TokenDep, participant_of, served_of
 from server.core.errors import NO_CHECK, NO_QUESTIONNAIRE, NOT_CURRENT_ATTEMPT, OTHER_ANSWERS, TRIALS_FIRST, documented
 from server.participants import forms
 from server.participants.schemas import CheckAttempt, CheckResult, QuestionnaireAnswers, QuestionnaireStored
-from study.dog.protocol import Protocol, Trial
+from server.studies.service import StudyProtocols
+from study.dog.protocol import Protocol
 
 router = APIRouter(prefix="/api/participants", tags=["participants"])
 
@@ -30,8 +31,9 @@ def document_forms(spec: dict, protocol: Protocol) -> dict:
     return spec
 
 
-def _check(*, session: Session, participant_id: str, token: str | None, body: CheckAttempt, protocol: Protocol):
+def _check(*, session: Session, participant_id: str, token: str | None, body: CheckAttempt, studies: StudyProtocols):
     participant = participant_of(session, participant_id, token)
+    protocol = served_of(session, studies, participant).protocol
     return forms.record_check(session=session, participant=participant, body=body, check=protocol.texts.comprehension)
 
 
@@ -39,18 +41,20 @@ def _check(*, session: Session, participant_id: str, token: str | None, body: Ch
              responses={200: {"description": "The same attempt again: stored once"},
                         **documented(*PARTICIPANT_AUTH, (404, NO_CHECK), (409, NOT_CURRENT_ATTEMPT), (409, OTHER_ANSWERS),
                                     *((422, d) for d in forms.CHECK_REFUSALS))})
-async def post_check(participant_id: str, body: CheckAttempt, token: TokenDep, db: DatabaseDep, protocol: ProtocolDep,
+async def post_check(participant_id: str, body: CheckAttempt, token: TokenDep, db: DatabaseDep, studies: StudiesDep,
                      response: Response) -> CheckResult:
     """Mark and store one attempt at the comprehension check."""
-    passed, created = await db.run(_check, participant_id=participant_id, token=token, body=body, protocol=protocol)
+    passed, created = await db.run(_check, participant_id=participant_id, token=token, body=body, studies=studies)
     if not created:
         response.status_code = status.HTTP_200_OK
     return CheckResult(attempt=body.attempt, passed=passed)
 
 
 def _questionnaire(*, session: Session, participant_id: str, token: str | None, body: QuestionnaireAnswers,
-                   protocol: Protocol, trials: dict[str, list[Trial]]):
+                   studies: StudyProtocols):
     participant = participant_of(session, participant_id, token)
+    served = served_of(session, studies, participant)
+    protocol, trials = served.protocol, served.trials
     not_yet = TRIALS_FIRST if participant.n_responses < len(trials[participant.condition]) else None
     return forms.record_questionnaire(session=session, participant=participant, body=body,
                                       questionnaire=protocol.texts.questionnaire, not_yet=not_yet)
@@ -62,10 +66,10 @@ def _questionnaire(*, session: Session, participant_id: str, token: str | None, 
                         **documented(*PARTICIPANT_AUTH, (404, NO_QUESTIONNAIRE), (409, TRIALS_FIRST), (409, OTHER_ANSWERS),
                                     *((422, d) for d in forms.QUESTIONNAIRE_REFUSALS))})
 async def post_questionnaire(participant_id: str, body: QuestionnaireAnswers, token: TokenDep, db: DatabaseDep,
-                             protocol: ProtocolDep, trials: TrialsDep, response: Response) -> QuestionnaireStored:
+                             studies: StudiesDep, response: Response) -> QuestionnaireStored:
     """Store the questionnaire's answers (after the last trial); then the trial call gives the completion code."""
     items, created = await db.run(_questionnaire, participant_id=participant_id, token=token, body=body,
-                                  protocol=protocol, trials=trials)
+                                  studies=studies)
     if not created:
         response.status_code = status.HTTP_200_OK
     return QuestionnaireStored(items=items)

@@ -1,8 +1,9 @@
 """Registering participants: balanced, race-safe condition assignment and resume.
 
-Both studies' participants share one table (`study`: "dog" or "robot"), so the rules
-about who may take part hold across them: a worker takes part once, in one study.
-Balance is counted within a study and a cohort."""
+Every study's participants share one table (`study`: the study's slug, server.studies), so
+the rules about who may take part hold across them: a worker takes part once per study,
+and not at all in a study that excludes one they took part in (`excluded`; the two default
+studies exclude each other). Balance is counted within a study and a cohort."""
 
 from __future__ import annotations
 
@@ -23,6 +24,10 @@ from server.core.db import lock_assignment, utcnow
 from server.core.errors import (
     ALREADY_PARTICIPATED,
     OTHER_PARTICIPANT,
+    OTHER_STUDY,
+    STUDY_CLOSED,
+    STUDY_NOT_STARTED,
+    STUDY_PAUSED,
     WEAK_TOKEN,
     Conflict,
     Forbidden,
@@ -54,7 +59,7 @@ def hash_token(token: str) -> str:
     return hashlib.sha256(token.encode()).hexdigest()
 
 
-def _counting(active_minutes: float):
+def holding(active_minutes: float):
     """Who holds a place in the balance: completed, or started within the active window."""
     cutoff = utcnow() - timedelta(minutes=active_minutes)
     return or_(Participant.status == "completed", (Participant.status == "active") & (Participant.started_at >= cutoff))
@@ -87,31 +92,58 @@ def balance_counts(*, session: Session, conditions: Iterable[str], active_minute
     """Completed plus recently started participants per condition (the balance target), within a study
     and a cohort: a pilot run leaves the live study's balance alone."""
     rows = session.execute(select(Participant.condition, func.count())
-                           .where(_counting(active_minutes), Participant.cohort == cohort, Participant.study == study)
+                           .where(holding(active_minutes), Participant.cohort == cohort, Participant.study == study)
                            .group_by(Participant.condition))
     counts = dict.fromkeys(conditions, 0)
     counts.update({c: n for c, n in rows if c in counts})
     return counts
 
 
-def eligibility(*, session: Session, body: Registration, token: str | None) -> str:
-    """Asked before consent: "resume" (the token's own participant, same place), "new", or
-    Conflict(ALREADY_PARTICIPATED) for a worker who took part already (e.g. on another assignment)."""
+def took_part(session: Session, body: Registration, studies: Iterable[str]) -> bool:
+    """Whether the body's worker took part in any of these studies (a direct link's anonymous visitor never did)."""
+    return body.worker_id is not None and session.scalar(select(Participant.id).where(
+        Participant.platform == body.platform, Participant.worker_id == body.worker_id,
+        Participant.study.in_(list(studies))).limit(1)) is not None
+
+
+NEW_REFUSED = {"draft": STUDY_NOT_STARTED, "paused": STUDY_PAUSED, "closed": STUDY_CLOSED}
+"""A study's status -> why it takes no new participants (open: it does)."""
+
+
+def check_status(status: str, resuming: Participant | None) -> None:
+    """Conflict if a study of this status refuses this registration: a new participant unless it is open;
+    a returning one only once it is closed, and then only if they have not finished (the finished
+    see their completion code again)."""
+    if resuming is None:
+        if status in NEW_REFUSED:
+            raise Conflict(NEW_REFUSED[status])
+    elif status == "closed" and resuming.status != "completed":
+        raise Conflict(STUDY_CLOSED)
+
+
+def eligibility(*, session: Session, body: Registration, token: str | None, study: str = "dog",
+                excluded: Iterable[str] = (), status: str = "open") -> str:
+    """Asked before consent: "resume" (the token's own participant of this study, same place), "new", or
+    Conflict(ALREADY_PARTICIPATED) for a worker who took part already (e.g. on another assignment) in this
+    study or one it excludes."""
     mine = find_by_token(session=session, token=token) if token else None
-    if mine is not None and same_place(mine, body):
+    if mine is not None and same_place(mine, body) and mine.study == study:
+        check_status(status, mine)
         return "resume"
-    if body.worker_id is not None and session.scalar(select(Participant.id).where(
-            Participant.platform == body.platform, Participant.worker_id == body.worker_id)) is not None:
+    if took_part(session, body, [study, *excluded]):
         raise Conflict(ALREADY_PARTICIPATED)
+    check_status(status, None)
     return "new"
 
 
 def register(*, session: Session, body: Registration, token: str | None, conditions: Mapping[str, str],
              active_minutes: float, rng: random.Random, cohort: str = "live", study: str = "dog",
-             ) -> tuple[Participant, str, bool]:
+             excluded: Iterable[str] = (), status: str = "open") -> tuple[Participant, str, bool]:
     """A new participant (created=True), or the one this token already belongs to.
 
     `conditions`: the study's conditions and what each participant is told (the dog's prior label).
+    `excluded`: the studies whose participants may not take part in this one; `status`: the study's
+    (check_status).
 
     The page makes its token itself and stores it before the first request, so a
     registration whose answer was lost can be retried and lands on the same row.
@@ -120,13 +152,13 @@ def register(*, session: Session, body: Registration, token: str | None, conditi
     lock_assignment(session)
     mine = find_by_token(session=session, token=token) if token else None
     if mine is not None and same_place(mine, body) and mine.study == study:
+        check_status(status, mine)
         return mine, token, False
-    if body.worker_id is not None:
-        existing = session.scalar(select(Participant).where(Participant.platform == body.platform, Participant.worker_id == body.worker_id))
-        if existing is not None:
-            raise Conflict(ALREADY_PARTICIPATED)
+    if took_part(session, body, [study, *excluded]):
+        raise Conflict(ALREADY_PARTICIPATED)
     if mine is not None:
-        raise Forbidden(OTHER_PARTICIPANT)
+        raise Forbidden(OTHER_PARTICIPANT if mine.study == study else OTHER_STUDY)
+    check_status(status, None)
     if token is not None and not random_enough(token):
         raise Invalid(WEAK_TOKEN)
     cohort = cohort_of(body.cohort, cohort)
@@ -198,12 +230,12 @@ def find_by_token(*, session: Session, token: str, lock: bool = False, record: b
 def summary(*, session: Session, conditions: Iterable[str], active_minutes: float, study: str = "dog") -> dict:
     """Per condition of a study: started, completed, active (holding a place) and abandoned (the rest);
     the number of responses stored, and the study's participants per cohort."""
-    holding = _counting(active_minutes)
+    counting = holding(active_minutes)
     rows = session.execute(select(
         Participant.condition,
         func.count(),
         func.count().filter(Participant.status == "completed"),
-        func.count().filter(holding & (Participant.status != "completed")),
+        func.count().filter(counting & (Participant.status != "completed")),
     ).where(Participant.study == study).group_by(Participant.condition))
     out = {c: {"started": 0, "completed": 0, "active": 0, "abandoned": 0} for c in conditions}
     for condition, started, completed, active in rows:

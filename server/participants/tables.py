@@ -17,11 +17,12 @@ from sqlalchemy import (
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
 from server.core.db import Base
+from server.studies.tables import Study
 
 
 class Participant(Base):
     __tablename__ = "participants"
-    __table_args__ = (UniqueConstraint("platform", "worker_id", name="uq_participants_platform_worker"),)
+    __table_args__ = (UniqueConstraint("study", "platform", "worker_id", name="uq_participants_study_platform_worker"),)
 
     id: Mapped[str] = mapped_column(String(32), primary_key=True)
     token_hash: Mapped[str] = mapped_column(String(64), unique=True)
@@ -31,8 +32,9 @@ class Participant(Base):
     hit_id: Mapped[str | None] = mapped_column(String(128))
     study_id: Mapped[str | None] = mapped_column(String(128))
     session_id: Mapped[str | None] = mapped_column(String(128))
-    study: Mapped[str] = mapped_column(String(8), default="dog", index=True)
-    """dog or robot: one table, so a worker takes part once across both studies."""
+    study: Mapped[str] = mapped_column(String(64), ForeignKey(Study.slug, name="fk_participants_study"), index=True)
+    """The slug of the participant's study (server.studies; the default ones are `dog` and `robot`).
+    A worker takes part once per study; a study's exclude_studies keeps out those of other studies."""
     condition: Mapped[str] = mapped_column(String(32), index=True)
     """The dog study's condition, or the robot study's algorithm."""
     cohort: Mapped[str] = mapped_column(String(16), default="live", index=True)

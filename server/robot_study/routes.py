@@ -6,16 +6,22 @@ participant found inside it (`participant_of`), so no lock outlives its thread c
 from fastapi import APIRouter, BackgroundTasks, Query, Request, Response, status
 from sqlalchemy.orm import Session
 
-from server.core.deps import PARTICIPANT_AUTH, DatabaseDep, RngDep, RobotProtocolDep, SettingsDep, TokenDep, participant_of
+from server.core.deps import (PARTICIPANT_AUTH, DatabaseDep, RngDep, RobotProtocolDep, SettingsDep, StudiesDep, TokenDep,
+                              participant_of, served_of)
 from server.core.errors import (ALREADY_PARTICIPATED, NO_QUESTIONNAIRE, OPTIONAL_BEARER, OTHER_ANSWERS, OTHER_PARTICIPANT,
-                                WEAK_TOKEN, documented)
+                                OTHER_STUDY, UNKNOWN_STUDY, WEAK_TOKEN, NotFound, documented)
 from server.participants import forms
+from server.participants import service as participants
 from server.participants.form_routes import narrow_answers
 from server.participants.schemas import QuestionnaireAnswers, QuestionnaireStored
 from server.robot_study import service
 from server.robot_study.schemas import RobotRegistered, RobotRegistration, RobotState, RobotStudyOut, TestEpisodes
+from server.studies import service as studies
+from server.studies.service import StudyProtocols
 from study.robot_study.protocol import RobotProtocol
 
+DEFAULT = "robot"
+"""The study /api/robot-study registers in (/robot-study/'s): the default robot study."""
 router = APIRouter(prefix="/api/robot-study", tags=["robot study"])
 
 
@@ -27,28 +33,60 @@ def document_questionnaire(spec: dict, protocol: RobotProtocol) -> dict:
     return spec
 
 
+def study_out(protocol: RobotProtocol) -> dict:
+    """What the page renders of a robot study's protocol (RobotStudyOut's fields)."""
+    return dict(behavior=protocol.behavior, objects=protocol.objects, budget_seconds=protocol.budget_seconds,
+                practice_seconds=protocol.practice_seconds, test_episodes=protocol.test_episodes,
+                playback_speed=protocol.playback_speed, texts=protocol.page_texts())
+
+
 @router.get("", response_model=RobotStudyOut)
 async def get_study(protocol: RobotProtocolDep) -> RobotStudyOut:
     """The page's texts and the study's figures (the algorithms stay blind)."""
-    return RobotStudyOut(behavior=protocol.behavior, objects=protocol.objects, budget_seconds=protocol.budget_seconds,
-                         practice_seconds=protocol.practice_seconds, test_episodes=protocol.test_episodes,
-                         playback_speed=protocol.playback_speed, texts=protocol.page_texts())
+    return RobotStudyOut(**study_out(protocol))
 
 
-@router.post("/participants", response_model=RobotRegistered, status_code=status.HTTP_201_CREATED,
-             openapi_extra=OPTIONAL_BEARER,
-             responses={200: {"description": "Resumed: the token's own participant, same body"},
-                        **documented((409, ALREADY_PARTICIPATED), (403, OTHER_PARTICIPANT), (422, WEAK_TOKEN),
-                                     (422, service.OWN_BUDGET))})
-async def register(body: RobotRegistration, db: DatabaseDep, protocol: RobotProtocolDep, token: TokenDep,
-                   settings: SettingsDep, rng: RngDep, response: Response) -> RobotRegistered:
-    """Start a participant on the least-filled algorithm (not told), with their practice robot; or resume (200)."""
-    participant, token, created = await db.run(service.register, kind="assign", batch=True, body=body, token=token,
-                                               protocol=protocol, active_minutes=settings.active_minutes, rng=rng,
-                                               cohort=settings.cohort)
+def studies_row(session: Session, slug: str):
+    """The robot study `slug` (NotFound for an unknown slug or another kind's study)."""
+    study = studies.get_study(session=session, slug=slug)
+    if study.kind != "robot":
+        raise NotFound(UNKNOWN_STUDY)
+    return study
+
+
+def register_in(*, session: Session, slug: str, body: RobotRegistration, token: str | None, studies: StudyProtocols,
+                active_minutes: float, rng, cohort: str):
+    """Register in the robot study `slug` (its algorithms, exclusions and status): service.register."""
+    study = studies_row(session, slug)
+    return service.register(session=session, body=body, token=token, protocol=studies.served(study).protocol,
+                            active_minutes=active_minutes, rng=rng, cohort=cohort, study=slug,
+                            excluded=study.exclude_studies, status=study.status)
+
+
+REGISTER_RESPONSES = {200: {"description": "Resumed: the token's own participant, same body"},
+                      **documented((409, ALREADY_PARTICIPATED), (403, OTHER_PARTICIPANT), (403, OTHER_STUDY),
+                                   (422, WEAK_TOKEN), (422, service.OWN_BUDGET),
+                                   *((409, d) for d in participants.NEW_REFUSED.values()))}
+
+
+async def registered(db, slug: str, body: RobotRegistration, token: str | None, studies: StudyProtocols, settings,
+                     rng, response: Response) -> RobotRegistered:
+    """The registration's answer (201 new, 200 resumed), for the default robot study's route and every robot study's."""
+    participant, token, created = await db.run(register_in, kind="assign", batch=True, slug=slug, body=body,
+                                               token=token, studies=studies, active_minutes=settings.active_minutes,
+                                               rng=rng, cohort=settings.cohort)
     if not created:
         response.status_code = status.HTTP_200_OK
     return RobotRegistered(participant_id=participant.id, token=token, cohort=participant.cohort)
+
+
+@router.post("/participants", response_model=RobotRegistered, status_code=status.HTTP_201_CREATED,
+             openapi_extra=OPTIONAL_BEARER, responses=REGISTER_RESPONSES)
+async def register(body: RobotRegistration, db: DatabaseDep, studies: StudiesDep, token: TokenDep,
+                   settings: SettingsDep, rng: RngDep, response: Response) -> RobotRegistered:
+    """Start a participant of the default robot study on the least-filled algorithm (not told), with their
+    practice robot; or resume (200)."""
+    return await registered(db, DEFAULT, body, token, studies, settings, rng, response)
 
 
 def _state(session: Session, participant, token: str, protocol: RobotProtocol, prolific_url: str | None) -> RobotState:
@@ -59,9 +97,10 @@ def _state(session: Session, participant, token: str, protocol: RobotProtocol, p
 def _then_state(step):
     """Work for db.run: find the participant (locked), take `step`, and answer the new state."""
 
-    def work(*, session: Session, participant_id: str, token: str | None, protocol: RobotProtocol,
+    def work(*, session: Session, participant_id: str, token: str | None, studies: StudyProtocols,
              prolific_url: str | None) -> RobotState:
         participant = participant_of(session, participant_id, token, "robot")
+        protocol = served_of(session, studies, participant).protocol
         if step is not None:
             step(session=session, participant=participant, token=token)
         return _state(session, participant, token, protocol, prolific_url)
@@ -69,17 +108,18 @@ def _then_state(step):
     return work
 
 
-def _read_state(*, session: Session, participant_id: str, token: str | None, protocol: RobotProtocol,
+def _read_state(*, session: Session, participant_id: str, token: str | None, studies: StudyProtocols,
                 prolific_url: str | None) -> RobotState:
     participant = participant_of(session, participant_id, token, "robot", lock=False)
+    protocol = served_of(session, studies, participant).protocol
     return _state(session, participant, token, protocol, prolific_url)
 
 
 @router.get("/participants/{participant_id}", response_model=RobotState, responses=documented(*PARTICIPANT_AUTH))
-async def get_state(participant_id: str, db: DatabaseDep, token: TokenDep, protocol: RobotProtocolDep,
+async def get_state(participant_id: str, db: DatabaseDep, token: TokenDep, studies: StudiesDep,
                     settings: SettingsDep) -> RobotState:
     """Where the participant is: the page resumes from this."""
-    return await db.run(_read_state, kind="read", participant_id=participant_id, token=token, protocol=protocol,
+    return await db.run(_read_state, kind="read", participant_id=participant_id, token=token, studies=studies,
                         prolific_url=settings.prolific_completion_url)
 
 
@@ -89,19 +129,19 @@ _TEST = _then_state(lambda *, session, participant, token: service.start_test(se
 
 @router.post("/participants/{participant_id}/training", response_model=RobotState,
              responses=documented(*PARTICIPANT_AUTH, (409, service.PRACTICE_NOT_OVER)))
-async def start_training(participant_id: str, db: DatabaseDep, token: TokenDep, protocol: RobotProtocolDep,
+async def start_training(participant_id: str, db: DatabaseDep, token: TokenDep, studies: StudiesDep,
                          settings: SettingsDep) -> RobotState:
     """After the practice: the training robot, learning with the assigned algorithm, and its budget."""
-    return await db.run(_TRAINING, participant_id=participant_id, token=token, protocol=protocol,
+    return await db.run(_TRAINING, participant_id=participant_id, token=token, studies=studies,
                         prolific_url=settings.prolific_completion_url)
 
 
 @router.post("/participants/{participant_id}/test", response_model=RobotState,
              responses=documented(*PARTICIPANT_AUTH, (409, service.PRACTICE_FIRST), (409, service.TRAINING_NOT_OVER)))
-async def start_test(participant_id: str, db: DatabaseDep, token: TokenDep, protocol: RobotProtocolDep,
+async def start_test(participant_id: str, db: DatabaseDep, token: TokenDep, studies: StudiesDep,
                      settings: SettingsDep, request: Request, background: BackgroundTasks) -> RobotState:
     """Once the training budget is spent: test the robot (computed as it is watched), then measure its curve."""
-    state = await db.run(_TEST, participant_id=participant_id, token=token, protocol=protocol,
+    state = await db.run(_TEST, participant_id=participant_id, token=token, studies=studies,
                          prolific_url=settings.prolific_completion_url)
     background.add_task(request.app.state.robot_jobs.kick, participant_id)  # after the commit
     return state
@@ -126,8 +166,9 @@ async def get_test(participant_id: str, db: DatabaseDep, token: TokenDep, reques
 
 
 def _questionnaire(*, session: Session, participant_id: str, token: str | None, body: QuestionnaireAnswers,
-                   protocol: RobotProtocol) -> tuple[int, bool]:
+                   studies: StudyProtocols) -> tuple[int, bool]:
     participant = participant_of(session, participant_id, token, "robot")
+    protocol = served_of(session, studies, participant).protocol
     return service.record_questionnaire(session=session, participant=participant, body=body, protocol=protocol)
 
 
@@ -137,10 +178,10 @@ def _questionnaire(*, session: Session, participant_id: str, token: str | None, 
                         **documented(*PARTICIPANT_AUTH, (404, NO_QUESTIONNAIRE), (409, service.TEST_FIRST), (409, OTHER_ANSWERS),
                                     *((422, d) for d in forms.QUESTIONNAIRE_REFUSALS))})
 async def post_questionnaire(participant_id: str, body: QuestionnaireAnswers, db: DatabaseDep, token: TokenDep,
-                             protocol: RobotProtocolDep, response: Response) -> QuestionnaireStored:
+                             studies: StudiesDep, response: Response) -> QuestionnaireStored:
     """The questionnaire's answers after the test; then the state carries the debrief and the completion code."""
     items, created = await db.run(_questionnaire, participant_id=participant_id, token=token, body=body,
-                                  protocol=protocol)
+                                  studies=studies)
     if not created:
         response.status_code = status.HTTP_200_OK
     return QuestionnaireStored(items=items)

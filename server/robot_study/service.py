@@ -58,7 +58,8 @@ def _setup(behavior: str) -> list[Event]:
 
 
 def register(*, session: Session, body, token: str | None, protocol: RobotProtocol, active_minutes: float,
-             rng: random.Random, cohort: str) -> tuple[Participant, str, bool]:
+             rng: random.Random, cohort: str, study: str = "robot", excluded: tuple[str, ...] | list[str] = (),
+             status: str = "open") -> tuple[Participant, str, bool]:
     """A new robot-study participant with their practice session, or the token's own (created=False).
 
     `body` is a RobotRegistration: the dog study's Registration plus, for synthetic
@@ -68,7 +69,7 @@ def register(*, session: Session, body, token: str | None, protocol: RobotProtoc
         raise Invalid(OWN_BUDGET)
     participant, token, created = participants.register(
         session=session, body=body.registration(), token=token, conditions={a: "" for a in protocol.algorithms},
-        active_minutes=active_minutes, rng=rng, cohort=cohort, study="robot")
+        active_minutes=active_minutes, rng=rng, cohort=cohort, study=study, excluded=excluded, status=status)
     if created:
         practice_step = steps(body.practice_seconds) if body.practice_seconds else protocol.practice_step
         algorithm, overrides = PRACTICE_LEARNER

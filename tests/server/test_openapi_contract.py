@@ -199,7 +199,7 @@ def test_each_documented_refusal_answers_as_its_schema_says(api):
         ("GET /api/admin/summary", dict(url="/api/admin/summary", headers=token), 401, "admin token required"),
         ("GET /api/participants/{participant_id}/trial",
          dict(url=f"/api/participants/{robot['participant_id']}/trial", headers=bearer(robot_token)),
-         403, "token belongs to the other study's participant"),
+         403, "token belongs to another study's participant"),
     ]
     for label, request, status, detail in cases:
         method = label.split()[0]

@@ -73,9 +73,9 @@ def test_a_worker_takes_part_once_across_both_studies(robot_api):
     assert (r.status_code, r.json()) == (409, {"detail": "already participated"})
     # each study's token opens only its own study's doors
     r = robot_api.get(f"/api/participants/{me['participant_id']}/trial", headers=bearer(token))
-    assert (r.status_code, r.json()) == (403, {"detail": "token belongs to the other study's participant"})
+    assert (r.status_code, r.json()) == (403, {"detail": "token belongs to another study's participant"})
     r = robot_api.get(f"/api/robot-study/participants/{dog['participant_id']}", headers=bearer(dog["token"]))
-    assert (r.status_code, r.json()) == (403, {"detail": "token belongs to the other study's participant"})
+    assert (r.status_code, r.json()) == (403, {"detail": "token belongs to another study's participant"})
 
 
 @pytest.mark.parametrize("body, detail", [

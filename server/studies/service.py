@@ -1,0 +1,215 @@
+"""Studies as rows: create, read, change status, copy; the two default studies; each study's protocol.
+
+A study has a kind (dog or robot: which page, protocol and participant path) and a
+status that only moves as TRANSITIONS allows:
+
+    draft -> open | closed      open -> paused | closed      paused -> open | closed
+
+A study's protocol is fixed when it is made (a changed protocol is a new study: `copy`);
+the two default studies, `dog` and `robot`, take theirs from `coachlab serve --protocol /
+--robot-protocol` at every start (the dog's facts checked against its participants', as
+`server.dog.export.facts_conflict` does). Plain functions with keyword-only arguments.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from pydantic import BaseModel, ValidationError
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from server.core.db import lock_assignment, utcnow
+from server.core.errors import (
+    BAD_SLUG,
+    BAD_TRANSITION,
+    DUPLICATE_SLUG,
+    UNKNOWN_EXCLUSION,
+    UNKNOWN_STUDY,
+    Conflict,
+    Invalid,
+    NotFound,
+)
+from server.participants.service import holding
+from server.participants.tables import Participant
+from server.studies.tables import Study
+from study.dog.protocol import Protocol
+from study.robot_study.protocol import RobotProtocol
+
+KINDS: dict[str, type[BaseModel]] = {"dog": Protocol, "robot": RobotProtocol}
+"""A study's kind -> the class its protocol validates as."""
+STATUSES = ("draft", "open", "paused", "closed")
+TRANSITIONS = {"draft": {"open", "closed"}, "open": {"paused", "closed"}, "paused": {"open", "closed"}, "closed": set()}
+DEFAULT_STUDIES = {"dog": "The dog study", "robot": "The robot study"}
+"""The default studies' slugs (each its kind's name) and titles: /study/ and /robot-study/ are theirs."""
+SLUG_RE = re.compile(r"[a-z0-9][a-z0-9-]{0,63}")
+
+
+def check_slug(slug: str) -> str:
+    if not isinstance(slug, str) or not SLUG_RE.fullmatch(slug):
+        raise Invalid(BAD_SLUG)
+    return slug
+
+
+def validate_protocol(kind: str, data: dict | None) -> BaseModel:
+    """The protocol of `kind` from its JSON, checked exactly as `--protocol` / `--robot-protocol` files are
+    (study.dog.protocol.load_protocol); None is the kind's default. Invalid names the JSON path at fault."""
+    model = KINDS[kind]
+    if data is None:
+        return model()
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(["protocol", *(str(p) for p in first["loc"])])
+        raise Invalid(f"{where}: {first['msg'].removeprefix('Value error, ')}") from None
+
+
+def facts_of(kind: str, protocol: BaseModel) -> dict:
+    """What an analysis needs of a protocol: the dog's `facts()`; a robot protocol's settings without its texts."""
+    facts = protocol.facts() if kind == "dog" else protocol.model_dump(mode="json", exclude={"texts"})
+    return json.loads(json.dumps(facts))  # as stored: tuples become lists
+
+
+def get_study(*, session: Session, slug: str, lock: bool = False) -> Study:
+    """The study with this slug (NotFound otherwise); `lock` holds its row to the end of the transaction."""
+    query = select(Study).where(Study.slug == slug)
+    study = session.scalar(query.with_for_update() if lock else query)
+    if study is None:
+        raise NotFound(UNKNOWN_STUDY)
+    return study
+
+
+def list_studies(*, session: Session) -> list[Study]:
+    return list(session.scalars(select(Study).order_by(Study.created_at, Study.slug)))
+
+
+def _exclusions(session: Session, slug: str, exclude: list[str] | tuple[str, ...]) -> list[str]:
+    wanted = sorted({s for s in exclude if s != slug})
+    known = set(session.scalars(select(Study.slug).where(Study.slug.in_(wanted)))) if wanted else set()
+    if known != set(wanted):
+        raise Invalid(UNKNOWN_EXCLUSION)
+    return wanted
+
+
+def create_study(*, session: Session, slug: str, kind: str, title: str | None = None, protocol: dict | None = None,
+                 exclude_studies: list[str] | tuple[str, ...] = ()) -> Study:
+    """A new study, a draft. Invalid (bad slug, protocol or exclusion) or Conflict (the slug is taken): nothing stored."""
+    check_slug(slug)
+    if kind not in KINDS:
+        raise Invalid(f"kind: one of {', '.join(KINDS)}")
+    model = validate_protocol(kind, protocol)
+    if session.get(Study, slug) is not None:
+        raise Conflict(DUPLICATE_SLUG)
+    study = Study(slug=slug, kind=kind, title=title if title is not None else slug,
+                  protocol=stored(protocol), facts=facts_of(kind, model), status="draft",
+                  exclude_studies=_exclusions(session, slug, exclude_studies), created_at=utcnow())
+    session.add(study)
+    session.flush()
+    return study
+
+
+def change_study(*, session: Session, slug: str, status: str | None = None, title: str | None = None,
+                 exclude_studies: list[str] | None = None) -> Study:
+    """A study's new status (as TRANSITIONS allows; the same status again changes nothing), title or exclusions.
+    One transaction: a refused change changes nothing."""
+    study = get_study(session=session, slug=slug, lock=True)
+    if exclude_studies is not None:
+        study.exclude_studies = _exclusions(session, slug, exclude_studies)
+    if title is not None:
+        study.title = title
+    if status is not None and status != study.status:
+        if status not in TRANSITIONS[study.status]:
+            raise Conflict(BAD_TRANSITION)
+        now = utcnow()
+        if status == "open" and study.opened_at is None:
+            study.opened_at = now
+        if status == "closed":
+            study.closed_at = now
+        study.status = status
+    return study
+
+
+def copy_study(*, session: Session, slug: str, new_slug: str, title: str | None = None) -> Study:
+    """A new draft with the study's kind, protocol and exclusions (a changed protocol is a new study)."""
+    source = get_study(session=session, slug=slug)
+    return create_study(session=session, slug=new_slug, kind=source.kind,
+                        title=title if title is not None else f"{source.title} (copy)",
+                        protocol=source.protocol, exclude_studies=source.exclude_studies)
+
+
+def stored(data: dict | None) -> dict:
+    """A protocol as a study keeps it: the JSON as the researcher gave it ({} for the kind's default), since a
+    protocol's dump leaves out what the page must never see (the check's right answers)."""
+    return json.loads(json.dumps(data or {}))
+
+
+def protocol_file_data(path: Path | str | None) -> dict | None:
+    """The JSON of a protocol file load_protocol has read already (None: no file, the default)."""
+    return None if path is None else json.loads(Path(path).read_text())
+
+
+def ensure_default_studies(*, session: Session, protocols: dict[str, dict | None]) -> None:
+    """The default studies (`dog`, `robot`) serve these protocols (their JSON; None the default): made if missing
+    (open, excluding each other), else given the protocol (the caller checks the dog's facts first:
+    server.dog.export.facts_conflict)."""
+    lock_assignment(session)
+    for slug, given in protocols.items():
+        data, facts = stored(given), facts_of(slug, validate_protocol(slug, given))
+        study = session.get(Study, slug)
+        if study is None:
+            now = utcnow()
+            session.add(Study(slug=slug, kind=slug, title=DEFAULT_STUDIES[slug], protocol=data, facts=facts,
+                              status="open", exclude_studies=[s for s in DEFAULT_STUDIES if s != slug],
+                              created_at=now, opened_at=now))
+        elif (study.protocol, study.facts) != (data, facts):
+            study.protocol, study.facts = data, facts
+
+
+@dataclass(frozen=True)
+class Served:
+    """A study as a request serves it: its protocol parsed once, the dog's trials computed once."""
+
+    slug: str
+    kind: str
+    protocol: BaseModel
+    trials: dict
+    """condition -> its trials (the dog's); empty for the robot."""
+
+
+class StudyProtocols:
+    """Each study's parsed protocol, per app: a study's protocol is fixed once made (the default studies'
+    at start-up, before any request), so it is parsed once; its status is read afresh by every request."""
+
+    def __init__(self) -> None:
+        self._served: dict[str, Served] = {}
+
+    def served(self, study: Study) -> Served:
+        found = self._served.get(study.slug)
+        if found is None or found.kind != study.kind:
+            protocol = validate_protocol(study.kind, study.protocol)
+            trials = {c: protocol.trials(c) for c in protocol.conditions} if study.kind == "dog" else {}
+            found = self._served[study.slug] = Served(study.slug, study.kind, protocol, trials)
+        return found
+
+
+def conditions_of(served: Served) -> list[str]:
+    return list(served.protocol.conditions) if served.kind == "dog" else list(served.protocol.algorithms)
+
+
+def counts(*, session: Session, active_minutes: float, slug: str | None = None) -> dict[str, dict[str, dict[str, dict]]]:
+    """Per study, cohort and condition: started, completed, active (holding a place) and abandoned."""
+    query = select(Participant.study, Participant.cohort, Participant.condition, func.count(),
+                   func.count().filter(Participant.status == "completed"),
+                   func.count().filter(holding(active_minutes) & (Participant.status != "completed")))
+    if slug is not None:
+        query = query.where(Participant.study == slug)
+    out: dict = {}
+    for study, cohort, condition, started, completed, active in session.execute(
+            query.group_by(Participant.study, Participant.cohort, Participant.condition)):
+        out.setdefault(study, {}).setdefault(cohort, {})[condition] = {
+            "started": started, "completed": completed, "active": active, "abandoned": started - completed - active}
+    return out
