@@ -12,7 +12,7 @@ import importlib
 import math
 import sys
 
-COMMANDS = ("serve", "backup", "export", "report", "crowd", "power", "cliff", "robot", "replay")
+COMMANDS = ("serve", "study", "backup", "export", "report", "crowd", "power", "cliff", "robot", "replay")
 
 
 class UsageError(Exception):

@@ -22,7 +22,7 @@ from pydantic import BaseModel, ValidationError
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from server.core.db import lock_assignment, utcnow
+from server.core.db import lock_assignment, make_engine, make_session_factory, utcnow
 from server.core.errors import (
     BAD_SLUG,
     BAD_TRANSITION,
@@ -33,6 +33,7 @@ from server.core.errors import (
     Invalid,
     NotFound,
 )
+from server.core.migrate import upgrade
 from server.participants.service import holding
 from server.participants.tables import Participant
 from server.studies.tables import Study
@@ -213,3 +214,43 @@ def counts(*, session: Session, active_minutes: float, slug: str | None = None) 
         out.setdefault(study, {}).setdefault(cohort, {})[condition] = {
             "started": started, "completed": completed, "active": active, "abandoned": started - completed - active}
     return out
+
+
+def describe(study: Study, counted: dict, *, detail: bool = False) -> dict:
+    """A study as the admin API and `coachlab study --format json` give it (schemas.StudyOut, StudyDetail)."""
+    out = {"slug": study.slug, "kind": study.kind, "title": study.title, "status": study.status,
+           "exclude_studies": list(study.exclude_studies or []), "created_at": study.created_at,
+           "opened_at": study.opened_at, "closed_at": study.closed_at, "counts": counted.get(study.slug, {})}
+    if detail:
+        out |= {"protocol": study.protocol or {}, "facts": study.facts}
+    return out
+
+
+def described(*, session: Session, active_minutes: float, slug: str | None = None) -> list[dict] | dict:
+    """Every study described (slug None), or the one with this slug in detail."""
+    if slug is None:
+        counted = counts(session=session, active_minutes=active_minutes)
+        return [describe(s, counted) for s in list_studies(session=session)]
+    study = get_study(session=session, slug=slug)
+    return describe(study, counts(session=session, active_minutes=active_minutes, slug=slug), detail=True)
+
+
+ACTIONS = {"create": create_study, "change": change_study, "copy": copy_study}
+
+
+def on_database(database_url: str, action: str, *, active_minutes: float = 30.0, **kwargs) -> list[dict] | dict:
+    """One study command on a database (migrated first, as `coachlab serve` does), in one transaction:
+    "list", "show" (slug=) or an ACTIONS name with its arguments; the result described. StudyError on bad input."""
+    engine = make_engine(database_url)
+    try:
+        upgrade(engine)
+        with make_session_factory(engine)() as session, session.begin():
+            if action == "list":
+                return described(session=session, active_minutes=active_minutes)
+            if action == "show":
+                return described(session=session, active_minutes=active_minutes, slug=kwargs["slug"])
+            study = ACTIONS[action](session=session, **kwargs)
+            session.flush()
+            return describe(study, counts(session=session, active_minutes=active_minutes, slug=study.slug), detail=True)
+    finally:
+        engine.dispose()

@@ -1,0 +1,51 @@
+"""Request and response bodies of the studies' admin API (and `coachlab study --format json`)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from server.participants.schemas import ConditionSummary
+
+Kind = Literal["dog", "robot"]
+Status = Literal["draft", "open", "paused", "closed"]
+
+
+class StudyCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    slug: str = Field(description="URL-safe and unique: 1 to 64 lowercase letters, digits and hyphens.")
+    kind: Kind = Field(description="dog or robot: the study's page, protocol and participant path.")
+    title: str | None = Field(None, max_length=200, description="Default: the slug.")
+    protocol: dict | None = Field(None, description="A protocol of the kind, as a --protocol / --robot-protocol file "
+                                                    "holds it (default: the kind's default).")
+    exclude_studies: list[str] = Field([], description="Studies whose participants may not take part in this one.")
+
+
+class StudyChange(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    status: Status | None = Field(None, description="draft -> open | closed; open -> paused | closed; paused -> "
+                                                    "open | closed; closed stays closed.")
+    title: str | None = Field(None, max_length=200)
+    exclude_studies: list[str] | None = None
+
+
+class StudyOut(BaseModel):
+    slug: str
+    kind: Kind
+    title: str
+    status: Status
+    exclude_studies: list[str]
+    created_at: datetime
+    opened_at: datetime | None
+    closed_at: datetime | None
+    counts: dict[str, dict[str, ConditionSummary]] = Field(
+        description="cohort -> condition -> started, completed, active and abandoned participants.")
+
+
+class StudyDetail(StudyOut):
+    protocol: dict = Field(description="The protocol as given ({}: the kind's default).")
+    facts: dict | None = Field(description="What an analysis needs of the protocol (study.json).")
