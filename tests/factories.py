@@ -99,7 +99,7 @@ def synthetic_export(folder, *, kind: str = "policy-dependent", participants: in
             pid = f"{condition[:3]}{i:03d}"
             people.append({"participant_id": pid, "platform": "direct", "condition": condition, "prior_label": label,
                            "status": "completed", "n_responses": len(trials), "cohort": "synthetic",
-                           "comprehension_attempts": 0}
+                           "comprehension_attempts": 0, "study": "dog"}
                           | {c: "" for c in ("worker_hash", "assignment_id", "hit_id", "study_id", "session_id",
                                              "started_at", "completed_at", "completion_code")})
             for j, t in enumerate(trials):
@@ -108,7 +108,8 @@ def synthetic_export(folder, *, kind: str = "policy-dependent", participants: in
                                   "state_x": t.state[0], "state_y": t.state[1], "action": t.action,
                                   "next_x": t.next_state[0], "next_y": t.next_state[1], "value": value[i, j],
                                   "touched": int(touched[i, j]), "shown_at": "", "answered_at": "",
-                                  "latency_ms": round(float(ms[i, j]), 1), "trial_index": j, "cohort": "synthetic"})
+                                  "latency_ms": round(float(ms[i, j]), 1), "trial_index": j, "cohort": "synthetic",
+                                  "study": "dog"})
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "responses.csv").write_text(to_csv(responses, RESPONSE_COLUMNS), encoding="utf-8")

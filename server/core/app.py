@@ -50,6 +50,8 @@ from server.participants import form_routes as forms
 from server.robot_study import admin_routes as robot_admin
 from server.robot_study import routes as robot
 from server.robot_study.jobs import RobotJobs
+from server.studies import admin_routes as studies_admin
+from server.studies import routes as studies_pages
 from server.studies.service import StudyProtocols, ensure_default_studies, protocol_file_data
 from study.dog.protocol import load_protocol
 from study.robot_study.protocol import RobotProtocol
@@ -134,7 +136,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _internal(_request: Request, _exc: Exception) -> JSONResponse:
         return JSONResponse({"detail": INTERNAL}, status_code=500)
 
-    for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin):
+    for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin, studies_admin, studies_pages):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)

@@ -23,20 +23,22 @@ from server.participants.forms import (
     check_attempts,
 )
 from server.participants.tables import Participant, Response, StudyMeta
+from server.studies.tables import Study
 
 RESPONSE_COLUMNS = [
     "participant_id", "platform", "condition", "prior_label", "phase", "episode", "step",
     "state_x", "state_y", "action", "next_x", "next_y", "value", "touched",
-    "shown_at", "answered_at", "latency_ms", "trial_index", "cohort",
+    "shown_at", "answered_at", "latency_ms", "trial_index", "cohort", "study",
 ]
 PARTICIPANT_COLUMNS = [
     "participant_id", "platform", "worker_hash", "assignment_id", "hit_id", "study_id", "session_id",
     "condition", "prior_label", "status", "started_at", "completed_at", "completion_code", "n_responses",
-    "cohort", "comprehension_attempts",
+    "cohort", "comprehension_attempts", "study",
 ]
 STUDY_KEY = "study"
-def response_rows_from(session: Session) -> list[dict]:
-    query = select(Response, Participant).join(Participant).order_by(Response.participant_id, Response.trial_index)
+def response_rows_from(session: Session, study: str = "dog") -> list[dict]:
+    query = (select(Response, Participant).join(Participant).where(Participant.study == study)
+             .order_by(Response.participant_id, Response.trial_index))
     rows = []
     for r, p in session.execute(query):
         rows.append({
@@ -44,16 +46,16 @@ def response_rows_from(session: Session) -> list[dict]:
             "phase": r.phase, "episode": r.episode, "step": r.step, "state_x": r.state[0], "state_y": r.state[1],
             "action": r.action, "next_x": r.next_state[0], "next_y": r.next_state[1], "value": r.value,
             "touched": int(r.touched), "shown_at": iso_time(r.shown_at), "answered_at": iso_time(r.answered_at),
-            "latency_ms": "" if r.client_ms is None else r.client_ms, "trial_index": r.trial_index,
+            "latency_ms": "" if r.client_ms is None else r.client_ms, "trial_index": r.trial_index, "study": p.study,
         })
     return rows
 
 
-def participant_rows_from(session: Session) -> list[dict]:
+def participant_rows_from(session: Session, study: str = "dog") -> list[dict]:
     salt = session.get(StudyMeta, "export_salt").value
     attempts = check_attempts(session)
     rows = []
-    for p in session.scalars(select(Participant).where(Participant.study == "dog")
+    for p in session.scalars(select(Participant).where(Participant.study == study)
                              .order_by(Participant.started_at, Participant.id)):
         rows.append({
             "participant_id": p.id, "platform": p.platform, "cohort": p.cohort,
@@ -62,17 +64,17 @@ def participant_rows_from(session: Session) -> list[dict]:
             "session_id": p.session_id or "", "condition": p.condition, "prior_label": p.prior_label,
             "status": p.status, "started_at": iso_time(p.started_at), "completed_at": iso_time(p.completed_at),
             "completion_code": p.completion_code, "n_responses": p.n_responses,
-            "comprehension_attempts": attempts.get(p.id, 0),
+            "comprehension_attempts": attempts.get(p.id, 0), "study": p.study,
         })
     return rows
 
 
-def questionnaire_rows_from(session: Session) -> list[dict]:
-    return answer_rows_from(session, QUESTIONNAIRE)
+def questionnaire_rows_from(session: Session, study: str = "dog") -> list[dict]:
+    return answer_rows_from(session, QUESTIONNAIRE, study=study)
 
 
-def comprehension_rows_from(session: Session) -> list[dict]:
-    return answer_rows_from(session, CHECK)
+def comprehension_rows_from(session: Session, study: str = "dog") -> list[dict]:
+    return answer_rows_from(session, CHECK, study=study)
 
 
 class FactsConflict(ValueError):
@@ -102,12 +104,15 @@ def save_study_facts(session_factory: sessionmaker[Session], facts: dict) -> Non
         if (why := facts_conflict(session, facts)) is not None:
             raise FactsConflict(why)
         session.merge(StudyMeta(key=STUDY_KEY, value=json.dumps(facts, sort_keys=True)))
+        study = session.get(Study, "dog")  # the default dog study's: what study.json exports
+        if study is not None:
+            study.facts = json.loads(json.dumps(facts))
 
 
-def study_facts_from(session: Session) -> dict | None:
-    """The facts the server stored, or None for a database no server of this version has served."""
-    row = session.get(StudyMeta, STUDY_KEY)
-    return json.loads(row.value) if row is not None else None
+def study_facts_from(session: Session, study: str = "dog") -> dict | None:
+    """The study's facts (server.studies), or None for a study whose protocol no server has served yet."""
+    row = session.get(Study, study)
+    return row.facts if row is not None else None
 
 
 def response_rows(*, database_url: str) -> list[dict]:

@@ -113,7 +113,7 @@ def record_questionnaire(*, session: Session, participant: Participant, body: Qu
     return len(answers), True
 
 
-FORM_COLUMNS = ["participant_id", "cohort", "condition", "attempt", "item", "answer", "correct", "answered_at"]
+FORM_COLUMNS = ["participant_id", "cohort", "condition", "attempt", "item", "answer", "correct", "answered_at", "study"]
 """The columns of the questionnaire and comprehension exports, every study's."""
 
 DONE_ITEM = "_submitted"
@@ -139,7 +139,7 @@ def answer_rows_from(session: Session, form: str, study: str = "dog") -> list[di
              .order_by(FormAnswer.participant_id, FormAnswer.attempt, FormAnswer.id))
     return [{"participant_id": a.participant_id, "cohort": cohort, "condition": condition, "attempt": a.attempt,
              "item": a.item, "answer": a.answer, "correct": "" if a.correct is None else int(a.correct),
-             "answered_at": a.answered_at.isoformat(timespec="milliseconds")}
+             "answered_at": a.answered_at.isoformat(timespec="milliseconds"), "study": study}
             for a, cohort, condition in session.execute(query)]
 
 

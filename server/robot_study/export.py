@@ -27,9 +27,9 @@ PARTICIPANT_COLUMNS = [
     "started_at", "completed_at", "budget_seconds", "score", "test_successes", "test_episodes",
     "feedback_plus1", "feedback_plus4", "feedback_minus1", "feedback_total", "feedback_per_minute",
     "double_share", "feedback_trend", "feedback_bins", "curve_final", "curve_error",
-    "training_session_id", "practice_session_id", "completion_code",
+    "training_session_id", "practice_session_id", "completion_code", "study",
 ]
-CURVE_COLUMNS = ["participant_id", "algorithm", "behavior", "cohort", "status", "t", "step", "success"]
+CURVE_COLUMNS = ["participant_id", "algorithm", "behavior", "cohort", "status", "t", "step", "success", "study"]
 
 
 def _blank(v, digits: int = 6):
@@ -47,14 +47,15 @@ def _presses(session: Session) -> dict[str, list[tuple[int, float]]]:
     return out
 
 
-def participant_rows_from(session: Session) -> list[dict]:
+def participant_rows_from(session: Session, study: str = "robot") -> list[dict]:
     salt = session.get(StudyMeta, "export_salt").value
     presses = _presses(session)
     wins = defaultdict(int)
     for pid, success in session.execute(select(RobotTestEpisode.participant_id, RobotTestEpisode.success)):
         wins[pid] += bool(success)
     rows = []
-    query = select(Participant, RobotRun).join(RobotRun).order_by(Participant.started_at, Participant.id)
+    query = (select(Participant, RobotRun).join(RobotRun).where(Participant.study == study)
+             .order_by(Participant.started_at, Participant.id))
     for p, run in session.execute(query):
         trained = run.training_session_id is not None and run.phase not in ("practice", "training")
         fb = summarize(presses.get(run.training_session_id, []), dt=DT, limit_step=run.budget_step) if trained else None
@@ -71,25 +72,25 @@ def participant_rows_from(session: Session) -> list[dict]:
             "feedback_bins": json.dumps([round(b, 3) for b in fb.bins]) if fb else "",
             "curve_final": run.curve[-1]["success"] if run.curve else "", "curve_error": run.curve_error or "",
             "training_session_id": run.training_session_id or "", "practice_session_id": run.practice_session_id,
-            "completion_code": p.completion_code,
+            "completion_code": p.completion_code, "study": p.study,
         })
     return rows
 
 
-def curve_rows_from(session: Session) -> list[dict]:
+def curve_rows_from(session: Session, study: str = "robot") -> list[dict]:
     rows = []
-    query = (select(Participant, RobotRun).join(RobotRun).where(RobotRun.curve.is_not(None))
+    query = (select(Participant, RobotRun).join(RobotRun).where(RobotRun.curve.is_not(None), Participant.study == study)
              .order_by(Participant.started_at, Participant.id))
     for p, run in session.execute(query):
         for point in run.curve:
             rows.append({"participant_id": p.id, "algorithm": p.condition, "behavior": run.behavior,
                          "cohort": p.cohort, "status": p.status, "t": point["t"], "step": point["step"],
-                         "success": point["success"]})
+                         "success": point["success"], "study": p.study})
     return rows
 
 
-def questionnaire_rows_from(session: Session) -> list[dict]:
-    return answer_rows_from(session, QUESTIONNAIRE, study="robot")
+def questionnaire_rows_from(session: Session, study: str = "robot") -> list[dict]:
+    return answer_rows_from(session, QUESTIONNAIRE, study=study)
 
 
 EXPORTS = {

@@ -7,7 +7,9 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from server.dog.schemas import StudyOut as StudyOutDog
 from server.participants.schemas import ConditionSummary
+from server.robot_study.schemas import RobotStudyOut
 
 Kind = Literal["dog", "robot"]
 Status = Literal["draft", "open", "paused", "closed"]
@@ -49,3 +51,19 @@ class StudyOut(BaseModel):
 class StudyDetail(StudyOut):
     protocol: dict = Field(description="The protocol as given ({}: the kind's default).")
     facts: dict | None = Field(description="What an analysis needs of the protocol (study.json).")
+
+
+class StudyHead(BaseModel):
+    slug: str
+    kind: Kind
+    title: str
+    status: Status
+    notice: str | None = Field(description="Unless the study is open: why it takes no new participants (a sentence).")
+
+
+class DogStudyPage(StudyHead, StudyOutDog):
+    """A dog study's page: GET /api/study's body, with the study's slug, kind, title and status."""
+
+
+class RobotStudyPage(StudyHead, RobotStudyOut):
+    """A robot study's page: GET /api/robot-study's body, with the study's slug, kind, title and status."""

@@ -176,6 +176,8 @@ class Served:
 
     slug: str
     kind: str
+    created_at: object
+    """Which study of this slug (tests make a slug again in a wiped database; a study itself is never deleted)."""
     protocol: BaseModel
     trials: dict
     """condition -> its trials (the dog's); empty for the robot."""
@@ -190,10 +192,10 @@ class StudyProtocols:
 
     def served(self, study: Study) -> Served:
         found = self._served.get(study.slug)
-        if found is None or found.kind != study.kind:
+        if found is None or (found.kind, found.created_at) != (study.kind, study.created_at):
             protocol = validate_protocol(study.kind, study.protocol)
             trials = {c: protocol.trials(c) for c in protocol.conditions} if study.kind == "dog" else {}
-            found = self._served[study.slug] = Served(study.slug, study.kind, protocol, trials)
+            found = self._served[study.slug] = Served(study.slug, study.kind, study.created_at, protocol, trials)
         return found
 
 

@@ -156,7 +156,7 @@ def test_exports_hide_worker_ids_and_neutralise_formulas(api, admin):
     assert rows[0]["assignment_id"].startswith("'=") and rows[0]["hit_id"] == "'+SUM(1)"
     assert list(rows[0]) == ["participant_id", "platform", "worker_hash", "assignment_id", "hit_id", "study_id",
                              "session_id", "condition", "prior_label", "status", "started_at", "completed_at",
-                             "completion_code", "n_responses", "cohort", "comprehension_attempts"]
+                             "completion_code", "n_responses", "cohort", "comprehension_attempts", "study"]
 
 
 def test_summary_counts_started_completed_and_abandoned(api, admin, live_server):

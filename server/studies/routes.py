@@ -1,0 +1,70 @@
+"""A study's participant side by its slug: what its page renders, eligibility and registration (either kind).
+
+A participant's own routes stay where they are for the study's kind (/api/participants/{id}/...,
+/api/robot-study/participants/{id}/...): the token says which study they belong to."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Response, status
+from sqlalchemy.orm import Session
+
+from server.core.deps import DatabaseDep, RngDep, SettingsDep, StudiesDep, TokenDep
+from server.core.errors import (ALREADY_PARTICIPATED, OPTIONAL_BEARER, UNKNOWN_STUDY, Invalid, documented)
+from server.dog import participant_routes as dog
+from server.dog import routes as dog_page
+from server.participants import service as participants
+from server.participants.schemas import Eligibility, Registered
+from server.robot_study import routes as robot
+from server.robot_study.schemas import RobotRegistered, RobotRegistration
+from server.studies import service
+from server.studies.schemas import DogStudyPage, RobotStudyPage
+from server.studies.service import StudyProtocols
+
+router = APIRouter(prefix="/api/studies", tags=["studies"])
+NO_BUDGETS = "budget_seconds and practice_seconds are for a robot study's synthetic participants"
+
+
+def _page(*, session: Session, slug: str, studies: StudyProtocols) -> DogStudyPage | RobotStudyPage:
+    study = service.get_study(session=session, slug=slug)
+    served = studies.served(study)
+    head = {"slug": study.slug, "kind": study.kind, "title": study.title, "status": study.status,
+            "notice": participants.NEW_REFUSED.get(study.status)}
+    if study.kind == "dog":
+        return DogStudyPage(**head, **dict(dog_page.study_out(served.protocol)))
+    return RobotStudyPage(**head, **robot.study_out(served.protocol))
+
+
+@router.get("/{slug}", response_model=DogStudyPage | RobotStudyPage, responses=documented((404, UNKNOWN_STUDY)))
+async def get_study(slug: str, db: DatabaseDep, studies: StudiesDep) -> DogStudyPage | RobotStudyPage:
+    """What the study's page renders (as GET /api/study or /api/robot-study for its kind), with its kind and status
+    and, unless it is open, why it takes no new participants."""
+    return await db.run(_page, kind="read", slug=slug, studies=studies)
+
+
+def _eligibility(*, session: Session, slug: str, body, token: str | None) -> str:
+    study = service.get_study(session=session, slug=slug)
+    return participants.eligibility(session=session, body=body, token=token, study=slug,
+                                    excluded=study.exclude_studies, status=study.status)
+
+
+@router.post("/{slug}/eligibility", response_model=Eligibility, openapi_extra=OPTIONAL_BEARER,
+             responses=documented((404, UNKNOWN_STUDY), (409, ALREADY_PARTICIPATED),
+                                  *((409, d) for d in participants.NEW_REFUSED.values())))
+async def check_eligibility(slug: str, body: RobotRegistration, db: DatabaseDep, token: TokenDep) -> Eligibility:
+    """Before consent: may these platform ids (and this stored token) take part in this study, or resume?"""
+    return Eligibility(status=await db.run(_eligibility, kind="read", slug=slug, body=body.registration(),
+                                           token=token))
+
+
+@router.post("/{slug}/participants", response_model=Registered | RobotRegistered, status_code=status.HTTP_201_CREATED,
+             openapi_extra=OPTIONAL_BEARER,
+             responses={**robot.REGISTER_RESPONSES, **documented((404, UNKNOWN_STUDY), (422, NO_BUDGETS))})
+async def register(slug: str, body: RobotRegistration, db: DatabaseDep, studies: StudiesDep, token: TokenDep,
+                   settings: SettingsDep, rng: RngDep, response: Response) -> Registered | RobotRegistered:
+    """Start a participant in this study (the body and answers of its kind's registration), or resume one (200)."""
+    study = await db.run(service.get_study, kind="read", slug=slug)
+    if study.kind == "robot":
+        return await robot.registered(db, slug, body, token, studies, settings, rng, response)
+    if body.budget_seconds is not None or body.practice_seconds is not None:
+        raise Invalid(NO_BUDGETS)
+    return await dog.registered(db, slug, body.registration(), token, studies, settings, rng, response)
