@@ -5,11 +5,15 @@ A participant's own routes stay where they are for the study's kind (/api/partic
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Response, status
+from pathlib import Path
+
+from fastapi import APIRouter, Request, Response, status
+from fastapi.responses import HTMLResponse, RedirectResponse
 from sqlalchemy.orm import Session
 
 from server.core.deps import DatabaseDep, RngDep, SettingsDep, StudiesDep, TokenDep
-from server.core.errors import (ALREADY_PARTICIPATED, OPTIONAL_BEARER, UNKNOWN_STUDY, Invalid, documented)
+from server.core.errors import ALREADY_PARTICIPATED, OPTIONAL_BEARER, UNKNOWN_STUDY, Invalid, documented
+from server.core.web import PAGE_POLICY
 from server.dog import participant_routes as dog
 from server.dog import routes as dog_page
 from server.participants import service as participants
@@ -20,7 +24,7 @@ from server.studies import service
 from server.studies.schemas import DogStudyPage, RobotStudyPage
 from server.studies.service import StudyProtocols
 
-router = APIRouter(prefix="/api/studies", tags=["studies"])
+router = APIRouter(tags=["studies"])
 NO_BUDGETS = "budget_seconds and practice_seconds are for a robot study's synthetic participants"
 
 
@@ -34,7 +38,8 @@ def _page(*, session: Session, slug: str, studies: StudyProtocols) -> DogStudyPa
     return RobotStudyPage(**head, **robot.study_out(served.protocol))
 
 
-@router.get("/{slug}", response_model=DogStudyPage | RobotStudyPage, responses=documented((404, UNKNOWN_STUDY)))
+@router.get("/api/studies/{slug}", response_model=DogStudyPage | RobotStudyPage,
+            responses=documented((404, UNKNOWN_STUDY)))
 async def get_study(slug: str, db: DatabaseDep, studies: StudiesDep) -> DogStudyPage | RobotStudyPage:
     """What the study's page renders (as GET /api/study or /api/robot-study for its kind), with its kind and status
     and, unless it is open, why it takes no new participants."""
@@ -47,7 +52,7 @@ def _eligibility(*, session: Session, slug: str, body, token: str | None) -> str
                                     excluded=study.exclude_studies, status=study.status)
 
 
-@router.post("/{slug}/eligibility", response_model=Eligibility, openapi_extra=OPTIONAL_BEARER,
+@router.post("/api/studies/{slug}/eligibility", response_model=Eligibility, openapi_extra=OPTIONAL_BEARER,
              responses=documented((404, UNKNOWN_STUDY), (409, ALREADY_PARTICIPATED),
                                   *((409, d) for d in participants.NEW_REFUSED.values())))
 async def check_eligibility(slug: str, body: RobotRegistration, db: DatabaseDep, token: TokenDep) -> Eligibility:
@@ -56,8 +61,8 @@ async def check_eligibility(slug: str, body: RobotRegistration, db: DatabaseDep,
                                            token=token))
 
 
-@router.post("/{slug}/participants", response_model=Registered | RobotRegistered, status_code=status.HTTP_201_CREATED,
-             openapi_extra=OPTIONAL_BEARER,
+@router.post("/api/studies/{slug}/participants", response_model=Registered | RobotRegistered,
+             status_code=status.HTTP_201_CREATED, openapi_extra=OPTIONAL_BEARER,
              responses={**robot.REGISTER_RESPONSES, **documented((404, UNKNOWN_STUDY), (422, NO_BUDGETS))})
 async def register(slug: str, body: RobotRegistration, db: DatabaseDep, studies: StudiesDep, token: TokenDep,
                    settings: SettingsDep, rng: RngDep, response: Response) -> Registered | RobotRegistered:
@@ -68,3 +73,29 @@ async def register(slug: str, body: RobotRegistration, db: DatabaseDep, studies:
     if body.budget_seconds is not None or body.practice_seconds is not None:
         raise Invalid(NO_BUDGETS)
     return await dog.registered(db, slug, body.registration(), token, studies, settings, rng, response)
+
+
+PAGES = Path(__file__).resolve().parents[2] / "static"
+KIND_PAGES = {"dog": ("dog", "/study/"), "robot": ("robot_study", "/robot-study/")}
+"""A kind -> its page's folder in static/ and the URL its files are served under (the default study's)."""
+BASE_POLICY = PAGE_POLICY.replace("base-uri 'none'", "base-uri 'self'")
+"""A study's page names its files relative to its kind's folder (<base>), so it may set a base of this origin."""
+
+
+def _kind(*, session: Session, slug: str) -> str:
+    return service.get_study(session=session, slug=slug).kind
+
+
+@router.get("/s/{slug}", include_in_schema=False)
+async def study_page_slash(slug: str, request: Request) -> RedirectResponse:
+    query = f"?{request.url.query}" if request.url.query else ""
+    return RedirectResponse(f"/s/{slug}/{query}")
+
+
+@router.get("/s/{slug}/", include_in_schema=False, response_class=HTMLResponse)
+async def study_page(slug: str, db: DatabaseDep) -> HTMLResponse:
+    """The study's participants' page: its kind's page, reading this study's API (static/dog/api.js, studySlug)."""
+    folder, base = KIND_PAGES[await db.run(_kind, kind="read", slug=slug)]
+    html = (PAGES / folder / "index.html").read_text(encoding="utf-8")
+    return HTMLResponse(html.replace("<head>", f'<head>\n  <base href="{base}">', 1),
+                        headers={"Content-Security-Policy": BASE_POLICY, "Cache-Control": "no-store"})

@@ -10,6 +10,13 @@ export class ApiError extends Error {
   }
 }
 
+/** The study this page serves: /s/{slug}/ names it; null on /study/ and /robot-study/ (the default studies,
+ *  whose APIs keep their old URLs). */
+export const studySlug = location.pathname.match(/^\/s\/([a-z0-9][a-z0-9-]*)\//)?.[1] ?? null;
+
+/** Why a 409 refused a registration: the worker took part already, or the study is not taking anyone now. */
+export const TOOK_PART = "already participated";
+
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 export async function call(method, path, { body, token, onRetry } = {}) {

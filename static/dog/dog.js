@@ -2,12 +2,12 @@
 // -> questionnaire -> debrief. The server decides which trial comes next; the page keeps only its token
 // and which introductory screen it was on, so a reload lands exactly where the participant was.
 
-import { ApiError, call, newToken } from "./api.js";
+import { ApiError, call, newToken, studySlug } from "./api.js";
 import { Grid } from "./grid.js";
-import { alreadyTookPart, enterFromPlatform, explain, platformFromUrl, registration, showCompletion } from "./platform.js";
+import { enterFromPlatform, explain, notStarted, platformFromUrl, refused, registration, showCompletion } from "./platform.js";
 import { Examples } from "./examples.js";
 import { Slider } from "./slider.js";
-import { blocked, show, showError } from "./screens.js";
+import { show, showError } from "./screens.js";
 import { storage } from "./storage.js";
 import { buildCheck, buildQuestionnaire, checkAnswers, fillTexts, questionnaireAnswers } from "./texts.js";
 
@@ -56,10 +56,11 @@ async function goTo(name) {
 async function register() {
   if (!store.get().token) store.save({ token: newToken() });
   try {
-    const { data } = await call("POST", "/api/participants", { body: registration(ctx), token: store.get().token });
+    const path = studySlug ? `/api/studies/${studySlug}/participants` : "/api/participants";
+    const { data } = await call("POST", path, { body: registration(ctx), token: store.get().token });
     store.save({ ...data, screen: store.get().screen ?? "instructions" });
   } catch (err) {
-    if (err instanceof ApiError && err.status === 409) return blocked(alreadyTookPart(ctx));
+    if (refused(err, ctx)) return;
     throw err;
   }
   const { screen } = store.get();
@@ -201,9 +202,9 @@ async function start() {
 }
 
 async function main() {
-  study = (await call("GET", "/api/study")).data;
+  study = (await call("GET", studySlug ? `/api/studies/${studySlug}` : "/api/study")).data;
   ctx = platformFromUrl();
-  store = storage(`coachlab:${ctx.platform}:${ctx.worker_id ?? "direct"}`);
+  store = storage(`coachlab:${studySlug ? `s:${studySlug}:` : ""}${ctx.platform}:${ctx.worker_id ?? "direct"}`);
   if (!store.persistent) $("#storage-warning").hidden = false;
   fillTexts(study.texts);
   if (study.texts.comprehension) buildCheck(study.texts.comprehension);
@@ -215,6 +216,7 @@ async function main() {
   $("#walks").textContent = String(study.final_episode);
   new Grid(document.querySelector('[data-grid="instructions"]'), study.layout,
            "The grid: the dog starts left of the green squares; the yellow goal is on the right");
+  if (notStarted(study)) return;
   return guarded(start);
 }
 

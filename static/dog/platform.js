@@ -1,7 +1,7 @@
 // Where the participant came from (MTurk, Prolific or a direct link), what each platform's link
 // must carry, and every message a participant may see about it, each telling them what to do.
 
-import { ApiError, call } from "./api.js";
+import { ApiError, TOOK_PART, call, studySlug } from "./api.js";
 import { blocked, show } from "./screens.js";
 
 const $ = (sel) => document.querySelector(sel);
@@ -104,13 +104,31 @@ export function showCompletion(ctx, done, codeNote) {
 /** Before consent: "new", "resume" (the token's own participant), or null once a worker who took part already
  *  (say, on another assignment, or in the other study) has been told so. */
 export async function eligible(ctx, token) {
+  const path = studySlug ? `/api/studies/${studySlug}/eligibility`
+    : location.pathname.startsWith("/robot-study/") ? "/api/studies/robot/eligibility" : "/api/participants/eligibility";
   try {
-    const { data } = await call("POST", "/api/participants/eligibility", { body: registration(ctx), token });
+    const { data } = await call("POST", path, { body: registration(ctx), token });
     return data.status;
   } catch (err) {
-    if (err instanceof ApiError && err.status === 409) { blocked(alreadyTookPart(ctx)); return null; }
+    if (refused(err, ctx)) return null;
     throw err;
   }
+}
+
+/** A study's page before it opens (GET /api/studies/{slug} says draft): says so, and true. */
+export function notStarted(study) {
+  if (study.status !== "draft") return false;
+  blocked(["This study has not started", `${study.notice[0].toUpperCase()}${study.notice.slice(1)}: come back later.`]);
+  return true;
+}
+
+/** A 409 at registration or before consent, told to the participant: they took part already, or the study
+ *  has not started, is paused or is closed (the server's sentence). False for any other error. */
+export function refused(err, ctx) {
+  if (!(err instanceof ApiError && err.status === 409)) return false;
+  if (err.detail === TOOK_PART) blocked(alreadyTookPart(ctx));
+  else blocked(["This study is not taking part now", `${err.detail[0].toUpperCase()}${err.detail.slice(1)}.`]);
+  return true;
 }
 
 /** The crowd hand-off both studies' pages start with: an MTurk preview shows the task and registers

@@ -4,9 +4,9 @@
 // restarted server) lands where the participant was. The platform rules (eligibility before consent, one
 // participation per worker across both studies, completion codes) are the dog study's own code.
 
-import { ApiError, call, newToken } from "../dog/api.js";
-import { alreadyTookPart, enterFromPlatform, explain, platformFromUrl, registration, showCompletion } from "../dog/platform.js";
-import { blocked, show, showError } from "../dog/screens.js";
+import { ApiError, call, newToken, studySlug } from "../dog/api.js";
+import { enterFromPlatform, explain, notStarted, platformFromUrl, refused, registration, showCompletion } from "../dog/platform.js";
+import { show, showError } from "../dog/screens.js";
 import { storage } from "../dog/storage.js";
 import { buildQuestionnaire, fillTexts, questionnaireAnswers } from "../dog/texts.js";
 import { TestPlayback } from "./playback.js";
@@ -142,10 +142,11 @@ function finish() {
 async function register() {
   if (!store.get().token) store.save({ token: newToken() });
   try {
-    const { data } = await call("POST", "/api/robot-study/participants", { body: registration(ctx), token: store.get().token });
+    const path = studySlug ? `/api/studies/${studySlug}/participants` : "/api/robot-study/participants";
+    const { data } = await call("POST", path, { body: registration(ctx), token: store.get().token });
     store.save({ participant_id: data.participant_id });
   } catch (err) {
-    if (err instanceof ApiError && err.status === 409) return blocked(alreadyTookPart(ctx));
+    if (refused(err, ctx)) return;
     throw err;
   }
   return resume();
@@ -167,9 +168,9 @@ function wire() {
 }
 
 async function main() {
-  study = (await call("GET", "/api/robot-study")).data;
+  study = (await call("GET", studySlug ? `/api/studies/${studySlug}` : "/api/robot-study")).data;
   ctx = platformFromUrl();
-  store = storage(`coachlab:robot:${ctx.platform}:${ctx.worker_id ?? "direct"}`);
+  store = storage(`coachlab:robot:${studySlug ? `s:${studySlug}:` : ""}${ctx.platform}:${ctx.worker_id ?? "direct"}`);
   $("#storage-warning").hidden = store.persistent;
   fillTexts(study.texts);
   $("#instructions-next").textContent = "Start the practice";
@@ -177,6 +178,7 @@ async function main() {
   liveView = new LiveView();
   playback = new TestPlayback();
   wire();
+  if (notStarted(study)) return;
   await guarded(start);
 }
 
