@@ -22,7 +22,8 @@ def register(subparsers) -> None:
                     "the live socket with the scripted trainer (a person-like variation each; or one whose presses "
                     "follow the quality or the advantage of the decision judged), the test and the questionnaire.")
     p.add_argument("--url", required=True, help="the study server, e.g. http://127.0.0.1:8000")
-    p.add_argument("--study", choices=("dog", "robot"), default="dog", help="which study (default dog)")
+    p.add_argument("--study", default="dog", metavar="SLUG",
+                   help="which study: dog or robot (the default studies, default dog) or any study's slug")
     p.add_argument("--participants", type=int, required=True, metavar="N", help="how many to run")
     p.add_argument("--trainer", choices=[t for ts in TRAINERS.values() for t in ts], default=None,
                    help="feedback model: dog policy-dependent (default) or policy-independent; robot scripted "
@@ -40,25 +41,31 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from study.crowd import CrowdError, study_kind
+
     check_range(args.participants, "--participants", 1)
-    if args.concurrency is None:
-        args.concurrency = 10 if args.study == "dog" else 4
-    check_range(args.concurrency, "--concurrency", 1)
-    if args.trainer is None:
-        args.trainer = TRAINERS[args.study][0]
-    if args.trainer not in TRAINERS[args.study]:
-        raise UsageError(f"--trainer {args.trainer} is not one of the {args.study} study's: "
-                         f"{', '.join(TRAINERS[args.study])}")
     url = args.url.rstrip("/")
     if not url.startswith(("http://", "https://")):
         raise UsageError(f"--url {args.url!r} must start with http:// or https://")
-    if args.study == "robot":
+    try:
+        args.kind = study_kind(url, args.study)
+    except CrowdError as exc:
+        raise UsageError(str(exc)) from None
+    if args.concurrency is None:
+        args.concurrency = 10 if args.kind == "dog" else 4
+    check_range(args.concurrency, "--concurrency", 1)
+    if args.trainer is None:
+        args.trainer = TRAINERS[args.kind][0]
+    if args.trainer not in TRAINERS[args.kind]:
+        raise UsageError(f"--trainer {args.trainer} is not one of the {args.kind} study's: "
+                         f"{', '.join(TRAINERS[args.kind])}")
+    if args.kind == "robot":
         return _robot(args, url, tqdm)
-    from study.crowd import CrowdError
     from study.dog.crowd import run_crowd
 
     result = _with_bar(args, tqdm, CrowdError, lambda done: run_crowd(
-        url, args.participants, trainer=args.trainer, concurrency=args.concurrency, seed=args.seed, on_done=done))
+        url, args.participants, trainer=args.trainer, concurrency=args.concurrency, seed=args.seed, on_done=done,
+        study=args.study))
     split = ", ".join(f"{c} {n}" for c, n in result.by_condition.items())
     print(f"completed {result.completed}/{result.participants} participants ({split}) "
           f"[{args.trainer}]")
@@ -97,7 +104,7 @@ def _robot(args: argparse.Namespace, url: str, tqdm) -> int:
     check_range(args.practice_seconds, "--practice-seconds", 1, 600)
     result = _with_bar(args, tqdm, CrowdError, lambda done: run_crowd(
         url, args.participants, concurrency=args.concurrency, seed=args.seed, budget_seconds=args.budget_seconds,
-        practice_seconds=args.practice_seconds, trainer=args.trainer, on_done=done))
+        practice_seconds=args.practice_seconds, trainer=args.trainer, on_done=done, study=args.study))
     split = ", ".join(f"{a} {n}" for a, n in result.by_algorithm.items())
     print(f"completed {result.completed}/{result.participants} robot-study participants ({split}) "
           f"in {result.seconds:.1f} s at concurrency {args.concurrency} [{args.trainer}]")

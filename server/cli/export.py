@@ -15,33 +15,38 @@ def register(subparsers) -> None:
                                           "(docs/live.md), the robot study's robot_participants.csv, robot_curves.csv "
                                           "and robot_questionnaire.csv (docs/robot-study.md) and study.json (the study's facts, read by `coachlab report`).")
     p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    p.add_argument("--study", metavar="SLUG",
+                   help="one study's files only (its kind's, each row with its slug, and its study.json); default: the "
+                        "default studies' files and the live sessions' in DIR, every other study's in DIR/SLUG/")
     p.add_argument("--out", default="export", metavar="DIR", help="folder for the files (default ./export; - prints responses.csv)")
     p.set_defaults(handler=run)
 
 
 def run(args) -> int:
     from server.cli.serve import settings_from
-    from server.core.export import UnreadableDatabase
+    from server.core.export import UnreadableDatabase, read_database
+    from server.studies.export import other_studies, study_files
     from server.dog import export
     from server.live import export as live_export
     from server.robot_study import export as robot_export
 
     settings = settings_from(args)
     try:
+        if args.study is not None:
+            return _one_study(args, settings.database_url)
         files = export.export_files(database_url=settings.database_url,
                                     exports={**export.EXPORTS, **live_export.EXPORTS, **robot_export.EXPORTS})
+        others = read_database(settings.database_url, lambda session: {
+            slug: study_files(session, slug) for slug in other_studies(session)})
     except UnreadableDatabase as exc:
         raise UsageError(str(exc)) from None
     if args.out == "-":
         sys.stdout.write(files["responses.csv"][0])
         return 0
     out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        for name, (text, _) in files.items():
-            (out / name).write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise UsageError(f"cannot write to {out}: {exc.strerror}") from None
+    _write(out, files)
+    for slug, theirs in others.items():
+        _write(out / slug, theirs)
     counts = {name: n for name, (_, n) in files.items()}
     print(f"wrote {out / 'responses.csv'} ({counts['responses.csv']} responses), participants.csv "
           f"({counts['participants.csv']} participants), questionnaire.csv ({counts['questionnaire.csv']} answers), "
@@ -49,5 +54,38 @@ def run(args) -> int:
           f"({counts['live_sessions.csv']} live sessions), live_events.csv ({counts['live_events.csv']} events), "
           f"robot_participants.csv ({counts['robot_participants.csv']} robot-study participants), robot_curves.csv, "
           f"robot_questionnaire.csv"
-          + (" and study.json" if "study.json" in files else " (no study.json: no server has served this database yet)"))
+          + (" and study.json" if "study.json" in files else " (no study.json: no server has served this database yet)")
+          + "".join(f"; {out / slug}/ ({_rows(theirs)})" for slug, theirs in others.items()))
+    return 0
+
+
+def _write(out: Path, files: dict[str, tuple[str, int]]) -> None:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for name, (text, _) in files.items():
+            (out / name).write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise UsageError(f"cannot write to {out}: {exc.strerror}") from None
+
+
+def _rows(files: dict[str, tuple[str, int]]) -> str:
+    return ", ".join(f"{name} {n}" for name, (_, n) in files.items() if name.endswith(".csv"))
+
+
+def _one_study(args, database_url: str) -> int:
+    """`--study SLUG`: that study's files in --out (or its responses / participants CSV on stdout)."""
+    from server.core.errors import StudyError
+    from server.core.export import read_database
+    from server.studies.export import study_files
+
+    try:
+        files = read_database(database_url, lambda session: study_files(session, args.study))
+    except StudyError as exc:
+        raise UsageError(f"{exc.detail}: {args.study}") from None
+    if args.out == "-":
+        sys.stdout.write(files.get("responses.csv", files.get("robot_participants.csv"))[0])
+        return 0
+    out = Path(args.out)
+    _write(out, files)
+    print(f"wrote {out}/: {_rows(files)}" + (" and study.json" if "study.json" in files else ""))
     return 0

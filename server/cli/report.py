@@ -28,10 +28,13 @@ def legacy_argv(argv: list[str]) -> list[str]:
     return ["report", study, *rest]
 
 
-def _source(p: argparse.ArgumentParser, csv_help: str) -> None:
+def _source(p: argparse.ArgumentParser, csv_help: str, study: str | None = None) -> None:
     source = p.add_mutually_exclusive_group(required=True)
     source.add_argument("--csv", metavar="FILE", help=csv_help)
     source.add_argument("--database-url", metavar="URL", help="read the study database directly")
+    if study is not None:
+        p.add_argument("--study", metavar="SLUG", help=f"with --database-url: which {study} study (default {study}, "
+                                                       "the default one); an export of one study: `export --study`")
 
 
 def _output(p: argparse.ArgumentParser) -> None:
@@ -62,7 +65,7 @@ def register(subparsers) -> None:
         description="Per condition n/mean/median/SD and a Wilcoxon signed-rank test against 0, Kruskal-Wallis "
                     "across conditions, pairwise Mann-Whitney with Bonferroni; numbers as R's "
                     "wilcox.test(exact = FALSE, correct = FALSE) and kruskal.test.")
-    _source(dog, "responses.csv from `coachlab export`")
+    _source(dog, "responses.csv from `coachlab export`", "dog")
     dog.add_argument("--participants", metavar="FILE",
                      help="participants.csv: keep only participants with --status (with --csv)")
     dog.add_argument("--study-json", metavar="FILE",
@@ -89,7 +92,7 @@ def register(subparsers) -> None:
         description="Per algorithm n and the final score's mean/median/SD, COACH against TAMER by Mann-Whitney, "
                     "feedback per minute and its trend, the training curves beside the final scores; with --models, "
                     "whether each trainer's presses follow the action's quality (TAMER) or its advantage (COACH).")
-    _source(robot, "robot_participants.csv from `coachlab export`")
+    _source(robot, "robot_participants.csv from `coachlab export`", "robot")
     robot.add_argument("--curves", metavar="FILE",
                        help="robot_curves.csv (with --csv; default: the one beside the CSV, if any)")
     robot.add_argument("--behavior", help="the behaviour to analyse (default: the only one in the data)")
@@ -119,11 +122,20 @@ def _print(written, out: str | None) -> int:
     return 0
 
 
+def _study(args: argparse.Namespace) -> str | None:
+    from server.reports.sources import ReportError
+
+    if args.study is not None and args.csv:
+        raise ReportError("--study goes with --database-url: an export holds one study's rows (`export --study SLUG`)")
+    return args.study
+
+
 def run_dog(args: argparse.Namespace) -> int:
     from server.reports.dog import DogReport, write_dog_report
 
     return _print(write_dog_report(DogReport(
-        csv=args.csv, database_url=args.database_url, participants=args.participants, study_json=args.study_json,
+        csv=args.csv, database_url=args.database_url, study=_study(args), participants=args.participants,
+        study_json=args.study_json,
         episode=args.episode, step=args.step, phase=args.phase,
         status=None if args.all_participants else args.status, cohort=None if args.cohort == "all" else args.cohort,
         alternatives=tuple(args.alternative), alpha=args.alpha, seed=args.seed, models=args.models,
@@ -134,7 +146,7 @@ def run_robot(args: argparse.Namespace) -> int:
     from server.reports.robot_study import RobotStudyReport, write_robot_study_report
 
     return _print(write_robot_study_report(RobotStudyReport(
-        csv=args.csv, database_url=args.database_url, curves=args.curves, behavior=args.behavior,
+        csv=args.csv, database_url=args.database_url, study=_study(args), curves=args.curves, behavior=args.behavior,
         status=None if args.all_participants else args.status, cohort=None if args.cohort == "all" else args.cohort,
         alpha=args.alpha, seed=args.seed, models=args.models, out=args.out, fmt=args.format)), args.out)
 

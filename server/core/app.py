@@ -79,7 +79,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 "dog": protocol_file_data(settings.protocol_file), "robot": protocol_file_data(settings.robot_protocol_file)})
         app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
         await app.state.live.start()
-        app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, robot_protocol,
+        app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, app.state.studies,
                                          settings.robot_workers)
         await app.state.robot_jobs.start()
         yield

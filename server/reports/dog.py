@@ -21,6 +21,8 @@ class DogReport:
     csv: str | None = None
     """responses.csv of an export; None: read `database_url`."""
     database_url: str | None = None
+    study: str | None = None
+    """The dog study to read from `database_url` (a slug; None: the default study, `dog`)."""
     participants: str | None = None
     """participants.csv, to keep only `status` (with `csv`)."""
     study_json: str | None = None
@@ -83,8 +85,9 @@ def _sample(asked: DogReport, measure):
                             keep_status=asked.status, keep_cohort=asked.cohort)
         if asked.participants or asked.study_json:
             raise ReportError("--participants and --study-json go with --csv; the database knows both")
-        responses, participants, facts = database_rows(
-            asked.database_url, lambda s: (response_rows_from(s), participant_rows_from(s), study_facts_from(s)))
+        slug = asked.study or "dog"
+        responses, participants, facts = database_rows(asked.database_url, lambda s: (
+            response_rows_from(s, study=slug), participant_rows_from(s, study=slug), study_facts_from(s, study=slug)))
         if not responses:
             raise ReportError(f"the database {asked.database_url} holds no responses yet")
         return measure_sample(responses, facts=facts_from(facts, "the database's study facts") if facts else None,
@@ -119,7 +122,8 @@ def _models_section(asked: DogReport, sample) -> Section:
         if asked.csv:
             trials = participant_trials(csv_rows(asked.csv), keep=keep, source=Path(asked.csv).name)
         else:
-            trials = participant_trials(database_rows(asked.database_url, response_rows_from), keep=keep,
+            trials = participant_trials(database_rows(asked.database_url, lambda s: response_rows_from(
+                s, study=asked.study or "dog")), keep=keep,
                                         source="responses table", first_line=1)
     except DataError as exc:
         raise ReportError(f"--models: {exc}") from None

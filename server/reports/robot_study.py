@@ -20,6 +20,8 @@ class RobotStudyReport:
     csv: str | None = None
     """robot_participants.csv of an export; None: read `database_url`."""
     database_url: str | None = None
+    study: str | None = None
+    """The robot study to read from `database_url` (a slug; None: the default study, `robot`)."""
     curves: str | None = None
     """robot_curves.csv (with `csv`; None: the one beside it, if any)."""
     behavior: str | None = None
@@ -42,7 +44,9 @@ def _rows(asked: RobotStudyReport) -> tuple[list[dict], list[dict] | None]:
         return csv_rows(asked.csv), None
     if asked.curves:
         raise ReportError("--curves goes with --csv; the database knows the curves")
-    rows, curves = database_rows(asked.database_url, lambda s: (participant_rows_from(s), curve_rows_from(s)))
+    slug = asked.study or "robot"
+    rows, curves = database_rows(asked.database_url, lambda s: (participant_rows_from(s, study=slug),
+                                                                curve_rows_from(s, study=slug)))
     if not rows:
         raise ReportError(f"the database {asked.database_url} holds no robot-study participants yet")
     return rows, curves

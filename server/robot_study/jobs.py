@@ -25,7 +25,10 @@ from concurrent.futures import ProcessPoolExecutor
 
 from sqlalchemy.exc import IntegrityError
 
+from server.participants.tables import Participant
 from server.robot_study import service
+from server.studies.service import StudyProtocols
+from server.studies.tables import Study
 from study.robot.turtlebot import DT
 
 __all__ = ["RobotJobs", "trained_learner", "learners_along", "test_episode", "probe_share"]
@@ -86,8 +89,8 @@ def probe_share(agent, behavior: str, episodes: int, seed: int) -> float:
 class RobotJobs:
     """This worker's test and curve jobs (see the module docstring)."""
 
-    def __init__(self, session_factory, database_url: str, protocol, workers: int):
-        self.session_factory, self.database_url, self.protocol = session_factory, database_url, protocol
+    def __init__(self, session_factory, database_url: str, studies: StudyProtocols, workers: int):
+        self.session_factory, self.database_url, self.studies = session_factory, database_url, studies
         self.workers = workers
         self.pool: ProcessPoolExecutor | None = None
         self.queue: asyncio.PriorityQueue | None = None
@@ -124,6 +127,10 @@ class RobotJobs:
             self.running[participant_id] = task
             task.add_done_callback(lambda _: self.running.pop(participant_id, None))
 
+    def _protocol_of(self, *, session, participant_id: str):
+        """The protocol of the participant's robot study (each study has its own seeds, curve and questionnaire)."""
+        return self.studies.served(session.get(Study, session.get(Participant, participant_id).study)).protocol
+
     def _read(self, fn, **kw):
         with self.session_factory() as session, session.begin():
             return fn(session=session, **kw)
@@ -153,7 +160,7 @@ class RobotJobs:
 
     async def _job(self, participant_id: str) -> None:
         try:
-            p = self.protocol
+            p = await asyncio.to_thread(self._read, self._protocol_of, participant_id=participant_id)
             todo = await asyncio.to_thread(self._read, service.job_todo, participant_id=participant_id,
                                            curve_every=p.curve_steps)
             if todo is None:

@@ -10,16 +10,13 @@ from server.core.deps import DatabaseDep, SettingsDep, require_admin
 from server.core.errors import (ADMIN_ONLY, BAD_SLUG, BAD_TRANSITION, DUPLICATE_SLUG, NO_FACTS, UNKNOWN_EXCLUSION,
                                 UNKNOWN_STUDY, NotFound, documented)
 from server.core.export import csv_response, to_csv
-from server.dog import export as dog_export
-from server.robot_study import export as robot_export
 from server.studies import service
+from server.studies.export import EXPORTS
 from server.studies.schemas import StudyChange, StudyCreate, StudyDetail, StudyOut
 
 router = APIRouter(prefix="/api/admin/studies", tags=["studies"], dependencies=[Depends(require_admin)],
                    responses=documented((401, ADMIN_ONLY)))
 
-EXPORTS = {"dog": dog_export.EXPORTS, "robot": robot_export.EXPORTS}
-"""A study's kind -> its export files (the names `coachlab export` writes), each (rows from a session, columns)."""
 UNKNOWN_FILE = "this study's kind has no export file of this name"
 
 

@@ -19,7 +19,7 @@ from typing import Any, Callable
 import httpx
 import numpy as np
 
-from study.crowd import CrowdError, questionnaire_answers
+from study.crowd import CrowdError, questionnaire_answers, study_paths
 from study.dog.trainers import FeedbackModel, SimulatedParticipant, model_for
 from study.envs.grid import GridLayout
 
@@ -102,9 +102,9 @@ async def _request(client: httpx.AsyncClient, method: str, url: str, **kwargs) -
 
 
 async def run_participant(client: httpx.AsyncClient, view: StudyView, model: FeedbackModel,
-                          rng: np.random.Generator) -> Outcome:
-    """One participant from registration to the completion code."""
-    reply = await _request(client, "POST", "/api/participants", json={"platform": "direct", "cohort": "synthetic"})
+                          rng: np.random.Generator, register: str = "/api/participants") -> Outcome:
+    """One participant from registration (at `register`, the study's) to the completion code."""
+    reply = await _request(client, "POST", register, json={"platform": "direct", "cohort": "synthetic"})
     if reply.status_code != 201:
         return Outcome(None, 0, False, f"register: HTTP {reply.status_code} {reply.text[:200]}")
     me = reply.json()
@@ -141,25 +141,27 @@ async def run_participant(client: httpx.AsyncClient, view: StudyView, model: Fee
 async def run_crowd_async(url: str, participants: int, *, trainer: str = "policy-dependent",
                           concurrency: int = 10, seed: int = 0,
                           transport: httpx.AsyncBaseTransport | None = None,
-                          on_done: Callable[[Outcome], None] | None = None) -> CrowdResult:
-    """Run `participants` simulated people, at most `concurrency` at once."""
+                          on_done: Callable[[Outcome], None] | None = None, study: str | None = None) -> CrowdResult:
+    """Run `participants` simulated people, at most `concurrency` at once, in the dog study `study` (a slug;
+    None: the default one)."""
+    page, _, register = study_paths("dog", study)
     model = model_for(trainer)
     rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(participants)]
     limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
     async with httpx.AsyncClient(base_url=url, transport=transport, limits=limits, timeout=30.0) as client:
         try:
-            reply = await _request(client, "GET", "/api/study")
+            reply = await _request(client, "GET", page)
         except httpx.TransportError as exc:
             raise CrowdError(f"cannot reach {url}: {exc or type(exc).__name__}") from None
         if reply.status_code != 200:
-            raise CrowdError(f"{url}/api/study answered HTTP {reply.status_code}")
+            raise CrowdError(f"{url}{page} answered HTTP {reply.status_code}")
         view = study_view(reply.json())
         gate = asyncio.Semaphore(concurrency)
 
         async def one(rng: np.random.Generator) -> Outcome:
             async with gate:
                 try:
-                    outcome = await run_participant(client, view, model, rng)
+                    outcome = await run_participant(client, view, model, rng, register)
                 except httpx.HTTPError as exc:
                     outcome = Outcome(None, 0, False, f"{type(exc).__name__}: {exc}")
             if on_done is not None:

@@ -27,7 +27,7 @@ import numpy as np
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
-from study.crowd import CrowdError, questionnaire_answers
+from study.crowd import CrowdError, questionnaire_answers, study_paths
 from study.live.socket_trainer import LiveError, drive
 from study.robot.press_judging import ModelTrainerConfig
 from study.robot.trainers import TrainerConfig
@@ -132,19 +132,21 @@ def _until_spent(client: httpx.Client, base: str, auth: dict, which: str, run, a
 
 
 def take_part(url: str, person: Person, *, budget_seconds: float | None, practice_seconds: float | None,
-              test_timeout: float = 1800.0) -> Outcome:
-    """One participant from the texts to the completion code (see the module docstring)."""
+              test_timeout: float = 1800.0, study: str | None = None) -> Outcome:
+    """One participant from the texts to the completion code (see the module docstring), in the robot study
+    `study` (a slug; None: the default one)."""
+    page, eligibility, register = study_paths("robot", study)
     token = secrets.token_urlsafe(32)
     ws_url = url.replace("http://", "ws://").replace("https://", "wss://")
     rng = np.random.default_rng([person.seed, 23])
     me = None
     with httpx.Client(base_url=url, timeout=60.0) as client:
         try:
-            study = _call(client, "GET", "/api/robot-study")
+            texts = _call(client, "GET", page)
             who = {"platform": "direct", "cohort": "synthetic"}
-            _call(client, "POST", "/api/participants/eligibility", json=who)
+            _call(client, "POST", eligibility, json=who)
             own = {k: v for k, v in (("budget_seconds", budget_seconds), ("practice_seconds", practice_seconds)) if v}
-            me = _call(client, "POST", "/api/robot-study/participants", json=who | own,
+            me = _call(client, "POST", register, json=who | own,
                        headers={"Authorization": f"Bearer {token}"})
             auth = {"Authorization": f"Bearer {token}"}
             base = f"/api/robot-study/participants/{me['participant_id']}"
@@ -153,7 +155,7 @@ def take_part(url: str, person: Person, *, budget_seconds: float | None, practic
             acked: Counter = Counter()
 
             def train(live: dict) -> None:
-                result = drive(url, live["session_id"], live["token"], study["behavior"],
+                result = drive(url, live["session_id"], live["token"], texts["behavior"],
                                live["limit_step"] * DT - live["t"], person.seed, person.trainer, clock="session",
                                limit_step=live["limit_step"])
                 acked.update(result.acked)
@@ -165,7 +167,7 @@ def take_part(url: str, person: Person, *, budget_seconds: float | None, practic
                 if time.monotonic() > deadline:
                     raise _Refused("the test did not finish in time")
                 time.sleep(2 * WAIT)
-            items = tuple((study["texts"].get("questionnaire") or {}).get("items", ()))
+            items = tuple((texts["texts"].get("questionnaire") or {}).get("items", ()))
             if items:
                 answers = questionnaire_answers(items, rng) | {"strategy": "scripted trainer"}
                 answers = {k: v for k, v in answers.items() if any(i["id"] == k for i in items)}
@@ -180,19 +182,20 @@ def take_part(url: str, person: Person, *, budget_seconds: float | None, practic
 
 def run_crowd(url: str, participants: int, *, concurrency: int = 4, seed: int = 0,
               budget_seconds: float | None = None, practice_seconds: float | None = None, trainer: str = "scripted",
-              on_done: Callable[[Outcome], None] | None = None) -> RobotCrowdResult:
+              on_done: Callable[[Outcome], None] | None = None, study: str | None = None) -> RobotCrowdResult:
     """`participants` simulated people, at most `concurrency` at once, person k with seed `seed + k`
     and a trainer of the kind `trainer` (Person.draw)."""
+    page = study_paths("robot", study)[0]
     try:
-        reply = httpx.get(f"{url}/api/robot-study", timeout=30)
+        reply = httpx.get(f"{url}{page}", timeout=30)
     except httpx.TransportError as exc:
         raise CrowdError(f"cannot reach {url}: {exc or type(exc).__name__}") from None
     if reply.status_code != 200:
-        raise CrowdError(f"{url}/api/robot-study answered HTTP {reply.status_code}: not a CoachLab robot study")
+        raise CrowdError(f"{url}{page} answered HTTP {reply.status_code}: not a CoachLab robot study")
 
     def one(k: int) -> Outcome:
         outcome = take_part(url, Person.draw(seed + k, trainer), budget_seconds=budget_seconds,
-                            practice_seconds=practice_seconds)
+                            practice_seconds=practice_seconds, study=study)
         if on_done is not None:
             on_done(outcome)
         return outcome
