@@ -62,6 +62,7 @@ DUPLICATE_SLUG = "a study with this slug exists already"
 UNKNOWN_EXCLUSION = "exclude_studies names a study that does not exist"
 BAD_TRANSITION = ("this status change is not allowed: draft -> open or closed, open -> paused or closed, "
                   "paused -> open or closed; a closed study stays closed")
+PROTOCOL_FIXED = "a study's protocol is fixed once live participants have joined: copy it to a new study"
 STUDY_NOT_STARTED = "this study has not started"
 STUDY_PAUSED = "this study is paused: it takes no new participants for now"
 STUDY_CLOSED = "this study is closed"

@@ -7,8 +7,8 @@ from fastapi.responses import JSONResponse
 from sqlalchemy.orm import Session
 
 from server.core.deps import DatabaseDep, SettingsDep, require_admin
-from server.core.errors import (ADMIN_ONLY, BAD_SLUG, BAD_TRANSITION, DUPLICATE_SLUG, NO_FACTS, UNKNOWN_EXCLUSION,
-                                UNKNOWN_STUDY, NotFound, documented)
+from server.core.errors import (ADMIN_ONLY, BAD_SLUG, BAD_TRANSITION, DUPLICATE_SLUG, NO_FACTS, PROTOCOL_FIXED,
+                                UNKNOWN_EXCLUSION, UNKNOWN_STUDY, NotFound, documented)
 from server.core.export import csv_response, to_csv
 from server.studies import service
 from server.studies.export import EXPORTS
@@ -28,7 +28,7 @@ def _create(*, session: Session, body: StudyCreate, active_minutes: float) -> di
 
 def _change(*, session: Session, slug: str, body: StudyChange, active_minutes: float) -> dict:
     study = service.change_study(session=session, slug=slug, status=body.status, title=body.title,
-                                 exclude_studies=body.exclude_studies)
+                                 exclude_studies=body.exclude_studies, protocol=body.protocol)
     return service.describe(study, service.counts(session=session, active_minutes=active_minutes, slug=slug),
                             detail=True)
 
@@ -55,7 +55,8 @@ async def get_study(slug: str, db: DatabaseDep, settings: SettingsDep) -> StudyD
 
 
 @router.patch("/{slug}", response_model=StudyDetail,
-              responses=documented((404, UNKNOWN_STUDY), (409, BAD_TRANSITION), (422, UNKNOWN_EXCLUSION)))
+              responses=documented((404, UNKNOWN_STUDY), (409, BAD_TRANSITION), (409, PROTOCOL_FIXED),
+                                   (422, UNKNOWN_EXCLUSION)))
 async def change_study(slug: str, body: StudyChange, db: DatabaseDep, settings: SettingsDep) -> StudyDetail:
     """Open, pause or close a study, or change its title or exclusions (a refused change changes nothing)."""
     return StudyDetail(**await db.run(_change, slug=slug, body=body, active_minutes=settings.active_minutes))

@@ -33,6 +33,8 @@ class StudyChange(BaseModel):
                                                     "open | closed; closed stays closed.")
     title: str | None = Field(None, max_length=200)
     exclude_studies: list[str] | None = None
+    protocol: dict | None = Field(None, description="A new protocol: only while the study is a draft or has no "
+                                                    "live participants yet.")
 
 
 class StudyOut(BaseModel):

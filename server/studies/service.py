@@ -27,6 +27,7 @@ from server.core.errors import (
     BAD_SLUG,
     BAD_TRANSITION,
     DUPLICATE_SLUG,
+    PROTOCOL_FIXED,
     UNKNOWN_EXCLUSION,
     UNKNOWN_STUDY,
     Conflict,
@@ -114,10 +115,18 @@ def create_study(*, session: Session, slug: str, kind: str, title: str | None = 
 
 
 def change_study(*, session: Session, slug: str, status: str | None = None, title: str | None = None,
-                 exclude_studies: list[str] | None = None) -> Study:
-    """A study's new status (as TRANSITIONS allows; the same status again changes nothing), title or exclusions.
+                 exclude_studies: list[str] | None = None, protocol: dict | None = None) -> Study:
+    """A study's new status (as TRANSITIONS allows; the same status again changes nothing), title, exclusions or
+    protocol (only while it is a draft or has no live participants: after that a change is a new study, `copy`).
     One transaction: a refused change changes nothing."""
     study = get_study(session=session, slug=slug, lock=True)
+    if protocol is not None:
+        model = validate_protocol(study.kind, protocol)
+        live = session.scalar(select(func.count()).select_from(Participant).where(
+            Participant.study == slug, Participant.cohort == "live"))
+        if study.status != "draft" and live:
+            raise Conflict(PROTOCOL_FIXED)
+        study.protocol, study.facts = stored(protocol), facts_of(study.kind, model)
     if exclude_studies is not None:
         study.exclude_studies = _exclusions(session, slug, exclude_studies)
     if title is not None:
@@ -176,26 +185,26 @@ class Served:
 
     slug: str
     kind: str
-    created_at: object
-    """Which study of this slug (tests make a slug again in a wiped database; a study itself is never deleted)."""
+    data: dict | None
+    """The protocol's JSON it was parsed from: a draft's protocol may change (change_study)."""
     protocol: BaseModel
     trials: dict
     """condition -> its trials (the dog's); empty for the robot."""
 
 
 class StudyProtocols:
-    """Each study's parsed protocol, per app: a study's protocol is fixed once made (the default studies'
-    at start-up, before any request), so it is parsed once; its status is read afresh by every request."""
+    """Each study's parsed protocol, per app, parsed again only when the study's row holds another (a draft's
+    changed protocol; the default studies' at start-up). The row, status included, is read by every request."""
 
     def __init__(self) -> None:
         self._served: dict[str, Served] = {}
 
     def served(self, study: Study) -> Served:
         found = self._served.get(study.slug)
-        if found is None or (found.kind, found.created_at) != (study.kind, study.created_at):
+        if found is None or (found.kind, found.data) != (study.kind, study.protocol):
             protocol = validate_protocol(study.kind, study.protocol)
             trials = {c: protocol.trials(c) for c in protocol.conditions} if study.kind == "dog" else {}
-            found = self._served[study.slug] = Served(study.slug, study.kind, study.created_at, protocol, trials)
+            found = self._served[study.slug] = Served(study.slug, study.kind, study.protocol, protocol, trials)
         return found
 
 

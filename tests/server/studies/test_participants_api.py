@@ -102,3 +102,18 @@ def test_balance_is_per_study(api, admin, n):
     assert conditions == ["degrading", "improving", "steady"]  # study one's six steady count nothing here
     counts = {s["slug"]: s["counts"] for s in api.get("/api/admin/studies", headers=admin).json()}
     assert counts["one"]["live"]["steady"]["started"] == n and counts["two"]["live"]["steady"]["started"] == 1
+
+
+def test_a_protocol_changes_only_before_live_participants_join(api, admin):
+    make(api, admin, "p", status=None)
+    r = api.patch("/api/admin/studies/p", json={"protocol": {"texts": {"title": "Second draft"}}}, headers=admin)
+    assert r.status_code == 200 and api.get("/api/studies/p").json()["texts"]["title"] == "Second draft"
+    r = api.patch("/api/admin/studies/p", json={"protocol": {"tutorial": ["nowhere"]}}, headers=admin)
+    assert r.status_code == 422 and r.json()["detail"].startswith("protocol.tutorial.0")
+    api.patch("/api/admin/studies/p", json={"status": "open"}, headers=admin)
+    join(api, "p")
+    r = api.patch("/api/admin/studies/p", json={"protocol": {}, "title": "t"}, headers=admin)
+    assert (r.status_code, r.json()) == (409, {"detail": "a study's protocol is fixed once live participants have "
+                                                         "joined: copy it to a new study"})
+    shown = api.get("/api/admin/studies/p", headers=admin).json()
+    assert (shown["protocol"], shown["title"]) == ({"texts": {"title": "Second draft"}}, "p")
