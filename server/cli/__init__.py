@@ -12,7 +12,10 @@ import importlib
 import math
 import sys
 
-COMMANDS = ("serve", "backup", "export", "report", "crowd", "power", "cliff", "robot", "replay")
+REPORTS = ("dog", "robot", "live")
+"""The reports of `coachlab report` (server/cli/report.py)."""
+
+COMMANDS = ("serve", "study", "backup", "export", "report", "crowd", "power", "cliff", "robot", "replay")
 
 
 class UsageError(Exception):
@@ -60,6 +63,24 @@ class Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (`{self.prog} --help` lists the options)")
 
 
+def legacy_argv(argv: list[str]) -> list[str]:
+    """`report --study X ...` -> `report X ...`, and `report ...` without a report -> `report dog ...`: the
+    spellings of earlier versions, which posted scripts and notes still use."""
+    if not argv or argv[0] != "report" or (len(argv) > 1 and argv[1] in REPORTS + ("-h", "--help")):
+        return argv
+    rest, study = list(argv[1:]), "dog"
+    for i, word in enumerate(rest):
+        if word == "--study" and i + 1 < len(rest):
+            study = rest[i + 1]
+            del rest[i:i + 2]
+            break
+        if word.startswith("--study="):
+            study = word.partition("=")[2]
+            del rest[i]
+            break
+    return ["report", study, *rest]
+
+
 def fail(reason: str) -> int:
     print(f"coachlab: error: {reason}", file=sys.stderr)
     return 2
@@ -83,7 +104,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from server.cli.report import legacy_argv
     from server.reports.sources import ReportError
 
     try:

@@ -50,6 +50,13 @@ from server.participants import form_routes as forms
 from server.robot_study import admin_routes as robot_admin
 from server.robot_study import routes as robot
 from server.robot_study.jobs import RobotJobs
+from server.studies import admin_routes as studies_admin
+from server.studies import routes as studies_pages
+from server.studies.service import (
+    StudyProtocols,
+    ensure_default_studies,
+    protocol_file_data,
+)
 from study.dog.protocol import load_protocol
 from study.robot_study.protocol import RobotProtocol
 
@@ -71,9 +78,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.database = Database(engine, slots=settings.db_slots, wait_s=settings.db_wait_s)
         app.state.session_factory = make_session_factory(engine)
         save_study_facts(app.state.session_factory, protocol.facts())
+        with app.state.session_factory() as session, session.begin():
+            ensure_default_studies(session=session, protocols={
+                "dog": protocol_file_data(settings.protocol_file), "robot": protocol_file_data(settings.robot_protocol_file)})
         app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
         await app.state.live.start()
-        app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, robot_protocol,
+        app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, app.state.studies,
                                          settings.robot_workers)
         await app.state.robot_jobs.start()
         yield
@@ -101,6 +111,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.trials = {c: protocol.trials(c) for c in protocol.conditions}
     app.state.admin_token, _ = resolve_admin_token(settings)
     app.state.rng = random.Random()
+    app.state.studies = StudyProtocols()
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -129,7 +140,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _internal(_request: Request, _exc: Exception) -> JSONResponse:
         return JSONResponse({"detail": INTERNAL}, status_code=500)
 
-    for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin):
+    for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin, studies_admin, studies_pages):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)

@@ -64,9 +64,8 @@ COMMANDS = dict(leaf_commands(build_parser()))
 def documented_in_help() -> dict[tuple[str, str], tuple[str, ...]]:
     """Options whose values are documented in their help text, not as argparse choices (the parser loads no
     numpy: CliffSettings checks them), with the library's list of values."""
-    from study.cliff.trainers import ACTION_READINGS, STRATEGIES
-
     from study.agents.tamer import READINGS as TAMER_READINGS
+    from study.cliff.trainers import ACTION_READINGS, STRATEGIES
 
     return {("cliff", "--tamer-reading"): tuple(TAMER_READINGS), ("cliff", "--action-reading"): tuple(ACTION_READINGS),
             ("cliff", "--strategies"): tuple(STRATEGIES),
@@ -111,6 +110,13 @@ CHEAP: dict[tuple[str, ...], dict] = {
     ("robot", "live"): {"--url": "{url}", "--behavior": "follow", "--seconds": "0.5", "--clock": "session"},
     ("robot", "evaluate"): {"": ["{session}"], "--behavior": "follow", "--episodes": "1", "--database-url": "{db}"},
     ("replay",): {"": ["{session}"], "--database-url": "{db}"},
+    ("study", "list"): {},
+    ("study", "show"): {"": ["dog"]},
+    ("study", "create"): {"": ["pilot-1"], "--kind": "dog"},
+    ("study", "open"): {"": ["dog"]},
+    ("study", "pause"): {"": ["dog"]},
+    ("study", "close"): {"": ["robot"]},
+    ("study", "copy"): {"": ["dog", "dog-2"]},
 }
 """A short real run of each command. robot table: --ablation, the table's training runs without the ceiling fit
 and the unlearning scenario, which take a minute even for one seed (see ACCEPTED)."""
@@ -176,6 +182,14 @@ BAD: dict[tuple[str, str], tuple[str, ...]] = {
     ("robot evaluate", "--database-url"): ("sqlite:///{tmp}/missing.db",),
     ("replay", "session_id"): ("no-such-session",),
     ("replay", "--database-url"): ("sqlite:///{tmp}/missing.db",),
+    ("study create", "slug"): ("Not URL-safe", "dog"),
+    **{("study create" if c == "create" else "study copy", "--title"): ("x" * 201,) for c in ("create", "copy")},
+    ("study create", "--exclude"): ("no-such-study",),
+    **{(f"study {c}", "slug"): ("no-such-study",) for c in ("show", "open", "pause", "close", "copy")},
+    ("study copy", "new"): ("dog", "Not URL-safe"),
+    ("export", "--study"): ("no-such-study",),
+    **{(f"report {r}", "--study"): ("no-such-study",) for r in ("dog", "robot")},
+    ("crowd", "--study"): ("no-such-study",),
 }
 
 
@@ -341,7 +355,6 @@ def dog_export(tmp_path_factory) -> Path:
 def robot_export(tmp_path_factory) -> Path:
     """A robot-study export: robot_participants.csv, live_sessions.csv and live_events.csv (cohort synthetic)."""
     from study.robot.press_judging import ModelTrainerConfig
-
     from tests.factories import synthetic_robot_export
 
     people = [(f"p{i}", algorithm, i, ModelTrainerConfig(model)) for i, (algorithm, model) in

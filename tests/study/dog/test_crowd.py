@@ -187,4 +187,4 @@ def test_command_offers_every_feedback_model():
     from study.robot.press_judging import MODELS
 
     assert crowd_command.DOG_TRAINERS == TRAINERS and crowd_command.ROBOT_TRAINERS == ("scripted", *MODELS)
-    assert crowd_command.TRAINERS_BY_STUDY == {"dog": TRAINERS, "robot": ("scripted", *MODELS)}
+    assert crowd_command.TRAINERS_BY_KIND == {"dog": TRAINERS, "robot": ("scripted", *MODELS)}
