@@ -244,5 +244,7 @@ def summary(*, session: Session, conditions: Iterable[str], active_minutes: floa
     cohorts = dict.fromkeys(COHORTS, 0)
     cohorts.update(session.execute(select(Participant.cohort, func.count()).where(Participant.study == study)
                                    .group_by(Participant.cohort)).all())
-    return {"conditions": out, "responses": session.scalar(select(func.count()).select_from(Response)),
+    responses = session.scalar(select(func.count()).select_from(Response).join(Participant)
+                               .where(Participant.study == study))
+    return {"conditions": out, "responses": responses,
             "cohorts": cohorts}

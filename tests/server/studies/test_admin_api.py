@@ -77,6 +77,8 @@ def test_a_study_exports_only_its_own_rows_with_a_study_column(api, admin):
             r = api.get(f"/api/admin/studies/{slug}/export/{name}", headers=admin)
             rows = list(csv.DictReader(io.StringIO(r.text)))
             assert rows and {(row["participant_id"], row["study"]) for row in rows} == {(me["participant_id"], slug)}
+    summary = api.get("/api/admin/summary", headers=admin).json()  # the default study's, its answers only
+    assert summary["responses"] == len(export_rows(api, admin, "dog")) and summary["cohorts"]["live"] == 1
     old = list(csv.DictReader(io.StringIO(api.get("/api/admin/export/participants.csv", headers=admin).text)))
     assert [row["participant_id"] for row in old] == [other["participant_id"]]  # the old URL: the default study's
     facts = api.get("/api/admin/studies/second/export/study.json", headers=admin).json()
@@ -85,3 +87,8 @@ def test_a_study_exports_only_its_own_rows_with_a_study_column(api, admin):
     assert (r.status_code, r.json()["detail"]) == (404, "this study's kind has no export file of this name")
     r = api.get(f"/api/participants/{mine['participant_id']}/trial", headers=bearer(mine["token"]))
     assert r.json()["phase"] == "done"
+
+
+def export_rows(api, admin, slug: str) -> list[dict]:
+    return list(csv.DictReader(io.StringIO(api.get(f"/api/admin/studies/{slug}/export/responses.csv",
+                                                   headers=admin).text)))
