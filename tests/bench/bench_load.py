@@ -10,7 +10,12 @@ ratio of answers/s to the baseline's POST/s. The machine is shared: read the loa
 printed beside each row.
 
     .venv/bin/python tests/bench/bench_load.py [--seconds 8] [--concurrency 10 100 500]
-        [--configs sqlite:1 postgresql:1 postgresql:2]
+        [--configs sqlite:1 postgresql:1 postgresql:2] [--studies 20]
+
+`--studies N` (default 1: the default dog study, at /api/participants) opens N dog studies
+on the server first and spreads the participants over them, participant k registering in
+study k mod N at /api/studies/{slug}/participants (the robot study's participants are not
+driven here: their load is the live sessions', tests/bench/bench_live.py).
 """
 
 from __future__ import annotations
@@ -96,10 +101,10 @@ class Tally:
         return status, data
 
 
-async def participant(port: int, stop: float, tally: Tally) -> None:
+async def participant(port: int, stop: float, tally: Tally, register: str = "/api/participants") -> None:
     conn = Connection(port)
     while time.monotonic() < stop:
-        reply = await tally.timed("register", conn.request("POST", "/api/participants", {"platform": "direct"}))
+        reply = await tally.timed("register", conn.request("POST", register, {"platform": "direct"}))
         if reply is None:
             await asyncio.sleep(0.5)
             continue
@@ -126,13 +131,31 @@ async def baseline_client(port: int, stop: float, tally: Tally) -> None:
     conn.close()
 
 
-def drive(client, port: int, concurrency: int, seconds: float) -> tuple[Tally, float]:
+def drive(client, port: int, concurrency: int, seconds: float, paths: list[str] | None = None) -> tuple[Tally, float]:
+    """`concurrency` clients for `seconds`; client k gets paths[k % len(paths)] (a registration URL) if given."""
     async def run() -> tuple[Tally, float]:
         tally = Tally()
         start = time.monotonic()
-        await asyncio.gather(*(client(port, start + seconds, tally) for _ in range(concurrency)))
+        await asyncio.gather(*(client(port, start + seconds, tally, *([paths[k % len(paths)]] if paths else []))
+                               for k in range(concurrency)))
         return tally, time.monotonic() - start
     return asyncio.run(run())
+
+
+def open_studies(port: int, n: int) -> list[str]:
+    """The registration URLs of n open dog studies (n = 1: the default study's)."""
+    if n == 1:
+        return ["/api/participants"]
+    headers = {"Authorization": f"Bearer {ADMIN}"}
+    paths = []
+    for k in range(n):
+        slug = f"bench-{k}"
+        httpx.post(f"http://127.0.0.1:{port}/api/admin/studies", json={"slug": slug, "kind": "dog"},
+                   headers=headers, timeout=30).raise_for_status()
+        httpx.patch(f"http://127.0.0.1:{port}/api/admin/studies/{slug}", json={"status": "open"},
+                    headers=headers, timeout=30).raise_for_status()
+        paths.append(f"/api/studies/{slug}/participants")
+    return paths
 
 
 @contextmanager
@@ -216,6 +239,8 @@ def main() -> None:
     parser.add_argument("--concurrency", type=int, nargs="+", default=[10, 100, 500])
     parser.add_argument("--configs", nargs="+", default=["sqlite:1", "postgresql:1", "postgresql:2"],
                         help="backend:workers pairs (default sqlite:1 postgresql:1 postgresql:2)")
+    parser.add_argument("--studies", type=int, default=1,
+                        help="open dog studies the participants are spread over (default 1: the default study)")
     args = parser.parse_args()
     print("| config | C | requests/s | answers/s | baseline POST/s | x baseline | answer p50 / p99 ms | "
           "registration p50 / p99 ms | server CPU per request | errors | load avg |")
@@ -235,15 +260,17 @@ def main() -> None:
                     port = free_port()
                     argv = [COACHLAB, "serve", "--port", str(port), "--database-url", url, "--workers", workers]
                     with server(argv, port, "GET /healthz") as proc:
+                        paths = open_studies(port, args.studies)
                         cpu = cpu_seconds(proc.pid)
-                        study, study_s = drive(participant, port, c, args.seconds)
+                        study, study_s = drive(participant, port, c, args.seconds, paths)
                         cpu = cpu_seconds(proc.pid) - cpu
                 base_rate = len(base.latency["post"]) / base_s
                 answers = len(study.latency["answer"]) / study_s
                 errors = ", ".join(f"{n} {k}" for k, n in sorted(study.errors.items())) or "0"
                 if base.errors:
                     errors += f" (baseline: {sum(base.errors.values())})"
-                print(f"| {backend}, {workers} worker{'s' if workers != '1' else ''} | {c} | {study.requests / study_s:.0f} | "
+                studies = f", {args.studies} studies" if args.studies > 1 else ""
+                print(f"| {backend}, {workers} worker{'s' if workers != '1' else ''}{studies} | {c} | {study.requests / study_s:.0f} | "
                       f"{answers:.0f} | {base_rate:.0f} | {answers / base_rate:.2f} | "
                       f"{pct(study.latency['answer'], 0.5)} / {pct(study.latency['answer'], 0.99)} | "
                       f"{pct(study.latency['register'], 0.5)} / {pct(study.latency['register'], 0.99)} | "
