@@ -34,7 +34,7 @@ def _change(*, session: Session, slug: str, body: StudyChange, active_minutes: f
 
 
 @router.post("", response_model=StudyDetail, status_code=status.HTTP_201_CREATED,
-             responses=documented((409, DUPLICATE_SLUG), (422, BAD_SLUG), (422, UNKNOWN_EXCLUSION),
+             responses=documented((409, DUPLICATE_SLUG), (422, BAD_SLUG), (409, UNKNOWN_EXCLUSION),
                                   (422, "protocol.layout.start: ... (the JSON path at fault and the problem)")))
 async def create_study(body: StudyCreate, db: DatabaseDep, settings: SettingsDep) -> StudyDetail:
     """A new study, a draft: its protocol is checked as a protocol file is (nothing is stored if it fails)."""
@@ -56,7 +56,7 @@ async def get_study(slug: str, db: DatabaseDep, settings: SettingsDep) -> StudyD
 
 @router.patch("/{slug}", response_model=StudyDetail,
               responses=documented((404, UNKNOWN_STUDY), (409, BAD_TRANSITION), (409, PROTOCOL_FIXED),
-                                   (422, UNKNOWN_EXCLUSION)))
+                                   (409, UNKNOWN_EXCLUSION)))
 async def change_study(slug: str, body: StudyChange, db: DatabaseDep, settings: SettingsDep) -> StudyDetail:
     """Open, pause or close a study, or change its title or exclusions (a refused change changes nothing)."""
     return StudyDetail(**await db.run(_change, slug=slug, body=body, active_minutes=settings.active_minutes))

@@ -12,7 +12,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse
 from sqlalchemy.orm import Session
 
 from server.core.deps import DatabaseDep, RngDep, SettingsDep, StudiesDep, TokenDep
-from server.core.errors import ALREADY_PARTICIPATED, OPTIONAL_BEARER, UNKNOWN_STUDY, Invalid, documented
+from server.core.errors import ALREADY_PARTICIPATED, OPTIONAL_BEARER, UNKNOWN_STUDY, Conflict, documented
 from server.core.web import PAGE_POLICY
 from server.dog import participant_routes as dog
 from server.dog import routes as dog_page
@@ -63,7 +63,7 @@ async def check_eligibility(slug: str, body: RobotRegistration, db: DatabaseDep,
 
 @router.post("/api/studies/{slug}/participants", response_model=Registered | RobotRegistered,
              status_code=status.HTTP_201_CREATED, openapi_extra=OPTIONAL_BEARER,
-             responses={**robot.REGISTER_RESPONSES, **documented((404, UNKNOWN_STUDY), (422, NO_BUDGETS))})
+             responses={**robot.REGISTER_RESPONSES, **documented((404, UNKNOWN_STUDY), (409, NO_BUDGETS))})
 async def register(slug: str, body: RobotRegistration, db: DatabaseDep, studies: StudiesDep, token: TokenDep,
                    settings: SettingsDep, rng: RngDep, response: Response) -> Registered | RobotRegistered:
     """Start a participant in this study (the body and answers of its kind's registration), or resume one (200)."""
@@ -71,7 +71,7 @@ async def register(slug: str, body: RobotRegistration, db: DatabaseDep, studies:
     if study.kind == "robot":
         return await robot.registered(db, slug, body, token, studies, settings, rng, response)
     if body.budget_seconds is not None or body.practice_seconds is not None:
-        raise Invalid(NO_BUDGETS)
+        raise Conflict(NO_BUDGETS)  # the body is well-formed: it is this study's kind that takes none
     return await dog.registered(db, slug, body.registration(), token, studies, settings, rng, response)
 
 

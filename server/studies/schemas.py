@@ -18,7 +18,9 @@ Status = Literal["draft", "open", "paused", "closed"]
 class StudyCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    slug: str = Field(description="URL-safe and unique: 1 to 64 lowercase letters, digits and hyphens.")
+    slug: str = Field(pattern=r"^[a-z0-9][a-z0-9-]{0,63}$", max_length=64,
+                      description="URL-safe and unique: 1 to 64 lowercase letters, digits and hyphens, the first a "
+                                  "letter or digit.")
     kind: Kind = Field(description="dog or robot: the study's page, protocol and participant path.")
     title: str | None = Field(None, max_length=200, description="Default: the slug.")
     protocol: dict | None = Field(None, description="A protocol of the kind, as a --protocol / --robot-protocol file "

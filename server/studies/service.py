@@ -93,7 +93,7 @@ def _exclusions(session: Session, slug: str, exclude: list[str] | tuple[str, ...
     wanted = sorted({s for s in exclude if s != slug})
     known = set(session.scalars(select(Study.slug).where(Study.slug.in_(wanted)))) if wanted else set()
     if known != set(wanted):
-        raise Invalid(UNKNOWN_EXCLUSION)
+        raise Conflict(UNKNOWN_EXCLUSION)
     return wanted
 
 

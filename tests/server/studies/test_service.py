@@ -43,7 +43,7 @@ def test_a_new_study_is_a_draft_with_its_validated_protocol(sessions):
     ({"slug": "-starts-with-hyphen"}, Invalid, BAD_SLUG),
     ({"slug": "x" * 65}, Invalid, BAD_SLUG),
     ({"slug": "dog"}, Conflict, DUPLICATE_SLUG),
-    ({"exclude_studies": ["nowhere"]}, Invalid, UNKNOWN_EXCLUSION),
+    ({"exclude_studies": ["nowhere"]}, Conflict, UNKNOWN_EXCLUSION),
     ({"protocol": {"conditions": {}}}, Invalid, "protocol: a protocol needs at least one condition"),
     ({"protocol": {"layout": {"start": [9, 9]}}}, Invalid, None),
     ({"kind": "robot", "protocol": {"budget_seconds": 1}}, Invalid,
