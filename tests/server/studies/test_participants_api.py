@@ -117,3 +117,14 @@ def test_a_protocol_changes_only_before_live_participants_join(api, admin):
                                                          "joined: copy it to a new study"})
     shown = api.get("/api/admin/studies/p", headers=admin).json()
     assert (shown["protocol"], shown["title"]) == ({"texts": {"title": "Second draft"}}, "p")
+
+
+def test_a_studys_link_serves_its_kinds_page(api, admin):
+    make(api, admin, "robots", kind="robot")
+    make(api, admin, "dogs")
+    for slug, base, script in (("robots", "/robot-study/", "robot.js"), ("dogs", "/study/", "dog.js")):
+        r = api.get(f"/s/{slug}/?PROLIFIC_PID=p&STUDY_ID=s&SESSION_ID=x")
+        assert r.status_code == 200 and f'<base href="{base}">' in r.text and f'src="{script}"' in r.text
+        assert "base-uri 'self'" in r.headers["content-security-policy"]
+        assert api.get(f"/s/{slug}?cohort=pilot", follow_redirects=False).headers["location"] == f"/s/{slug}/?cohort=pilot"
+    assert (api.get("/s/nowhere/").status_code, api.get("/s/nowhere/").json()) == (404, {"detail": "no study has this slug"})
