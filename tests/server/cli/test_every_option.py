@@ -136,8 +136,9 @@ BESIDE: dict[tuple[str, str, str | None], dict] = {
        for t in ("scripted", "quality", "advantage")},
     ("crowd", "--budget-seconds", None): {"--study": "robot", "--practice-seconds": "1"},
     ("crowd", "--practice-seconds", None): {"--study": "robot", "--budget-seconds": "5"},
-    **{(c, "--without", None): {"--reading": "authors"} for c in ("robot train", "robot credit", "robot table")},
-    **{("robot table", o, None): {"--ablation": DROP} for o in ("--with", "--without")},  # refused with --ablation
+    **{(c, "--without", None): {"--reading": "authors"} for c in ("robot train", "robot credit")},
+    ("robot table", "--with", None): {"--ablation": DROP},  # refused with --ablation
+    ("robot table", "--without", None): {"--ablation": DROP, "--reading": "authors"},
     ("robot table", "--tamer-config", None): {"--algorithm": ["tamer"]},
     ("robot live", "--token", None): {"--session": "no-such-session"},
     ("robot live", "--session", None): {"--token": "no-such-token"},
@@ -382,8 +383,16 @@ def test_every_command_and_option_is_covered():
         assert others and all(tuple(a.choices) == tuple(table.choices) for a in others), option
 
 
-def shown(option: str, value: str, out: str) -> None:
+ECHOED = {("power", "--trainer"), ("crowd", "--trainer"), ("robot", "train", "--behavior"),
+          ("robot", "train", "--algorithm"), ("robot", "live", "--behavior"), ("robot", "evaluate", "--behavior"),
+          ("report", "--phase")}
+"""Options whose value the command's output names (e.g. power's title: "... policy-independent crowd")."""
+
+
+def shown(command: tuple[str, ...], option: str, value: str, out: str) -> None:
     """What a user sees of the value chosen, where the output says it."""
+    if (*command, option) in ECHOED:
+        assert value in out, out[:2000]
     if option == "--format":
         if value == "json":
             json.loads(out)
@@ -411,7 +420,7 @@ def test_every_documented_value_runs(command, option, value, request, tmp_path):
     assert code == 0, f"{' '.join(argv)}\n{err[-3000:]}"
     if command == ("serve",):
         assert ("every participant is marked pilot" in out) == (value == "pilot")
-    shown(option, value, out)
+    shown(command, option, value, out)
 
 
 @pytest.mark.slow
