@@ -110,7 +110,7 @@ CHEAP: dict[tuple[str, ...], dict] = {
     ("replay",): {"": ["{session}"], "--database-url": "{db}"},
 }
 """A short real run of each command. robot table: --ablation, the table's training runs without the ceiling fit
-and the unlearning scenario, which take a minute even for one seed (see ACCEPTED)."""
+and the unlearning scenario, which take a minute even for one seed (see ACCEPTED); its --format values run."""
 
 DROP = "(left out)"
 """In BESIDE: the option is left out of the call."""
@@ -144,7 +144,7 @@ BESIDE: dict[tuple[str, str, str | None], dict] = {
     ("robot live", "--session", None): {"--token": "no-such-token"},
 }
 
-ACCEPTED = {("robot", "table", o) for o in ("--behavior", "--algorithm", "--with", "--without")}
+ACCEPTED = {("robot", "table", o) for o in ("--behavior", "--algorithm", "--reading", "--with", "--without")}
 """Values a real call cannot try cheaply: one full robot table takes a minute (its ceiling fit and unlearning
 scenario), and --ablation refuses --with and --without. These options are the ones train and credit have (the
 same constants: test_every_command_and_option_is_covered checks), which run each value for real; for the table,
