@@ -119,7 +119,7 @@ CHEAP: dict[tuple[str, ...], dict] = {
     ("study", "copy"): {"": ["dog", "dog-2"]},
 }
 """A short real run of each command. robot table: --ablation, the table's training runs without the ceiling fit
-and the unlearning scenario, which take a minute even for one seed (see ACCEPTED)."""
+and the unlearning scenario, which take a minute even for one seed (see ACCEPTED); its --format values run."""
 
 DROP = "(left out)"
 """In BESIDE: the option is left out of the call."""
@@ -139,14 +139,15 @@ BESIDE: dict[tuple[str, str, str | None], dict] = {
        for t in ("scripted", "quality", "advantage")},
     ("crowd", "--budget-seconds", None): {"--study": "robot", "--practice-seconds": "1"},
     ("crowd", "--practice-seconds", None): {"--study": "robot", "--budget-seconds": "5"},
-    **{(c, "--without", None): {"--reading": "authors"} for c in ("robot train", "robot credit", "robot table")},
-    **{("robot table", o, None): {"--ablation": DROP} for o in ("--with", "--without")},  # refused with --ablation
+    **{(c, "--without", None): {"--reading": "authors"} for c in ("robot train", "robot credit")},
+    ("robot table", "--with", None): {"--ablation": DROP},  # refused with --ablation
+    ("robot table", "--without", None): {"--ablation": DROP, "--reading": "authors"},
     ("robot table", "--tamer-config", None): {"--algorithm": ["tamer"]},
     ("robot live", "--token", None): {"--session": "no-such-session"},
     ("robot live", "--session", None): {"--token": "no-such-token"},
 }
 
-ACCEPTED = {("robot", "table", o) for o in ("--behavior", "--algorithm", "--with", "--without")}
+ACCEPTED = {("robot", "table", o) for o in ("--behavior", "--algorithm", "--reading", "--with", "--without")}
 """Values a real call cannot try cheaply: one full robot table takes a minute (its ceiling fit and unlearning
 scenario), and --ablation refuses --with and --without. These options are the ones train and credit have (the
 same constants: test_every_command_and_option_is_covered checks), which run each value for real; for the table,
@@ -394,8 +395,16 @@ def test_every_command_and_option_is_covered():
         assert others and all(tuple(a.choices) == tuple(table.choices) for a in others), option
 
 
-def shown(option: str, value: str, out: str) -> None:
+ECHOED = {("power", "--trainer"), ("crowd", "--trainer"), ("robot", "train", "--behavior"),
+          ("robot", "train", "--algorithm"), ("robot", "live", "--behavior"), ("robot", "evaluate", "--behavior"),
+          ("report", "--phase")}
+"""Options whose value the command's output names (e.g. power's title: "... policy-independent crowd")."""
+
+
+def shown(command: tuple[str, ...], option: str, value: str, out: str) -> None:
     """What a user sees of the value chosen, where the output says it."""
+    if (*command, option) in ECHOED:
+        assert value in out, out[:2000]
     if option == "--format":
         if value == "json":
             json.loads(out)
@@ -423,7 +432,7 @@ def test_every_documented_value_runs(command, option, value, request, tmp_path):
     assert code == 0, f"{' '.join(argv)}\n{err[-3000:]}"
     if command == ("serve",):
         assert ("every participant is marked pilot" in out) == (value == "pilot")
-    shown(option, value, out)
+    shown(command, option, value, out)
 
 
 @pytest.mark.slow
