@@ -18,7 +18,9 @@ from study.robot.press_judging import ModelTrainerConfig
 from tests.factories import synthetic_robot_export
 
 ROOT = Path(__file__).resolve().parents[3]
-REPORT_PATH = ("server/cli/", "server/reports/", "analysis/render.py", "analysis/plots.py", "analysis/live/")
+REPORT_PATH = ("server/cli/report.py", "server/reports/", "analysis/render.py", "analysis/plots.py",
+               "analysis/live/press_models_report.py")
+"""The command, the pipelines and the renderers: the files a reader follows from the command to the files."""
 
 
 def trace(run, *, root: Path = ROOT, report_path: tuple[str, ...] = REPORT_PATH):
