@@ -45,7 +45,7 @@ def _change(*, session: Session, slug: str, body: StudyChange, active_minutes: f
 
 @router.post("", response_model=StudyDetail, status_code=status.HTTP_201_CREATED,
              responses=documented((409, DUPLICATE_SLUG), (422, BAD_SLUG), (409, UNKNOWN_EXCLUSION),
-                                  (422, "protocol.layout.start: ... (the JSON path at fault and the problem)")))
+                                  (409, "protocol.layout.start: ... (the JSON path at fault and the problem)")))
 async def create_study(body: StudyCreate, db: DatabaseDep, settings: SettingsDep) -> StudyDetail:
     """A new study, a draft: its protocol is checked as a protocol file is (nothing is stored if it fails)."""
     return StudyDetail(**await db.run(_create, body=body, active_minutes=settings.active_minutes))

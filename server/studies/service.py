@@ -50,6 +50,16 @@ DEFAULT_STUDIES = {"dog": "The dog study", "robot": "The robot study"}
 SLUG_RE = re.compile(r"[a-z0-9][a-z0-9-]{0,63}")
 
 
+TITLE_MAX = 200
+"""The longest title a study may have (the admin API's schema says the same)."""
+
+
+def check_title(title: str | None) -> str | None:
+    if title is not None and len(title) > TITLE_MAX:
+        raise Invalid(f"title: at most {TITLE_MAX} characters")
+    return title
+
+
 def check_slug(slug: str) -> str:
     if not isinstance(slug, str) or not SLUG_RE.fullmatch(slug):
         raise Invalid(BAD_SLUG)
@@ -58,7 +68,11 @@ def check_slug(slug: str) -> str:
 
 def validate_protocol(kind: str, data: dict | None) -> BaseModel:
     """The protocol of `kind` from its JSON, checked exactly as `--protocol` / `--robot-protocol` files are
-    (study.dog.protocol.load_protocol); None is the kind's default. Invalid names the JSON path at fault."""
+    (study.dog.protocol.load_protocol); None is the kind's default. A refusal names the JSON path at fault.
+
+    It is a Conflict (409), not a 422: the request's schema takes any object as `protocol` (which model
+    applies depends on `kind`, and a model's own rules, like a check's right answer being one of its
+    choices, are not JSON Schema), and a body its schema admits is not to be refused as malformed."""
     model = KINDS[kind]
     if data is None:
         return model()
@@ -67,7 +81,7 @@ def validate_protocol(kind: str, data: dict | None) -> BaseModel:
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(["protocol", *(str(p) for p in first["loc"])])
-        raise Invalid(f"{where}: {first['msg'].removeprefix('Value error, ')}") from None
+        raise Conflict(f"{where}: {first['msg'].removeprefix('Value error, ')}") from None
 
 
 def facts_of(kind: str, protocol: BaseModel) -> dict:
@@ -101,6 +115,7 @@ def create_study(*, session: Session, slug: str, kind: str, title: str | None = 
                  exclude_studies: list[str] | tuple[str, ...] = ()) -> Study:
     """A new study, a draft. Invalid (bad slug, protocol or exclusion) or Conflict (the slug is taken): nothing stored."""
     check_slug(slug)
+    check_title(title)
     if kind not in KINDS:
         raise Invalid(f"kind: one of {', '.join(KINDS)}")
     model = validate_protocol(kind, protocol)
@@ -119,6 +134,7 @@ def change_study(*, session: Session, slug: str, status: str | None = None, titl
     """A study's new status (as TRANSITIONS allows; the same status again changes nothing), title, exclusions or
     protocol (only while it is a draft or has no live participants: after that a change is a new study, `copy`).
     One transaction: a refused change changes nothing."""
+    check_title(title)
     study = get_study(session=session, slug=slug, lock=True)
     if protocol is not None:
         model = validate_protocol(study.kind, protocol)

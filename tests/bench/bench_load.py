@@ -111,7 +111,7 @@ class Tally:
 
 def right_answers() -> dict[str, str]:
     """The default protocol's comprehension check, answered right (the page's participant passes it)."""
-    from study.texts import DEFAULT_COMPREHENSION
+    from study.dog.texts import DEFAULT_COMPREHENSION
 
     return {q.id: q.correct for q in DEFAULT_COMPREHENSION.questions}
 

@@ -32,11 +32,11 @@ def test_a_study_is_created_as_a_draft_listed_and_opened(api, admin):
     ({"slug": "dog", "kind": "dog"}, 409, "a study with this slug exists already"),
     ({"slug": "x", "kind": "robot", "exclude_studies": ["nowhere"]}, 409,
      "exclude_studies names a study that does not exist"),
-    ({"slug": "x", "kind": "dog", "protocol": {"layout": {"start": [0, 0], "goal": [0, 0]}}}, 422,
+    ({"slug": "x", "kind": "dog", "protocol": {"layout": {"start": [0, 0], "goal": [0, 0]}}}, 409,
      "protocol.layout: start and goal are the same cell"),
-    ({"slug": "x", "kind": "dog", "protocol": {"conditions": {}}}, 422,
+    ({"slug": "x", "kind": "dog", "protocol": {"conditions": {}}}, 409,
      "protocol: a protocol needs at least one condition"),
-    ({"slug": "x", "kind": "robot", "protocol": {"test_episodes": 99}}, 422,
+    ({"slug": "x", "kind": "robot", "protocol": {"test_episodes": 99}}, 409,
      "protocol.test_episodes: Input should be less than or equal to 32"),
 ])
 def test_bad_studies_are_refused_with_a_sentence_and_nothing_is_stored(api, admin, body, code, detail):

@@ -109,7 +109,7 @@ def test_a_protocol_changes_only_before_live_participants_join(api, admin):
     r = api.patch("/api/admin/studies/p", json={"protocol": {"texts": {"title": "Second draft"}}}, headers=admin)
     assert r.status_code == 200 and api.get("/api/studies/p").json()["texts"]["title"] == "Second draft"
     r = api.patch("/api/admin/studies/p", json={"protocol": {"tutorial": ["nowhere"]}}, headers=admin)
-    assert r.status_code == 422 and r.json()["detail"].startswith("protocol.tutorial.0")
+    assert r.status_code == 409 and r.json()["detail"].startswith("protocol.tutorial.0")
     api.patch("/api/admin/studies/p", json={"status": "open"}, headers=admin)
     join(api, "p")
     r = api.patch("/api/admin/studies/p", json={"protocol": {}, "title": "t"}, headers=admin)
