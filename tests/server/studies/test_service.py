@@ -52,9 +52,9 @@ def test_a_new_study_is_a_draft_with_its_validated_protocol(sessions):
     ({"slug": "x" * 65}, Invalid, BAD_SLUG),
     ({"slug": "dog"}, Conflict, DUPLICATE_SLUG),
     ({"exclude_studies": ["nowhere"]}, Conflict, UNKNOWN_EXCLUSION),
-    ({"protocol": {"conditions": {}}}, Invalid, "protocol: a protocol needs at least one condition"),
-    ({"protocol": {"layout": {"start": [9, 9]}}}, Invalid, None),
-    ({"kind": "robot", "protocol": {"budget_seconds": 1}}, Invalid,
+    ({"protocol": {"conditions": {}}}, Conflict, "protocol: a protocol needs at least one condition"),
+    ({"protocol": {"layout": {"start": [9, 9]}}}, Conflict, None),
+    ({"kind": "robot", "protocol": {"budget_seconds": 1}}, Conflict,
      "protocol.budget_seconds: Input should be greater than or equal to 5"),
 ])
 def test_bad_input_is_refused_with_a_sentence_and_stores_nothing(sessions, kwargs, error, detail):
