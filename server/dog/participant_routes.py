@@ -24,9 +24,7 @@ from server.core.errors import (
     OTHER_STUDY,
     OTHER_VALUE,
     STUDY_DONE,
-    UNKNOWN_STUDY,
     WEAK_TOKEN,
-    NotFound,
     documented,
 )
 from server.dog import responses
@@ -35,8 +33,7 @@ from server.participants import forms
 from server.participants import service as participants
 from server.participants.schemas import Done, Eligibility, Registered, Registration
 from server.participants.service import ParticipantRecord
-from server.studies import service as studies
-from server.studies.service import StudyProtocols
+from server.studies.service import StudyProtocols, study_of_kind
 from study.dog.protocol import Trial
 
 DEFAULT = "dog"
@@ -48,7 +45,7 @@ router = APIRouter(prefix="/api/participants", tags=["participants"])
 def register_in(*, session: Session, slug: str, body: Registration, token: str | None, studies: StudyProtocols,
                 active_minutes: float, rng, cohort: str):
     """Register in the dog study `slug` (its conditions, exclusions and status): participants.register."""
-    study = studies_row(session, slug)
+    study = study_of_kind(session=session, slug=slug, kind="dog")
     return participants.register(session=session, body=body, token=token,
                                  conditions=studies.served(study).protocol.prior_labels, active_minutes=active_minutes,
                                  rng=rng, cohort=cohort, study=slug, excluded=study.exclude_studies,
@@ -56,17 +53,10 @@ def register_in(*, session: Session, slug: str, body: Registration, token: str |
 
 
 def eligibility_in(*, session: Session, slug: str, body: Registration, token: str | None) -> str:
-    study = studies_row(session, slug)
+    study = study_of_kind(session=session, slug=slug, kind="dog")
     return participants.eligibility(session=session, body=body, token=token, study=slug,
                                     excluded=study.exclude_studies, status=study.status)
 
-
-def studies_row(session: Session, slug: str):
-    """The dog study `slug` (NotFound for an unknown slug or another kind's study)."""
-    study = studies.get_study(session=session, slug=slug)
-    if study.kind != "dog":
-        raise NotFound(UNKNOWN_STUDY)
-    return study
 
 
 REGISTER_RESPONSES = {200: {"description": "Resumed: the token's own participant, same body"},

@@ -24,9 +24,7 @@ from server.core.errors import (
     OTHER_ANSWERS,
     OTHER_PARTICIPANT,
     OTHER_STUDY,
-    UNKNOWN_STUDY,
     WEAK_TOKEN,
-    NotFound,
     documented,
 )
 from server.participants import forms
@@ -41,8 +39,7 @@ from server.robot_study.schemas import (
     RobotStudyOut,
     TestEpisodes,
 )
-from server.studies import service as studies
-from server.studies.service import StudyProtocols
+from server.studies.service import StudyProtocols, study_of_kind
 from study.robot_study.protocol import RobotProtocol
 
 DEFAULT = "robot"
@@ -71,18 +68,11 @@ async def get_study(protocol: RobotProtocolDep) -> RobotStudyOut:
     return RobotStudyOut(**study_out(protocol))
 
 
-def studies_row(session: Session, slug: str):
-    """The robot study `slug` (NotFound for an unknown slug or another kind's study)."""
-    study = studies.get_study(session=session, slug=slug)
-    if study.kind != "robot":
-        raise NotFound(UNKNOWN_STUDY)
-    return study
-
 
 def register_in(*, session: Session, slug: str, body: RobotRegistration, token: str | None, studies: StudyProtocols,
                 active_minutes: float, rng, cohort: str):
     """Register in the robot study `slug` (its algorithms, exclusions and status): service.register."""
-    study = studies_row(session, slug)
+    study = study_of_kind(session=session, slug=slug, kind="robot")
     return service.register(session=session, body=body, token=token, protocol=studies.served(study).protocol,
                             active_minutes=active_minutes, rng=rng, cohort=cohort, study=slug,
                             excluded=study.exclude_studies, status=study.status)

@@ -99,6 +99,15 @@ def get_study(*, session: Session, slug: str, lock: bool = False) -> Study:
     return study
 
 
+def study_of_kind(*, session: Session, slug: str, kind: str) -> Study:
+    """The study `slug` if it is of `kind` (NotFound for an unknown slug or another kind's study: a page
+    of one kind never serves the other's)."""
+    study = get_study(session=session, slug=slug)
+    if study.kind != kind:
+        raise NotFound(UNKNOWN_STUDY)
+    return study
+
+
 def list_studies(*, session: Session) -> list[Study]:
     return list(session.scalars(select(Study).order_by(Study.created_at, Study.slug)))
 
