@@ -182,12 +182,14 @@ def register(*, session: Session, body: Registration, token: str | None, conditi
     The assignment lock comes first: registrations are decided one after the other.
     """
     lock_assignment(session)
-    mine = find_by_token(session=session, token=token) if token else None
-    if mine is not None and same_place(mine, body) and mine.study == study:
-        check_status(status, mine)
-        return mine, token, False
-    if took_part(session, body, [study, *excluded]):
-        raise Conflict(ALREADY_PARTICIPATED)
+    pending = _registering(session)
+    with session.no_autoflush:  # this transaction's registrations are in `pending`: flushed together at commit
+        mine = (pending.get(hash_token(token)) or find_by_token(session=session, token=token)) if token else None
+        if mine is not None and same_place(mine, body) and mine.study == study:
+            check_status(status, mine)
+            return mine, token, False
+        if _took_part_pending(pending.values(), body, [study, *excluded]) or took_part(session, body, [study, *excluded]):
+            raise Conflict(ALREADY_PARTICIPATED)
     if mine is not None:
         raise Forbidden(OTHER_PARTICIPANT if mine.study == study else OTHER_STUDY)
     check_status(status, None)
@@ -219,10 +221,29 @@ def register(*, session: Session, body: Registration, token: str | None, conditi
         shown_index=None,
         shown_at=None,
     )
-    # flushed by the next query that could see it (autoflush), or at commit with its batch
+    # flushed at commit with its batch, or by a later query outside register() that could see it (autoflush)
     session.add(Participant(**dataclasses.asdict(participant)))
+    _registering(session)[participant.token_hash] = participant  # the transaction has begun by now
     counts[condition] += 1
     return participant, token, True
+
+
+def _registering(session: Session) -> dict[str, ParticipantRecord]:
+    """This transaction's registrations not flushed yet, by token hash. A batched transaction
+    (server.core.transactions) registers many: looking them up here instead of letting each
+    query autoflush the one before turns a round trip per registration into one INSERT for all."""
+    transaction = session.get_transaction()  # keyed by it: a rolled-back registration is forgotten with it
+    held = session.info.get("registering")
+    if held is None or held[0] is not transaction:
+        held = session.info["registering"] = (transaction, {})
+    return held[1]
+
+
+def _took_part_pending(pending: Iterable[ParticipantRecord], body: Registration, studies: Iterable[str]) -> bool:
+    """took_part, among this transaction's registrations not flushed yet."""
+    wanted = set(studies)
+    return body.worker_id is not None and any(
+        (p.platform, p.worker_id) == (body.platform, body.worker_id) and p.study in wanted for p in pending)
 
 
 def _batch_balance(session: Session, conditions: Mapping[str, str], active_minutes: float, cohort: str,

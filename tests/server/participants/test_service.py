@@ -56,3 +56,39 @@ def test_complete_writes_the_row(sessions):
     with sessions() as s, s.begin():
         done = participant_of(s, made.id, token)
     assert done.status == "completed" and done.completed_at is not None
+
+
+def test_a_worker_registering_twice_in_one_batch_is_refused_the_second_time(sessions):
+    with sessions() as s, s.begin():
+        register(s, secrets.token_urlsafe(32))
+        with pytest.raises(service.Conflict) as refused:  # a new token, same worker, same transaction, nothing flushed
+            register(s, secrets.token_urlsafe(32))
+    assert refused.value.detail == service.ALREADY_PARTICIPATED
+    with sessions() as s:
+        assert s.query(Participant).count() == 1
+
+
+def test_a_rolled_back_registration_is_not_found_by_the_next_transaction(sessions):
+    token = secrets.token_urlsafe(32)
+    with sessions() as s:
+        with s.begin():
+            register(s, token)
+            s.rollback()
+        with s.begin():  # the same session, a new transaction: the forgotten row must register afresh
+            _, _, created = register(s, token)
+    assert created
+
+
+def test_a_batch_of_registrations_is_written_by_one_insert(sessions):
+    from sqlalchemy import event
+
+    inserts = []
+    with sessions() as s, s.begin():
+        event.listen(s.get_bind(), "before_cursor_execute",
+                     lambda conn, cursor, statement, *rest: inserts.append(statement)
+                     if statement.startswith("INSERT INTO participants") else None)
+        for i in range(20):
+            register(s, secrets.token_urlsafe(32), worker=f"w{i}")
+    assert len(inserts) == 1
+    with sessions() as s:
+        assert s.query(Participant).count() == 20
