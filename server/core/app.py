@@ -47,6 +47,7 @@ from server.live import admin_routes as live_admin
 from server.live import routes as live
 from server.live.runner import LiveRunner
 from server.participants import form_routes as forms
+from server.participants.service import prepare_batch
 from server.robot_study import admin_routes as robot_admin
 from server.robot_study import routes as robot
 from server.robot_study.jobs import RobotJobs
@@ -75,7 +76,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI):
         engine = make_engine(settings.database_url, pool_size=settings.db_slots + LANE_CONNECTIONS + BACKGROUND_CONNECTIONS)
         upgrade(engine)
-        app.state.database = Database(engine, slots=settings.db_slots, wait_s=settings.db_wait_s)
+        app.state.database = Database(engine, slots=settings.db_slots, wait_s=settings.db_wait_s,
+                                      prepare=prepare_batch)
         app.state.session_factory = make_session_factory(engine)
         save_study_facts(app.state.session_factory, protocol.facts())
         with app.state.session_factory() as session, session.begin():

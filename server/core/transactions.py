@@ -21,6 +21,10 @@ the same order and never deadlock. A lane has a connection and a thread of its o
 the slots, and a lane waiting behind them held every registration queued in it
 (seconds at 500 at once).
 A request that cannot get its turn within `wait_s` answers 503 with Retry-After.
+`prepare` (injected: the participants' `prepare_batch`) reads, once per batched transaction, what
+its jobs would each look up in turn (on PostgreSQL every lookup is a round trip that the lane waits
+for, so a batch of answers paid one per answer before its INSERTs); each job finds its part in
+`session.info["prepared"]`.
 """
 
 from __future__ import annotations
@@ -50,6 +54,8 @@ from server.core.errors import (
 from server.participants.tables import StudyMeta
 
 Kind = Literal["read", "write", "assign"]
+Prepare = Callable[..., list[Any]]
+"""`prepare(session=, calls=[job kwargs, ...])` -> one value per call (None: nothing prepared for it)."""
 T = TypeVar("T")
 BATCH_MAX = 256
 """Most requests one batched transaction serves (it holds the write lock that long)."""
@@ -61,9 +67,10 @@ one transaction at a time."""
 class Database:
     """The engine's sessions behind bounded, single-thread transactions (see the module doc)."""
 
-    def __init__(self, engine: Engine, *, slots: int, wait_s: float):
+    def __init__(self, engine: Engine, *, slots: int, wait_s: float, prepare: Prepare | None = None):
         self.engine = engine
         self.wait_s = wait_s
+        self.prepare = prepare
         self._sessions = {False: make_session_factory(engine), True: make_session_factory(read_only(engine))}
         self._slots = asyncio.Semaphore(slots)
         self._threads = CapacityLimiter(slots)
@@ -106,13 +113,16 @@ class Database:
             self.file.check()
         outcomes = []
         with self._sessions[False]() as session, session.begin():
-            for job in jobs:
+            prepared = self.prepare(session=session, calls=[job.kwargs for job in jobs]) if self.prepare else [None] * len(jobs)
+            for job, ready in zip(jobs, prepared):
+                session.info["prepared"] = ready
                 try:
                     outcomes.append((True, job.work(session=session, **job.kwargs)))
                 except StudyError as exc:
                     if len(jobs) == 1:
                         raise
                     outcomes.append((False, exc))
+            session.info.pop("prepared", None)
         return outcomes
 
 

@@ -23,6 +23,19 @@ _STORED = select(RESPONSES.c.episode, RESPONSES.c.step, RESPONSES.c.value, RESPO
 _ANSWERED = update(PARTICIPANTS).where(PARTICIPANTS.c.id == bindparam("pid"))
 """The answer path's statements, built once and run with parameters (the SET clause from the
 parameters' names): building a statement and its cache key per answer cost more than running it."""
+_ANSWERED_AND_INSERT: dict[tuple[str, ...], object] = {}
+"""PostgreSQL: the UPDATE as a data-modifying CTE of the INSERT, one statement (one round trip, which a
+batch of answers waits for in turn) instead of two; by the participant's columns the answer changes.
+Every parameter is prefixed: a parameter named as a column would join the UPDATE's SET clause."""
+
+
+def _answered_and_insert(changed: tuple[str, ...]):
+    if changed not in _ANSWERED_AND_INSERT:
+        answered = (update(PARTICIPANTS).where(PARTICIPANTS.c.id == bindparam("pid"))
+                    .values({k: bindparam(f"p_{k}") for k in changed}).cte("answered"))
+        _ANSWERED_AND_INSERT[changed] = insert(RESPONSES).values(
+            {c.name: bindparam(f"r_{c.name}") for c in RESPONSES.c if c.name != "id"}).add_cte(answered)
+    return _ANSWERED_AND_INSERT[changed]
 
 
 def current_trial(*, participant: ParticipantRecord, trials: list[Trial]) -> tuple[int, Trial] | None:
@@ -63,18 +76,23 @@ def record_response(*, session: Session, participant: ParticipantRecord, body: A
             raise Conflict(OTHER_VALUE)
         return SimpleNamespace(**stored._asdict()), False, participant
     now = utcnow()
-    conn.execute(_INSERT, dict(
+    answer = dict(
         participant_id=participant.id, trial_index=index, condition=participant.condition, phase=trial.phase,
         episode=trial.episode, step=trial.step, state=list(trial.state), action=trial.action,
         next_state=list(trial.next_state), value=body.value, touched=body.touched,
         shown_at=participant.shown_at if participant.shown_index == index else None,
         answered_at=now, client_ms=body.client_ms,
-    ))
+    )
     changed = {"n_responses": index + 1}
     if index + 1 == len(trials):
         changed |= {"status": "completed", "completed_at": now}
     elif next_shown:
         changed |= {"shown_index": index + 1, "shown_at": now}
-    conn.execute(_ANSWERED, {"pid": participant.id, **changed})
+    if conn.dialect.name == "postgresql":
+        conn.execute(_answered_and_insert(tuple(changed)), {"pid": participant.id, **{f"r_{k}": v for k, v in answer.items()},
+                                                             **{f"p_{k}": v for k, v in changed.items()}})
+    else:  # SQLite has no data-modifying CTE; its statements are calls in this process, not round trips
+        conn.execute(_INSERT, answer)
+        conn.execute(_ANSWERED, {"pid": participant.id, **changed})
     return (SimpleNamespace(episode=trial.episode, step=trial.step, value=body.value, answered_at=now), True,
             dataclasses.replace(participant, **changed))

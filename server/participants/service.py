@@ -276,9 +276,36 @@ it (a py-spy profile of the answer path)."""
 
 def find_by_token(*, session: Session, token: str, lock: bool = False) -> ParticipantRecord | None:
     """The token's participant; `lock` holds its row until commit (PostgreSQL: FOR UPDATE). A registration
-    not flushed yet is found too (the Session flushes before the query runs)."""
-    row = session.execute(_BY_TOKEN[lock], {"token_hash": hash_token(token)}).first()
+    not flushed yet is found too (the Session flushes before the query runs); so is the row
+    prepare_batch read and locked for this job."""
+    token_hash = hash_token(token)
+    prepared = session.info.get("prepared")
+    if lock and prepared is not None and token_hash in prepared:
+        return prepared[token_hash]
+    row = session.execute(_BY_TOKEN[lock], {"token_hash": token_hash}).first()
     return None if row is None else ParticipantRecord(**row._asdict())
+
+
+_BY_TOKENS = (select(PARTICIPANTS).where(PARTICIPANTS.c.token_hash.in_(bindparam("hashes", expanding=True)))
+              .order_by(PARTICIPANTS.c.id).with_for_update())
+
+
+def prepare_batch(*, session: Session, calls: list[dict]) -> list[dict[str, ParticipantRecord | None] | None]:
+    """For a batched transaction (server.core.transactions): the participant each call's token names, read and
+    locked by one query for the whole batch instead of one per call, as find_by_token(lock=True) would.
+
+    Only for a call whose participant and token no other call of the batch names: a call before it
+    could have changed that participant's row since it was read. The rows are locked in id order,
+    the order every batch locks in."""
+    named = Counter(c.get("participant_id") for c in calls) + Counter(c.get("token") for c in calls)
+    mine = [c.get("participant_id") is not None and c.get("token") is not None
+            and named[c["participant_id"]] == 1 and named[c["token"]] == 1 for c in calls]
+    hashes = {i: hash_token(c["token"]) for i, c in enumerate(calls) if mine[i]}
+    if not hashes:
+        return [None] * len(calls)
+    found = {row.token_hash: ParticipantRecord(**row._asdict())
+             for row in session.execute(_BY_TOKENS, {"hashes": sorted(set(hashes.values()))})}
+    return [{hashes[i]: found.get(hashes[i])} if i in hashes else None for i in range(len(calls))]
 
 
 def complete(*, session: Session, participant_id: str, at: datetime) -> None:
