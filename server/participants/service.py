@@ -280,7 +280,7 @@ def find_by_token(*, session: Session, token: str, lock: bool = False) -> Partic
     prepare_batch read and locked for this job."""
     token_hash = hash_token(token)
     prepared = session.info.get("prepared")
-    if lock and prepared is not None and token_hash in prepared:
+    if prepared is not None and token_hash in prepared:  # locked: as good for a lookup without `lock`
         return prepared[token_hash]
     row = session.execute(_BY_TOKEN[lock], {"token_hash": token_hash}).first()
     return None if row is None else ParticipantRecord(**row._asdict())
@@ -291,15 +291,16 @@ _BY_TOKENS = (select(PARTICIPANTS).where(PARTICIPANTS.c.token_hash.in_(bindparam
 
 
 def prepare_batch(*, session: Session, calls: list[dict]) -> list[dict[str, ParticipantRecord | None] | None]:
-    """For a batched transaction (server.core.transactions): the participant each call's token names, read and
-    locked by one query for the whole batch instead of one per call, as find_by_token(lock=True) would.
+    """For a batched transaction (server.core.transactions): the participant each call's token names (an
+    answer's, a form's, a registration's), read and locked by one query for the whole batch instead of one
+    per call, as find_by_token(lock=True) would.
 
-    Only for a call whose participant and token no other call of the batch names: a call before it
+    Only for a call whose token and participant no other call of the batch names: a call before it
     could have changed that participant's row since it was read. The rows are locked in id order,
     the order every batch locks in."""
-    named = Counter(c.get("participant_id") for c in calls) + Counter(c.get("token") for c in calls)
-    mine = [c.get("participant_id") is not None and c.get("token") is not None
-            and named[c["participant_id"]] == 1 and named[c["token"]] == 1 for c in calls]
+    ids, tokens = Counter(c.get("participant_id") for c in calls), Counter(c.get("token") for c in calls)
+    mine = [c.get("token") is not None and tokens[c["token"]] == 1
+            and (c.get("participant_id") is None or ids[c["participant_id"]] == 1) for c in calls]
     hashes = {i: hash_token(c["token"]) for i, c in enumerate(calls) if mine[i]}
     if not hashes:
         return [None] * len(calls)
