@@ -8,7 +8,7 @@ from functools import partial
 from pathlib import Path
 
 from server.reports.output import Page, Section, Written, write_report
-from server.reports.sources import ReportError, csv_rows, database_rows
+from server.reports.sources import ReportError, csv_rows, database_rows, study_rows
 
 FIGURE_STEM = "feedback_first_step"
 MODELS_STEM = "feedback_models"
@@ -86,10 +86,10 @@ def _sample(asked: DogReport, measure):
         if asked.participants or asked.study_json:
             raise ReportError("--participants and --study-json go with --csv; the database knows both")
         slug = asked.study or "dog"
-        responses, participants, facts = database_rows(asked.database_url, lambda s: (
+        responses, participants, facts = study_rows(asked.database_url, slug, "dog", lambda s: (
             response_rows_from(s, study=slug), participant_rows_from(s, study=slug), study_facts_from(s, study=slug)))
         if not responses:
-            raise ReportError(f"the database {asked.database_url} holds no responses yet")
+            raise ReportError(f"the study {slug} in {asked.database_url} holds no responses yet")
         return measure_sample(responses, facts=facts_from(facts, "the database's study facts") if facts else None,
                               measure=measure, statuses=participant_status(participants, "participants table"),
                               keep_status=asked.status, keep_cohort=asked.cohort, source="responses table",

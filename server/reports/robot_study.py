@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from functools import partial
 
 from server.reports.output import Page, Written, write_report
-from server.reports.sources import ReportError, csv_rows, database_rows
+from server.reports.sources import ReportError, csv_rows, study_rows
 
 FIGURE_STEM = "robot_training"
 
@@ -45,10 +45,10 @@ def _rows(asked: RobotStudyReport) -> tuple[list[dict], list[dict] | None]:
     if asked.curves:
         raise ReportError("--curves goes with --csv; the database knows the curves")
     slug = asked.study or "robot"
-    rows, curves = database_rows(asked.database_url, lambda s: (participant_rows_from(s, study=slug),
+    rows, curves = study_rows(asked.database_url, slug, "robot", lambda s: (participant_rows_from(s, study=slug),
                                                                 curve_rows_from(s, study=slug)))
     if not rows:
-        raise ReportError(f"the database {asked.database_url} holds no robot-study participants yet")
+        raise ReportError(f"the study {slug} in {asked.database_url} holds no participants yet")
     return rows, curves
 
 

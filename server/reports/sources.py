@@ -31,6 +31,27 @@ def database_rows(database_url: str, reader):
         raise ReportError(str(exc)) from None
 
 
+def study_rows(database_url: str, slug: str, kind: str, reader):
+    """reader(session) for the study `slug`, which must exist and be of `kind` (a ReportError naming it otherwise)."""
+    from server.core.errors import UNKNOWN_STUDY
+    from server.studies.tables import Study
+
+    def checked(session):
+        study = session.get(Study, slug)
+        if study is None:
+            return UNKNOWN_STUDY, None
+        if study.kind != kind:
+            return f"study {slug} is a {study.kind} study, not a {kind} study", None
+        return None, reader(session)
+
+    refused, rows = database_rows(database_url, checked)
+    if refused == UNKNOWN_STUDY:
+        raise ReportError(f"{UNKNOWN_STUDY}: {slug}")
+    if refused:
+        raise ReportError(refused)
+    return rows
+
+
 def live_rows(*, csv: str | None, database_url: str | None) -> tuple[list[dict], list[dict]]:
     """live_sessions.csv and live_events.csv (beside `csv`), or the same rows from the database."""
     if csv is None:

@@ -72,3 +72,20 @@ def test_a_closed_study_cannot_be_opened_again_and_a_bad_protocol_names_its_path
     assert code == 2 and "protocol.budget_seconds: Input should be greater than or equal to 5" in err
     code, _, err = study("create", "r", "--kind", "robot", "--protocol", str(tmp_path / "missing.json"))
     assert code == 2 and "cannot read protocol" in err
+
+
+@pytest.mark.parametrize("argv, reason", [
+    (("report", "dog", "--study", "nowhere"), "no study has this slug: nowhere"),
+    (("report", "robot", "--study", "nowhere"), "no study has this slug: nowhere"),
+    (("report", "robot", "--study", "dog"), "study dog is a dog study, not a robot study"),
+    (("report", "dog", "--study", "robot"), "study robot is a robot study, not a dog study"),
+    (("report", "dog", "--study", "dog"), "the study dog in "),
+    (("export", "--study", "nowhere", "--out", "-"), "no study has this slug"),
+])
+def test_a_report_or_export_of_an_unknown_or_other_kinds_study_says_so_in_one_line(study, fresh_database_url, capsys,
+                                                                                  argv, reason):
+    study("list")  # the database exists, with its two default studies
+    code = main([argv[0], *argv[1:2], "--database-url", fresh_database_url, *argv[2:]] if argv[0] == "report"
+                else [*argv, "--database-url", fresh_database_url])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and err.count("\n") == 1 and reason in err, err
