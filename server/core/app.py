@@ -51,6 +51,7 @@ from server.participants.service import prepare_batch
 from server.robot_study import admin_routes as robot_admin
 from server.robot_study import routes as robot
 from server.robot_study.jobs import RobotJobs
+from server.robot_study.service import socket_token_refusal
 from server.studies import admin_routes as studies_admin
 from server.studies import routes as studies_pages
 from server.studies.service import (
@@ -83,7 +84,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         with app.state.session_factory() as session, session.begin():
             ensure_default_studies(session=session, protocols={
                 "dog": protocol_file_data(settings.protocol_file), "robot": protocol_file_data(settings.robot_protocol_file)})
-        app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
+        app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions,
+                                    token_refusal=socket_token_refusal)
         await app.state.live.start()
         app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, app.state.studies,
                                          settings.robot_workers)

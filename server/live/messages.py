@@ -22,7 +22,7 @@ from study.live import Event, Frame
 from study.robot.turtlebot import ACTIONS
 
 __all__ = ["BadMessage", "parse", "frame_json", "ack_json", "error_json", "png_data_url", "MAX_BYTES", "Close",
-           "BAD_TOKEN", "UNKNOWN_SESSION", "DRIVEN", "FULL", "DATABASE_UNAVAILABLE", "SHUTTING_DOWN"]
+           "BAD_TOKEN", "FORBIDDEN", "UNKNOWN_SESSION", "DRIVEN", "FULL", "DATABASE_UNAVAILABLE", "SHUTTING_DOWN"]
 
 MAX_BYTES = 512
 FIELDS = {"feedback": {"value"}, "pause": set(), "resume": set(), "place_ball": {"x", "y"}, "remove_ball": set(),
@@ -37,6 +37,8 @@ class Close(NamedTuple):
 
 
 BAD_TOKEN = Close(4401, "missing or invalid token")
+FORBIDDEN = 4403
+"""The token is someone else's: another study's participant's, or another participant's (the reason says which)."""
 UNKNOWN_SESSION = Close(4404, "unknown live session")
 DRIVEN = Close(4409, "session already driven from another connection")
 FULL = Close(4503, "too many live sessions")

@@ -1,7 +1,8 @@
 """The live runner: this worker's driven sessions, who may drive one, and when each ticks.
 
 One LiveRunner per worker process (the app's lifespan makes it). A socket is checked
-in this order: the session exists (else close 4404), the token is the session's (4401),
+in this order: the session exists (else close 4404), the token is the session's (4401; 4403 when
+it is someone else's, as `token_refusal`, injected by the app, tells: another study's participant's),
 no other connection drives it (4409; a driver still shutting down is waited for), this
 worker ticks fewer than COACHLAB_LIVE_MAX_SESSIONS sessions (4503), and the database
 lease is ours (a live holder elsewhere is waited out for one lease period, then 4409).
@@ -27,9 +28,11 @@ from server.live.messages import (
     BAD_TOKEN,
     DATABASE_UNAVAILABLE,
     DRIVEN,
+    FORBIDDEN,
     FULL,
     SHUTTING_DOWN,
     UNKNOWN_SESSION,
+    Close,
 )
 from server.live.writer import Writer
 
@@ -58,8 +61,11 @@ class Stats:
 
 
 class LiveRunner:
-    def __init__(self, session_factory, max_sessions: int):
+    def __init__(self, session_factory, max_sessions: int, token_refusal=None):
         self.session_factory = session_factory
+        self.token_refusal = token_refusal
+        """token_refusal(session=, session_id=, token=) -> why the token, not this session's, is someone
+        else's (closed 4403 with it), or None: no one's (4401)."""
         self.max_sessions = max_sessions
         self.owner = store.worker_name()
         self.writer = Writer(session_factory)
@@ -119,7 +125,10 @@ class LiveRunner:
         if row is None:
             return await ws.close(*UNKNOWN_SESSION)
         if not store.token_matches(row, token):
-            return await ws.close(*BAD_TOKEN)
+            whose = None
+            if token and self.token_refusal is not None:
+                whose = await asyncio.to_thread(self._read, self.token_refusal, session_id=session_id, token=token)
+            return await ws.close(*(Close(FORBIDDEN, whose) if whose else BAD_TOKEN))
         while (existing := self.drivers.get(session_id)) is not None:
             if not existing.closing:
                 return await ws.close(*DRIVEN)

@@ -37,7 +37,7 @@ from study.robot.learners import agent_config
 from study.robot.readings import configs_of
 from study.robot.turtlebot import RobotConfig
 
-__all__ = ["Batch", "LeaseLost", "OutOfStep", "new_session", "find", "token_matches", "build", "recover", "stored_log",
+__all__ = ["Batch", "LeaseLost", "OutOfStep", "new_session", "find", "find_by_token", "token_matches", "build", "recover", "stored_log",
            "write", "take_lease", "worker_name", "status", "replay_from_seed"]
 
 HOST = socket.gethostname()
@@ -119,6 +119,11 @@ def new_session(*, session: Session, algorithm: str, seed: int | None, label: st
 
 def find(*, session: Session, session_id: str) -> LiveSessionRow | None:
     return session.get(LiveSessionRow, session_id) if len(session_id) <= 32 else None
+
+
+def find_by_token(*, session: Session, token: str) -> LiveSessionRow | None:
+    """The session this token drives, whichever it is."""
+    return session.scalar(select(LiveSessionRow).where(LiveSessionRow.token_hash == _hash(token)))
 
 
 def token_matches(row: LiveSessionRow, token: str | None) -> bool:

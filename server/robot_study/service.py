@@ -24,12 +24,13 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from server.core.db import utcnow
-from server.core.errors import Conflict, Invalid
+from server.core.errors import OTHER_PARTICIPANT, OTHER_STUDY, Conflict, Invalid
 from server.live import store
 from server.live.tables import LiveSessionRow
 from server.participants import forms
 from server.participants import service as participants
 from server.participants.service import ParticipantRecord
+from server.participants.tables import Participant
 from server.robot_study.tables import RobotRun, RobotTestEpisode
 from study.live import Event
 from study.robot_study.evaluation import curve_steps
@@ -45,6 +46,29 @@ OWN_BUDGET = "a budget of its own is for synthetic participants from a direct li
 def live_token(participant_token: str, purpose: str) -> str:
     """The token of the participant's practice or training session, derived from their own."""
     return hmac.new(participant_token.encode(), f"coachlab robot study: {purpose}".encode(), hashlib.sha256).hexdigest()
+
+
+def _session_owner(session: Session, session_id: str) -> tuple[str, str] | None:
+    """(participant id, study) of the robot-study participant whose practice or training session this is."""
+    row = session.execute(select(Participant.id, Participant.study).join(
+        RobotRun, RobotRun.participant_id == Participant.id).where(
+        (RobotRun.practice_session_id == session_id) | (RobotRun.training_session_id == session_id))).first()
+    return None if row is None else (row.id, row.study)
+
+
+def socket_token_refusal(*, session: Session, session_id: str, token: str) -> str | None:
+    """Why a live socket's token, not its session's, is refused as someone else's (server.live.runner's
+    `token_refusal`): a robot-study participant's, or one of their sessions', of another study
+    (OTHER_STUDY) or the same (OTHER_PARTICIPANT), as every HTTP route of the study refuses it with 403.
+    None: the token is no participant's (the socket's 4401)."""
+    mine = participants.find_by_token(session=session, token=token)
+    owner = (mine.id, mine.study) if mine is not None else None
+    if owner is None and (other := store.find_by_token(session=session, token=token)) is not None:
+        owner = _session_owner(session, other.id)
+    if owner is None:
+        return None
+    target = _session_owner(session, session_id)
+    return OTHER_STUDY if target is None or target[1] != owner[1] else OTHER_PARTICIPANT
 
 
 def _run(session: Session, participant: ParticipantRecord, lock: bool = False) -> RobotRun:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.factories import answer_all, bearer, current_trial
+from tests.factories import LiveSocket, answer_all, bearer, current_trial
 
 
 def make(api, admin, slug: str, kind: str = "dog", status: str | None = "open", **body) -> None:
@@ -89,6 +89,26 @@ def test_a_token_works_in_its_own_study_only(api, admin):
     assert (r.status_code, r.json()) == (403, {"detail": "token belongs to another study's participant"})
     assert api.get(f"/api/robot-study/participants/{robot['participant_id']}",
                    headers=bearer(robot["token"])).json()["phase"] == "practice"
+
+
+def test_the_live_socket_refuses_another_studys_token_with_4403(api, admin, live_server):
+    make(api, admin, "r1", kind="robot")
+    make(api, admin, "r2", kind="robot")
+    make(api, admin, "d")
+    people = {name: join(api, slug).json() for name, slug in (("r1", "r1"), ("r1-other", "r1"), ("r2", "r2"), ("d", "d"))}
+    practice = {slug: api.get(f"/api/robot-study/participants/{p['participant_id']}",
+                              headers=bearer(p["token"])).json()["practice"] for slug, p in people.items() if slug != "d"}
+    target = practice["r1"]
+    for token, refused in (
+            (practice["r2"]["token"], (4403, "token belongs to another study's participant")),  # its own session's
+            (people["r2"]["token"], (4403, "token belongs to another study's participant")),  # the participant's own
+            (people["d"]["token"], (4403, "token belongs to another study's participant")),
+            (practice["r1-other"]["token"], (4403, "token belongs to another participant")),
+            ("no-ones-token-" + "x" * 30, (4401, "missing or invalid token"))):
+        with LiveSocket(live_server.url, target, token=token) as ws:
+            assert ws.closed_with() == refused
+    with LiveSocket(live_server.url, target) as ws:  # its own token still drives it
+        assert ws.frame()["step"] >= 0
 
 
 @pytest.mark.parametrize("n", [6])
