@@ -104,6 +104,16 @@ def make_session_factory(engine: Engine) -> sessionmaker[Session]:
     return sessionmaker(bind=engine, expire_on_commit=False)
 
 
+def transaction_memo(session: Session, name: str) -> dict:
+    """A dict that lives as long as the session's present transaction (a rolled-back one's is forgotten):
+    what a batched transaction (server.core.transactions) would otherwise look up once per job."""
+    transaction = session.get_transaction()
+    held = session.info.get(name)
+    if held is None or held[0] is not transaction:
+        held = session.info[name] = (transaction, {})
+    return held[1]
+
+
 def read_only(engine: Engine) -> Engine:
     """The same pool, but transactions that take no write lock (SQLite's deferred BEGIN)."""
     return engine.execution_options(coachlab_read_only=True)

@@ -29,8 +29,7 @@ from server.core.errors import (
 )
 from server.core.transactions import Database
 from server.participants.service import ParticipantRecord, find_by_token
-from server.studies.service import Served, StudyProtocols
-from server.studies.tables import Study
+from server.studies.service import Served, StudyProtocols, get_study
 from study.dog.protocol import Protocol, Trial
 from study.robot_study.protocol import RobotProtocol
 
@@ -96,7 +95,7 @@ def participant_of(session: Session, participant_id: str, token: str | None, kin
         raise Unauthorized(BAD_TOKEN)
     if participant.id != participant_id:
         raise Forbidden(OTHER_PARTICIPANT)
-    study = session.get(Study, participant.study)
+    study = get_study(session=session, slug=participant.study)
     if study.kind != kind:
         raise Forbidden(OTHER_STUDY)
     if study.status == "closed" and participant.status != "completed":
@@ -111,7 +110,7 @@ def is_admin(request: Request, token: str | None) -> bool:
 
 def served_of(session: Session, studies: StudyProtocols, participant: ParticipantRecord) -> Served:
     """The participant's study as served: its protocol and trials (after participant_of)."""
-    return studies.served(session.get(Study, participant.study))
+    return studies.served(get_study(session=session, slug=participant.study))
 
 
 async def require_admin(request: Request, token: TokenDep) -> None:

@@ -20,7 +20,7 @@ from datetime import datetime, timedelta
 from sqlalchemy import bindparam, func, or_, select, update
 from sqlalchemy.orm import Session
 
-from server.core.db import lock_assignment, utcnow
+from server.core.db import lock_assignment, transaction_memo, utcnow
 from server.core.errors import (
     ALREADY_PARTICIPATED,
     OTHER_PARTICIPANT,
@@ -232,11 +232,7 @@ def _registering(session: Session) -> dict[str, ParticipantRecord]:
     """This transaction's registrations not flushed yet, by token hash. A batched transaction
     (server.core.transactions) registers many: looking them up here instead of letting each
     query autoflush the one before turns a round trip per registration into one INSERT for all."""
-    transaction = session.get_transaction()  # keyed by it: a rolled-back registration is forgotten with it
-    held = session.info.get("registering")
-    if held is None or held[0] is not transaction:
-        held = session.info["registering"] = (transaction, {})
-    return held[1]
+    return transaction_memo(session, "registering")
 
 
 def _took_part_pending(pending: Iterable[ParticipantRecord], body: Registration, studies: Iterable[str]) -> bool:

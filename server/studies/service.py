@@ -22,7 +22,7 @@ from pydantic import BaseModel, ValidationError
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from server.core.db import lock_assignment, make_engine, make_session_factory, utcnow
+from server.core.db import lock_assignment, make_engine, make_session_factory, transaction_memo, utcnow
 from server.core.errors import (
     BAD_SLUG,
     BAD_TRANSITION,
@@ -91,11 +91,18 @@ def facts_of(kind: str, protocol: BaseModel) -> dict:
 
 
 def get_study(*, session: Session, slug: str, lock: bool = False) -> Study:
-    """The study with this slug (NotFound otherwise); `lock` holds its row to the end of the transaction."""
-    query = select(Study).where(Study.slug == slug)
-    study = session.scalar(query.with_for_update() if lock else query)
+    """The study with this slug (NotFound otherwise); `lock` holds its row to the end of the transaction.
+
+    Read once per transaction, without an autoflush: a batched transaction (server.core.transactions)
+    asks for its study once per job, and the identity map holds a row only while someone does."""
+    held = transaction_memo(session, "studies")
+    study = None if lock else held.get(slug)
     if study is None:
-        raise NotFound(UNKNOWN_STUDY)
+        with session.no_autoflush:
+            study = session.get(Study, slug, with_for_update=lock or None)
+        if study is None:
+            raise NotFound(UNKNOWN_STUDY)
+        held[slug] = study
     return study
 
 
