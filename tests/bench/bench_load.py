@@ -15,8 +15,18 @@ The machine is shared: read the load average printed beside each row.
 `--get-each-trial` drives the page as it was before issue 24 instead: a GET .../trial
 before every answer (the answer's reply not read), two requests per answer.
 
+`--studies 1 20`: a row per number of studies. With more than one, the bench creates and
+opens that many studies through the admin API, half of each kind, and spreads the C
+participants over them in turn, each by its study's `/s/{slug}/` page's requests
+(`/api/studies/{slug}`, `/api/studies/{slug}/participants`). A dog study's participant goes
+the whole way as above; a robot study's sends its page's requests up to its first live
+session (the study, registration, its state) and then holds its place to the end of the
+run, as a person would while training over the live socket (whose load is bench_live's).
+So half the participants answer: compare answers/s with the single study's row, and the
+errors and registration times over all of them.
+
     .venv/bin/python tests/bench/bench_load.py [--seconds 8] [--concurrency 10 100 500]
-        [--configs sqlite:1 postgresql:1 postgresql:2] [--get-each-trial]
+        [--configs sqlite:1 postgresql:1 postgresql:2] [--get-each-trial] [--studies 1 20]
 """
 
 from __future__ import annotations
@@ -42,7 +52,7 @@ COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 PG = "postgresql+psycopg://postgres@127.0.0.1:5432"
 ADMIN = "bench-admin-token-0123456789abcdef"
 TIMEOUT_S = 10
-KINDS = ("study", "register", "check", "trial", "answer", "questionnaire", "post")
+KINDS = ("study", "register", "check", "trial", "answer", "questionnaire", "state", "post")
 """What each request is, for the tally: the page's requests, and the baseline's one POST."""
 
 
@@ -121,7 +131,7 @@ QUESTIONNAIRE = {"learning": 6, "change": "got better", "dog_owner": "yes", "str
 
 
 async def participant_path(conn: Connection, tally: Tally, stop: float = float("inf"), get_each_trial: bool = False,
-                           check: dict[str, str] | None = None) -> bool:
+                           check: dict[str, str] | None = None, slug: str | None = None) -> bool:
     """One participant from the page's first request to its completion code, as static/dog/dog.js sends them
     (a direct link, no reload, every answer stored at once); True if they got there before `stop`.
 
@@ -129,11 +139,13 @@ async def participant_path(conn: Connection, tally: Tally, stop: float = float("
     one POST .../responses per trial, whose reply carries the next trial (the prior's screen between the
     tutorial and training sends nothing); POST .../questionnaire; GET .../trial (the completion code).
     get_each_trial: the page before issue 24, which sent GET .../trial before every answer and read the
-    answer's reply for nothing (and asked twice at the prior's screen)."""
-    if await tally.timed("study", conn.request("GET", "/api/study")) is None:
+    answer's reply for nothing (and asked twice at the prior's screen).
+    slug: the study's own page (/s/{slug}/) instead of the default study's (/study/)."""
+    study, register = (f"/api/studies/{slug}", f"/api/studies/{slug}/participants") if slug else ("/api/study", "/api/participants")
+    if await tally.timed("study", conn.request("GET", study)) is None:
         return False
     token = secrets.token_urlsafe(32)  # as the page's newToken(): 32 random bytes
-    reply = await tally.timed("register", conn.request("POST", "/api/participants", {"platform": "direct"}, token=token))
+    reply = await tally.timed("register", conn.request("POST", register, {"platform": "direct"}, token=token))
     if reply is None:
         return False
     base = f"/api/participants/{json.loads(reply[1])['participant_id']}"
@@ -168,14 +180,48 @@ async def participant_path(conn: Connection, tally: Tally, stop: float = float("
     return done is not None and done["phase"] == "done"
 
 
-async def participant(port: int, stop: float, tally: Tally, get_each_trial: bool = False) -> None:
-    """Participants one after another on one connection until `stop`: a new one when one is done."""
+async def robot_participant_path(conn: Connection, tally: Tally, slug: str) -> bool:
+    """A robot study's participant by its /s/{slug}/ page (static/robot_study/robot.js, direct link), up to
+    its first live session: the study, registration with the page's token, then the participant's state."""
+    if await tally.timed("study", conn.request("GET", f"/api/studies/{slug}")) is None:
+        return False
+    token = secrets.token_urlsafe(32)
+    reply = await tally.timed("register", conn.request("POST", f"/api/studies/{slug}/participants",
+                                                       {"platform": "direct"}, token=token))
+    if reply is None:
+        return False
+    me = json.loads(reply[1])["participant_id"]
+    return await tally.timed("state", conn.request("GET", f"/api/robot-study/participants/{me}", token=token)) is not None
+
+
+async def participant(port: int, stop: float, tally: Tally, get_each_trial: bool = False,
+                      study: tuple[str, str] | None = None) -> None:
+    """Participants one after another on one connection until `stop`: a new one when one is done.
+    study: (slug, kind) of the participants' study; None: the default dog study by its old URLs."""
     conn = Connection(port)
+    if study is not None and study[1] == "robot":
+        await robot_participant_path(conn, tally, study[0])
+        conn.close()
+        await asyncio.sleep(max(0.0, stop - time.monotonic()))  # training over the live socket from here on
+        return
     check = right_answers()
+    slug = study[0] if study else None
     while time.monotonic() < stop:
-        if not await participant_path(conn, tally, stop, get_each_trial, check) and time.monotonic() < stop:
+        if not await participant_path(conn, tally, stop, get_each_trial, check, slug) and time.monotonic() < stop:
             await asyncio.sleep(0.5)  # a refused or timed-out request: wait, then a new participant
     conn.close()
+
+
+def open_studies(port: int, n: int) -> list[tuple[str, str]]:
+    """n new studies, open, half of each kind (the admin API, as a researcher makes them): (slug, kind) each."""
+    made = []
+    with httpx.Client(base_url=f"http://127.0.0.1:{port}", headers={"Authorization": f"Bearer {ADMIN}"}, timeout=30) as c:
+        for k in range(n):
+            slug, kind = f"bench-{k:02d}", ("dog", "robot")[k % 2]
+            c.post("/api/admin/studies", json={"slug": slug, "kind": kind, "title": f"Bench {k}"}).raise_for_status()
+            c.patch(f"/api/admin/studies/{slug}", json={"status": "open"}).raise_for_status()
+            made.append((slug, kind))
+    return made
 
 
 async def baseline_client(port: int, stop: float, tally: Tally) -> None:
@@ -185,11 +231,14 @@ async def baseline_client(port: int, stop: float, tally: Tally) -> None:
     conn.close()
 
 
-def drive(client, port: int, concurrency: int, seconds: float, **options) -> tuple[Tally, float]:
+def drive(client, port: int, concurrency: int, seconds: float, studies: list | None = None,
+          **options) -> tuple[Tally, float]:
+    """`concurrency` clients until `seconds` have passed; with `studies`, client k in studies[k % len]."""
     async def run() -> tuple[Tally, float]:
         tally = Tally()
         start = time.monotonic()
-        await asyncio.gather(*(client(port, start + seconds, tally, **options) for _ in range(concurrency)))
+        spread = [{"study": studies[k % len(studies)]} if studies else {} for k in range(concurrency)]
+        await asyncio.gather(*(client(port, start + seconds, tally, **options, **spread[k]) for k in range(concurrency)))
         return tally, time.monotonic() - start
     return asyncio.run(run())
 
@@ -277,27 +326,32 @@ def main() -> None:
                         help="backend:workers pairs (default sqlite:1 postgresql:1 postgresql:2)")
     parser.add_argument("--get-each-trial", action="store_true",
                         help="the page before issue 24: GET .../trial before every answer")
+    parser.add_argument("--studies", type=int, nargs="+", default=[1],
+                        help="a row per number of open studies (default 1: the default dog study by its old URLs)")
     args = parser.parse_args()
-    print("| config | C | requests/s | answers/s | baseline POST/s | x baseline | answer p50 / p99 ms | "
+    if min(args.studies) < 1:
+        parser.error("--studies must be at least 1")
+    print("| config | studies | C | requests/s | answers/s | baseline POST/s | x baseline | answer p50 / p99 ms | "
           "registration p50 / p99 ms | server CPU per request | errors | load avg |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for config in args.configs:
             backend, workers = config.split(":")
-            for c in args.concurrency:
+            for c, n_studies in [(c, n) for c in args.concurrency for n in args.studies]:
                 before = load()
-                with database(backend, Path(tmp), f"base{c}") as url:
+                with database(backend, Path(tmp), f"base{c}_{n_studies}") as url:
                     port = free_port()
                     argv = [sys.executable, "tests/bench/baseline_app.py", "--port", str(port), "--database-url", url,
                             "--workers", workers]
                     with server(argv, port, "POST /rows"):
                         base, base_s = drive(baseline_client, port, c, args.seconds)
-                with database(backend, Path(tmp), f"study{c}") as url:
+                with database(backend, Path(tmp), f"study{c}_{n_studies}") as url:
                     port = free_port()
                     argv = [COACHLAB, "serve", "--port", str(port), "--database-url", url, "--workers", workers]
                     with server(argv, port, "GET /healthz") as proc:
+                        studies = open_studies(port, n_studies) if n_studies > 1 else None
                         cpu = cpu_seconds(proc.pid)
-                        study, study_s = drive(participant, port, c, args.seconds,
+                        study, study_s = drive(participant, port, c, args.seconds, studies,
                                                get_each_trial=args.get_each_trial)
                         cpu = cpu_seconds(proc.pid) - cpu
                 base_rate = len(base.latency["post"]) / base_s
@@ -305,7 +359,7 @@ def main() -> None:
                 errors = ", ".join(f"{n} {k}" for k, n in sorted(study.errors.items())) or "0"
                 if base.errors:
                     errors += f" (baseline: {sum(base.errors.values())})"
-                print(f"| {backend}, {workers} worker{'s' if workers != '1' else ''} | {c} | {study.requests / study_s:.0f} | "
+                print(f"| {backend}, {workers} worker{'s' if workers != '1' else ''} | {n_studies} | {c} | {study.requests / study_s:.0f} | "
                       f"{answers:.0f} | {base_rate:.0f} | {answers / base_rate:.2f} | "
                       f"{pct(study.latency['answer'], 0.5)} / {pct(study.latency['answer'], 0.99)} | "
                       f"{pct(study.latency['register'], 0.5)} / {pct(study.latency['register'], 0.99)} | "
