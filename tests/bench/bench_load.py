@@ -141,7 +141,8 @@ async def participant_path(conn: Connection, tally: Tally, stop: float = float("
     get_each_trial: the page before issue 24, which sent GET .../trial before every answer and read the
     answer's reply for nothing (and asked twice at the prior's screen).
     slug: the study's own page (/s/{slug}/) instead of the default study's (/study/)."""
-    study, register = (f"/api/studies/{slug}", f"/api/studies/{slug}/participants") if slug else ("/api/study", "/api/participants")
+    study, register = ((f"/api/studies/{slug}", f"/api/studies/{slug}/participants") if slug
+                       else ("/api/study", "/api/participants"))
     if await tally.timed("study", conn.request("GET", study)) is None:
         return False
     token = secrets.token_urlsafe(32)  # as the page's newToken(): 32 random bytes
@@ -238,7 +239,8 @@ def drive(client, port: int, concurrency: int, seconds: float, studies: list | N
         tally = Tally()
         start = time.monotonic()
         spread = [{"study": studies[k % len(studies)]} if studies else {} for k in range(concurrency)]
-        await asyncio.gather(*(client(port, start + seconds, tally, **options, **spread[k]) for k in range(concurrency)))
+        await asyncio.gather(*(client(port, start + seconds, tally, **options, **spread[k])
+                               for k in range(concurrency)))
         return tally, time.monotonic() - start
     return asyncio.run(run())
 

@@ -24,7 +24,8 @@ TWO = {"conditions": {"improving": {"prior_label": "bad", "episodes": ["bad", "b
 def test_two_dog_studies_and_a_robot_study_with_a_crowd_each_stay_apart(fresh_database_url, tmp_path, capsys):
     admin = bearer(ADMIN_TOKEN)
     with LiveServer(Settings(database_url=fresh_database_url, admin_token=ADMIN_TOKEN)) as server:
-        for slug, kind, protocol in (("first", "dog", None), ("second", "dog", TWO), ("third", "robot", {**SHORT_ROBOT, "curve_every": 5})):
+        robot = {**SHORT_ROBOT, "curve_every": 5}
+        for slug, kind, protocol in (("first", "dog", None), ("second", "dog", TWO), ("third", "robot", robot)):
             assert httpx.post(f"{server.url}/api/admin/studies", headers=admin,
                               json={"slug": slug, "kind": kind, "protocol": protocol}).status_code == 201
             assert httpx.patch(f"{server.url}/api/admin/studies/{slug}", headers=admin,
