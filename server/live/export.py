@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from sqlalchemy import select
+from sqlalchemy import Select, select
 from sqlalchemy.orm import Session
 
 from server.core.db import utcnow
@@ -23,9 +23,11 @@ def _blank(v):
     return "" if v is None else v
 
 
-def session_rows_from(session: Session) -> list[dict]:
+def session_rows_from(session: Session, ids: Select | None = None) -> list[dict]:
+    """Every session's row; `ids`: a query of the session ids to keep (a robot study's own)."""
+    query = select(LiveSessionRow).order_by(LiveSessionRow.created_at, LiveSessionRow.id)
     rows = []
-    for s in session.scalars(select(LiveSessionRow).order_by(LiveSessionRow.created_at, LiveSessionRow.id)):
+    for s in session.scalars(query if ids is None else query.where(LiveSessionRow.id.in_(ids))):
         rows.append({"session_id": s.id, "algorithm": s.algorithm, "seed": s.seed, "label": s.label or "",
                      "created_at": iso_time(s.created_at), "updated_at": iso_time(s.updated_at), "step": s.step,
                      "t": round(s.t, 3), "paused": int(s.paused), "mode": s.mode, "feedback_plus1": s.n_plus1,
@@ -35,9 +37,11 @@ def session_rows_from(session: Session) -> list[dict]:
     return rows
 
 
-def event_rows_from(session: Session) -> list[dict]:
+def event_rows_from(session: Session, ids: Select | None = None) -> list[dict]:
+    """Every session's events in order; `ids` as in session_rows_from."""
+    query = select(LiveEventRow).order_by(LiveEventRow.session_id, LiveEventRow.seq)
     rows = []
-    for e in session.scalars(select(LiveEventRow).order_by(LiveEventRow.session_id, LiveEventRow.seq)):
+    for e in session.scalars(query if ids is None else query.where(LiveEventRow.session_id.in_(ids))):
         rows.append({"session_id": e.session_id, "seq": e.seq, "step": e.step, "t": round(e.step * DT, 3),
                      "kind": e.kind, "value": "" if e.value is None else int(e.value), "x": _blank(e.x),
                      "y": _blank(e.y), "heading": _blank(e.heading), "mode": e.mode or "",

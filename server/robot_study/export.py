@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from collections import defaultdict
 
-from sqlalchemy import select
+from sqlalchemy import Select, select, union
 from sqlalchemy.orm import Session
 
 from server.core.export import iso_time, worker_hash
@@ -87,6 +87,13 @@ def curve_rows_from(session: Session, study: str = "robot") -> list[dict]:
                          "cohort": p.cohort, "status": p.status, "t": point["t"], "step": point["step"],
                          "success": point["success"], "study": p.study})
     return rows
+
+
+def session_ids(study: str) -> Select:
+    """The ids of the live sessions of the study's participants (practice and training), as a query."""
+    runs = select(RobotRun.practice_session_id.label("id"), RobotRun.training_session_id.label("other")).join(
+        Participant, Participant.id == RobotRun.participant_id).where(Participant.study == study).subquery()
+    return union(select(runs.c.id), select(runs.c.other).where(runs.c.other.is_not(None)))
 
 
 def questionnaire_rows_from(session: Session, study: str = "robot") -> list[dict]:

@@ -79,7 +79,7 @@ def _export(*, session: Session, slug: str, file: str) -> str | dict | None:
     if file not in EXPORTS[study.kind]:
         raise NotFound(UNKNOWN_FILE)
     rows_from, columns = EXPORTS[study.kind][file]
-    return to_csv(rows_from(session, study=slug), columns)
+    return to_csv(rows_from(session, slug), columns)
 
 
 @router.get("/{slug}/export/{file}", response_class=Response,

@@ -9,12 +9,28 @@ from sqlalchemy.orm import Session
 
 from server.core.export import to_csv
 from server.dog import export as dog_export
+from server.live import export as live_export
 from server.robot_study import export as robot_export
 from server.studies.service import DEFAULT_STUDIES, get_study
 from server.studies.tables import Study
 
-EXPORTS = {"dog": dog_export.EXPORTS, "robot": robot_export.EXPORTS}
-"""A study's kind -> its export files (the names `coachlab export` writes), each (rows from a session, columns)."""
+
+def _of_study(rows_from):
+    return lambda session, slug: rows_from(session, study=slug)
+
+
+def _of_sessions(rows_from):
+    return lambda session, slug: rows_from(session, ids=robot_export.session_ids(slug))
+
+
+EXPORTS = {
+    "dog": {name: (_of_study(rows_from), columns) for name, (rows_from, columns) in dog_export.EXPORTS.items()},
+    "robot": {**{name: (_of_study(rows_from), columns) for name, (rows_from, columns) in robot_export.EXPORTS.items()},
+              **{name: (_of_sessions(rows_from), columns) for name, (rows_from, columns) in live_export.EXPORTS.items()}},
+}
+"""A study's kind -> its export files (the names `coachlab export` writes), each (rows(session, slug), columns).
+A robot study's hold its participants' live sessions and their events too (live_sessions.csv and
+live_events.csv: the live sessions' files of the whole database, only these sessions' rows)."""
 
 
 def study_files(session: Session, slug: str) -> dict[str, tuple[str, int]]:
@@ -22,7 +38,7 @@ def study_files(session: Session, slug: str) -> dict[str, tuple[str, int]]:
     study = get_study(session=session, slug=slug)
     files = {}
     for name, (rows_from, columns) in EXPORTS[study.kind].items():
-        rows = rows_from(session, study=slug)
+        rows = rows_from(session, slug)
         files[name] = (to_csv(rows, columns), len(rows))
     if study.facts is not None:
         files["study.json"] = (json.dumps(study.facts, indent=2, sort_keys=True) + "\n", 0)

@@ -66,6 +66,12 @@ def test_two_dog_studies_and_a_robot_study_with_a_crowd_each_stay_apart(fresh_da
     assert len(robots) == 2 and {p["study"] for p in robots} == {"third"}
     assert not {p["participant_id"] for p in robots} & (ids["first"] | ids["second"])
     assert not (out / "participants.csv").exists() and not (out / "responses.csv").exists()  # no dog files in it
+    sessions = {r["session_id"] for r in csv.DictReader((out / "live_sessions.csv").open())}
+    assert sessions == {p[k] for p in robots for k in ("practice_session_id", "training_session_id")}  # its own only
+    assert {r["session_id"] for r in csv.DictReader((out / "live_events.csv").open())} <= sessions
+    everyone = {r["session_id"] for r in csv.DictReader((tmp_path / "all" / "live_sessions.csv").open())}
+    assert sessions <= everyone and (tmp_path / "all" / "third" / "live_sessions.csv").read_text() == \
+        (out / "live_sessions.csv").read_text()
     capsys.readouterr()
     assert main(["report", "robot", "--database-url", fresh_database_url, "--study", "third", "--cohort", "synthetic",
                  "--format", "json"]) == 0
