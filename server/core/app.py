@@ -47,7 +47,6 @@ from server.live import admin_routes as live_admin
 from server.live import routes as live
 from server.live.runner import LiveRunner
 from server.participants import form_routes as forms
-from server.participants.service import prepare_batch
 from server.robot_study import admin_routes as robot_admin
 from server.robot_study import routes as robot
 from server.robot_study.jobs import RobotJobs
@@ -57,6 +56,7 @@ from server.studies import routes as studies_pages
 from server.studies.service import (
     StudyProtocols,
     ensure_default_studies,
+    prepare_batch,
     protocol_file_data,
 )
 from study.dog.protocol import load_protocol

@@ -21,8 +21,8 @@ the same order and never deadlock. A lane has a connection and a thread of its o
 the slots, and a lane waiting behind them held every registration queued in it
 (seconds at 500 at once).
 A request that cannot get its turn within `wait_s` answers 503 with Retry-After.
-`prepare` (injected: the participants' `prepare_batch`) reads, once per batched transaction, what
-its jobs would each look up in turn (on PostgreSQL every lookup is a round trip that the lane waits
+`prepare` (injected: the studies' `prepare_batch`: the participants and their studies) reads, once
+per batched transaction, what its jobs would each look up in turn (on PostgreSQL every lookup is a round trip that the lane waits
 for, so a batch of answers paid one per answer before its INSERTs); each job finds its part in
 `session.info["prepared"]`.
 """

@@ -38,6 +38,17 @@ def _page(*, session: Session, slug: str, studies: StudyProtocols) -> DogStudyPa
     return RobotStudyPage(**head, **robot.study_out(served.protocol))
 
 
+def _kind(*, session: Session, slug: str, studies: StudyProtocols) -> str:
+    study = service.get_study(session=session, slug=slug)
+    studies.saw(study)
+    return study.kind
+
+
+async def _kind_of(db, studies: StudyProtocols, slug: str) -> str:
+    """The study's kind (404 for an unknown slug), read once per app: a study never changes kind."""
+    return studies.kind_of(slug) or await db.run(_kind, kind="read", slug=slug, studies=studies)
+
+
 @router.get("/api/studies/{slug}", response_model=DogStudyPage | RobotStudyPage,
             responses=documented((404, UNKNOWN_STUDY)))
 async def get_study(slug: str, db: DatabaseDep, studies: StudiesDep) -> DogStudyPage | RobotStudyPage:
@@ -67,8 +78,7 @@ async def check_eligibility(slug: str, body: RobotRegistration, db: DatabaseDep,
 async def register(slug: str, body: RobotRegistration, db: DatabaseDep, studies: StudiesDep, token: TokenDep,
                    settings: SettingsDep, rng: RngDep, response: Response) -> Registered | RobotRegistered:
     """Start a participant in this study (the body and answers of its kind's registration), or resume one (200)."""
-    study = await db.run(service.get_study, kind="read", slug=slug)
-    if study.kind == "robot":
+    if await _kind_of(db, studies, slug) == "robot":
         return await robot.registered(db, slug, body, token, studies, settings, rng, response)
     if body.budget_seconds is not None or body.practice_seconds is not None:
         raise Conflict(NO_BUDGETS)  # the body is well-formed: it is this study's kind that takes none
@@ -82,10 +92,6 @@ BASE_POLICY = PAGE_POLICY.replace("base-uri 'none'", "base-uri 'self'")
 """A study's page names its files relative to its kind's folder (<base>), so it may set a base of this origin."""
 
 
-def _kind(*, session: Session, slug: str) -> str:
-    return service.get_study(session=session, slug=slug).kind
-
-
 @router.get("/s/{slug}", include_in_schema=False)
 async def study_page_slash(slug: str, request: Request) -> RedirectResponse:
     query = f"?{request.url.query}" if request.url.query else ""
@@ -93,9 +99,9 @@ async def study_page_slash(slug: str, request: Request) -> RedirectResponse:
 
 
 @router.get("/s/{slug}/", include_in_schema=False, response_class=HTMLResponse)
-async def study_page(slug: str, db: DatabaseDep) -> HTMLResponse:
+async def study_page(slug: str, db: DatabaseDep, studies: StudiesDep) -> HTMLResponse:
     """The study's participants' page: its kind's page, reading this study's API (static/dog/api.js, studySlug)."""
-    folder, base = KIND_PAGES[await db.run(_kind, kind="read", slug=slug)]
+    folder, base = KIND_PAGES[await _kind_of(db, studies, slug)]
     html = (PAGES / folder / "index.html").read_text(encoding="utf-8")
     return HTMLResponse(html.replace("<head>", f'<head>\n  <base href="{base}">', 1),
                         headers={"Content-Security-Policy": BASE_POLICY, "Cache-Control": "no-store"})

@@ -36,6 +36,7 @@ from server.core.errors import (
 )
 from server.core.migrate import upgrade
 from server.participants.service import holding
+from server.participants.service import prepare_batch as participants_prepare
 from server.participants.tables import Participant
 from server.studies.tables import Study
 from study.dog.protocol import Protocol
@@ -104,6 +105,25 @@ def get_study(*, session: Session, slug: str, lock: bool = False) -> Study:
             raise NotFound(UNKNOWN_STUDY)
         held[slug] = study
     return study
+
+
+def hold_studies(*, session: Session, slugs: set[str]) -> None:
+    """Read these studies by one query into the transaction's memo, so that get_study finds them there."""
+    held = transaction_memo(session, "studies")
+    wanted = sorted(slugs - held.keys())
+    if wanted:
+        with session.no_autoflush:
+            held.update((study.slug, study) for study in session.scalars(select(Study).where(Study.slug.in_(wanted))))
+
+
+def prepare_batch(*, session: Session, calls: list[dict]) -> list:
+    """A batched transaction's reads (server.core.transactions): the participants' prepare_batch, then every study
+    the batch names (a registration's slug, a found participant's study) by one query, not one per study."""
+    prepared = participants_prepare(session=session, calls=calls)
+    slugs = {c["slug"] for c in calls if isinstance(c.get("slug"), str)}
+    slugs.update(p.study for ready in prepared if ready for p in ready.values() if p is not None)
+    hold_studies(session=session, slugs=slugs)
+    return prepared
 
 
 def study_of_kind(*, session: Session, slug: str, kind: str) -> Study:
@@ -230,8 +250,17 @@ class StudyProtocols:
 
     def __init__(self) -> None:
         self._served: dict[str, Served] = {}
+        self._kinds: dict[str, str] = {}
+
+    def kind_of(self, slug: str) -> str | None:
+        """The study's kind if this app has seen the study (a study keeps its kind and is never deleted)."""
+        return self._kinds.get(slug)
+
+    def saw(self, study: Study) -> None:
+        self._kinds[study.slug] = study.kind
 
     def served(self, study: Study) -> Served:
+        self.saw(study)
         found = self._served.get(study.slug)
         if found is None or (found.kind, found.data) != (study.kind, study.protocol):
             protocol = validate_protocol(study.kind, study.protocol)

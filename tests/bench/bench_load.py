@@ -16,14 +16,15 @@ The machine is shared: read the load average printed beside each row.
 before every answer (the answer's reply not read), two requests per answer.
 
 `--studies 1 20`: a row per number of studies. With more than one, the bench creates and
-opens that many studies through the admin API, half of each kind, and spreads the C
-participants over them in turn, each by its study's `/s/{slug}/` page's requests
-(`/api/studies/{slug}`, `/api/studies/{slug}/participants`). A dog study's participant goes
-the whole way as above; a robot study's sends its page's requests up to its first live
-session (the study, registration, its state) and then holds its place to the end of the
-run, as a person would while training over the live socket (whose load is bench_live's).
-So half the participants answer: compare answers/s with the single study's row, and the
-errors and registration times over all of them.
+opens that many studies through the admin API, half of each kind. Each robot study gets one
+participant, who sends its page's requests up to its first live session (the study,
+registration, its state) and then holds its place to the end of the run, as a person would
+while training over the live socket (whose load is bench_live's: a worker ticks tens of
+sessions, not hundreds). The rest of the C participants are spread over the dog studies in
+turn, each by its study's `/s/{slug}/` page's requests (`/api/studies/{slug}`,
+`/api/studies/{slug}/participants`), going the whole way as above. So nearly as many
+participants answer as in the single study's row (C minus the robot studies), and answers/s
+compare with it directly.
 
     .venv/bin/python tests/bench/bench_load.py [--seconds 8] [--concurrency 10 100 500]
         [--configs sqlite:1 postgresql:1 postgresql:2] [--get-each-trial] [--studies 1 20]
@@ -234,11 +235,17 @@ async def baseline_client(port: int, stop: float, tally: Tally) -> None:
 
 def drive(client, port: int, concurrency: int, seconds: float, studies: list | None = None,
           **options) -> tuple[Tally, float]:
-    """`concurrency` clients until `seconds` have passed; with `studies`, client k in studies[k % len]."""
+    """`concurrency` clients until `seconds` have passed; with `studies`, one client in each robot
+    study and the others over the dog studies in turn."""
     async def run() -> tuple[Tally, float]:
         tally = Tally()
         start = time.monotonic()
-        spread = [{"study": studies[k % len(studies)]} if studies else {} for k in range(concurrency)]
+        spread = [{}] * concurrency
+        if studies:
+            robots = [s for s in studies if s[1] == "robot"]
+            dogs = [s for s in studies if s[1] == "dog"]
+            spread = [{"study": s} for s in robots] + [{"study": dogs[k % len(dogs)]}
+                                                       for k in range(concurrency - len(robots))]
         await asyncio.gather(*(client(port, start + seconds, tally, **options, **spread[k])
                                for k in range(concurrency)))
         return tally, time.monotonic() - start
