@@ -53,8 +53,12 @@ async def _kind_of(db, studies: StudyProtocols, slug: str) -> str:
             responses=documented((404, UNKNOWN_STUDY)))
 async def get_study(slug: str, db: DatabaseDep, studies: StudiesDep) -> DogStudyPage | RobotStudyPage:
     """What the study's page renders (as GET /api/study or /api/robot-study for its kind), with its kind and status
-    and, unless it is open, why it takes no new participants."""
-    return await db.run(_page, kind="read", slug=slug, studies=studies)
+    and, unless it is open, why it takes no new participants.
+
+    Answered as the page's own JSON: FastAPI would validate the returned page again against both members of
+    the union before serializing it, which cost more than the page's read."""
+    page = await db.run(_page, kind="read", slug=slug, studies=studies)
+    return Response(page.model_dump_json(), media_type="application/json")
 
 
 def _eligibility(*, session: Session, slug: str, body, token: str | None) -> str:
