@@ -56,7 +56,7 @@ async def get_study(slug: str, db: DatabaseDep, studies: StudiesDep) -> DogStudy
     and, unless it is open, why it takes no new participants.
 
     Answered as the page's own JSON: FastAPI would validate the returned page again against both members of
-    the union before serializing it, which cost more than the page's read."""
+    the union before serializing it, which cost more than the page's read (a py-spy profile)."""
     page = await db.run(_page, kind="read", slug=slug, studies=studies)
     return Response(page.model_dump_json(), media_type="application/json")
 
@@ -81,12 +81,17 @@ async def check_eligibility(slug: str, body: RobotRegistration, db: DatabaseDep,
              responses={**robot.REGISTER_RESPONSES, **documented((404, UNKNOWN_STUDY), (409, NO_BUDGETS))})
 async def register(slug: str, body: RobotRegistration, db: DatabaseDep, studies: StudiesDep, token: TokenDep,
                    settings: SettingsDep, rng: RngDep, response: Response) -> Registered | RobotRegistered:
-    """Start a participant in this study (the body and answers of its kind's registration), or resume one (200)."""
+    """Start a participant in this study (the body and answers of its kind's registration), or resume one (200).
+
+    Answered as its kind's own JSON, as GET /api/studies/{slug} is (no second validation against the union)."""
     if await _kind_of(db, studies, slug) == "robot":
-        return await robot.registered(db, slug, body, token, studies, settings, rng, response)
-    if body.budget_seconds is not None or body.practice_seconds is not None:
+        registered = await robot.registered(db, slug, body, token, studies, settings, rng, response)
+    elif body.budget_seconds is not None or body.practice_seconds is not None:
         raise Conflict(NO_BUDGETS)  # the body is well-formed: it is this study's kind that takes none
-    return await dog.registered(db, slug, body.registration(), token, studies, settings, rng, response)
+    else:
+        registered = await dog.registered(db, slug, body.registration(), token, studies, settings, rng, response)
+    return Response(registered.model_dump_json(), status_code=response.status_code or status.HTTP_201_CREATED,
+                    media_type="application/json")
 
 
 PAGES = Path(__file__).resolve().parents[2] / "static"
