@@ -247,14 +247,45 @@ def _batch_balance(session: Session, conditions: Mapping[str, str], active_minut
     """balance_counts, counted once per transaction: the registrations batched into it
     (server.core.transactions) add theirs as they go, and decide in turn under the assignment lock.
     A participant completing in the same instant counts from the next transaction on, as one
-    completing in a concurrent transaction always did."""
-    transaction = session.get_transaction()  # None: nothing begun yet, so nothing to share (counted afresh)
-    key = (transaction, tuple(conditions), active_minutes, cohort, study)
-    cached = session.info.setdefault("balance", {})
-    if transaction is None or key not in cached:
-        cached[key] = balance_counts(session=session, conditions=conditions, active_minutes=active_minutes,
-                                     cohort=cohort, study=study)
-    return cached[key]
+    completing in a concurrent transaction always did. The batch may have counted its studies
+    already (count_balances, by one query for all of them)."""
+    if session.get_transaction() is None:  # nothing begun yet, so nothing to share (counted afresh)
+        return balance_counts(session=session, conditions=conditions, active_minutes=active_minutes,
+                              cohort=cohort, study=study)
+    held = transaction_memo(session, "balance")
+    key = (tuple(conditions), active_minutes, cohort, study)
+    if key not in held:
+        counted = held.pop((active_minutes, cohort, study), None)
+        if counted is None:
+            held[key] = balance_counts(session=session, conditions=conditions, active_minutes=active_minutes,
+                                       cohort=cohort, study=study)
+        else:
+            held[key] = dict.fromkeys(conditions, 0) | {c: n for c, n in counted.items() if c in conditions}
+    return held[key]
+
+
+def count_balances(*, session: Session, calls: list[dict]) -> None:
+    """For a batched transaction: the balance of every study its registrations name, by one query per
+    active window and cohort (a batch spread over many studies would otherwise count each in turn)."""
+    wanted: dict[tuple[float, str], set[str]] = {}
+    for call in calls:
+        slug, active_minutes, cohort = call.get("slug"), call.get("active_minutes"), call.get("cohort")
+        if isinstance(slug, str) and isinstance(active_minutes, (int, float)) and isinstance(cohort, str):
+            cohort = cohort_of(getattr(call.get("body"), "cohort", None), cohort)
+            wanted.setdefault((active_minutes, cohort), set()).add(slug)
+    held = transaction_memo(session, "balance")
+    for (active_minutes, cohort), slugs in wanted.items():
+        if len(slugs) < 2:
+            continue  # one study: _batch_balance's own query is the same one
+        lock_assignment(session)  # counted under the lock the registrations decide under, as register counts
+        counted: dict[str, dict[str, int]] = {slug: {} for slug in slugs}
+        query = (select(Participant.study, Participant.condition, func.count())
+                 .where(holding(active_minutes), Participant.cohort == cohort, Participant.study.in_(sorted(slugs)))
+                 .group_by(Participant.study, Participant.condition))
+        for slug, condition, n in session.execute(query):
+            counted[slug][condition] = n
+        for slug, counts in counted.items():
+            held[active_minutes, cohort, slug] = counts
 
 
 def completion(participant: ParticipantRecord, prolific_completion_url: str | None) -> Done:

@@ -35,7 +35,7 @@ from server.core.errors import (
     NotFound,
 )
 from server.core.migrate import upgrade
-from server.participants.service import holding
+from server.participants.service import count_balances, holding
 from server.participants.service import prepare_batch as participants_prepare
 from server.participants.tables import Participant
 from server.studies.tables import Study
@@ -117,9 +117,11 @@ def hold_studies(*, session: Session, slugs: set[str]) -> None:
 
 
 def prepare_batch(*, session: Session, calls: list[dict]) -> list:
-    """A batched transaction's reads (server.core.transactions): the participants' prepare_batch, then every study
-    the batch names (a registration's slug, a found participant's study) by one query, not one per study."""
+    """A batched transaction's reads (server.core.transactions): the participants' prepare_batch, its registrations'
+    balances, then every study the batch names (a registration's slug, a found participant's study) by one query,
+    not one per study."""
     prepared = participants_prepare(session=session, calls=calls)
+    count_balances(session=session, calls=calls)
     slugs = {c["slug"] for c in calls if isinstance(c.get("slug"), str)}
     slugs.update(p.study for ready in prepared if ready for p in ready.values() if p is not None)
     hold_studies(session=session, slugs=slugs)

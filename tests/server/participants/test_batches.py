@@ -1,4 +1,4 @@
-"""A batched transaction's answers (server.core.transactions, participants.prepare_batch), on both backends.
+"""Batched transactions (server.core.transactions, studies.prepare_batch), on both backends.
 
 A crowd answering at once shares transactions; each answer's participant is read and locked by
 one query for the whole batch, not one each, and every answer is still stored exactly once."""
@@ -68,3 +68,25 @@ def test_a_crowd_registering_at_once_with_its_own_tokens_is_read_by_one_query_pe
         again = httpx.post(f"{live.url}/api/participants", headers=bearer(tokens[0]),
                            json={"platform": "prolific", "worker_id": "W0"})
         assert (again.status_code, again.json()["participant_id"]) == (200, replies[0].json()["participant_id"])
+
+
+def test_a_crowd_registering_at_once_in_several_studies_reads_them_together_and_stays_balanced(fresh_database_url):
+    slugs = [f"s{k}" for k in range(4)]
+    with LiveServer(Settings(database_url=fresh_database_url, admin_token=ADMIN_TOKEN)) as live:
+        with httpx.Client(base_url=live.url, timeout=30, headers=bearer(ADMIN_TOKEN)) as admin:
+            for slug in slugs:
+                admin.post("/api/admin/studies", json={"slug": slug, "kind": "dog"}).raise_for_status()
+                admin.patch(f"/api/admin/studies/{slug}", json={"status": "open"}).raise_for_status()
+                httpx.post(f"{live.url}/api/studies/{slug}/participants", json={"platform": "direct"}).raise_for_status()
+            with watching(live) as statements:
+                replies = at_once(live.url, 6 * len(slugs), lambda c, i: c.post(
+                    f"/api/studies/{slugs[i % len(slugs)]}/participants", json={"platform": "direct"}))
+            assert [r.status_code for r in replies] == [201] * 6 * len(slugs), [r.text for r in replies]
+            alone = [s for s in statements if "FROM studies" in s and " IN " not in s]
+            assert alone == [], "a batch read a study alone"
+            assert any("GROUP BY participants.study, participants.condition" in s for s in statements), \
+                "no batch counted several studies' balance together"
+            for slug in slugs:
+                counts = admin.get(f"/api/admin/studies/{slug}").json()["counts"]["live"]
+                started = sorted(c["started"] for c in counts.values())
+                assert sum(started) == 7 and started[-1] - started[0] <= 1, (slug, counts)
