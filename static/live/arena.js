@@ -2,6 +2,8 @@
 // cylinder with a mouse, a pen or a finger (pointer events). Objects are always drawn where
 // the server last said they are; a drag shows a dashed outline at the pointer and moves the
 // object there as it goes (so the ball can lure the robot), and once more where it is dropped.
+// A replay sets `path` (the robot's whole route, metres) and `marks` (points on it, each with a
+// colour: where presses were given and credited), drawn under the objects.
 
 import { COLOURS, HFOV, RADIUS, geometry } from "./scene.js";
 
@@ -18,6 +20,8 @@ export class ArenaView {
     this.side = undefined;
     this.frame = null;
     this.trail = [];
+    this.path = null;   // [{x, y}]: the whole route, drawn in full (a replay)
+    this.marks = [];    // [{x, y, colour, ring}]: points on it
     this.drag = null;
     this.size = 0;
     canvas.addEventListener("pointerdown", (e) => this.down(e));
@@ -82,6 +86,26 @@ export class ArenaView {
       ctx.beginPath();
       this.trail.forEach((p, i) => ctx[i ? "lineTo" : "moveTo"](...g.toPx(p.x, p.y)));
       ctx.stroke();
+    }
+    if (this.path?.length > 1) {
+      ctx.strokeStyle = "rgba(30, 60, 160, 0.22)";
+      ctx.lineWidth = 1.5;
+      ctx.beginPath();
+      this.path.forEach((p, i) => ctx[i ? "lineTo" : "moveTo"](...g.toPx(p.x, p.y)));
+      ctx.stroke();
+    }
+    for (const m of this.marks) {
+      const [px, py] = g.toPx(m.x, m.y);
+      ctx.beginPath();
+      ctx.arc(px, py, m.ring ? 6 : 3.5, 0, 2 * Math.PI);
+      if (m.ring) {
+        ctx.strokeStyle = m.colour;
+        ctx.lineWidth = 2;
+        ctx.stroke();
+      } else {
+        ctx.fillStyle = m.colour;
+        ctx.fill();
+      }
     }
     if (frame.cylinder) disc(ctx, g, frame.cylinder, RADIUS.cylinder, COLOURS.cylinder);
     if (frame.ball) disc(ctx, g, frame.ball, RADIUS.ball, COLOURS.ball);

@@ -1,7 +1,7 @@
 // Everything beside the arena: the camera image, the action probabilities, the feedback
 // counters and acknowledgements, the session clock and the state line.
 
-import { ACTIONS, ACTION_LABELS } from "./scene.js";
+import { ProbBars, setText } from "./bars.js";
 
 const $ = (sel) => document.querySelector(sel);
 const FEEDBACK_NAMES = { 1: "+1: good", 4: "+4: very good", "-1": "−1: bad" };
@@ -15,24 +15,12 @@ const REFUSALS = {
   "time is up": "Time is up: this session's training time is spent.",
 };
 
-/** Set an element's text only when it changes (a live region would otherwise repeat itself). */
-function text(sel, value) {
-  const el = typeof sel === "string" ? $(sel) : sel;
-  if (el.textContent !== value) el.textContent = value;
-}
+const text = (sel, value) => setText(typeof sel === "string" ? $(sel) : sel, value);
 
 export class Panel {
   constructor() {
     this.counts = { 1: 0, 4: 0, "-1": 0 };
-    this.bars = ACTIONS.map((action, i) => {
-      const li = document.createElement("li");
-      li.dataset.action = action;
-      li.innerHTML = `<span class="name"></span><span class="track" role="meter" aria-valuemin="0" aria-valuemax="100"><span class="fill"></span></span><span class="value"></span>`;
-      li.querySelector(".name").textContent = ACTION_LABELS[i];
-      li.querySelector(".track").setAttribute("aria-label", `Probability of ${ACTION_LABELS[i].toLowerCase()}`);
-      $("#probs").append(li);
-      return { li, fill: li.querySelector(".fill"), value: li.querySelector(".value"), track: li.querySelector(".track") };
-    });
+    this.bars = new ProbBars($("#probs"));
     this.ackTimer = null;
   }
 
@@ -42,14 +30,7 @@ export class Panel {
     const minutes = Math.floor(t / 60);
     text("#clock", `${minutes}:${(t - minutes * 60).toFixed(1).padStart(4, "0")}`);
     text("#step", `step ${frame.step}`);
-    frame.probs.forEach((p, i) => {
-      const bar = this.bars[i];
-      const percent = Math.round(p * 100);
-      bar.fill.style.width = `${(p * 100).toFixed(1)}%`;
-      text(bar.value, `${percent}%`);
-      bar.track.setAttribute("aria-valuenow", String(percent));
-      bar.li.classList.toggle("chosen", ACTIONS[i] === frame.action);
-    });
+    this.bars.show(frame.probs, frame.action);
     this.showRun(frame);
   }
 
