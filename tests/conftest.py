@@ -155,6 +155,8 @@ def wipe(database_url: str) -> None:
         conn.execute(text("DELETE FROM form_answers"))
         conn.execute(text("DELETE FROM responses"))
         conn.execute(text("DELETE FROM participants"))
+        conn.execute(text("DELETE FROM audit_log"))
+        conn.execute(text("DELETE FROM collaborator_tokens"))
         conn.execute(text("DELETE FROM studies WHERE slug NOT IN ('dog', 'robot')"))
         conn.execute(text("UPDATE studies SET status = 'open', closed_at = NULL"))
     engine.dispose()

@@ -15,7 +15,7 @@ import sys
 REPORTS = ("dog", "robot", "live")
 """The reports of `coachlab report` (server/cli/report.py)."""
 
-COMMANDS = ("serve", "study", "backup", "export", "report", "crowd", "power", "cliff", "robot", "replay")
+COMMANDS = ("serve", "study", "token", "backup", "export", "report", "crowd", "power", "cliff", "robot", "replay")
 
 
 class UsageError(Exception):

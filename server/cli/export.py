@@ -40,6 +40,9 @@ def run(args) -> int:
             slug: study_files(session, slug) for slug in other_studies(session)})
     except UnreadableDatabase as exc:
         raise UsageError(str(exc)) from None
+    dog, robot = sorted(set(export.EXPORTS) | {"study.json"}), sorted(robot_export.EXPORTS)
+    _audit(settings.database_url, {"dog": [f for f in files if f in dog], "robot": [f for f in files if f in robot],
+                                   **{slug: sorted(theirs) for slug, theirs in others.items()}})
     if args.out == "-":
         sys.stdout.write(files["responses.csv"][0])
         return 0
@@ -57,6 +60,19 @@ def run(args) -> int:
           + (" and study.json" if "study.json" in files else " (no study.json: no server has served this database yet)")
           + "".join(f"; {out / slug}/ ({_rows(theirs)})" for slug, theirs in others.items()))
     return 0
+
+
+def _audit(database_url: str, files: dict[str, list[str]]) -> None:
+    """The audit log's entries for this export (server.console.audit), before any file is written."""
+    from sqlalchemy.exc import SQLAlchemyError
+
+    from server.console.commands import record_export
+
+    try:
+        record_export(database_url, list(files), files)
+    except SQLAlchemyError as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise UsageError(f"cannot write the export's audit entry to {database_url}: {reason}") from None
 
 
 def _write(out: Path, files: dict[str, tuple[str, int]]) -> None:
@@ -82,6 +98,7 @@ def _one_study(args, database_url: str) -> int:
         files = read_database(database_url, lambda session: study_files(session, args.study))
     except StudyError as exc:
         raise UsageError(f"{exc.detail}: {args.study}") from None
+    _audit(database_url, {args.study: sorted(files)})
     if args.out == "-":
         sys.stdout.write(files.get("responses.csv", files.get("robot_participants.csv"))[0])
         return 0

@@ -20,6 +20,7 @@ from sqlalchemy.exc import OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeout
 from starlette.exceptions import HTTPException
 
+from server.console import routes as console
 from server.core import health
 from server.core.admin_token import resolve_admin_token
 from server.core.config import Settings, get_settings
@@ -140,7 +141,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _internal(_request: Request, _exc: Exception) -> JSONResponse:
         return JSONResponse({"detail": INTERNAL}, status_code=500)
 
-    for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin, studies_admin, studies_pages):
+    for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin, studies_admin, studies_pages,
+                   console):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)

@@ -16,10 +16,13 @@ from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
+from server.console import tokens
+from server.console.tokens import Researcher
 from server.core.config import Settings
 from server.core.errors import (
     ADMIN_ONLY,
     BAD_TOKEN,
+    RESEARCHER_ONLY,
     OTHER_PARTICIPANT,
     OTHER_STUDY,
     STUDY_CLOSED,
@@ -115,5 +118,46 @@ def served_of(session: Session, studies: StudyProtocols, participant: Participan
 
 
 async def require_admin(request: Request, token: TokenDep) -> None:
-    if not is_admin(request, token):
-        raise Unauthorized(ADMIN_ONLY)
+    """The admin token (401 otherwise; 403 for a collaborator token, which this route does not take)."""
+    if is_admin(request, token):
+        return
+    if tokens.looks_like_token(token) and await request.app.state.database.run(tokens.find, kind="read", token=token):
+        raise Forbidden(tokens.ADMIN_ACTION)
+    raise Unauthorized(ADMIN_ONLY)
+
+
+async def get_researcher(request: Request, token: TokenDep) -> Researcher:
+    """The admin (the admin token) or a collaborator (a collaborator token, not revoked); 401 otherwise.
+
+    A collaborator token is looked up in a read transaction of its own (`Database.run`): no thread
+    is taken outside the database's turns, and a revocation holds from the next request on."""
+    if is_admin(request, token):
+        return tokens.ADMIN
+    if tokens.looks_like_token(token):
+        found = await request.app.state.database.run(tokens.find, kind="read", token=token)
+        if found is not None:
+            return found
+    raise Unauthorized(RESEARCHER_ONLY)
+
+
+ResearcherDep = Annotated[Researcher, Depends(get_researcher)]
+
+
+def researcher_for(slug: str):
+    """A dependency: the researcher, who must be allowed the study `slug` (403 otherwise): for the routes of
+    the default studies (/api/admin/summary, /api/admin/export/...), which name no slug in their path."""
+
+    async def dependency(researcher: ResearcherDep) -> Researcher:
+        researcher.check(slug)
+        return researcher
+
+    return dependency
+
+
+async def require_study_researcher(slug: str, researcher: ResearcherDep) -> Researcher:
+    """The researcher of the study the path names (`{slug}`): 403 for a collaborator of other studies."""
+    researcher.check(slug)
+    return researcher
+
+
+StudyResearcherDep = Annotated[Researcher, Depends(require_study_researcher)]

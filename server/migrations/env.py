@@ -2,7 +2,8 @@
 
 from alembic import context
 
-import server.live.tables  # noqa: F401  (the live tables join Base.metadata)
+import server.console.tables  # noqa: F401  (the console's tables join Base.metadata)
+import server.live.tables  # noqa: F401  (and the live sessions')
 import server.robot_study.tables  # noqa: F401  (and the robot study's)
 import server.studies.tables  # noqa: F401  (and the studies)
 from server.participants.tables import Base

@@ -28,6 +28,13 @@ class StudyCreate(BaseModel):
     exclude_studies: list[str] = Field([], description="Studies whose participants may not take part in this one.")
 
 
+class StudyCopy(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    slug: str = Field(pattern=r"^[a-z0-9][a-z0-9-]{0,63}$", max_length=64, description="The new study's slug.")
+    title: str | None = Field(None, max_length=200, description="Default: the study's title with (copy).")
+
+
 class StudyChange(BaseModel):
     model_config = ConfigDict(extra="forbid")
 

@@ -22,6 +22,7 @@ from pydantic import BaseModel, ValidationError
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from server.console import audit
 from server.core.db import lock_assignment, make_engine, make_session_factory, utcnow
 from server.core.errors import (
     BAD_SLUG,
@@ -274,6 +275,19 @@ def described(*, session: Session, active_minutes: float, slug: str | None = Non
 ACTIONS = {"create": create_study, "change": change_study, "copy": copy_study}
 
 
+def audited(*, session: Session, action: str, study: Study, before: str | None, kwargs: dict, actor: str) -> None:
+    """The audit log's entries for one of ACTIONS done (server.console.audit), in its transaction."""
+    if action == "create":
+        audit.record(session=session, actor=actor, action="create", study=study.slug, kind=study.kind)
+    elif action == "copy":
+        audit.record(session=session, actor=actor, action="copy", study=kwargs["slug"], to=study.slug)
+        audit.record(session=session, actor=actor, action="create", study=study.slug, kind=study.kind,
+                     copy_of=kwargs["slug"])
+    else:
+        audit.record_change(session=session, actor=actor, slug=study.slug, before=before,
+                            body={k: v for k, v in kwargs.items() if k != "slug" and v is not None})
+
+
 def on_database(database_url: str, action: str, *, active_minutes: float = 30.0, **kwargs) -> list[dict] | dict:
     """One study command on a database (migrated first, as `coachlab serve` does), in one transaction:
     "list", "show" (slug=) or an ACTIONS name with its arguments; the result described. StudyError on bad input."""
@@ -285,8 +299,10 @@ def on_database(database_url: str, action: str, *, active_minutes: float = 30.0,
                 return described(session=session, active_minutes=active_minutes)
             if action == "show":
                 return described(session=session, active_minutes=active_minutes, slug=kwargs["slug"])
+            before = get_study(session=session, slug=kwargs["slug"]).status if action == "change" else None
             study = ACTIONS[action](session=session, **kwargs)
             session.flush()
+            audited(session=session, action=action, study=study, before=before, kwargs=kwargs, actor=audit.cli_actor())
             return describe(study, counts(session=session, active_minutes=active_minutes, slug=study.slug), detail=True)
     finally:
         engine.dispose()
