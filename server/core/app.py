@@ -47,6 +47,7 @@ from server.dog.export import save_study_facts
 from server.live import admin_routes as live_admin
 from server.live import routes as live
 from server.live.runner import LiveRunner
+from server.reports import routes as reports
 from server.participants import form_routes as forms
 from server.robot_study import admin_routes as robot_admin
 from server.robot_study import routes as robot
@@ -142,7 +143,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return JSONResponse({"detail": INTERNAL}, status_code=500)
 
     for module in (dog, participants, forms, admin, health, live, live_admin, robot, robot_admin, studies_admin, studies_pages,
-                   console):
+                   console, reports):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)

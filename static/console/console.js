@@ -90,7 +90,17 @@ async function signIn() {
   await route();
 }
 
+/** A token handed over in the address (`make run` prints /console/#token=...): kept in this tab, then
+ *  taken out of the address bar and the history, so it is not left on screen or in a bookmark. */
+function tokenFromAddress() {
+  const m = /^#token=([^&]+)/.exec(location.hash);
+  if (!m) return;
+  token.set(decodeURIComponent(m[1]));
+  history.replaceState(null, "", `${location.pathname}${location.search}#studies`);
+}
+
 function main() {
+  tokenFromAddress();
   whenRefused((err) => signedOut(`Signed out: ${err.message}`));
   $("#signin-form").addEventListener("submit", (e) => {
     e.preventDefault();

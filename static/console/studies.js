@@ -2,22 +2,17 @@
 // median time to complete; a new study from a pasted or uploaded protocol (the server's refusal shown at its
 // JSON path, nothing stored); open, pause, close and copy.
 
-import { ApiError, call, csv } from "./api.js";
+import { ApiError, call } from "./api.js";
 import { $, el, seconds } from "./dom.js";
 
 const NEXT = { draft: ["open", "closed"], open: ["paused", "closed"], paused: ["open", "closed"], closed: [] };
 const VERB = { open: "Open", paused: "Pause", closed: "Close" };
-const PARTICIPANTS_FILE = { dog: "participants.csv", robot: "robot_participants.csv" };
 let wired = false;
 
-/** Median seconds from start to completion of the study's completed participants (its participants export). */
+/** Median seconds from start to completion of the study's completed participants (the monitor's figure). */
 async function medianToComplete(study) {
-  const rows = await csv(`/api/admin/studies/${study.slug}/export/${PARTICIPANTS_FILE[study.kind]}`);
-  const spans = rows.filter((r) => r.completed_at && r.started_at)
-    .map((r) => (Date.parse(r.completed_at) - Date.parse(r.started_at)) / 1000).sort((a, b) => a - b);
-  if (!spans.length) return null;
-  const mid = spans.length >> 1;
-  return spans.length % 2 ? spans[mid] : (spans[mid - 1] + spans[mid]) / 2;
+  const m = await call("GET", `/api/admin/studies/${study.slug}/monitor`);
+  return m.median_seconds ?? m.median_time_to_complete ?? m.median_seconds_to_complete ?? null;
 }
 
 function countsCell(counts) {
