@@ -28,7 +28,9 @@ async function download() {
 
 /** The report's body as nodes of this page: its tables, headings, findings and figures; never a script. */
 function reportNodes(html) {
-  const doc = new DOMParser().parseFromString(html, "text/html");
+  // The report's own <style> is cut out before parsing: a parsed document keeps this page's policy,
+  // which refuses inline style (and reports it), and the page's style sheet styles the report instead.
+  const doc = new DOMParser().parseFromString(html.replace(/<style[\s\S]*?<\/style\s*>/gi, ""), "text/html");
   doc.querySelectorAll("script, style, link, meta, iframe, object, embed").forEach((n) => n.remove());
   doc.querySelectorAll("*").forEach((n) => {
     for (const attr of [...n.attributes]) if (/^on/i.test(attr.name) || attr.name === "style") n.removeAttribute(attr.name);

@@ -131,3 +131,63 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     assert httpx.get(filled).status_code == 200  # the study's page answers the link as Prolific sends it
     no_sideways_scroll(page)
     shot(page, f"console-links-{page.size}")
+
+    # 1 -> 3. a small crowd through the real API (what `coachlab crowd --study SLUG` runs)
+    crowd = Crowd(site, slug, 6)
+    crowd.join()
+    assert crowd.result.completed == 6
+
+    # 4. a participant: their slider values by trial, their check and questionnaire
+    people = export(site, slug, "participants")
+    who = people[0]["participant_id"]
+    mine = [r for r in export(site, slug, "responses") if r["participant_id"] == who]
+    go(page, f"#s/{slug}/p/{who}", "participant")
+    dots = page.locator("#participant-chart circle")
+    assert dots.count() == len(mine) > 0
+    shown = sorted((float(d.get_attribute("data-x")), float(d.get_attribute("data-y"))) for d in dots.all())
+    assert shown == sorted((float(r["trial_index"]), float(r["value"])) for r in mine)
+    answers = {r["item"]: r["answer"] for r in export(site, slug, "questionnaire") if r["participant_id"] == who}
+    table = page.locator("#participant-questionnaire tbody tr")
+    assert {tr.locator("td").nth(0).inner_text(): tr.locator("td").nth(1).inner_text() for tr in table.all()} == answers
+    no_sideways_scroll(page)
+    shot(page, f"console-participant-{page.size}")
+
+    # 7. data: the report in the page
+    go(page, f"#s/{slug}/data", "data")
+    page.select_option("#report-form select[name=cohort]", "synthetic")
+    page.click("#report-form button[type=submit]")
+    page.wait_for_selector("body[data-report=shown]", timeout=60_000)
+    assert page.locator("#report h1, #report h2").count() > 0 and page.locator("#report table").count() > 0
+    assert page.locator("#report script").count() == 0
+    no_sideways_scroll(page)
+    shot(page, f"console-data-{page.size}")
+
+
+class Crowd(threading.Thread):
+    """`coachlab crowd --study SLUG`'s library call in a thread of its own (Playwright's loop holds this one)."""
+
+    def __init__(self, site, slug: str, participants: int):
+        super().__init__(daemon=True)
+        self.site, self.slug, self.participants, self.result, self.error = site, slug, participants, None, None
+        self.start()
+
+    def run(self) -> None:
+        from study.dog.crowd import run_crowd
+
+        try:
+            self.result = run_crowd(self.site.url, self.participants, concurrency=2, seed=1, study=self.slug)
+        except BaseException as exc:  # noqa: BLE001 (said by join)
+            self.error = exc
+
+    def join(self, timeout: float = 120) -> None:
+        super().join(timeout)
+        assert not self.is_alive(), "the crowd did not finish"
+        if self.error:
+            raise self.error
+
+
+def export(site, slug: str, name: str) -> list[dict]:
+    import csv
+
+    text = api(site, "GET", f"/api/admin/studies/{slug}/export/{name}.csv").text
+    return list(csv.DictReader(io.StringIO(text)))
