@@ -25,7 +25,7 @@ function countsCell(counts) {
         ...["started", "completed", "active", "abandoned"].map((k) => el("td", { className: "n", data: { count: k } }, n[k])))))));
 }
 
-function actionsCell(study, refresh, say) {
+function actionsCell(study, refresh, say, admin) {
   const cell = el("div", { className: "actions" });
   for (const status of NEXT[study.status]) {
     const button = el("button", { type: "button", className: `small ${status === "closed" ? "danger" : ""}`, data: { action: status } }, VERB[status]);
@@ -47,6 +47,7 @@ function actionsCell(study, refresh, say) {
     });
     cell.append(button);
   }
+  if (!admin) return cell; // copying makes a study: the admin's alone, as creating one is
   const copy = el("button", { type: "button", className: "small secondary", data: { action: "copy" } }, "Copy");
   copy.addEventListener("click", () => {
     const input = el("input", { name: "copy-slug", placeholder: "new slug", spellcheck: false, attrs: { "aria-label": `Slug of the copy of ${study.slug}` } });
@@ -145,7 +146,10 @@ function wire(refresh) {
   });
 }
 
-export async function show(_where, { banner }) {
+export async function show(_where, { me, banner }) {
+  const admin = me.role === "admin";
+  $("#new-study").hidden = !admin;
+  if (!admin) $("#create").hidden = true;
   const refresh = async (fresh) => {
     const list = await call("GET", "/api/admin/studies");
     $("#studies-empty").hidden = list.length > 0;
@@ -158,7 +162,7 @@ export async function show(_where, { banner }) {
         el("td", {}, el("span", { className: `status ${s.status}` }, s.status)),
         el("td", {}, countsCell(s.counts)),
         median,
-        el("td", {}, actionsCell(s, refresh, banner)));
+        el("td", {}, actionsCell(s, refresh, banner, admin)));
     }));
   };
   if (!wired) {

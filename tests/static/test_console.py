@@ -191,3 +191,29 @@ def export(site, slug: str, name: str) -> list[dict]:
 
     text = api(site, "GET", f"/api/admin/studies/{slug}/export/{name}.csv").text
     return list(csv.DictReader(io.StringIO(text)))
+
+
+def test_a_collaborator_sees_only_its_study(new_page, site):
+    """A collaborator token (`coachlab token create --study SLUG`) lists only its study; another study's pages,
+    data and report are refused in the page, not shown."""
+    slug = "shared"
+    assert api(site, "POST", "/api/admin/studies", json={"slug": slug, "kind": "dog"}).status_code == 201
+    made = subprocess.run([COACHLAB, "token", "--database-url", site.settings.database_url, "create", "--study", slug,
+                           "--label", "Ada", "--format", "json"], capture_output=True, text=True, check=True)
+    token = json.loads(made.stdout)["token"]
+    page = new_page(viewport={"width": 1024, "height": 768})
+    page.goto(f"{site.url}/console/")
+    page.wait_for_selector("#view-signin:not([hidden])")
+    page.fill("#token", token)
+    page.click("#signin-form button[type=submit]")
+    page.wait_for_selector("body[data-ready=studies]")
+    assert page.inner_text("#who") == f"collaborator · {slug}"
+    assert [r.get_attribute("data-slug") for r in page.locator("#studies tbody tr").all()] == [slug]
+    assert page.locator("#new-study").is_hidden()  # only the admin creates studies
+    for where, view in (("#s/dog/links", "links"), ("#s/dog/p/0123456789abcdef", "participant")):
+        page.evaluate("(h) => { location.hash = h; }", where)
+        page.wait_for_selector(f"body[data-ready='{view}:error']")
+        assert "may not see this study" in page.inner_text("#banner")
+    assert httpx.get(f"{site.url}/api/admin/studies/dog/report.html", headers=bearer(token)).status_code == 403
+    go(page, f"#s/{slug}/links", "links")
+    assert page.inner_text("#banner") == ""
