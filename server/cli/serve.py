@@ -5,6 +5,7 @@ from __future__ import annotations
 import errno
 import os
 import socket
+from urllib.parse import quote
 
 from server.cli import UsageError, check_range
 
@@ -109,6 +110,7 @@ def run(args) -> int:
     if settings.cohort != "live":
         print(f"Cohort:            every participant is marked {settings.cohort}", flush=True)
     print(f"Admin token:       {token}" + (f"  (stored in {path})" if path else "  (from COACHLAB_ADMIN_TOKEN)"), flush=True)
+    print(f"Console:           http://{host}:{args.port}/console/#token={quote(token, safe='')}", flush=True)
     print(f"Progress:          curl -H 'Authorization: Bearer {token}' http://{host}:{args.port}/api/admin/summary", flush=True)
     if args.workers == 1:
         serve(create_app(settings), host=args.host, port=args.port, header_timeout=settings.header_timeout_s,

@@ -18,13 +18,13 @@ STUDY_REFUSALS = documented((403, NOT_YOUR_STUDY), (404, UNKNOWN_STUDY))
 
 
 def _whoami(*, session: Session, researcher: Researcher) -> WhoAmI:
-    slugs = [s.slug for s in service.list_studies(session=session)]
+    slugs = sorted(s.slug for s in service.list_studies(session=session))
     return WhoAmI(role=researcher.role, studies=[s for s in slugs if researcher.may_see(s)])
 
 
 @router.get("/api/admin/whoami", response_model=WhoAmI)
 async def whoami(db: DatabaseDep, researcher: ResearcherDep) -> WhoAmI:
-    """Who this token is: the admin (every study) or a collaborator (the studies it was made for)."""
+    """Who this token is: the admin (every study) or a collaborator (the studies it was made for), slugs sorted."""
     return await db.run(_whoami, kind="read", researcher=researcher)
 
 

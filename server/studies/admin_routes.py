@@ -6,13 +6,13 @@ may not create or copy one. Every change and every export is written to the audi
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Response, status
+from fastapi import APIRouter, Depends, Response, status
 from fastapi.responses import JSONResponse
 from sqlalchemy.orm import Session
 
 from server.console import audit
-from server.console.tokens import ADMIN_ACTION, NOT_YOUR_STUDY, Researcher
-from server.core.deps import DatabaseDep, ResearcherDep, SettingsDep, StudyResearcherDep
+from server.console.tokens import ADMIN, ADMIN_ACTION, NOT_YOUR_STUDY, Researcher
+from server.core.deps import DatabaseDep, ResearcherDep, SettingsDep, StudyResearcherDep, require_admin
 from server.core.errors import (
     RESEARCHER_ONLY,
     BAD_SLUG,
@@ -63,15 +63,13 @@ def _visible(*, session: Session, active_minutes: float, researcher: Researcher)
             if researcher.may_see(s["slug"])]
 
 
-@router.post("", response_model=StudyDetail, status_code=status.HTTP_201_CREATED,
+@router.post("", response_model=StudyDetail, status_code=status.HTTP_201_CREATED, dependencies=[Depends(require_admin)],
              responses=documented((403, ADMIN_ACTION), (409, DUPLICATE_SLUG), (422, BAD_SLUG), (409, UNKNOWN_EXCLUSION),
                                   (409, "protocol.layout.start: ... (the JSON path at fault and the problem)")))
-async def create_study(body: StudyCreate, db: DatabaseDep, settings: SettingsDep,
-                       researcher: ResearcherDep) -> StudyDetail:
+async def create_study(body: StudyCreate, db: DatabaseDep, settings: SettingsDep) -> StudyDetail:
     """A new study, a draft: its protocol is checked as a protocol file is (nothing is stored if it fails). Admin only."""
-    researcher.check_admin()
     return StudyDetail(**await db.run(_create, body=body, active_minutes=settings.active_minutes,
-                                      actor=researcher.actor))
+                                      actor=ADMIN.actor))
 
 
 @router.get("", response_model=list[StudyOut])
@@ -100,13 +98,12 @@ async def change_study(slug: str, body: StudyChange, db: DatabaseDep, settings: 
 
 
 @router.post("/{slug}/copy", response_model=StudyDetail, status_code=status.HTTP_201_CREATED,
+             dependencies=[Depends(require_admin)],
              responses=documented((403, ADMIN_ACTION), (404, UNKNOWN_STUDY), (409, DUPLICATE_SLUG), (422, BAD_SLUG)))
-async def copy_study(slug: str, body: StudyCopy, db: DatabaseDep, settings: SettingsDep,
-                     researcher: StudyResearcherDep) -> StudyDetail:
+async def copy_study(slug: str, body: StudyCopy, db: DatabaseDep, settings: SettingsDep) -> StudyDetail:
     """A new draft with the study's kind, protocol and exclusions (`coachlab study copy`). Admin only."""
-    researcher.check_admin()
     return StudyDetail(**await db.run(_copy, slug=slug, body=body, active_minutes=settings.active_minutes,
-                                      actor=researcher.actor))
+                                      actor=ADMIN.actor))
 
 
 def _audit_export(*, session: Session, slug: str, file: str, actor: str) -> None:
