@@ -1,20 +1,40 @@
 """The console's API: who the token is, a study's audit log, monitor, event stream and ZIP, a live
-session's timeline and watching it (docs/console.md). The pages are static/console/."""
+session's timeline and watching it (docs/console.md). The pages are static/console/.
+
+The event stream polls a change counter (monitor.fingerprint: one aggregate row, every POLL_S)
+on both backends, and sends a fresh monitor when it moved. Not PostgreSQL's LISTEN/NOTIFY: what
+moves a monitor is written by every participant route of both kinds, the robot study's jobs and
+the live sessions' writer, on any worker; a NOTIFY would have to be added to each of those
+write paths (or as triggers, one set per backend), and SQLite has nothing to listen to. The poll
+is one indexed aggregate per open console per POLL_S, it sees every worker's writes alike, and it
+keeps the 2-second promise with room: a change is seen within POLL_S plus one monitor's time.
+"""
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+import asyncio
+import time
+
+from fastapi import APIRouter, Request
+from fastapi.responses import StreamingResponse
 from sqlalchemy.orm import Session
 
 from server.console import audit
-from server.console.schemas import AuditRow, WhoAmI
+from server.console.monitor import fingerprint, monitor
+from server.console.schemas import AuditRow, Monitor, WhoAmI
 from server.console.tokens import NOT_YOUR_STUDY, Researcher
-from server.core.deps import DatabaseDep, ResearcherDep, StudyResearcherDep
+from server.core.deps import DatabaseDep, ResearcherDep, SettingsDep, StudiesDep, StudyResearcherDep
 from server.core.errors import RESEARCHER_ONLY, UNKNOWN_STUDY, documented
 from server.studies import service
 
 router = APIRouter(tags=["console"], responses=documented((401, RESEARCHER_ONLY)))
 STUDY_REFUSALS = documented((403, NOT_YOUR_STUDY), (404, UNKNOWN_STUDY))
+POLL_S = 0.5
+"""How often the event stream reads the study's change counter."""
+REFRESH_S = 15.0
+"""A monitor at least this often even without progress: who dropped out moves with the clock."""
+KEEPALIVE_S = 5.0
+"""A comment line at least this often, so proxies and the page see the stream is alive."""
 
 
 def _whoami(*, session: Session, researcher: Researcher) -> WhoAmI:
@@ -37,3 +57,49 @@ def _audit(*, session: Session, slug: str) -> list[dict]:
 async def study_audit(slug: str, db: DatabaseDep, researcher: StudyResearcherDep) -> list[AuditRow]:
     """Every action that changed the study or took its data out: who, what, when (oldest first)."""
     return [AuditRow(**e) for e in await db.run(_audit, kind="read", slug=slug)]
+
+
+@router.get("/api/admin/studies/{slug}/monitor", response_model=Monitor, responses=STUDY_REFUSALS)
+async def study_monitor(slug: str, db: DatabaseDep, settings: SettingsDep, studies: StudiesDep,
+                        researcher: StudyResearcherDep) -> Monitor:
+    """The study's balance per cohort and condition, median time to complete, who is in it now and where, who
+    dropped out, the comprehension failures and the questionnaire answers."""
+    return Monitor(**await db.run(monitor, kind="read", slug=slug, studies=studies,
+                                  active_minutes=settings.active_minutes))
+
+
+def _event(body: Monitor) -> str:
+    return f"event: monitor\ndata: {body.model_dump_json()}\n\n"
+
+
+@router.get("/api/admin/studies/{slug}/events", response_class=StreamingResponse, responses={
+    200: {"content": {"text/event-stream": {}}, "description": "Server-sent events: `monitor`, each a whole Monitor"},
+    **STUDY_REFUSALS})
+async def study_events(slug: str, request: Request, db: DatabaseDep, settings: SettingsDep, studies: StudiesDep,
+                       researcher: StudyResearcherDep) -> StreamingResponse:
+    """The study's monitor as a stream: one at once, then a fresh one within POLL_S of any progress."""
+
+    async def read() -> tuple[tuple, Monitor]:
+        mark = await db.run(fingerprint, kind="read", slug=slug)
+        return mark, Monitor(**await db.run(monitor, kind="read", slug=slug, studies=studies,
+                                            active_minutes=settings.active_minutes))
+
+    mark, first = await read()  # an unknown slug is a 404 here, before the stream starts
+
+    async def stream():
+        nonlocal mark
+        yield _event(first)
+        sent = spoke = time.monotonic()
+        while not await request.is_disconnected():
+            await asyncio.sleep(POLL_S)
+            now = await db.run(fingerprint, kind="read", slug=slug)
+            if now != mark or time.monotonic() - sent > REFRESH_S:
+                mark, body = await read()
+                yield _event(body)
+                sent = spoke = time.monotonic()
+            elif time.monotonic() - spoke > KEEPALIVE_S:
+                yield ": keepalive\n\n"
+                spoke = time.monotonic()
+
+    return StreamingResponse(stream(), media_type="text/event-stream",
+                             headers={"Cache-Control": "no-store", "X-Accel-Buffering": "no"})
