@@ -2,7 +2,7 @@
 // audit log), and the report of `coachlab report` in the page, with its cohort filter and the models.
 // The report is the server's own HTML, parsed (scripts never run) and shown without its style sheet.
 
-import { blob, text } from "./api.js";
+import { blob, call, text } from "./api.js";
 import { $ } from "./dom.js";
 
 let slug = null;
@@ -60,7 +60,8 @@ async function report(e) {
 
 export async function show(where) {
   slug = where.slug;
-  $("#data-title").textContent = `Data · ${slug}`;
+  const study = await call("GET", `/api/admin/studies/${slug}`); // refused here for another study's collaborator
+  $("#data-title").textContent = `Data · ${study.title}`;
   $("#report").hidden = true;
   $("#report").replaceChildren();
   $("#download-state").textContent = "";

@@ -34,6 +34,13 @@ export function clock(t) {
   return `${minutes}:${(t - minutes * 60).toFixed(1).padStart(4, "0")}`;
 }
 
+/** An ISO time as "2026-03-01 14:05:09 UTC" (the server's times are UTC). */
+export function when(iso) {
+  if (!iso) return "–";
+  const d = new Date(iso.endsWith("Z") || /[+-]\d\d:\d\d$/.test(iso) ? iso : `${iso}Z`);
+  return Number.isNaN(d.getTime()) ? String(iso) : `${d.toISOString().slice(0, 19).replace("T", " ")} UTC`;
+}
+
 export function ago(iso) {
   if (!iso) return "–";
   const s = (Date.now() - Date.parse(iso.endsWith("Z") || /[+-]\d\d:\d\d$/.test(iso) ? iso : `${iso}Z`)) / 1000;

@@ -4,12 +4,12 @@
 // dropped out, the comprehension failures and the questionnaire answers; the audit log below.
 
 import { call, events } from "./api.js";
-import { $, ago, el, fillTable, seconds } from "./dom.js";
+import { $, ago, el, fillTable, seconds, when } from "./dom.js";
 
 const COUNTS = ["started", "completed", "active", "abandoned"];
 let stop = null, slug = null, last = null, ticker = 0, version = 0;
 
-const pick = (o, ...keys) => keys.map((k) => o?.[k]).find((v) => v !== undefined);
+const count = (n, shown) => (n > (shown ?? []).length ? `${n} (the newest ${shown.length} shown; the export has all)` : String(n ?? 0));
 const short = (id) => (typeof id === "string" && id.length > 12 ? id.slice(0, 8) : id);
 
 function participantCell(id) {
@@ -19,17 +19,12 @@ function participantCell(id) {
 
 /** Where a participant is: the screen or phase, trial k of n, the live session's step (a link to watch it). */
 function where(p) {
-  const parts = [];
-  const screen = pick(p, "screen", "phase", "where");
-  if (screen) parts.push(String(screen));
-  const k = pick(p, "trial", "trial_index", "trials_done"), n = pick(p, "trials", "n_trials", "trials_total");
-  if (k !== undefined && k !== null) parts.push(n ? `trial ${k} of ${n}` : `trial ${k}`);
-  const step = pick(p, "live_step", "step");
-  if (step !== undefined && step !== null) parts.push(`step ${step}`);
+  const parts = [p.screen, p.phase && p.phase !== p.screen ? p.phase : null].filter(Boolean).map(String);
+  if (p.trial !== undefined && p.trial !== null) parts.push(p.trials ? `trial ${p.trial} of ${p.trials}` : `trial ${p.trial}`);
+  if (p.live_step !== undefined && p.live_step !== null) parts.push(`step ${p.live_step}`);
   const text = parts.join(" · ") || "–";
-  const session = pick(p, "live_session_id", "session_id");
-  if (!session) return text;
-  return el("span", {}, `${text} `, el("a", { href: `#s/${slug}/watch/${session}`, data: { watch: session } }, "watch"));
+  if (!p.live_session_id) return text;
+  return el("span", {}, `${text} `, el("a", { href: `#s/${slug}/watch/${p.live_session_id}`, data: { watch: p.live_session_id } }, "watch"));
 }
 
 function numbers(m) {
@@ -37,9 +32,9 @@ function numbers(m) {
   for (const byCondition of Object.values(m.counts ?? {})) {
     for (const n of Object.values(byCondition)) for (const k of COUNTS) totals[k] += n[k] ?? 0;
   }
-  const dropped = pick(m, "dropped_count", "n_dropped") ?? (m.dropped ?? []).length;
+  const dropped = m.dropped_count ?? (m.dropped ?? []).length;
   const items = [...COUNTS.map((k) => [k, totals[k]]), ["in now", (m.present ?? []).length], ["dropped out", dropped],
-                 ["median time to complete", seconds(pick(m, "median_seconds", "median_time_to_complete", "median_seconds_to_complete"))]];
+                 ["median time to complete", seconds(m.median_seconds)]];
   $("#monitor-numbers").replaceChildren(...items.map(([k, v]) =>
     el("div", { className: "number card", data: { number: k } }, el("strong", {}, String(v)), el("span", { className: "muted" }, k))));
 }
@@ -53,20 +48,21 @@ function balance(m) {
 
 function people(table, list, { dropped }) {
   fillTable(table, ["participant", "condition", "cohort", "where", "last seen"], list.map((p) => [
-    participantCell(p.participant_id), pick(p, "condition", "algorithm") ?? "–", p.cohort ?? "–", where(p),
-    el("span", { className: "ago", data: { seen: pick(p, "last_seen", "last_seen_at") ?? "" } }, ago(pick(p, "last_seen", "last_seen_at"))),
+    participantCell(p.participant_id), p.condition ?? "–", p.cohort ?? "–", where(p),
+    el("span", { className: "ago", data: { seen: p.last_seen ?? "" } }, ago(p.last_seen)),
   ]), { rowData: (i) => ({ participant: list[i].participant_id, dropped: dropped ? "yes" : "no",
-                           trial: pick(list[i], "trial", "trial_index", "trials_done") ?? "" }) });
+                           trial: list[i].trial ?? "", step: list[i].live_step ?? "" }) });
 }
 
 /** A table of rows (objects) with these columns first, then any others the server sent. */
 function rowsTable(table, rows, first) {
   const columns = [...new Set([...first.filter((c) => rows.some((r) => c in r)), ...rows.flatMap((r) => Object.keys(r))])]
-    .filter((c) => c !== "study");
+    .filter((c) => c !== "study" && rows.some((r) => r[c] !== null && r[c] !== undefined));
   fillTable(table, columns.map((c) => c.replaceAll("_", " ")), rows.map((r) => columns.map((c) => {
     const v = r[c];
     if (c === "participant_id") return participantCell(v);
     if (v === null || v === undefined || v === "") return "–";
+    if (c === "at") return when(v);
     return typeof v === "object" ? JSON.stringify(v) : v;
   })));
 }
@@ -80,8 +76,11 @@ function render(m) {
   people($("#present"), present, { dropped: false });
   $("#present-empty").hidden = present.length > 0;
   people($("#dropped"), m.dropped ?? [], { dropped: true });
-  rowsTable($("#failures"), pick(m, "comprehension_failures", "failures") ?? [], ["participant_id", "attempt", "item", "answer", "at"]);
-  rowsTable($("#answers"), pick(m, "questionnaire", "questionnaire_answers", "answers") ?? [], ["participant_id", "item", "answer"]);
+  $("#dropped-note").textContent = `${m.dropped_count ?? 0}: not finished and not seen for ${m.inactive_minutes} minutes`;
+  rowsTable($("#failures"), m.comprehension_failures ?? [], ["participant_id", "attempt", "item", "answer", "at"]);
+  rowsTable($("#answers"), m.questionnaire ?? [], ["participant_id", "item", "answer", "at"]);
+  $("#failures-count").textContent = count(m.comprehension_failures_count, m.comprehension_failures);
+  $("#answers-count").textContent = count(m.questionnaire_count, m.questionnaire);
   $("#monitor-updated").textContent = new Date().toLocaleTimeString();
   document.body.dataset.monitorVersion = String(version);
 }
@@ -100,7 +99,7 @@ export async function show(where) {
   render(await call("GET", `/api/admin/studies/${slug}/monitor`));
   await audit();
   stop = events(`/api/admin/studies/${slug}/events`, {
-    onEvent: (m) => { if (m && (m.counts || m.present)) render(m); },
+    onEvent: (m) => { if (m && m.counts) render(m); },
     onState: (state, err) => {
       document.body.dataset.monitor = state;
       $("#monitor-state").textContent = state === "open" ? "live" : state === "retrying" ? "reconnecting…"

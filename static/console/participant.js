@@ -3,7 +3,7 @@
 
 import { call, csv } from "./api.js";
 import { lineChart } from "./chart.js";
-import { $, el, fillTable } from "./dom.js";
+import { $, el, fillTable, when } from "./dom.js";
 
 const PHASE_COLOURS = { practice: "#9aa3b2", training: "#2f5fd0" };
 const mine = (rows, id) => rows.filter((r) => r.participant_id === id);
@@ -27,7 +27,7 @@ async function dog(slug, id) {
   const [who] = mine(people, id);
   if (!who) throw new Error("no participant of this study has this id");
   facts([["condition", who.condition], ["cohort", who.cohort], ["platform", who.platform], ["status", who.status],
-         ["started", who.started_at], ["completed", who.completed_at], ["answers", who.n_responses],
+         ["started", when(who.started_at)], ["completed", when(who.completed_at)], ["answers", who.n_responses],
          ["check attempts", who.comprehension_attempts], ["completion code", who.completion_code]]);
   const answers = mine(responses, id).map((r) => ({ ...r, trial: Number(r.trial_index), value: Number(r.value) }));
   const phases = [...new Set(answers.map((r) => r.phase))];
@@ -53,7 +53,7 @@ async function robot(slug, id) {
   const [who] = mine(people, id);
   if (!who) throw new Error("no participant of this study has this id");
   facts([["algorithm", who.algorithm], ["behaviour", who.behavior], ["cohort", who.cohort], ["platform", who.platform],
-         ["status", who.status], ["phase", who.phase], ["started", who.started_at], ["completed", who.completed_at],
+         ["status", who.status], ["phase", who.phase], ["started", when(who.started_at)], ["completed", when(who.completed_at)],
          ["test episodes", who.test_episodes ? `${who.test_successes} of ${who.test_episodes} done` : ""],
          ["score", who.score], ["presses (+1 / +4 / −1)", `${who.feedback_plus1} / ${who.feedback_plus4} / ${who.feedback_minus1}`],
          ["completion code", who.completion_code]]);

@@ -12,7 +12,7 @@ let wired = false;
 /** Median seconds from start to completion of the study's completed participants (the monitor's figure). */
 async function medianToComplete(study) {
   const m = await call("GET", `/api/admin/studies/${study.slug}/monitor`);
-  return m.median_seconds ?? m.median_time_to_complete ?? m.median_seconds_to_complete ?? null;
+  return m.median_seconds;
 }
 
 function countsCell(counts) {

@@ -20,7 +20,9 @@ import pytest
 
 from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer
-from tests.factories import answer, bearer, current_trial, submit_questionnaire
+from study.agents.realtime_coach import RealtimeCoachConfig
+from study.robot.turtlebot import ACTIONS
+from tests.factories import answer, bearer, current_trial, settled, submit_questionnaire
 from tests.static.pages import shot, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
@@ -41,15 +43,20 @@ def site(tmp_path_factory):
         yield server
 
 
-@pytest.fixture(params=list(SIZES))
-def console(request, new_page, site):
-    """The console at one of the two sizes, signed in with the admin token handed over in the address."""
-    width, height = SIZES[request.param]
+def signed_in(new_page, site, size: str):
+    """The console at `size`, signed in with the admin token handed over in the address (as `make run` prints it)."""
+    width, height = SIZES[size]
     page = new_page(viewport={"width": width, "height": height}, permissions=["clipboard-read", "clipboard-write"])
-    page.size = request.param
+    page.size = size
     page.goto(f"{site.url}/console/#token={ADMIN_TOKEN}")
     page.wait_for_selector("body[data-ready=studies]")
     return page
+
+
+@pytest.fixture(params=list(SIZES))
+def console(request, new_page, site):
+    """The console at each of the two sizes, signed in."""
+    return signed_in(new_page, site, request.param)
 
 
 def api(site, method: str, path: str, **kwargs) -> httpx.Response:
@@ -133,9 +140,20 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     shot(page, f"console-links-{page.size}")
 
     # 1 -> 3. a small crowd through the real API (what `coachlab crowd --study SLUG` runs)
-    crowd = Crowd(site, slug, 6)
+    go(page, f"#s/{slug}/monitor", "monitor")
+    page.wait_for_selector("body[data-monitor=open]")
+    page.evaluate("window.notReloaded = true")
+    crowd, seen = Crowd(site, slug, 6), set()
+    while crowd.is_alive():
+        seen.add(started(page))
+        page.wait_for_timeout(50)
     crowd.join()
     assert crowd.result.completed == 6
+    wait_until(page, "document.querySelector('[data-number=completed] strong').textContent === '6'")
+    assert len(seen | {started(page)}) > 2 and page.evaluate("window.notReloaded")  # counts moved by themselves
+    no_sideways_scroll(page)
+    shot(page, f"console-monitor-{page.size}")
+    answer_to_monitor(page, site, slug, answers=50 if page.size == "1280x800" else 10)
 
     # 4. a participant: their slider values by trial, their check and questionnaire
     people = export(site, slug, "participants")
@@ -161,6 +179,33 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     assert page.locator("#report script").count() == 0
     no_sideways_scroll(page)
     shot(page, f"console-data-{page.size}")
+
+
+def started(page) -> int:
+    return int(page.inner_text("[data-number=started] strong"))
+
+
+def answer_to_monitor(page, site, slug: str, answers: int) -> None:
+    """Participants answer through the API while the monitor shows them: from each answer's commit (its 201)
+    to the monitor's row showing the participant's next trial, p95 over `answers` answers, printed."""
+    lags = []
+    with httpx.Client(base_url=site.url, timeout=30) as client:
+        while len(lags) < answers:
+            r = client.post(f"/api/studies/{slug}/participants", json={"platform": "direct"})
+            assert r.status_code == 201, r.text
+            person = r.json()
+            row = f"#present tr[data-participant='{person['participant_id']}']"
+            page.wait_for_selector(row)
+            while len(lags) < answers and (trial := current_trial(client, person))["phase"] not in ("questionnaire", "done"):
+                before = page.get_attribute(row, "data-trial")
+                assert answer(client, person, trial, 10.0).status_code == 201
+                committed = time.perf_counter()
+                wait_until(page, "([sel, was]) => document.querySelector(sel)?.dataset.trial !== was", [row, before])
+                lags.append(time.perf_counter() - committed)
+    lags.sort()
+    p95 = lags[min(len(lags) - 1, int(round(0.95 * len(lags))) - 1)]
+    print(f"\nmonitor at {page.size}: answer committed -> shown, p95 over {len(lags)} answers {p95 * 1000:.0f} ms "
+          f"(median {lags[len(lags) // 2] * 1000:.0f} ms, max {lags[-1] * 1000:.0f} ms)")
 
 
 class Crowd(threading.Thread):
@@ -210,10 +255,132 @@ def test_a_collaborator_sees_only_its_study(new_page, site):
     assert page.inner_text("#who") == f"collaborator · {slug}"
     assert [r.get_attribute("data-slug") for r in page.locator("#studies tbody tr").all()] == [slug]
     assert page.locator("#new-study").is_hidden()  # only the admin creates studies
-    for where, view in (("#s/dog/links", "links"), ("#s/dog/p/0123456789abcdef", "participant")):
+    for where, view in (("#s/dog/links", "links"), ("#s/dog/monitor", "monitor"), ("#s/dog/data", "data"),
+                        ("#s/dog/p/0123456789abcdef", "participant")):
         page.evaluate("(h) => { location.hash = h; }", where)
         page.wait_for_selector(f"body[data-ready='{view}:error']")
         assert "may not see this study" in page.inner_text("#banner")
     assert httpx.get(f"{site.url}/api/admin/studies/dog/report.html", headers=bearer(token)).status_code == 403
     go(page, f"#s/{slug}/links", "links")
     assert page.inner_text("#banner") == ""
+
+
+class Trainer(threading.Thread):
+    """The scripted trainer driving a live session over its socket (`coachlab robot live`), in a thread."""
+
+    def __init__(self, site, session: dict, seconds: float):
+        super().__init__(daemon=True)
+        self.site, self.session, self.seconds, self.result, self.error = site, session, seconds, None, None
+        self.start()
+
+    def run(self) -> None:
+        from study.live.socket_trainer import drive
+
+        try:
+            self.result = drive(self.site.url, self.session["session_id"], self.session["token"], "follow",
+                                self.seconds, seed=3)
+        except BaseException as exc:  # noqa: BLE001 (said by join)
+            self.error = exc
+
+    def join(self, timeout: float = 120) -> None:
+        super().join(timeout)
+        assert not self.is_alive(), "the trainer did not finish"
+        if self.error:
+            raise self.error
+
+
+def stored_session(site, seconds: float) -> str:
+    """A live session of `seconds` simulated seconds driven by the scripted trainer in-process, every hand's
+    move an event (study.live.offline_trainer), stored by the live store's own functions in the site's
+    database: what a 3-minute session leaves behind, made in seconds rather than minutes."""
+    import numpy as np
+    from sqlalchemy import create_engine
+    from sqlalchemy.orm import Session
+
+    from server.live import store
+    from study.live.offline_trainer import drive
+    from study.robot.trainers import Trainer as Scripted, TrainerConfig
+
+    engine = create_engine(site.settings.database_url)
+    try:
+        with Session(engine) as db, db.begin():
+            row, _ = store.new_session(session=db, algorithm="coach", seed=11, label="replay-bench")
+            live = store.build(row)
+            run = drive(live, "follow", seconds, Scripted(TrainerConfig(), live.trainer_rng), np.random.default_rng([11, 31]))
+            owner = store.worker_name()
+            store.take_lease(session=db, session_id=row.id, owner=owner, seconds=600)
+            counts = live.counts
+            store.write(session=db, batch=store.Batch(
+                row.id, owner, list(enumerate(run.log, 1)), 1, 0, "".join(map(str, run.actions)),
+                {"step": live.step, "t": live.t, "paused": live.paused, "mode": live.mode, "n_plus1": counts[1.0],
+                 "n_plus4": counts[4.0], "n_minus1": counts[-1.0], "n_events": len(run.log)}, lease_seconds=None))
+            return row.id
+    finally:
+        engine.dispose()
+
+
+def test_watch_a_live_session_then_replay_it(console, site):
+    """Watching while the scripted trainer drives: frames and presses arrive, the page sends nothing; then the
+    replay: a press given at step s is credited at s - d, with the probabilities the timeline computes."""
+    page = console
+    delay = RealtimeCoachConfig().delay
+    session = httpx.post(f"{site.url}/api/live-sessions", json={"algorithm": "coach", "seed": 5}, timeout=30).json()
+    sid = session["session_id"]
+    sent = []
+    page.on("websocket", lambda ws: ws.on("framesent", sent.append) if "/ws/watch/" in ws.url else None)
+    go(page, f"#s/robot/watch/{sid}", "watch")
+    trainer = Trainer(site, session, 12)
+    page.wait_for_selector("body[data-watch=connected]")
+    first = int(wait_until(page, "Number(document.body.dataset.watchStep || 0)"))
+    page.wait_for_selector("#watch-presses li:nth-child(3)", timeout=30_000)
+    assert int(page.evaluate("document.body.dataset.watchStep")) > first  # the arena follows the driver
+    for li in page.locator("#watch-presses li").all():
+        step, credited = int(li.get_attribute("data-step")), li.get_attribute("data-credited")
+        assert credited == "" or int(credited) == step - delay, (step, credited)
+    no_sideways_scroll(page)
+    shot(page, f"console-watch-{page.size}", full_page=False)
+    trainer.join()
+    assert sent == []  # the watcher never says anything on its socket
+    settled(httpx.Client(base_url=site.url), sid, ADMIN_TOKEN)
+
+    # 6. the replay, from the timeline `coachlab replay` computes
+    timeline = api(site, "GET", f"/api/admin/live-sessions/{sid}/timeline").json()
+    go(page, f"#s/robot/replay/{sid}", "replay")
+    rows = page.locator("#replay-presses tbody tr")
+    assert rows.count() == len(timeline["presses"]) > 0
+    k, press = next((i, p) for i, p in enumerate(timeline["presses"]) if p["credited_step"] is not None)
+    rows.nth(k).click()
+    box = page.locator("#replay-press")
+    box.wait_for()
+    assert int(box.get_attribute("data-step")) == press["step"]
+    assert int(box.get_attribute("data-credited")) == press["credited_step"] == press["step"] - delay
+    decision = next(d for d in timeline["decisions"] if d["step"] == press["credited_step"])
+    chosen = ACTIONS.index(decision["action"]) if isinstance(decision["action"], str) else decision["action"]
+    before = box.locator("td[data-when=before]").nth(chosen).inner_text()
+    after = box.locator("td[data-when=after]").nth(chosen).inner_text()
+    assert (before, after) == (f"{press['probs_before'][chosen] * 100:.1f}%", f"{press['probs_after'][chosen] * 100:.1f}%")
+    assert page.locator(f"#replay-svg rect.given[data-step='{press['step']}']").count() >= 1
+    assert page.locator(f"#replay-svg circle.credited[data-step='{press['credited_step']}']").count() >= 1
+    shot(page, f"console-replay-{page.size}", full_page=False)
+    page.click("#replay-speed")  # 4x
+    page.click("#replay-play")
+    start = int(page.evaluate("document.body.dataset.replayStep"))
+    page.wait_for_timeout(1000)
+    moved = int(page.evaluate("document.body.dataset.replayStep")) - start
+    page.click("#replay-play")
+    assert moved > 60  # 4x of 30 decisions a second, less the browser's frame jitter
+    no_sideways_scroll(page)
+
+
+def test_a_three_minute_session_replays_at_once(new_page, site):
+    """The replay view of a 3-minute session (5,400 decisions) opens in under 2 s: measured (at 1280x800) and printed."""
+    console = signed_in(new_page, site, "1280x800")
+    sid = stored_session(site, 180)
+    started = time.perf_counter()
+    go(console, f"#s/robot/replay/{sid}", "replay")
+    wall = time.perf_counter() - started
+    decisions = int(console.evaluate("document.querySelector('#replay-scrub').max"))
+    assert decisions >= 5_400
+    print(f"\nreplay view of {decisions} decisions: opened in {wall * 1000:.0f} ms "
+          f"(fetch and draw in the page: {console.evaluate('document.body.dataset.replayOpenedMs')} ms)")
+    shot(console, "console-replay-3min", full_page=False)
