@@ -9,7 +9,8 @@ import { $, ago, el, fillTable, seconds, when } from "./dom.js";
 const COUNTS = ["started", "completed", "active", "abandoned"];
 let stop = null, slug = null, last = null, ticker = 0, version = 0;
 
-const count = (n, shown) => (n > (shown ?? []).length ? `${n} (the newest ${shown.length} shown; the export has all)` : String(n ?? 0));
+/** How many rows a table holds: the server sends the newest 200 and says whether there are more. */
+const count = (shown, more) => (more ? `the newest ${shown.length} (the export has every one)` : String(shown.length));
 const short = (id) => (typeof id === "string" && id.length > 12 ? id.slice(0, 8) : id);
 
 function participantCell(id) {
@@ -79,8 +80,8 @@ function render(m) {
   $("#dropped-note").textContent = `${m.dropped_count ?? 0}: not finished and not seen for ${m.inactive_minutes} minutes`;
   rowsTable($("#failures"), m.comprehension_failures ?? [], ["participant_id", "attempt", "item", "answer", "at"]);
   rowsTable($("#answers"), m.questionnaire ?? [], ["participant_id", "item", "answer", "at"]);
-  $("#failures-count").textContent = count(m.comprehension_failures_count, m.comprehension_failures);
-  $("#answers-count").textContent = count(m.questionnaire_count, m.questionnaire);
+  $("#failures-count").textContent = count(m.comprehension_failures ?? [], m.comprehension_failures_more);
+  $("#answers-count").textContent = count(m.questionnaire ?? [], m.questionnaire_more);
   $("#monitor-updated").textContent = new Date().toLocaleTimeString();
   document.body.dataset.monitorVersion = String(version);
 }

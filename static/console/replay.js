@@ -128,7 +128,7 @@ function showPress(p) {
 function draw() {
   if (!decisions.length) return arena?.draw();
   const d = decisionAt(at);
-  arena.frame = frameOf(d);
+  arena.frame = d.robot ? frameOf(d) : null; // a timeline without poses: the probabilities and presses only
   arena.trail = [];
   arena.draw();
   bars.show(d.probs, d.action);
