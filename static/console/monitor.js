@@ -7,7 +7,7 @@ import { call, events } from "./api.js";
 import { $, ago, el, fillTable, seconds, when } from "./dom.js";
 
 const COUNTS = ["started", "completed", "active", "abandoned"];
-let stop = null, slug = null, last = null, ticker = 0, version = 0;
+let stop = null, slug = null, last = null, ticker = 0, version = 0, audited = 0;
 
 /** How many rows a table holds: the server sends the newest 200 and says whether there are more. */
 const count = (shown, more) => (more ? `the newest ${shown.length} (the export has every one)` : String(shown.length));
@@ -87,6 +87,7 @@ function render(m) {
 }
 
 async function audit() {
+  audited = performance.now();
   const rows = await call("GET", `/api/admin/studies/${slug}/audit`);
   rowsTable($("#audit"), rows.map((r) => ({ at: r.at, actor: r.actor, action: r.action, detail: r.detail })), ["at", "actor", "action", "detail"]);
 }
@@ -100,7 +101,11 @@ export async function show(where) {
   render(await call("GET", `/api/admin/studies/${slug}/monitor`));
   await audit();
   stop = events(`/api/admin/studies/${slug}/events`, {
-    onEvent: (m) => { if (m && m.counts) render(m); },
+    onEvent: (m) => {
+      if (!m?.counts) return;
+      render(m);
+      if (performance.now() - audited > 5000) audit().catch(() => {}); // the log, at most every 5 s
+    },
     onState: (state, err) => {
       document.body.dataset.monitor = state;
       $("#monitor-state").textContent = state === "open" ? "live" : state === "retrying" ? "reconnecting…"

@@ -122,6 +122,16 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     create_study(page, site, slug)
     page.click(f"#studies tr[data-slug={slug}] button[data-action=open]")
     page.wait_for_selector(f"#studies tr[data-slug={slug}][data-status=open]")
+    page.click(f"#studies tr[data-slug={slug}] button[data-action=copy]")  # a new draft like it
+    page.fill(f"#studies tr[data-slug={slug}] input[name=copy-slug]", f"{slug}-b")
+    page.click(f"#studies tr[data-slug={slug}] form.copy button[type=submit]")
+    page.wait_for_selector(f"#studies tr[data-slug={slug}-b][data-status=draft]")
+    assert api(site, "GET", f"/api/admin/studies/{slug}-b").json()["protocol"] == FIXED
+    page.click(f"#studies tr[data-slug={slug}-b] button[data-action=closed]")  # closing asks twice
+    assert page.get_attribute(f"#studies tr[data-slug={slug}-b] button[data-action=closed]", "data-armed") == "yes"
+    page.click(f"#studies tr[data-slug={slug}-b] button[data-action=closed]")
+    page.wait_for_selector(f"#studies tr[data-slug={slug}-b][data-status=closed]")
+    assert [r["action"] for r in api(site, "GET", f"/api/admin/studies/{slug}-b/audit").json()] == ["create", "close"]
     no_sideways_scroll(page)
     shot(page, f"console-studies-{page.size}")
 
@@ -265,28 +275,32 @@ def test_a_collaborator_sees_only_its_study(new_page, site):
     assert page.inner_text("#banner") == ""
 
 
-class Trainer(threading.Thread):
-    """The scripted trainer driving a live session over its socket (`coachlab robot live`), in a thread."""
+class RobotCrowd(threading.Thread):
+    """`coachlab crowd --study SLUG` for a robot study (the scripted trainer drives each live session over its
+    socket), in a thread of its own."""
 
-    def __init__(self, site, session: dict, seconds: float):
+    def __init__(self, site, slug: str):
         super().__init__(daemon=True)
-        self.site, self.session, self.seconds, self.result, self.error = site, session, seconds, None, None
+        self.site, self.slug, self.result, self.error = site, slug, None, None
         self.start()
 
     def run(self) -> None:
-        from study.live.socket_trainer import drive
+        from study.robot_study.crowd import run_crowd
 
         try:
-            self.result = drive(self.site.url, self.session["session_id"], self.session["token"], "follow",
-                                self.seconds, seed=3)
+            self.result = run_crowd(self.site.url, 1, concurrency=1, seed=4, study=self.slug)
         except BaseException as exc:  # noqa: BLE001 (said by join)
             self.error = exc
 
-    def join(self, timeout: float = 120) -> None:
+    def join(self, timeout: float = 180) -> None:
         super().join(timeout)
-        assert not self.is_alive(), "the trainer did not finish"
+        assert not self.is_alive(), "the robot crowd did not finish"
         if self.error:
             raise self.error
+
+
+ROBOT = {"algorithms": ["coach"], "budget_seconds": 15, "practice_seconds": 2, "test_episodes": 2}
+"""A short robot study, COACH only (its credit goes d decisions back)."""
 
 
 def stored_session(site, seconds: float) -> str:
@@ -319,17 +333,23 @@ def stored_session(site, seconds: float) -> str:
         engine.dispose()
 
 
-def test_watch_a_live_session_then_replay_it(console, site):
-    """Watching while the scripted trainer drives: frames and presses arrive, the page sends nothing; then the
-    replay: a press given at step s is credited at s - d, with the probabilities the timeline computes."""
-    page = console
+def test_watch_a_robot_participant_then_replay_their_session(console, site):
+    """A robot study's participant (the scripted trainer) watched from the monitor's link while they train: frames
+    and presses arrive, the page sends nothing; their page: curve, test and score; then the replay of their
+    session: a press given at step s is credited at s - d, with the probabilities the timeline computes."""
+    page, slug = console, f"robot-{console.size.replace('x', '-')}"
     delay = RealtimeCoachConfig().delay
-    session = httpx.post(f"{site.url}/api/live-sessions", json={"algorithm": "coach", "seed": 5}, timeout=30).json()
-    sid = session["session_id"]
+    assert api(site, "POST", "/api/admin/studies", json={"slug": slug, "kind": "robot", "protocol": ROBOT}).status_code == 201
+    assert api(site, "PATCH", f"/api/admin/studies/{slug}", json={"status": "open"}).status_code == 200
+    go(page, f"#s/{slug}/monitor", "monitor")
+    crowd = RobotCrowd(site, slug)
+    wait_until(page, "[...document.querySelectorAll('#present tr')].some((r) => r.textContent.includes('training')"
+                     " && r.querySelector('a[data-watch]'))", timeout=60_000)
+    sid = page.locator("#present tr:has-text('training') a[data-watch]").get_attribute("data-watch")
     sent = []
     page.on("websocket", lambda ws: ws.on("framesent", sent.append) if "/ws/watch/" in ws.url else None)
-    go(page, f"#s/robot/watch/{sid}", "watch")
-    trainer = Trainer(site, session, 12)
+    page.locator(f"#present a[data-watch='{sid}']").click()
+    page.wait_for_selector("body[data-ready=watch]")
     page.wait_for_selector("body[data-watch=connected]")
     first = int(wait_until(page, "Number(document.body.dataset.watchStep || 0)"))
     page.wait_for_selector("#watch-presses li:nth-child(3)", timeout=30_000)
@@ -339,13 +359,24 @@ def test_watch_a_live_session_then_replay_it(console, site):
         assert credited == "" or int(credited) == step - delay, (step, credited)
     no_sideways_scroll(page)
     shot(page, f"console-watch-{page.size}", full_page=False)
-    trainer.join()
-    assert sent == []  # the watcher never says anything on its socket
+    crowd.join()
+    assert crowd.result.completed == 1 and sent == []  # the watcher never says anything on its socket
     settled(httpx.Client(base_url=site.url), sid, ADMIN_TOKEN)
+
+    # 4. the participant: their training curve, test and score, links to their sessions
+    person = export(site, slug, "robot_participants")[0]
+    go(page, f"#s/{slug}/p/{person['participant_id']}", "participant")
+    assert page.locator("#participant-chart circle").count() == len(
+        [r for r in export(site, slug, "robot_curves") if r["participant_id"] == person["participant_id"]]) > 0
+    assert page.inner_text("[data-fact=score]") == person["score"] != ""
+    assert page.inner_text("[data-fact='test episodes']").startswith(f"{person['test_successes']} of {person['test_episodes']}")
+    no_sideways_scroll(page)
+    shot(page, f"console-robot-participant-{page.size}")
+    page.click(f"a[data-replay='{sid}']")
 
     # 6. the replay, from the timeline `coachlab replay` computes
     timeline = api(site, "GET", f"/api/admin/live-sessions/{sid}/timeline").json()
-    go(page, f"#s/robot/replay/{sid}", "replay")
+    page.wait_for_selector("body[data-ready=replay]")
     rows = page.locator("#replay-presses tbody tr")
     assert rows.count() == len(timeline["presses"]) > 0
     k, press = next((i, p) for i, p in enumerate(timeline["presses"]) if p["credited_step"] is not None)
