@@ -33,7 +33,11 @@ function reportNodes(html) {
   const doc = new DOMParser().parseFromString(html.replace(/<style[\s\S]*?<\/style\s*>/gi, ""), "text/html");
   doc.querySelectorAll("script, style, link, meta, iframe, object, embed").forEach((n) => n.remove());
   doc.querySelectorAll("*").forEach((n) => {
-    for (const attr of [...n.attributes]) if (/^on/i.test(attr.name) || attr.name === "style") n.removeAttribute(attr.name);
+    for (const attr of [...n.attributes]) {
+      const value = attr.value.trim().toLowerCase();
+      if (/^on/i.test(attr.name) || attr.name === "style" || (/^(href|src|action|formaction|xlink:href)$/i.test(attr.name)
+          && !value.startsWith("#") && !value.startsWith("data:image/"))) n.removeAttribute(attr.name);
+    }
   });
   doc.querySelectorAll("img").forEach((img) => { if (!img.getAttribute("src")?.startsWith("data:image/")) img.remove(); });
   return [...doc.body.childNodes].map((n) => document.adoptNode(n));

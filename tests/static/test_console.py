@@ -415,3 +415,24 @@ def test_a_three_minute_session_replays_at_once(new_page, site):
     print(f"\nreplay view of {decisions} decisions: opened in {wall * 1000:.0f} ms "
           f"(fetch and draw in the page: {console.evaluate('document.body.dataset.replayOpenedMs')} ms)")
     shot(console, "console-replay-3min", full_page=False)
+
+
+def test_what_participants_and_protocols_wrote_is_shown_as_text(new_page, site):
+    """A study title and a questionnaire answer made of HTML appear as the characters typed, on the studies list,
+    the monitor and the participant's page; nothing of it becomes an element."""
+    slug, html = "markup", '<img src="x" data-injected="1"><b data-injected="1">bold</b>'
+    assert api(site, "POST", "/api/admin/studies", json={"slug": slug, "kind": "dog", "title": html}).status_code == 201
+    assert api(site, "PATCH", f"/api/admin/studies/{slug}", json={"status": "open"}).status_code == 200
+    with httpx.Client(base_url=site.url, timeout=30) as client:
+        person = client.post(f"/api/studies/{slug}/participants", json={"platform": "direct"}).json()
+        while (trial := current_trial(client, person))["phase"] != "questionnaire":
+            assert answer(client, person, trial, 5.0).status_code == 201
+        answers = {"learning": 5, "change": "got worse", "dog_owner": "no", "strategy": html}
+        assert submit_questionnaire(client, person, answers).status_code == 201
+    page = signed_in(new_page, site, "1280x800")
+    assert page.inner_text(f"#studies tr[data-slug={slug}] .muted") == html
+    go(page, f"#s/{slug}/monitor", "monitor")
+    assert html in [td.inner_text() for td in page.locator("#answers td").all()]
+    go(page, f"#s/{slug}/p/{person['participant_id']}", "participant")
+    assert html in [td.inner_text() for td in page.locator("#participant-questionnaire td").all()]
+    assert page.locator("[data-injected]").count() == 0
