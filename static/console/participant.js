@@ -54,7 +54,7 @@ async function robot(slug, id) {
   if (!who) throw new Error("no participant of this study has this id");
   facts([["algorithm", who.algorithm], ["behaviour", who.behavior], ["cohort", who.cohort], ["platform", who.platform],
          ["status", who.status], ["phase", who.phase], ["started", when(who.started_at)], ["completed", when(who.completed_at)],
-         ["test episodes", who.test_episodes ? `${who.test_successes} of ${who.test_episodes} done` : ""],
+         ["test episodes", who.test_episodes ? `${who.test_successes} of ${who.test_episodes} succeeded` : ""],
          ["score", who.score], ["presses (+1 / +4 / −1)", `${who.feedback_plus1} / ${who.feedback_plus4} / ${who.feedback_minus1}`],
          ["completion code", who.completion_code]]);
   const curve = mine(curves, id).map((r) => [Number(r.t), Number(r.success)]);

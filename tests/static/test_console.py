@@ -191,6 +191,15 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     shot(page, f"console-data-{page.size}")
 
 
+def until(read, what: str, seconds: float = 90):
+    """read() once it is truthy (the server computes some things in the background)."""
+    deadline = time.monotonic() + seconds
+    while not (value := read()):
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.25)
+    return value
+
+
 def started(page) -> int:
     return int(page.inner_text("[data-number=started] strong"))
 
@@ -299,7 +308,8 @@ class RobotCrowd(threading.Thread):
             raise self.error
 
 
-ROBOT = {"algorithms": ["coach"], "budget_seconds": 15, "practice_seconds": 2, "test_episodes": 2}
+ROBOT = {"algorithms": ["coach"], "budget_seconds": 15, "practice_seconds": 2, "test_episodes": 2, "curve_every": 5,
+         "probe_episodes": 2}
 """A short robot study, COACH only (its credit goes d decisions back)."""
 
 
@@ -365,9 +375,9 @@ def test_watch_a_robot_participant_then_replay_their_session(console, site):
 
     # 4. the participant: their training curve, test and score, links to their sessions
     person = export(site, slug, "robot_participants")[0]
+    curve = until(lambda: export(site, slug, "robot_curves"), "the training curve")  # measured after the test
     go(page, f"#s/{slug}/p/{person['participant_id']}", "participant")
-    assert page.locator("#participant-chart circle").count() == len(
-        [r for r in export(site, slug, "robot_curves") if r["participant_id"] == person["participant_id"]]) > 0
+    assert page.locator("#participant-chart circle").count() == len(curve) > 0
     assert page.inner_text("[data-fact=score]") == person["score"] != ""
     assert page.inner_text("[data-fact='test episodes']").startswith(f"{person['test_successes']} of {person['test_episodes']}")
     no_sideways_scroll(page)
