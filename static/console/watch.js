@@ -54,7 +54,8 @@ function loop() {
   raf = requestAnimationFrame(loop);
 }
 
-export async function show({ id }) {
+export async function show({ slug, id }) {
+  $("#watch-replay").href = `#s/${slug}/replay/${id}`;
   if (!arena) setup();
   hide();
   frame = null;

@@ -257,14 +257,19 @@ def export(site, slug: str, name: str) -> list[dict]:
     return list(csv.DictReader(io.StringIO(text)))
 
 
+def collaborator(site, slug: str) -> str:
+    """A collaborator token for the study, as `coachlab token create --study SLUG` prints it."""
+    made = subprocess.run([COACHLAB, "token", "--database-url", site.settings.database_url, "create", "--study", slug,
+                           "--label", "Ada", "--format", "json"], capture_output=True, text=True, check=True)
+    return json.loads(made.stdout)["token"]
+
+
 def test_a_collaborator_sees_only_its_study(new_page, site):
     """A collaborator token (`coachlab token create --study SLUG`) lists only its study; another study's pages,
     data and report are refused in the page, not shown."""
     slug = "shared"
     assert api(site, "POST", "/api/admin/studies", json={"slug": slug, "kind": "dog"}).status_code == 201
-    made = subprocess.run([COACHLAB, "token", "--database-url", site.settings.database_url, "create", "--study", slug,
-                           "--label", "Ada", "--format", "json"], capture_output=True, text=True, check=True)
-    token = json.loads(made.stdout)["token"]
+    token = collaborator(site, slug)
     page = new_page(viewport={"width": 1024, "height": 768})
     page.goto(f"{site.url}/console/")
     page.wait_for_selector("#view-signin:not([hidden])")
@@ -343,22 +348,8 @@ def stored_session(site, seconds: float) -> str:
         engine.dispose()
 
 
-def test_watch_a_robot_participant_then_replay_their_session(console, site):
-    """A robot study's participant (the scripted trainer) watched from the monitor's link while they train: frames
-    and presses arrive, the page sends nothing; their page: curve, test and score; then the replay of their
-    session: a press given at step s is credited at s - d, with the probabilities the timeline computes."""
-    page, slug = console, f"robot-{console.size.replace('x', '-')}"
-    delay = RealtimeCoachConfig().delay
-    assert api(site, "POST", "/api/admin/studies", json={"slug": slug, "kind": "robot", "protocol": ROBOT}).status_code == 201
-    assert api(site, "PATCH", f"/api/admin/studies/{slug}", json={"status": "open"}).status_code == 200
-    go(page, f"#s/{slug}/monitor", "monitor")
-    crowd = RobotCrowd(site, slug)
-    wait_until(page, "[...document.querySelectorAll('#present tr')].some((r) => r.textContent.includes('training')"
-                     " && r.querySelector('a[data-watch]'))", timeout=60_000)
-    sid = page.locator("#present tr:has-text('training') a[data-watch]").get_attribute("data-watch")
-    sent = []
-    page.on("websocket", lambda ws: ws.on("framesent", sent.append) if "/ws/watch/" in ws.url else None)
-    page.locator(f"#present a[data-watch='{sid}']").click()
+def watching(page, delay: int) -> None:
+    """The watch view shows the driver's frames and presses, each credited d decisions back (or not yet)."""
     page.wait_for_selector("body[data-ready=watch]")
     page.wait_for_selector("body[data-watch=connected]")
     first = int(wait_until(page, "Number(document.body.dataset.watchStep || 0)"))
@@ -367,31 +358,65 @@ def test_watch_a_robot_participant_then_replay_their_session(console, site):
     for li in page.locator("#watch-presses li").all():
         step, credited = int(li.get_attribute("data-step")), li.get_attribute("data-credited")
         assert credited == "" or int(credited) == step - delay, (step, credited)
+    assert page.evaluate("document.querySelector('#watch-camera').src.startsWith('data:image/')")
     no_sideways_scroll(page)
     shot(page, f"console-watch-{page.size}", full_page=False)
+
+
+def test_watch_a_robot_participant_then_replay_their_session(new_page, site):
+    """A robot study's participant (the scripted trainer) watched while they train, from the monitor's link at
+    1280x800 and by its address at 1024x768 at once: frames and presses arrive, the pages send nothing; their
+    page: curve, test and score; then the replay of their session: a press given at step s is credited at
+    s - d, with the probabilities the timeline computes; 4x playback."""
+    wide, narrow = signed_in(new_page, site, "1280x800"), signed_in(new_page, site, "1024x768")
+    slug, delay = "robot-flow", RealtimeCoachConfig().delay
+    assert api(site, "POST", "/api/admin/studies", json={"slug": slug, "kind": "robot", "protocol": ROBOT}).status_code == 201
+    assert api(site, "PATCH", f"/api/admin/studies/{slug}", json={"status": "open"}).status_code == 200
+    go(wide, f"#s/{slug}/monitor", "monitor")
+    crowd = RobotCrowd(site, slug)
+    wait_until(wide, "[...document.querySelectorAll('#present tr')].some((r) => r.textContent.includes('training')"
+                     " && r.querySelector('a[data-watch]'))", timeout=60_000)
+    sid = wide.locator("#present tr:has-text('training') a[data-watch]").get_attribute("data-watch")
+    sent = []
+    for page in (wide, narrow):
+        page.on("websocket", lambda ws: ws.on("framesent", sent.append) if "/ws/watch/" in ws.url else None)
+    wide.locator(f"#present a[data-watch='{sid}']").click()
+    go(narrow, f"#s/{slug}/watch/{sid}", "watch")
+    for page in (wide, narrow):
+        watching(page, delay)
+    other = collaborator(site, "dog")  # another study's collaborator may not watch, nor replay, this session
+    outsider = new_page(viewport={"width": 1024, "height": 768})
+    outsider.goto(f"{site.url}/console/#token={other}")
+    outsider.wait_for_selector("body[data-ready=studies]")
+    go(outsider, f"#s/{slug}/watch/{sid}", "watch")
+    outsider.wait_for_selector("body[data-watch=refused]")
+    assert outsider.locator("#watch-presses li").count() == 0 and not outsider.evaluate("document.body.dataset.watchStep")
+    assert httpx.get(f"{site.url}/api/admin/live-sessions/{sid}/timeline", headers=bearer(other)).status_code == 403
     crowd.join()
-    assert crowd.result.completed == 1 and sent == []  # the watcher never says anything on its socket
+    assert crowd.result.completed == 1 and sent == []  # a watcher never says anything on its socket
     settled(httpx.Client(base_url=site.url), sid, ADMIN_TOKEN)
 
     # 4. the participant: their training curve, test and score, links to their sessions
     person = export(site, slug, "robot_participants")[0]
+    assert person["training_session_id"] == sid
     curve = until(lambda: export(site, slug, "robot_curves"), "the training curve")  # measured after the test
-    go(page, f"#s/{slug}/p/{person['participant_id']}", "participant")
-    assert page.locator("#participant-chart circle").count() == len(curve) > 0
-    assert page.inner_text("[data-fact=score]") == person["score"] != ""
-    assert page.inner_text("[data-fact='test episodes']").startswith(f"{person['test_successes']} of {person['test_episodes']}")
-    no_sideways_scroll(page)
-    shot(page, f"console-robot-participant-{page.size}")
-    page.click(f"a[data-replay='{sid}']")
+    go(narrow, f"#s/{slug}/p/{person['participant_id']}", "participant")
+    assert narrow.locator("#participant-chart circle").count() == len(curve) > 0
+    assert narrow.inner_text("[data-fact=score]") == person["score"] != ""
+    assert narrow.inner_text("[data-fact='test episodes']").startswith(f"{person['test_successes']} of {person['test_episodes']}")
+    no_sideways_scroll(narrow)
+    shot(narrow, f"console-robot-participant-{narrow.size}")
+    narrow.click(f"a[data-replay='{sid}']")
+    narrow.wait_for_selector("body[data-ready=replay]")
 
     # 6. the replay, from the timeline `coachlab replay` computes
     timeline = api(site, "GET", f"/api/admin/live-sessions/{sid}/timeline").json()
-    page.wait_for_selector("body[data-ready=replay]")
-    rows = page.locator("#replay-presses tbody tr")
+    go(wide, f"#s/{slug}/replay/{sid}", "replay")
+    rows = wide.locator("#replay-presses tbody tr")
     assert rows.count() == len(timeline["presses"]) > 0
     k, press = next((i, p) for i, p in enumerate(timeline["presses"]) if p["credited_step"] is not None)
     rows.nth(k).click()
-    box = page.locator("#replay-press")
+    box = wide.locator("#replay-press")
     box.wait_for()
     assert int(box.get_attribute("data-step")) == press["step"]
     assert int(box.get_attribute("data-credited")) == press["credited_step"] == press["step"] - delay
@@ -400,17 +425,19 @@ def test_watch_a_robot_participant_then_replay_their_session(console, site):
     before = box.locator("td[data-when=before]").nth(chosen).inner_text()
     after = box.locator("td[data-when=after]").nth(chosen).inner_text()
     assert (before, after) == (f"{press['probs_before'][chosen] * 100:.1f}%", f"{press['probs_after'][chosen] * 100:.1f}%")
-    assert page.locator(f"#replay-svg rect.given[data-step='{press['step']}']").count() >= 1
-    assert page.locator(f"#replay-svg circle.credited[data-step='{press['credited_step']}']").count() >= 1
-    shot(page, f"console-replay-{page.size}", full_page=False)
-    page.click("#replay-speed")  # 4x
-    page.click("#replay-play")
-    start = int(page.evaluate("document.body.dataset.replayStep"))
-    page.wait_for_timeout(1000)
-    moved = int(page.evaluate("document.body.dataset.replayStep")) - start
-    page.click("#replay-play")
+    assert wide.locator(f"#replay-svg rect.given[data-step='{press['step']}']").count() >= 1
+    assert wide.locator(f"#replay-svg circle.credited[data-step='{press['credited_step']}']").count() >= 1
+    no_sideways_scroll(wide)
+    shot(wide, f"console-replay-{wide.size}", full_page=False)
+    narrow.click("#replay-speed")  # 4x
+    narrow.click("#replay-play")
+    start = int(narrow.evaluate("document.body.dataset.replayStep"))
+    narrow.wait_for_timeout(1000)
+    moved = int(narrow.evaluate("document.body.dataset.replayStep")) - start
+    narrow.click("#replay-play")
     assert moved > 60  # 4x of 30 decisions a second, less the browser's frame jitter
-    no_sideways_scroll(page)
+    no_sideways_scroll(narrow)
+    shot(narrow, f"console-replay-{narrow.size}", full_page=False)
 
 
 def test_a_three_minute_session_replays_at_once(new_page, site):
