@@ -60,6 +60,7 @@ export async function show({ slug, id }) {
   hide();
   frame = null;
   presses = 0;
+  delete document.body.dataset.watchStep;
   setText($("#watch-count"), "0");
   $("#watch-presses").replaceChildren();
   $("#watch-title").textContent = `Watching live session ${id}`;
@@ -71,7 +72,7 @@ export async function show({ slug, id }) {
     onStatus: (status) => {
       document.body.dataset.watch = status.state;
       let words = STATE[status.state] ?? status.state;
-      if (status.code === 4403 || status.code === 4404) {
+      if (status.code === 4401 || status.code === 4403 || status.code === 4404) {
         socket.stop();
         words = status.code === 4404 ? "the server knows no such live session" : "this token may not watch this session";
         document.body.dataset.watch = "refused";
