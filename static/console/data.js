@@ -15,12 +15,12 @@ async function download() {
     const url = URL.createObjectURL(file);
     const a = document.createElement("a");
     a.href = url;
-    a.download = `${slug}.zip`;
+    a.download = `${slug}-export.zip`; // the name the server gives it
     document.body.append(a);
     a.click();
     a.remove();
     setTimeout(() => URL.revokeObjectURL(url), 10_000);
-    $("#download-state").textContent = `downloaded ${slug}.zip (${Math.round(file.size / 1024)} KB)`;
+    $("#download-state").textContent = `downloaded ${slug}-export.zip (${Math.round(file.size / 1024)} KB)`;
   } catch (err) {
     $("#download-state").textContent = `refused: ${err.message}`;
   }

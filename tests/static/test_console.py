@@ -6,6 +6,7 @@ drives it, then replayed; a collaborator sees only its study. Screenshots go to 
 
 from __future__ import annotations
 
+import csv
 import io
 import json
 import subprocess
@@ -180,8 +181,27 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     no_sideways_scroll(page)
     shot(page, f"console-participant-{page.size}")
 
-    # 7. data: the report in the page
+    # 7. data: the ZIP the page downloads holds what `coachlab export --study SLUG` writes, plus the audit log
     go(page, f"#s/{slug}/data", "data")
+    with page.expect_download() as downloading:
+        page.click("#download")
+    download = downloading.value
+    assert download.suggested_filename == f"{slug}-export.zip"
+    archive = zipfile.ZipFile(download.path())
+    out = tmp_path / "export"
+    subprocess.run([COACHLAB, "export", "--study", slug, "--out", str(out), "--database-url", site.settings.database_url],
+                   capture_output=True, text=True, check=True)
+    written = {f.name: f.read_bytes() for f in out.iterdir()}
+    assert {"study.json", "participants.csv", "responses.csv"} <= set(written)
+    assert sorted(archive.namelist()) == sorted([*written, "audit.csv"])
+    assert {name: archive.read(name) for name in written} == written
+    audit = list(csv.DictReader(io.StringIO(archive.read("audit.csv").decode())))
+    assert [r["action"] for r in audit][:3] == ["create", "open", "copy"]  # then the CSVs this test read
+    assert audit[-1]["action"] == "export" and '"zip": true' in audit[-1]["detail"]  # the ZIP itself, by the admin
+    assert audit[-1]["actor"] == "admin"
+    page.wait_for_selector(f"#download-state:has-text('downloaded {slug}-export.zip')")
+
+    # 7. data: the report in the page
     page.select_option("#report-form select[name=cohort]", "synthetic")
     page.click("#report-form button[type=submit]")
     page.wait_for_selector("body[data-report=shown]", timeout=60_000)
@@ -251,8 +271,6 @@ class Crowd(threading.Thread):
 
 
 def export(site, slug: str, name: str) -> list[dict]:
-    import csv
-
     text = api(site, "GET", f"/api/admin/studies/{slug}/export/{name}.csv").text
     return list(csv.DictReader(io.StringIO(text)))
 
@@ -284,9 +302,15 @@ def test_a_collaborator_sees_only_its_study(new_page, site):
         page.evaluate("(h) => { location.hash = h; }", where)
         page.wait_for_selector(f"body[data-ready='{view}:error']")
         assert "may not see this study" in page.inner_text("#banner")
-    assert httpx.get(f"{site.url}/api/admin/studies/dog/report.html", headers=bearer(token)).status_code == 403
+    for path in ("report.html", "export.zip", "export/responses.csv", "audit"):
+        assert httpx.get(f"{site.url}/api/admin/studies/dog/{path}", headers=bearer(token)).status_code == 403, path
     go(page, f"#s/{slug}/links", "links")
     assert page.inner_text("#banner") == ""
+    go(page, f"#s/{slug}/data", "data")  # its own study's ZIP it may take, and that is audited as its
+    with page.expect_download() as downloading:
+        page.click("#download")
+    assert "participants.csv" in zipfile.ZipFile(downloading.value.path()).namelist()
+    assert api(site, "GET", f"/api/admin/studies/{slug}/audit").json()[-1]["actor"].startswith("collaborator")
 
 
 class RobotCrowd(threading.Thread):
