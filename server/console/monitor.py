@@ -50,16 +50,42 @@ def _latest(*times: datetime | None) -> datetime:
     return max(_aware(t) for t in times if t is not None)
 
 
-def medians(rows: Iterable[tuple[str, str, datetime, datetime]]) -> tuple[float | None, dict]:
-    """(overall median, {cohort: {condition: median}}) of completion seconds from (cohort, condition, start, end)."""
+def seconds_between(session: Session, start, end):
+    """SQL for the seconds from `start` to `end` (two timestamp columns), on this session's backend."""
+    if session.get_bind().dialect.name == "sqlite":
+        return (func.julianday(end) - func.julianday(start)) * 86400.0
+    return func.extract("epoch", end - start)
+
+
+def medians(rows: Iterable[tuple[str, str, float]]) -> tuple[float | None, dict]:
+    """(overall median, {cohort: {condition: median}}) of completion seconds from (cohort, condition, seconds)."""
     every, by = [], {}
-    for cohort, condition, started, completed in rows:
-        seconds = (_aware(completed) - _aware(started)).total_seconds()
-        every.append(seconds)
-        by.setdefault(cohort, {}).setdefault(condition, []).append(seconds)
+    for cohort, condition, seconds in rows:
+        every.append(float(seconds))
+        by.setdefault(cohort, {}).setdefault(condition, []).append(float(seconds))
     rounded = lambda xs: round(statistics.median(xs), 3)  # noqa: E731
     return (rounded(every) if every else None,
             {c: {k: rounded(v) for k, v in conditions.items()} for c, conditions in by.items()})
+
+
+class Medians:
+    """Each study's medians of completion time, kept while its completed counts stay the same: a finished
+    participant's time never changes, so the same completed counts per cohort and condition are the same
+    participants and the same medians (one per app: `app.state.medians`)."""
+
+    def __init__(self) -> None:
+        self._kept: dict[str, tuple[tuple, tuple[float | None, dict]]] = {}
+
+    def of(self, session: Session, slug: str, counts: dict) -> tuple[float | None, dict]:
+        key = tuple(sorted((cohort, condition, n["completed"]) for cohort, by in counts.items()
+                           for condition, n in by.items()))
+        kept = self._kept.get(slug)
+        if kept is None or kept[0] != key:
+            kept = self._kept[slug] = (key, medians(session.execute(
+                select(Participant.cohort, Participant.condition,
+                       seconds_between(session, Participant.started_at, Participant.completed_at))
+                .where(Participant.study == slug, Participant.status == "completed"))))
+        return kept[1]
 
 
 def _unfinished(session: Session, slug: str) -> list:
@@ -115,30 +141,37 @@ def _robot_where(run: tuple | None) -> tuple[dict, list]:
     return out, [live_seen, run_seen]
 
 
-def _table(session: Session, slug: str, form: str, only_wrong: bool) -> tuple[list[dict], int]:
-    where = [Participant.study == slug, FormAnswer.form == form, FormAnswer.item != DONE_ITEM]
+def _table(session: Session, slug: str, form: str, only_wrong: bool) -> tuple[list[dict], bool]:
+    """The newest TABLE_ROWS of the study's answers to `form` (only the wrong ones: `only_wrong`), oldest first,
+    and whether there are more. Wrong answers are few: they are found through the participants' index and
+    sorted. Questionnaire answers are many: the study's participants are then an IN on an expression no
+    index serves, so the newest answers are walked backwards by id until enough are found, rather than
+    every answer of the study found and sorted."""
     if only_wrong:
-        where.append(FormAnswer.correct.is_(False))
-    total = session.scalar(select(func.count()).select_from(FormAnswer).join(Participant).where(*where))
+        where = [FormAnswer.participant_id.in_(select(Participant.id).where(Participant.study == slug)),
+                 FormAnswer.form == form, FormAnswer.correct.is_(False)]
+    else:
+        unindexed = func.coalesce(FormAnswer.participant_id, FormAnswer.participant_id)
+        where = [unindexed.in_(select(Participant.id).where(Participant.study == slug)), FormAnswer.form == form,
+                 FormAnswer.item != DONE_ITEM]
     rows = session.execute(
         select(FormAnswer.participant_id, FormAnswer.attempt, FormAnswer.item, FormAnswer.answer, FormAnswer.answered_at)
-        .join(Participant).where(*where).order_by(FormAnswer.id.desc()).limit(TABLE_ROWS))
+        .where(*where).order_by(FormAnswer.id.desc()).limit(TABLE_ROWS + 1))
     out = [{"participant_id": p, **({"attempt": a} if form == "comprehension" else {}), "item": i, "answer": text,
             "at": _aware(at)} for p, a, i, text, at in rows]
-    return out[::-1], total
+    return out[:TABLE_ROWS][::-1], len(out) > TABLE_ROWS
 
 
 def monitor(*, session: Session, slug: str, studies: StudyProtocols, active_minutes: float,
-            now: datetime | None = None) -> dict:
-    """The study's monitor (schemas.Monitor); NotFound for an unknown slug."""
+            kept: Medians | None = None, now: datetime | None = None) -> dict:
+    """The study's monitor (schemas.Monitor); NotFound for an unknown slug. `kept`: the app's Medians (None:
+    computed afresh)."""
     study = service.get_study(session=session, slug=slug)
     served = studies.served(study)
     now = _aware(now or utcnow())
     limit = inactive_minutes(served.protocol)
     counts = service.counts(session=session, active_minutes=active_minutes, slug=slug).get(slug, {})
-    median, by = medians(session.execute(
-        select(Participant.cohort, Participant.condition, Participant.started_at, Participant.completed_at)
-        .where(Participant.study == slug, Participant.status == "completed")))
+    median, by = (kept or Medians()).of(session, slug, counts)
     forms_seen = _forms_seen(session, slug)
     runs = _robot_runs(session, slug) if study.kind == "robot" else {}
     present, dropped = [], []
@@ -153,28 +186,31 @@ def monitor(*, session: Session, slug: str, studies: StudyProtocols, active_minu
         (present if now - last <= timedelta(minutes=limit) else dropped).append(person)
     present.sort(key=lambda p: p["last_seen"], reverse=True)
     dropped.sort(key=lambda p: p["last_seen"], reverse=True)
-    failures, n_failures = _table(session, slug, "comprehension", only_wrong=True)
-    answers, n_answers = _table(session, slug, "questionnaire", only_wrong=False)
+    failures, more_failures = _table(session, slug, "comprehension", only_wrong=True)
+    answers, more_answers = _table(session, slug, "questionnaire", only_wrong=False)
     return {"study": slug, "kind": study.kind, "status": study.status, "at": now, "inactive_minutes": limit,
             "counts": counts, "median_seconds": median, "median_seconds_by": by,
             "present": present, "dropped": dropped, "dropped_count": len(dropped),
-            "comprehension_failures": failures, "comprehension_failures_count": n_failures,
-            "questionnaire": answers, "questionnaire_count": n_answers}
+            "comprehension_failures": failures, "comprehension_failures_more": more_failures,
+            "questionnaire": answers, "questionnaire_more": more_answers}
 
 
 def fingerprint(*, session: Session, slug: str) -> tuple:
-    """One row that changes with any progress in the study: registrations, trials shown, answers, completions,
-    form answers, and the robot study's phases and live sessions' steps (what `monitor` reads)."""
-    people = session.execute(select(
-        func.count(), func.coalesce(func.sum(Participant.n_responses), 0), func.max(Participant.shown_at),
-        func.max(Participant.completed_at), func.max(Participant.started_at)).where(Participant.study == slug)).one()
-    forms = session.execute(select(func.count(), func.max(FormAnswer.id)).join(Participant)
-                            .where(Participant.study == slug)).one()
+    """One row that changes with any progress in the study: registrations, completions, and the unfinished
+    participants' answers, trials shown and form answers, the robot study's phases and live sessions' steps
+    (what `monitor` reads). A finished participant changes nothing more, so only the unfinished are read."""
+    mine, unfinished = Participant.study == slug, (Participant.study == slug) & (Participant.status != "completed")
+    people = session.execute(select(func.count(), func.count().filter(Participant.status == "completed"))
+                             .where(mine)).one()
+    progress = session.execute(select(func.coalesce(func.sum(Participant.n_responses), 0), func.max(Participant.shown_at),
+                                      func.max(Participant.started_at)).where(unfinished)).one()
+    forms = session.scalar(select(func.count()).select_from(FormAnswer).where(
+        FormAnswer.participant_id.in_(select(Participant.id).where(unfinished))))
     robot = session.execute(
         select(func.max(RobotRun.updated_at), func.coalesce(func.sum(LiveSessionRow.step), 0))
         .join(Participant, Participant.id == RobotRun.participant_id)
         .outerjoin(LiveSessionRow, and_(LiveSessionRow.id == func.coalesce(RobotRun.training_session_id,
                                                                              RobotRun.practice_session_id)))
-        .where(Participant.study == slug, Participant.status != "completed")).one()
+        .where(unfinished)).one()
     status = service.get_study(session=session, slug=slug).status
-    return (*people, *forms, *robot, status)
+    return (*people, *progress, forms, *robot, status)

@@ -13,19 +13,34 @@ keeps the 2-second promise with room: a change is seen within POLL_S plus one mo
 from __future__ import annotations
 
 import asyncio
+import io
 import time
+import zipfile
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, Request, Response, WebSocket
 from fastapi.responses import StreamingResponse
 from sqlalchemy.orm import Session
 
-from server.console import audit
+from server.console import audit, timeline
 from server.console.monitor import fingerprint, monitor
-from server.console.schemas import AuditRow, Monitor, WhoAmI
+from server.console.schemas import AuditRow, Monitor, Timeline, WhoAmI
 from server.console.tokens import NOT_YOUR_STUDY, Researcher
-from server.core.deps import DatabaseDep, ResearcherDep, SettingsDep, StudiesDep, StudyResearcherDep
-from server.core.errors import RESEARCHER_ONLY, UNKNOWN_STUDY, documented
+from server.core.deps import (
+    DatabaseDep,
+    MediansDep,
+    ResearcherDep,
+    SettingsDep,
+    StudiesDep,
+    StudyResearcherDep,
+    TimelinesDep,
+    get_researcher,
+)
+from server.core.errors import RESEARCHER_ONLY, UNKNOWN_STUDY, Forbidden, Unauthorized, documented
+from server.core.export import to_csv
+from server.live import messages
+from server.live.schemas import UNKNOWN_LIVE
 from server.studies import service
+from server.studies.export import study_files
 
 router = APIRouter(tags=["console"], responses=documented((401, RESEARCHER_ONLY)))
 STUDY_REFUSALS = documented((403, NOT_YOUR_STUDY), (404, UNKNOWN_STUDY))
@@ -60,11 +75,11 @@ async def study_audit(slug: str, db: DatabaseDep, researcher: StudyResearcherDep
 
 
 @router.get("/api/admin/studies/{slug}/monitor", response_model=Monitor, responses=STUDY_REFUSALS)
-async def study_monitor(slug: str, db: DatabaseDep, settings: SettingsDep, studies: StudiesDep,
+async def study_monitor(slug: str, db: DatabaseDep, settings: SettingsDep, studies: StudiesDep, kept: MediansDep,
                         researcher: StudyResearcherDep) -> Monitor:
     """The study's balance per cohort and condition, median time to complete, who is in it now and where, who
     dropped out, the comprehension failures and the questionnaire answers."""
-    return Monitor(**await db.run(monitor, kind="read", slug=slug, studies=studies,
+    return Monitor(**await db.run(monitor, kind="read", slug=slug, studies=studies, kept=kept,
                                   active_minutes=settings.active_minutes))
 
 
@@ -76,12 +91,12 @@ def _event(body: Monitor) -> str:
     200: {"content": {"text/event-stream": {}}, "description": "Server-sent events: `monitor`, each a whole Monitor"},
     **STUDY_REFUSALS})
 async def study_events(slug: str, request: Request, db: DatabaseDep, settings: SettingsDep, studies: StudiesDep,
-                       researcher: StudyResearcherDep) -> StreamingResponse:
+                       kept: MediansDep, researcher: StudyResearcherDep) -> StreamingResponse:
     """The study's monitor as a stream: one at once, then a fresh one within POLL_S of any progress."""
 
     async def read() -> tuple[tuple, Monitor]:
         mark = await db.run(fingerprint, kind="read", slug=slug)
-        return mark, Monitor(**await db.run(monitor, kind="read", slug=slug, studies=studies,
+        return mark, Monitor(**await db.run(monitor, kind="read", slug=slug, studies=studies, kept=kept,
                                             active_minutes=settings.active_minutes))
 
     mark, first = await read()  # an unknown slug is a 404 here, before the stream starts
@@ -103,3 +118,73 @@ async def study_events(slug: str, request: Request, db: DatabaseDep, settings: S
 
     return StreamingResponse(stream(), media_type="text/event-stream",
                              headers={"Cache-Control": "no-store", "X-Accel-Buffering": "no"})
+
+
+def _zip_files(*, session: Session, slug: str, actor: str) -> dict[str, str]:
+    """The export's audit entry, then the study's files as `coachlab export --study` writes them and audit.csv
+    (this export's entry included): one transaction, so no data leaves without its entry."""
+    service.get_study(session=session, slug=slug)
+    files = {name: body for name, (body, _) in study_files(session, slug).items()}
+    audit.record(session=session, actor=actor, action="export", study=slug, files=[*files, "audit.csv"], zip=True)
+    files["audit.csv"] = to_csv(audit.csv_rows(session=session, study=slug), audit.COLUMNS)
+    return files
+
+
+@router.get("/api/admin/studies/{slug}/export.zip", response_class=Response, responses={
+    200: {"content": {"application/zip": {}}, "description": "The ZIP: the export's files, study.json and audit.csv"},
+    **STUDY_REFUSALS})
+async def export_zip(slug: str, db: DatabaseDep, researcher: StudyResearcherDep) -> Response:
+    """The study's export as one ZIP: the files `coachlab export --study SLUG` writes, study.json and audit.csv."""
+    files = await db.run(_zip_files, slug=slug, actor=researcher.actor)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name, body in files.items():
+            archive.writestr(name, body.encode("utf-8"))
+    return Response(buffer.getvalue(), media_type="application/zip",
+                    headers={"Content-Disposition": f'attachment; filename="{slug}-export.zip"', "Cache-Control": "no-store"})
+
+
+def check_session_study(researcher: Researcher, study: str | None) -> None:
+    """A live session is the admin's, or a collaborator's of the study whose participant practised or trained
+    in it (403 otherwise: a session of no study is the admin's alone)."""
+    if study is None and researcher.role != "admin":
+        raise Forbidden(NOT_YOUR_STUDY)
+    if study is not None:
+        researcher.check(study)
+
+
+@router.get("/api/admin/live-sessions/{session_id}/timeline", response_model=Timeline, responses=documented(
+    (403, NOT_YOUR_STUDY), (404, UNKNOWN_LIVE), (409, timeline.REPLAY_DIFFERS)))
+async def live_timeline(session_id: str, db: DatabaseDep, kept: TimelinesDep, researcher: ResearcherDep) -> Timeline:
+    """Every decision and every press of the stored session, re-run from its seed as `coachlab replay` does: each
+    press with the decision it was credited to and the policy there just before and after the update."""
+    stored = await db.run(timeline.read, kind="read", session_id=session_id)
+    check_session_study(researcher, stored.study)
+    found = kept.get(stored.key)
+    if found is None:
+        found = Timeline(**await asyncio.to_thread(timeline.compute, stored))
+        kept.keep(stored.key, found)
+    return found
+
+
+@router.websocket("/ws/watch/{session_id}")
+async def watch_socket(websocket: WebSocket, session_id: str, token: str | None = None) -> None:
+    """The session's driver's frames and presses, read-only (docs/console.md); closes 4401, 4403, 4404 as the
+    live socket's."""
+    app = websocket.app
+    await websocket.accept()
+    try:
+        researcher = await get_researcher(websocket, token)
+    except Unauthorized:
+        return await websocket.close(*messages.BAD_TOKEN)
+    try:
+        exists, study = await app.state.database.run(timeline.study_of_session, kind="read", session_id=session_id)
+    except Exception:
+        return await websocket.close(*messages.DATABASE_UNAVAILABLE)
+    if not exists:
+        return await websocket.close(*messages.UNKNOWN_SESSION)
+    try:
+        check_session_study(researcher, study)
+    except Forbidden:
+        return await websocket.close(*messages.NOT_YOUR_STUDY)
+    await app.state.watch.serve(websocket, session_id)

@@ -72,6 +72,41 @@ class Monitor(BaseModel):
     dropped: list[Person] = Field(description="Those who did not finish and were not seen for inactive_minutes.")
     dropped_count: int
     comprehension_failures: list[FormRow] = Field(description="Wrong answers to the check, the newest 200, oldest first.")
-    comprehension_failures_count: int
+    comprehension_failures_more: bool = Field(description="There are older ones (the export has every one).")
     questionnaire: list[FormRow] = Field(description="Questionnaire answers, the newest 200, oldest first.")
-    questionnaire_count: int
+    questionnaire_more: bool
+
+
+class Point(BaseModel):
+    x: float
+    y: float
+
+
+class Pose(Point):
+    heading: float = Field(description="Radians, counter-clockwise from +x (as the live socket's frames).")
+
+
+class Decision(BaseModel):
+    step: int = Field(description="The decision's number (1, 2, ...).")
+    t: float = Field(description="Simulated seconds after it.")
+    action: str = Field(description="forward, backward, rotate_cw, rotate_ccw or nothing (as the live socket's frames).")
+    probs: list[float] = Field(description="The policy's action probabilities it was drawn from, in the actions' order.")
+    robot: Pose = Field(description="The robot after the decision's step.")
+    ball: Point | None
+    cylinder: Point | None
+
+
+class Press(BaseModel):
+    step: int = Field(description="The decision shown when the press was taken (the live socket's ack.step).")
+    value: int = Field(description="1, 4 or -1.")
+    credited_step: int | None = Field(description="The decision the learner credited it to (None: none yet to credit).")
+    probs_before: list[float] | None = Field(description="The policy at the credited decision just before the update.")
+    probs_after: list[float] | None = Field(description="The policy at the credited decision just after the update.")
+    reach: list[int] | None = Field(description="[first, last]: the decisions the press's credit reached (docs/console.md).")
+
+
+class Timeline(BaseModel):
+    """A live session re-run from its seed and stored log, as `coachlab replay` does (server.console.timeline)."""
+
+    decisions: list[Decision]
+    presses: list[Press]

@@ -21,6 +21,8 @@ from sqlalchemy.exc import TimeoutError as PoolTimeout
 from starlette.exceptions import HTTPException
 
 from server.console import routes as console
+from server.console.monitor import Medians
+from server.console.timeline import Timelines
 from server.core import health
 from server.core.admin_token import resolve_admin_token
 from server.core.config import Settings, get_settings
@@ -47,6 +49,7 @@ from server.dog.export import save_study_facts
 from server.live import admin_routes as live_admin
 from server.live import routes as live
 from server.live.runner import LiveRunner
+from server.live.watch import bus_for
 from server.participants import form_routes as forms
 from server.robot_study import admin_routes as robot_admin
 from server.robot_study import routes as robot
@@ -82,7 +85,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         with app.state.session_factory() as session, session.begin():
             ensure_default_studies(session=session, protocols={
                 "dog": protocol_file_data(settings.protocol_file), "robot": protocol_file_data(settings.robot_protocol_file)})
-        app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
+        app.state.watch = bus_for(settings.database_url)
+        await app.state.watch.start()
+        app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions, app.state.watch)
         await app.state.live.start()
         app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, app.state.studies,
                                          settings.robot_workers)
@@ -90,6 +95,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         yield
         await app.state.robot_jobs.stop()
         await app.state.live.stop()
+        await app.state.watch.stop()
         engine.dispose()
 
     app = FastAPI(title="CoachLab", version="0.1.0", lifespan=lifespan, docs_url=None, redoc_url=None,
@@ -113,6 +119,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.admin_token, _ = resolve_admin_token(settings)
     app.state.rng = random.Random()
     app.state.studies = StudyProtocols()
+    app.state.medians = Medians()
+    app.state.timelines = Timelines()
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:

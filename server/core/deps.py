@@ -17,6 +17,8 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
 from server.console import tokens
+from server.console.monitor import Medians
+from server.console.timeline import Timelines
 from server.console.tokens import Researcher
 from server.core.config import Settings
 from server.core.errors import (
@@ -69,6 +71,14 @@ async def get_studies(request: Request) -> StudyProtocols:
     return request.app.state.studies
 
 
+async def get_medians(request: Request) -> Medians:
+    return request.app.state.medians
+
+
+async def get_timelines(request: Request) -> Timelines:
+    return request.app.state.timelines
+
+
 async def get_token(credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]) -> str | None:
     return credentials.credentials if credentials is not None else None
 
@@ -81,6 +91,8 @@ TrialsDep = Annotated[dict[str, list[Trial]], Depends(get_trials)]
 RngDep = Annotated[random.Random, Depends(get_rng)]
 TokenDep = Annotated[str | None, Depends(get_token)]
 StudiesDep = Annotated[StudyProtocols, Depends(get_studies)]
+MediansDep = Annotated[Medians, Depends(get_medians)]
+TimelinesDep = Annotated[Timelines, Depends(get_timelines)]
 
 
 PARTICIPANT_AUTH = ((401, BAD_TOKEN), (403, OTHER_PARTICIPANT), (403, OTHER_STUDY), (409, STUDY_CLOSED))

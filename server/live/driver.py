@@ -33,6 +33,7 @@ from server.live.messages import (
     frame_json,
     parse,
     png_data_url,
+    press_json,
 )
 from study.live import LiveSession
 
@@ -167,17 +168,21 @@ class Driver:
 
     def _flush_soon(self) -> None:
         batch = self._batch(final=False)
-        acks = [ack_json(o.event.value, o.step) for _, o in batch.events if o.event.kind == "feedback"]
+        presses = [o for _, o in batch.events if o.event.kind == "feedback"]
         future = self.runner.writer.submit(batch)
         self.pending.add(future)
-        future.add_done_callback(lambda f: self._committed(f, acks))
+        future.add_done_callback(lambda f: self._committed(f, presses))
 
-    def _committed(self, future: asyncio.Future, acks: list[str]) -> None:
+    def _committed(self, future: asyncio.Future, presses: list) -> None:
         self.pending.discard(future)
         exc = future.exception()
         if exc is None:
-            for ack in acks:
-                self._post(ack)
+            for o in presses:
+                self._post(ack_json(o.event.value, o.step))
+            if presses and self.runner.watch.watched(self.session_id):
+                for o in presses:
+                    self.runner.watch.publish(self.session_id, press_json(o.event.value, o.step, o.credited_step),
+                                              frame=False)
             return
         self.failed = True
         self.stop(DRIVEN if isinstance(exc, store.LeaseLost) else DATABASE_UNAVAILABLE)
@@ -218,6 +223,8 @@ class Driver:
                         message = frame_json(frame, None if camera is None else
                                              png_data_url(self.live.env.camera.render(camera)))
                         self.runner.stats.frames += 1
+                        if self.runner.watch.watched(self.session_id):
+                            self._watched(frame, camera, message)
                     await self.ws.send_text(message)
                     self.runner.stats.bytes += len(message)
                 self.sent.set()
@@ -226,6 +233,14 @@ class Driver:
         except Exception:  # a bug: this socket is done all the same
             self.closing = True
             log.exception("live session %s: sending failed", self.session_id)
+
+    def _watched(self, frame, camera, message: str) -> None:
+        """The frame just sent to the page, to the session's watchers; with the camera image (the scene's now)
+        when a watcher joined since the last frame, as a page gets one on connecting."""
+        watch = self.runner.watch
+        if watch.greet(self.session_id) and camera is None:
+            message = frame_json(frame, png_data_url(self.live.env.camera.render(self.live.env.labels)))
+        watch.publish(self.session_id, message, frame=True)
 
     async def _drain(self, sender: asyncio.Task) -> None:
         """Let the sender deliver the acks already due (at most DRAIN_SECONDS), then stop it."""

@@ -21,8 +21,9 @@ import orjson
 from study.live import Event, Frame
 from study.robot.turtlebot import ACTIONS
 
-__all__ = ["BadMessage", "parse", "frame_json", "ack_json", "error_json", "png_data_url", "MAX_BYTES", "Close",
-           "BAD_TOKEN", "UNKNOWN_SESSION", "DRIVEN", "FULL", "DATABASE_UNAVAILABLE", "SHUTTING_DOWN"]
+__all__ = ["BadMessage", "parse", "frame_json", "ack_json", "press_json", "error_json", "png_data_url", "MAX_BYTES",
+           "Close", "BAD_TOKEN", "NOT_YOUR_STUDY", "UNKNOWN_SESSION", "DRIVEN", "FULL", "DATABASE_UNAVAILABLE",
+           "SHUTTING_DOWN", "READ_ONLY"]
 
 MAX_BYTES = 512
 FIELDS = {"feedback": {"value"}, "pause": set(), "resume": set(), "place_ball": {"x", "y"}, "remove_ball": set(),
@@ -37,6 +38,8 @@ class Close(NamedTuple):
 
 
 BAD_TOKEN = Close(4401, "missing or invalid token")
+NOT_YOUR_STUDY = Close(4403, "this token may not see this study")
+"""The watch socket's: a collaborator token of other studies (a session of no study: the admin's alone)."""
 UNKNOWN_SESSION = Close(4404, "unknown live session")
 DRIVEN = Close(4409, "session already driven from another connection")
 FULL = Close(4503, "too many live sessions")
@@ -97,6 +100,16 @@ def frame_json(frame: Frame, camera: str | None = None) -> str:
 
 def ack_json(value: float, step: int) -> str:
     return orjson.dumps({"type": "ack", "value": int(value), "step": int(step)}).decode()
+
+
+def press_json(value: float, step: int, credited_step: int | None) -> str:
+    """A press as its watchers hear of it (the watch socket's): the value, the step it was applied at, its credit."""
+    return orjson.dumps({"type": "press", "value": int(value), "step": int(step),
+                         "credited_step": None if credited_step is None else int(credited_step)}).decode()
+
+
+READ_ONLY = "watching is read-only"
+"""The error frame's detail for anything a watcher sends."""
 
 
 def error_json(detail: str, of: str | None) -> str:

@@ -31,6 +31,7 @@ from server.live.messages import (
     SHUTTING_DOWN,
     UNKNOWN_SESSION,
 )
+from server.live.watch import LocalBus
 from server.live.writer import Writer
 
 log = logging.getLogger("coachlab.live")
@@ -58,9 +59,11 @@ class Stats:
 
 
 class LiveRunner:
-    def __init__(self, session_factory, max_sessions: int):
+    def __init__(self, session_factory, max_sessions: int, watch: LocalBus | None = None):
         self.session_factory = session_factory
         self.max_sessions = max_sessions
+        self.watch = watch if watch is not None else LocalBus()
+        """Where the drivers publish to the sessions' watchers (server/live/watch.py)."""
         self.owner = store.worker_name()
         self.writer = Writer(session_factory)
         self.drivers: dict[str, Driver] = {}

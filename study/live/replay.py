@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
-from study.live.events import Event, Frame
+from study.live.events import Event, Frame, Outcome
 from study.live.session import LiveSession
 from study.robot.turtlebot import ACTIONS
 
@@ -58,7 +58,8 @@ def _check(batch: list[LoggedEvent], outcomes) -> Mismatch | None:
 
 
 def replay(session: LiveSession, events: Iterable[LoggedEvent], actions: Sequence[int] | None, upto: int,
-           on_decision: Callable[[Frame, dict], None] | None = None) -> Mismatch | None:
+           on_decision: Callable[[Frame, dict], None] | None = None,
+           on_applied: Callable[[LiveSession, list[Outcome]], None] | None = None) -> Mismatch | None:
     """Drive `session` from its step to decision `upto` through `events` (in order, none applied yet).
 
     `actions[k]` is the stored action of decision `session.step + 1 + k`; None when the
@@ -67,7 +68,11 @@ def replay(session: LiveSession, events: Iterable[LoggedEvent], actions: Sequenc
     end (the session was stopped before deciding again). `on_decision(frame, scene)`, if
     given, hears of every decision replayed: its frame (with the outcomes of the events
     applied just before it) and the scene's ground truth as the robot decided, the step's
-    events applied. Returns the first disagreement, or None when the replay matches the log."""
+    events applied. `on_applied(session, outcomes)`, if given, hears of every step's events (none, often)
+    just after they were applied, before the decision they precede (there is none after the last step's):
+    the session is then as its next decision will see it (`session.env.features()`, say), and a press is
+    credited by the next decision's learning step (or a pause among the step's events: then already).
+    Returns the first disagreement, or None when the replay matches the log."""
     pending = deque(events)
     expected = iter(actions or ())
     while True:
@@ -77,16 +82,21 @@ def replay(session: LiveSession, events: Iterable[LoggedEvent], actions: Sequenc
         if pending and pending[0].step < session.step:
             return Mismatch(pending[0].step, "log", "an event at this step", f"the session already at step {session.step}")
         if session.step >= upto:
-            bad = _check(batch, session.apply([e.event for e in batch]))
+            outcomes = session.apply([e.event for e in batch])
+            if on_applied is not None:
+                on_applied(session, outcomes)
+            bad = _check(batch, outcomes)
             if bad is None and pending:
                 return Mismatch(pending[0].step, "log", "an event after the last decision", f"step {upto}")
             return bad
         before = session.step
-        if on_decision is None:
+        if on_decision is None and on_applied is None:
             frame = session.tick([e.event for e in batch])
-        else:  # the same tick, split so the scene can be read between the events and the decision
+        else:  # the same tick, split so the session can be read between the events and the decision
             outcomes = session.apply([e.event for e in batch])
-            scene = session.env.ground_truth()
+            if on_applied is not None:
+                on_applied(session, outcomes)
+            scene = session.env.ground_truth() if on_decision is not None else None
             frame = replace(session.tick(()), outcomes=tuple(outcomes))
         bad = _check(batch, frame.outcomes)
         if bad is not None:

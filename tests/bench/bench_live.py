@@ -14,8 +14,10 @@ machines), so the figures are pessimistic; its frames/s per session and its own 
 whether it kept up and what it took, and the load average is printed beside the figures.
 `--neighbour D` runs a busy process beside it all, busy a share D of every 10 ms: a noisy
 neighbour, for how the figures hold when the server does not have the machine to itself.
+`--watchers K [K ...]` runs each configuration once per K with K researchers watching every
+session (WS /ws/watch/{id}, docs/console.md), each counting the frames and presses it gets.
 
-    .venv/bin/python tests/bench/bench_live.py [--config 30x1 50x2] [--seconds 20] [--neighbour 0.5]
+    .venv/bin/python tests/bench/bench_live.py [--config 30x1 50x2] [--seconds 20] [--neighbour 0.5] [--watchers 0 5]
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ from tests.conftest import PG_SERVER, free_port, fresh_postgres_database  # noqa
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 DEFAULT_MAX_SESSIONS = Settings.model_fields["live_max_sessions"].default  # what a worker holds unless told
-FRAME, ACK = '{"type":"frame"', '{"type":"ack"'  # how the server writes them (server/live/messages.py)
+FRAME, ACK, PRESS = '{"type":"frame"', '{"type":"ack"', '{"type":"press"'  # as server/live/messages.py writes them
 ADMIN = "bench-admin-token-0123456789abcdefghijklmnop"
 
 
@@ -112,10 +114,26 @@ async def _page(ws_url: str, rng: random.Random, stop: asyncio.Event, tally: dic
                 tally["presses"] += tally["counting"]
 
 
-async def drive(url: str, sessions: list[dict], warmup: float, seconds: float, workers: int) -> dict:
+async def watcher_client(url: str, session: dict, stop: asyncio.Event, tally: dict) -> None:
+    """One researcher watching the session: frames and presses in, nothing out."""
+    ws_url = url.replace("http://", "ws://") + f"/ws/watch/{session['session_id']}?token={ADMIN}"
+    async with websockets.connect(ws_url, open_timeout=60, max_queue=None) as ws:
+        while not stop.is_set():
+            try:
+                message = await asyncio.wait_for(ws.recv(), timeout=1.0)
+            except asyncio.TimeoutError:
+                continue
+            if tally["counting"]:
+                tally["watched_frames"] += message.startswith(FRAME)
+                tally["watched_presses"] += message.startswith(PRESS)
+
+
+async def drive(url: str, sessions: list[dict], warmup: float, seconds: float, workers: int, watchers: int) -> dict:
     stop = asyncio.Event()
-    tally = {"counting": False, "bytes": 0, "frames": 0, "acks": 0, "presses": 0, "full": 0}
-    tasks = [asyncio.create_task(session_client(url, s, stop, tally)) for s in sessions]
+    tally = {"counting": False, "bytes": 0, "frames": 0, "acks": 0, "presses": 0, "full": 0,
+             "watched_frames": 0, "watched_presses": 0}
+    tasks = [asyncio.create_task(watcher_client(url, s, stop, tally)) for s in sessions for _ in range(watchers)]
+    tasks += [asyncio.create_task(session_client(url, s, stop, tally)) for s in sessions]
     await asyncio.sleep(warmup)
     await asyncio.to_thread(worker_stats, url, workers, True)
     load_before = Path("/proc/loadavg").read_text().split()[:3]
@@ -132,7 +150,7 @@ async def drive(url: str, sessions: list[dict], warmup: float, seconds: float, w
             "load": (load_before, Path("/proc/loadavg").read_text().split()[:3])}
 
 
-def run(n: int, workers: int, seconds: float, warmup: float) -> None:
+def run(n: int, workers: int, seconds: float, warmup: float, watchers: int = 0) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         drop = None
         if workers == 1:
@@ -145,18 +163,22 @@ def run(n: int, workers: int, seconds: float, warmup: float) -> None:
             with httpx.Client(base_url=url, timeout=60) as c:
                 sessions = [c.post("/api/live-sessions", json={"algorithm": "coach" if k % 2 == 0 else "tamer",
                                                                "seed": k}).json() for k in range(n)]
-            r = asyncio.run(drive(url, sessions, warmup, seconds, workers))
+            r = asyncio.run(drive(url, sessions, warmup, seconds, workers, watchers))
         finally:
             proc.send_signal(signal.SIGTERM)
             proc.wait(timeout=60)
             if drop is not None:
                 drop()
     t, el = r["tally"], r["elapsed"]
-    print(f"\n{n} sessions on {workers} worker(s) ({'SQLite' if workers == 1 else 'PostgreSQL'}), {el:.1f} s measured"
+    print(f"\n{n} sessions on {workers} worker(s) ({'SQLite' if workers == 1 else 'PostgreSQL'}), {watchers} watcher(s) "
+          f"each, {el:.1f} s measured"
           f" after {warmup:g} s warm-up; load average {' '.join(r['load'][0])} before, {' '.join(r['load'][1])} after")
     print(f"  frames/s per session {t['frames'] / el / n:.1f}; payload {t['bytes'] / el / n / 1024:.1f} KB/s per session; "
           f"presses {t['presses']} sent, {t['acks']} acked in the window; 4503s retried {t['full']}; "
           f"client failures {len(r['failed'])}; the client's CPU {100 * r['client_cpu'] / el:.0f} % of a core")
+    if watchers:
+        print(f"  {watchers} watcher(s) per session: frames/s per watcher {t['watched_frames'] / el / n / watchers:.1f}, "
+              f"presses seen {t['watched_presses']} ({t['watched_presses'] / watchers:.0f} per watcher)")
     for reason, count in Counter(r["failed"]).items():
         print(f"    {count} x {reason}")
     for worker, s in sorted(r["stats"].items()):
@@ -185,6 +207,8 @@ def main() -> None:
     parser.add_argument("--warmup", type=float, default=5.0)
     parser.add_argument("--neighbour", type=float, default=0.0, metavar="D",
                         help="run a process busy this share (0-1) of every 10 ms beside the benchmark")
+    parser.add_argument("--watchers", type=int, nargs="+", default=[0], metavar="K",
+                        help="researchers watching each session (each K a run of its own)")
     args = parser.parse_args()
     if not 0.0 <= args.neighbour < 1.0:
         parser.error("--neighbour must be at least 0 and below 1")
@@ -192,9 +216,10 @@ def main() -> None:
     try:
         for config in args.config:
             n, workers = (int(v) for v in config.split("x"))
-            if neighbour is not None:
-                print(f"\n(a neighbour busy {100 * args.neighbour:.0f} % of a core runs beside it)", end="")
-            run(n, workers, args.seconds, args.warmup)
+            for watchers in args.watchers:
+                if neighbour is not None:
+                    print(f"\n(a neighbour busy {100 * args.neighbour:.0f} % of a core runs beside it)", end="")
+                run(n, workers, args.seconds, args.warmup, watchers)
     finally:
         if neighbour is not None:
             neighbour.kill()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import re
 
+import httpx
 import pytest
 from sqlalchemy import create_engine, text
 
@@ -87,6 +88,14 @@ def fill(path: str, session_id: str) -> str:
             .replace("{session_id}", session_id))
 
 
+def status_of(api, method: str, url: str, body, headers) -> httpx.Response:
+    """The response's status and (for a refusal) its body; a stream (the monitor's events) is not read."""
+    with api.stream(method.upper(), url, json=body, headers=headers) as r:
+        if r.status_code >= 400 or not r.headers.get("content-type", "").startswith("text/event-stream"):
+            r.read()
+        return r
+
+
 ANY_RESEARCHER = {("/api/admin/whoami", "get"), ("/api/admin/studies", "get")}
 """Routes every researcher may call: each answers with what this token may see (tested above)."""
 
@@ -116,9 +125,9 @@ def test_every_admin_route_refuses_everyone_but_the_admin_and_the_studys_collabo
                                      ("another study's collaborator", bearer(other), 403)):
             if wanted == 403 and (path, method) in ANY_RESEARCHER:
                 continue
-            r = api.request(method.upper(), url, json=body, headers=headers)
+            r = status_of(api, method, url, body, headers)
             assert (method, url, who, r.status_code) == (method, url, who, wanted), r.text
-        r = api.request(method.upper(), url, json=body, headers=bearer(pilot))
+        r = status_of(api, method, url, body, bearer(pilot))
         of_pilot = ("{slug}" in path and not path.endswith("/copy")) or (path, method) in ANY_RESEARCHER
         if of_pilot:
             assert r.status_code not in (401, 403), (method, url, r.text)

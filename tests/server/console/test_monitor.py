@@ -62,7 +62,7 @@ def test_the_monitor_counts_places_and_lists_the_study(pilot, admin, live_server
     assert m["dropped"][0]["idle_seconds"] >= 600 and condition(m["dropped"][0]) == gone["condition"]
     assert [(f["participant_id"], f["attempt"], f["item"], f["answer"]) for f in m["comprehension_failures"]] == [
         (halfway["participant_id"], 1, "avoid", "The yellow square")]
-    assert m["comprehension_failures_count"] == 1
+    assert m["comprehension_failures_more"] is False
     assert {a["item"] for a in m["questionnaire"]} == {"learning", "change", "dog_owner", "strategy"}
     assert {a["participant_id"] for a in m["questionnaire"]} == {done["participant_id"]}
     assert other["participant_id"] not in json.dumps(m)

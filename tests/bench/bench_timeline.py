@@ -1,0 +1,89 @@
+"""The replay's timeline of a 3-minute live session (5,400 decisions): how long GET .../timeline takes.
+
+Makes the session offline, as tests.factories.synthetic_robot_export does: a COACH session (or
+--algorithm tamer) trained on the follow behaviour for --seconds by the simulated trainer
+(study.live.offline_trainer: bouts, pauses, every press an event), stored by the live store's own
+functions in a new SQLite file. Then serves that database (a real uvicorn, as the tests' LiveServer)
+and times GET /api/admin/live-sessions/{id}/timeline from request to the whole body read: the first
+call re-runs the session (study.live.replay), the later ones are the app's kept copy. Prints the
+decisions, presses, the body's size and the times, wall-clock.
+
+    .venv/bin/python tests/bench/bench_timeline.py [--seconds 180] [--algorithm coach] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+import numpy as np
+from sqlalchemy.orm import Session
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout, for the tests' own helpers
+from server.core.config import Settings  # noqa: E402
+from server.core.db import make_engine  # noqa: E402
+from server.core.migrate import upgrade  # noqa: E402
+from server.live import store  # noqa: E402
+from study.live.offline_trainer import drive  # noqa: E402
+from study.robot.trainers import Trainer, TrainerConfig  # noqa: E402
+from study.robot.turtlebot import DT  # noqa: E402
+from tests.conftest import LiveServer  # noqa: E402
+
+ADMIN = "bench-admin-token-0123456789abcdefghijklmnop"
+
+
+def build(database_url: str, algorithm: str, seconds: float, seed: int = 11) -> str:
+    engine = make_engine(database_url)
+    upgrade(engine)
+    with Session(engine) as db, db.begin():
+        row, _ = store.new_session(session=db, algorithm=algorithm, seed=seed, label="bench",
+                                   limit_step=int(round(seconds / DT)))
+        live = store.build(row)
+        run = drive(live, "follow", seconds, Trainer(TrainerConfig(), live.trainer_rng), np.random.default_rng([seed, 31]))
+        owner = store.worker_name()
+        store.take_lease(session=db, session_id=row.id, owner=owner, seconds=600)
+        counts = live.counts
+        store.write(session=db, batch=store.Batch(
+            row.id, owner, list(enumerate(run.log, 1)), 1, 0, "".join(map(str, run.actions)),
+            {"step": live.step, "t": live.t, "paused": live.paused, "mode": live.mode, "n_plus1": counts[1.0],
+             "n_plus4": counts[4.0], "n_minus1": counts[-1.0], "n_events": len(run.log)}, lease_seconds=None))
+        session_id = row.id
+    engine.dispose()
+    return session_id
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=180.0)
+    parser.add_argument("--algorithm", choices=("coach", "tamer"), default="coach")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        url = f"sqlite:///{Path(tmp) / 'timeline.db'}"
+        t0 = time.perf_counter()
+        session_id = build(url, args.algorithm, args.seconds)
+        made = time.perf_counter() - t0
+        with LiveServer(Settings(database_url=url, admin_token=ADMIN)) as server, \
+                httpx.Client(base_url=server.url, timeout=120) as client:
+            times = []
+            for _ in range(1 + args.repeats):
+                t0 = time.perf_counter()
+                r = client.get(f"/api/admin/live-sessions/{session_id}/timeline",
+                               headers={"Authorization": f"Bearer {ADMIN}"})
+                body = r.content
+                times.append(time.perf_counter() - t0)
+                assert r.status_code == 200, r.text
+            timeline = r.json()
+    print(f"timeline of a {args.seconds:g}-second {args.algorithm} session ({len(timeline['decisions'])} decisions, "
+          f"{len(timeline['presses'])} presses, made offline in {made:.1f} s): {len(body) / 1024:.0f} KB; "
+          f"first (the replay) {times[0] * 1000:.0f} ms, then (kept) "
+          f"{', '.join(f'{t * 1000:.0f}' for t in times[1:])} ms (load average {os.getloadavg()[0]:.2f})")
+
+
+if __name__ == "__main__":
+    main()
