@@ -34,6 +34,7 @@ from server.live.messages import (
     UNKNOWN_SESSION,
     Close,
 )
+from server.live.watch import LocalBus
 from server.live.writer import Writer
 
 log = logging.getLogger("coachlab.live")
@@ -61,12 +62,14 @@ class Stats:
 
 
 class LiveRunner:
-    def __init__(self, session_factory, max_sessions: int, token_refusal=None):
+    def __init__(self, session_factory, max_sessions: int, watch: LocalBus | None = None, token_refusal=None):
         self.session_factory = session_factory
         self.token_refusal = token_refusal
         """token_refusal(session=, session_id=, token=) -> why the token, not this session's, is someone
         else's (closed 4403 with it), or None: no one's (4401)."""
         self.max_sessions = max_sessions
+        self.watch = watch if watch is not None else LocalBus()
+        """Where the drivers publish to the sessions' watchers (server/live/watch.py)."""
         self.owner = store.worker_name()
         self.writer = Writer(session_factory)
         self.drivers: dict[str, Driver] = {}
