@@ -201,6 +201,7 @@ export async function show({ id }) {
   const opened = performance.now();
   $("#replay-title").textContent = `Replay of live session ${id}`;
   const data = await call("GET", `/api/admin/live-sessions/${encodeURIComponent(id)}/timeline`);
+  const fetched = performance.now();
   decisions = data.decisions;
   presses = data.presses;
   byStep = new Map(decisions.map((d) => [d.step, d]));
@@ -216,7 +217,10 @@ export async function show({ id }) {
   pressTable();
   drawTimeline();
   go(0);
-  document.body.dataset.replayOpenedMs = String(Math.round(performance.now() - opened));
+  const drawn = performance.now();
+  document.body.dataset.replayOpenedMs = String(Math.round(drawn - opened));
+  document.body.dataset.replayFetchMs = String(Math.round(fetched - opened));
+  document.body.dataset.replayDrawMs = String(Math.round(drawn - fetched));
 }
 
 export function hide() {
