@@ -196,7 +196,8 @@ def test_each_documented_refusal_answers_as_its_schema_says(api):
          413, "request body over 64 KB"),
         ("GET /api/participants/{participant_id}/trial", dict(url=f"/api/participants/{pid}/trial"),
          401, "missing or invalid token"),
-        ("GET /api/admin/summary", dict(url="/api/admin/summary", headers=token), 401, "admin token required"),
+        ("GET /api/admin/summary", dict(url="/api/admin/summary", headers=token), 401,
+         "the admin token or a collaborator token required"),  # a study route: the admin or its collaborator
         ("GET /api/participants/{participant_id}/trial",
          dict(url=f"/api/participants/{robot['participant_id']}/trial", headers=bearer(robot_token)),
          403, "token belongs to another study's participant"),
