@@ -10,7 +10,8 @@ const mine = (rows, id) => rows.filter((r) => r.participant_id === id);
 const base = (slug) => `/api/admin/studies/${slug}/export`;
 
 function facts(pairs) {
-  $("#participant-facts").replaceChildren(...pairs.flatMap(([k, v]) => [el("dt", {}, k), el("dd", { data: { fact: k } }, v === "" || v === null || v === undefined ? "–" : String(v))]));
+  $("#participant-facts").replaceChildren(...pairs.map(([k, v]) => el("div", {}, el("dt", {}, k), // a pair stays together
+    el("dd", { data: { fact: k } }, v === "" || v === null || v === undefined ? "–" : String(v)))));
 }
 
 function forms(checkRows, questionnaireRows, withCheck) {

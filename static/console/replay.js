@@ -59,6 +59,7 @@ function setup() {
 }
 
 const lastStep = () => (decisions.length ? decisions[decisions.length - 1].step : 0);
+const firstStep = () => (decisions.length ? decisions[0].step : 0);
 const xOf = (step, width) => (lastStep() ? (step / lastStep()) * width : 0);
 
 /** The decision shown at step `step` (the last decision at or before it). */
@@ -146,13 +147,13 @@ function draw() {
 }
 
 function go(step) {
-  at = Math.max(0, Math.min(lastStep(), step));
+  at = Math.max(firstStep(), Math.min(lastStep(), step));
   $("#replay-scrub").value = String(at);
   draw();
 }
 
 function play() {
-  if (at >= lastStep()) go(0);
+  if (at >= lastStep()) go(firstStep());
   playing = true;
   setText($("#replay-play"), "Pause");
   document.body.dataset.replayPlaying = "true";
@@ -211,12 +212,13 @@ export async function show({ id }) {
     const colour = COLOUR[p.value] ?? "#444";
     return [given?.robot && { ...given.robot, colour, ring: true }, credited?.robot && { ...credited.robot, colour, ring: false }].filter(Boolean);
   });
+  $("#replay-scrub").min = String(firstStep());
   $("#replay-scrub").max = String(lastStep());
   const duration = decisions.length ? decisions[decisions.length - 1].t : 0;
   setText($("#replay-summary"), `${decisions.length} decisions · ${clock(duration)} · ${presses.length} presses`);
   pressTable();
   drawTimeline();
-  go(0);
+  go(firstStep());
   const drawn = performance.now();
   document.body.dataset.replayOpenedMs = String(Math.round(drawn - opened));
   document.body.dataset.replayFetchMs = String(Math.round(fetched - opened));

@@ -35,7 +35,7 @@ function onMessage(message) {
     const item = el("li", { data: { step: message.step, credited: message.credited_step ?? "", value: message.value },
                             className: message.value > 0 ? "good" : "bad" },
       el("strong", {}, sign(message.value)), ` at step ${message.step}`,
-      message.credited_step === null || message.credited_step === undefined ? " (not credited)" : ` → credited to decision ${message.credited_step}`);
+      message.credited_step === null || message.credited_step === undefined ? " (not credited)" : ` → decision ${message.credited_step}`);
     $("#watch-presses").prepend(item);
     while ($("#watch-presses").children.length > 200) $("#watch-presses").lastChild.remove();
   }

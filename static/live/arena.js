@@ -91,7 +91,10 @@ export class ArenaView {
       ctx.strokeStyle = "rgba(30, 60, 160, 0.22)";
       ctx.lineWidth = 1.5;
       ctx.beginPath();
-      this.path.forEach((p, i) => ctx[i ? "lineTo" : "moveTo"](...g.toPx(p.x, p.y)));
+      this.path.forEach((p, i) => { // a break where the robot was carried (put back at the start), as the trail
+        const q = this.path[i - 1];
+        ctx[q && Math.hypot(q.x - p.x, q.y - p.y) <= CARRIED ? "lineTo" : "moveTo"](...g.toPx(p.x, p.y));
+      });
       ctx.stroke();
     }
     for (const m of this.marks) {

@@ -134,6 +134,8 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     page.wait_for_selector(f"#studies tr[data-slug={slug}-b][data-status=closed]")
     assert [r["action"] for r in api(site, "GET", f"/api/admin/studies/{slug}-b/audit").json()] == ["create", "close"]
     no_sideways_scroll(page)
+    assert page.evaluate("(w => w.scrollWidth <= w.clientWidth + 1)(document.querySelector('#studies').parentElement)"), \
+        f"the studies table scrolls sideways at {page.size}"
     shot(page, f"console-studies-{page.size}")
 
     # 2. links: the Prolific link, copied with its placeholders as Prolific fills them in
@@ -241,6 +243,8 @@ def answer_to_monitor(page, site, slug: str, answers: int) -> None:
                 committed = time.perf_counter()
                 wait_until(page, "([sel, was]) => document.querySelector(sel)?.dataset.trial !== was", [row, before])
                 lags.append(time.perf_counter() - committed)
+                if len(lags) == 5:
+                    shot(page, f"console-monitor-answering-{page.size}")  # someone in the study, mid-trials
     lags.sort()
     p95 = lags[min(len(lags) - 1, int(round(0.95 * len(lags))) - 1)]
     print(f"\nmonitor at {page.size}: answer committed -> shown, p95 over {len(lags)} answers {p95 * 1000:.0f} ms "
@@ -406,6 +410,7 @@ def test_watch_a_robot_participant_then_replay_their_session(new_page, site):
     wait_until(wide, "[...document.querySelectorAll('#present tr')].some((r) => r.textContent.includes('training')"
                      " && r.querySelector('a[data-watch]'))", timeout=60_000)
     sid = wide.locator("#present tr:has-text('training') a[data-watch]").get_attribute("data-watch")
+    shot(wide, f"console-monitor-robot-{wide.size}", full_page=False)
     sent = []
     for page in (wide, narrow):
         page.on("websocket", lambda ws: ws.on("framesent", sent.append) if "/ws/watch/" in ws.url else None)
