@@ -75,7 +75,7 @@ def document_view(page) -> str:
 
 def go(page, hash_: str, view: str) -> None:
     page.evaluate("(h) => { location.hash = h; }", hash_)
-    page.wait_for_selector(f"body[data-ready={view}]")
+    page.wait_for_selector(f"body[data-ready='{view}']")
 
 
 def create_study(page, site, slug: str) -> None:
@@ -425,6 +425,9 @@ def test_watch_a_robot_participant_then_replay_their_session(new_page, site):
     outsider.wait_for_selector("body[data-watch=refused]")
     assert outsider.locator("#watch-presses li").count() == 0 and not outsider.evaluate("document.body.dataset.watchStep")
     assert httpx.get(f"{site.url}/api/admin/live-sessions/{sid}/timeline", headers=bearer(other)).status_code == 403
+    go(outsider, f"#s/{slug}/replay/{sid}", "replay:error")  # the replay view is refused too, and shows nothing
+    assert "may not see this study" in outsider.inner_text("#banner")
+    assert outsider.locator("#replay-presses tbody tr").count() == 0
     crowd.join()
     assert crowd.result.completed == 1 and sent == []  # a watcher never says anything on its socket
     settled(httpx.Client(base_url=site.url), sid, ADMIN_TOKEN)
