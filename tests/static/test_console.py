@@ -400,7 +400,8 @@ def test_watch_a_robot_participant_then_replay_their_session(new_page, site):
     """A robot study's participant (the scripted trainer) watched while they train, from the monitor's link at
     1280x800 and by its address at 1024x768 at once: frames and presses arrive, the pages send nothing; their
     page: curve, test and score; then the replay of their session: a press given at step s is credited at
-    s - d, with the probabilities the timeline computes; 4x playback."""
+    s - d, with the probabilities the timeline computes (and the learner reported live, in live_events.csv), of a
+    session `coachlab replay` replays exactly; 4x playback."""
     wide, narrow = signed_in(new_page, site, "1280x800"), signed_in(new_page, site, "1024x768")
     slug, delay = "robot-flow", RealtimeCoachConfig().delay
     assert api(site, "POST", "/api/admin/studies", json={"slug": slug, "kind": "robot", "protocol": ROBOT}).status_code == 201
@@ -461,6 +462,13 @@ def test_watch_a_robot_participant_then_replay_their_session(new_page, site):
     before = box.locator("td[data-when=before]").nth(chosen).inner_text()
     after = box.locator("td[data-when=after]").nth(chosen).inner_text()
     assert (before, after) == (f"{press['probs_before'][chosen] * 100:.1f}%", f"{press['probs_after'][chosen] * 100:.1f}%")
+    logged = [e for e in csv.DictReader(io.StringIO(api(site, "GET", "/api/admin/export/live_events.csv").text))
+              if e["session_id"] == sid and e["kind"] == "feedback" and int(e["step"]) == press["step"]]
+    assert logged and int(logged[0]["credited_step"]) == press["credited_step"]  # as the learner said it live
+    assert f"{json.loads(logged[0]['probs'])[chosen] * 100:.1f}%" == before
+    replayed = subprocess.run([COACHLAB, "replay", sid, "--database-url", site.settings.database_url],
+                              capture_output=True, text=True)
+    assert replayed.returncode == 0, replayed.stdout + replayed.stderr  # `coachlab replay`: every decision matches
     assert wide.locator(f"#replay-svg rect.given[data-step='{press['step']}']").count() >= 1
     assert wide.locator(f"#replay-svg circle.credited[data-step='{press['credited_step']}']").count() >= 1
     no_sideways_scroll(wide)
