@@ -22,8 +22,8 @@ from study.live import Event, Frame
 from study.robot.turtlebot import ACTIONS
 
 __all__ = ["BadMessage", "parse", "frame_json", "ack_json", "press_json", "error_json", "png_data_url", "MAX_BYTES",
-           "Close", "BAD_TOKEN", "NOT_YOUR_STUDY", "UNKNOWN_SESSION", "DRIVEN", "FULL", "DATABASE_UNAVAILABLE",
-           "SHUTTING_DOWN", "READ_ONLY"]
+           "Close", "BAD_TOKEN", "FORBIDDEN", "NOT_YOUR_STUDY", "UNKNOWN_SESSION", "DRIVEN", "FULL",
+           "DATABASE_UNAVAILABLE", "SHUTTING_DOWN", "READ_ONLY"]
 
 MAX_BYTES = 512
 FIELDS = {"feedback": {"value"}, "pause": set(), "resume": set(), "place_ball": {"x", "y"}, "remove_ball": set(),
@@ -38,7 +38,9 @@ class Close(NamedTuple):
 
 
 BAD_TOKEN = Close(4401, "missing or invalid token")
-NOT_YOUR_STUDY = Close(4403, "this token may not see this study")
+FORBIDDEN = 4403
+"""The token is someone else's: another study's participant's, or another participant's (the reason says which)."""
+NOT_YOUR_STUDY = Close(FORBIDDEN, "this token may not see this study")
 """The watch socket's: a collaborator token of other studies (a session of no study: the admin's alone)."""
 UNKNOWN_SESSION = Close(4404, "unknown live session")
 DRIVEN = Close(4409, "session already driven from another connection")

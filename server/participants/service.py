@@ -20,7 +20,7 @@ from datetime import datetime, timedelta
 from sqlalchemy import bindparam, func, or_, select, update
 from sqlalchemy.orm import Session
 
-from server.core.db import lock_assignment, utcnow
+from server.core.db import lock_assignment, transaction_memo, utcnow
 from server.core.errors import (
     ALREADY_PARTICIPATED,
     OTHER_PARTICIPANT,
@@ -232,11 +232,7 @@ def _registering(session: Session) -> dict[str, ParticipantRecord]:
     """This transaction's registrations not flushed yet, by token hash. A batched transaction
     (server.core.transactions) registers many: looking them up here instead of letting each
     query autoflush the one before turns a round trip per registration into one INSERT for all."""
-    transaction = session.get_transaction()  # keyed by it: a rolled-back registration is forgotten with it
-    held = session.info.get("registering")
-    if held is None or held[0] is not transaction:
-        held = session.info["registering"] = (transaction, {})
-    return held[1]
+    return transaction_memo(session, "registering")
 
 
 def _took_part_pending(pending: Iterable[ParticipantRecord], body: Registration, studies: Iterable[str]) -> bool:
@@ -276,9 +272,37 @@ it (a py-spy profile of the answer path)."""
 
 def find_by_token(*, session: Session, token: str, lock: bool = False) -> ParticipantRecord | None:
     """The token's participant; `lock` holds its row until commit (PostgreSQL: FOR UPDATE). A registration
-    not flushed yet is found too (the Session flushes before the query runs)."""
-    row = session.execute(_BY_TOKEN[lock], {"token_hash": hash_token(token)}).first()
+    not flushed yet is found too (the Session flushes before the query runs); so is the row
+    prepare_batch read and locked for this job."""
+    token_hash = hash_token(token)
+    prepared = session.info.get("prepared")
+    if prepared is not None and token_hash in prepared:  # locked: as good for a lookup without `lock`
+        return prepared[token_hash]
+    row = session.execute(_BY_TOKEN[lock], {"token_hash": token_hash}).first()
     return None if row is None else ParticipantRecord(**row._asdict())
+
+
+_BY_TOKENS = (select(PARTICIPANTS).where(PARTICIPANTS.c.token_hash.in_(bindparam("hashes", expanding=True)))
+              .order_by(PARTICIPANTS.c.id).with_for_update())
+
+
+def prepare_batch(*, session: Session, calls: list[dict]) -> list[dict[str, ParticipantRecord | None] | None]:
+    """For a batched transaction (server.core.transactions): the participant each call's token names (an
+    answer's, a form's, a registration's), read and locked by one query for the whole batch instead of one
+    per call, as find_by_token(lock=True) would.
+
+    Only for a call whose token and participant no other call of the batch names: a call before it
+    could have changed that participant's row since it was read. The rows are locked in id order,
+    the order every batch locks in."""
+    ids, tokens = Counter(c.get("participant_id") for c in calls), Counter(c.get("token") for c in calls)
+    mine = [c.get("token") is not None and tokens[c["token"]] == 1
+            and (c.get("participant_id") is None or ids[c["participant_id"]] == 1) for c in calls]
+    hashes = {i: hash_token(c["token"]) for i, c in enumerate(calls) if mine[i]}
+    if not hashes:
+        return [None] * len(calls)
+    found = {row.token_hash: ParticipantRecord(**row._asdict())
+             for row in session.execute(_BY_TOKENS, {"hashes": sorted(set(hashes.values()))})}
+    return [{hashes[i]: found.get(hashes[i])} if i in hashes else None for i in range(len(calls))]
 
 
 def complete(*, session: Session, participant_id: str, at: datetime) -> None:
