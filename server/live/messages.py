@@ -40,7 +40,7 @@ class Close(NamedTuple):
 BAD_TOKEN = Close(4401, "missing or invalid token")
 FORBIDDEN = 4403
 """The token is someone else's: another study's participant's, or another participant's (the reason says which)."""
-NOT_YOUR_STUDY = Close(FORBIDDEN, "this token may not see this study")
+NOT_YOUR_STUDY = Close(4403, "this token may not see this study")
 """The watch socket's: a collaborator token of other studies (a session of no study: the admin's alone)."""
 UNKNOWN_SESSION = Close(4404, "unknown live session")
 DRIVEN = Close(4409, "session already driven from another connection")
