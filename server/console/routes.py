@@ -17,11 +17,12 @@ import io
 import time
 import zipfile
 
+import orjson
 from fastapi import APIRouter, Request, Response, WebSocket
 from fastapi.responses import StreamingResponse
 from sqlalchemy.orm import Session
 
-from server.console import audit, timeline
+from server.console import audit, timeline, tokens
 from server.console.monitor import fingerprint, monitor
 from server.console.schemas import AuditRow, Monitor, Timeline, WhoAmI
 from server.console.tokens import NOT_YOUR_STUDY, Researcher
@@ -88,11 +89,13 @@ def _event(body: Monitor) -> str:
 
 
 @router.get("/api/admin/studies/{slug}/events", response_class=StreamingResponse, responses={
-    200: {"content": {"text/event-stream": {}}, "description": "Server-sent events: `monitor`, each a whole Monitor"},
+    200: {"content": {"text/event-stream": {}}, "description": "Server-sent events: `monitor`, each a whole Monitor; "
+          "`refused` (`{\"detail\"}`) and the end, when the collaborator token was revoked meanwhile"},
     **STUDY_REFUSALS})
 async def study_events(slug: str, request: Request, db: DatabaseDep, settings: SettingsDep, studies: StudiesDep,
                        kept: MediansDep, researcher: StudyResearcherDep) -> StreamingResponse:
-    """The study's monitor as a stream: one at once, then a fresh one within POLL_S of any progress."""
+    """The study's monitor as a stream: one at once, then a fresh one within POLL_S of any progress; a collaborator
+    token revoked meanwhile ends it within RECHECK_S (a `refused` event)."""
 
     async def read() -> tuple[tuple, Monitor]:
         mark = await db.run(fingerprint, kind="read", slug=slug)
@@ -104,9 +107,14 @@ async def study_events(slug: str, request: Request, db: DatabaseDep, settings: S
     async def stream():
         nonlocal mark
         yield _event(first)
-        sent = spoke = time.monotonic()
+        sent = spoke = checked = time.monotonic()
         while not await request.is_disconnected():
             await asyncio.sleep(POLL_S)
+            if researcher.token_id is not None and time.monotonic() - checked > tokens.RECHECK_S:
+                checked = time.monotonic()
+                if await db.run(tokens.revoked, kind="read", researcher=researcher):
+                    yield f"event: refused\ndata: {orjson.dumps({'detail': RESEARCHER_ONLY}).decode()}\n\n"
+                    return
             now = await db.run(fingerprint, kind="read", slug=slug)
             if now != mark or time.monotonic() - sent > REFRESH_S:
                 mark, body = await read()
@@ -170,7 +178,7 @@ async def live_timeline(session_id: str, db: DatabaseDep, kept: TimelinesDep, re
 @router.websocket("/ws/watch/{session_id}")
 async def watch_socket(websocket: WebSocket, session_id: str, token: str | None = None) -> None:
     """The session's driver's frames and presses, read-only (docs/console.md); closes 4401, 4403, 4404 as the
-    live socket's."""
+    live socket's, and 4401 within RECHECK_S of its collaborator token's revocation."""
     app = websocket.app
     await websocket.accept()
     try:
@@ -187,4 +195,10 @@ async def watch_socket(websocket: WebSocket, session_id: str, token: str | None 
         check_session_study(researcher, study)
     except Forbidden:
         return await websocket.close(*messages.NOT_YOUR_STUDY)
-    await app.state.watch.serve(websocket, session_id)
+
+    async def refusal() -> messages.Close | None:  # a collaborator's token revoked meanwhile: closed 4401
+        revoked = await app.state.database.run(tokens.revoked, kind="read", researcher=researcher)
+        return messages.BAD_TOKEN if revoked else None
+
+    await app.state.watch.serve(websocket, session_id, refusal if researcher.token_id is not None else None,
+                                tokens.RECHECK_S)

@@ -5,6 +5,8 @@ A collaborator token reads `ct.ID.SECRET`: ID (8 hex characters) is public, it n
 Only SHA-256 of the secret is stored; the row is found by its ID and the secret's hash compared with
 `secrets.compare_digest`, so the comparison takes the same time wherever a wrong secret differs.
 A revoked token, a wrong secret, a participant's or a live session's token is no researcher (401).
+A revocation holds from the next request on, and ends the token's open event streams and watch sockets
+within RECHECK_S.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ NOT_YOUR_STUDY = "this token may not see this study"
 ADMIN_ACTION = "only the admin token may do this"
 UNKNOWN_TOKEN = "no collaborator token has this id"
 NO_STUDIES = "a collaborator token needs at least one study"
+RECHECK_S = 5.0
+"""How often an open event stream or watch socket of a collaborator asks whether its token was revoked."""
 
 
 @dataclass(frozen=True)
@@ -86,6 +90,15 @@ def find(*, session: Session, token: str) -> Researcher | None:
     if row is None or not matched or row.revoked_at is not None:
         return None
     return Researcher("collaborator", tuple(row.studies), row.id, row.label)
+
+
+def revoked(*, session: Session, researcher: Researcher) -> bool:
+    """Whether this researcher's token was revoked since it was checked (the admin's never is): what an open
+    event stream or watch socket asks every RECHECK_S."""
+    if researcher.token_id is None:
+        return False
+    row = session.get(CollaboratorToken, researcher.token_id)
+    return row is None or row.revoked_at is not None
 
 
 def check_label(label: str | None) -> str:

@@ -63,6 +63,8 @@ class Mailbox:
         self.closed = False
         self.gone = False
         """The watcher went (its socket closed): nothing to close."""
+        self.refused = None
+        """The Close to close with when the watcher's token was refused since it joined."""
 
     def post(self, message: str, frame: bool) -> None:
         if frame:
@@ -123,10 +125,12 @@ class LocalBus:
             if not boxes:
                 del self.local[session_id]
 
-    async def serve(self, ws: WebSocket, session_id: str) -> None:
-        """A watcher's socket (accepted, its token and study checked) until it goes or the server stops."""
+    async def serve(self, ws: WebSocket, session_id: str, refusal=None, every: float = 5.0) -> None:
+        """A watcher's socket (accepted, its token and study checked) until it goes or the server stops;
+        `refusal()`, asked every `every` seconds, may close it meanwhile (a Close: a token revoked since)."""
         box = self.subscribe(session_id)
         reader = asyncio.create_task(self._read(ws, box))
+        guard = asyncio.create_task(self._guard(box, refusal, every)) if refusal is not None else None
         try:
             while not box.closed:
                 await box.wake.wait()
@@ -141,12 +145,26 @@ class LocalBus:
             box.gone = True
         finally:
             self.unsubscribe(session_id, box)
-            reader.cancel()
-            with contextlib.suppress(BaseException):
-                await reader
-            if not box.gone:  # the server stops
+            for task in (reader, guard):
+                if task is not None:
+                    task.cancel()
+                    with contextlib.suppress(BaseException):
+                        await task
+            if not box.gone:  # refused since, or the server stops
                 with contextlib.suppress(Exception):
-                    await ws.close(*SHUTTING_DOWN)
+                    await ws.close(*(box.refused or SHUTTING_DOWN))
+
+    @staticmethod
+    async def _guard(box: Mailbox, refusal, every: float) -> None:
+        while not box.closed:
+            await asyncio.sleep(every)
+            try:
+                refused = await refusal()
+            except Exception:  # the database is away: asked again at the next beat
+                continue
+            if refused is not None:
+                box.refused = refused
+                box.close()
 
     @staticmethod
     async def _read(ws: WebSocket, box: Mailbox) -> None:

@@ -3,15 +3,26 @@ tokens made by `coachlab token`, and everyone else refused on every admin route 
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from urllib.parse import unquote
 
 import httpx
 import pytest
 from sqlalchemy import create_engine, text
 
 from server.cli import main
+from tests.conftest import free_port
 from tests.factories import bearer, register
+
+COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 
 
 @pytest.fixture
@@ -184,3 +195,31 @@ def test_the_cli_writes_its_changes_and_exports_to_the_audit_log(api, admin, liv
     assert [(r["action"], r["actor"].startswith("cli ")) for r in rows] == [("create", True), ("open", True),
                                                                            ("export", True)]
     assert rows[2]["detail"]["files"] == sorted(p.name for p in tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_serve_prints_the_console_url_with_the_admin_token(tmp_path):
+    """`coachlab serve` as `make run` starts it (no COACHLAB_ variables: the token is made and kept): its
+    Console line opens /console/ with the admin token it printed, and that token is the admin."""
+    port, log = free_port(), tmp_path / "serve.log"
+    env = {k: v for k, v in os.environ.items() if not k.startswith("COACHLAB_")}
+    proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", f"sqlite:///{tmp_path / 's.db'}"],
+                            stdout=log.open("wb"), stderr=subprocess.STDOUT, env=env, cwd=tmp_path)
+    try:
+        deadline = time.monotonic() + 90  # a busy shared machine can take that long to import and start
+        while "Console:" not in log.read_text(errors="replace") and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.1)
+        printed = log.read_text(errors="replace")
+        token = re.search(r"^Admin token: +(\S+)", printed, re.M).group(1)
+        console = re.search(r"^Console: +(\S+)$", printed, re.M).group(1)
+        address, _, fragment = console.partition("#")
+        assert address == f"http://127.0.0.1:{port}/console/" and unquote(fragment.removeprefix("token=")) == token
+        while time.monotonic() < deadline:
+            with contextlib.suppress(httpx.TransportError):
+                r = httpx.get(f"http://127.0.0.1:{port}/api/admin/whoami", headers=bearer(token), timeout=2)
+                break
+            time.sleep(0.1)
+        assert (r.status_code, r.json()["role"]) == (200, "admin")
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)

@@ -117,6 +117,9 @@ def test_who_may_watch(live_server, api, admin, capsys):
             ("the session's own token", study_session, practice["token"], 4401, "missing or invalid token"),
             ("a participant's token", study_session, own, 4401, "missing or invalid token"),
             ("a revoked collaborator", study_session, revoked["token"], 4401, "missing or invalid token"),
+            ("a collaborator's token, a wrong secret", study_session, robot["token"][:-4] + (
+                "AAAA" if not robot["token"].endswith("AAAA") else "BBBB"), 4401, "missing or invalid token"),
+            ("the admin token, mangled", study_session, ADMIN_TOKEN + "x", 4401, "missing or invalid token"),
             ("another study's collaborator", study_session, pilot["token"], 4403, "this token may not see this study"),
             ("a collaborator, a session of no study", loose["session_id"], robot["token"], 4403,
              "this token may not see this study"),
