@@ -163,16 +163,16 @@ def check_session_study(researcher: Researcher, study: str | None) -> None:
 
 @router.get("/api/admin/live-sessions/{session_id}/timeline", response_model=Timeline, responses=documented(
     (403, NOT_YOUR_STUDY), (404, UNKNOWN_LIVE), (409, timeline.REPLAY_DIFFERS)))
-async def live_timeline(session_id: str, db: DatabaseDep, kept: TimelinesDep, researcher: ResearcherDep) -> Timeline:
+async def live_timeline(session_id: str, db: DatabaseDep, kept: TimelinesDep, researcher: ResearcherDep) -> Response:
     """Every decision and every press of the stored session, re-run from its seed as `coachlab replay` does: each
     press with the decision it was credited to and the policy there just before and after the update."""
     stored = await db.run(timeline.read, kind="read", session_id=session_id)
     check_session_study(researcher, stored.study)
     found = kept.get(stored.key)
     if found is None:
-        found = Timeline(**await asyncio.to_thread(timeline.compute, stored))
+        found = await asyncio.to_thread(timeline.encoded, stored)
         kept.keep(stored.key, found)
-    return found
+    return Response(found, media_type="application/json")
 
 
 @router.websocket("/ws/watch/{session_id}")

@@ -27,6 +27,7 @@ import math
 from collections import OrderedDict
 from dataclasses import dataclass
 
+import orjson
 from sqlalchemy import or_, select
 from sqlalchemy.orm import Session
 
@@ -150,19 +151,26 @@ def compute(stored: Stored) -> dict:
     return {"decisions": decisions, "presses": presses}
 
 
+def encoded(stored: Stored) -> bytes:
+    """The timeline as the route sends it: compute's JSON, encoded once (orjson), not validated into
+    schemas.Timeline and dumped again (a 5,400-decision session's million bytes took a fifth of a second
+    to validate, each time the route answered; tests/server/console/test_timeline.py checks the schema)."""
+    return orjson.dumps(compute(stored))
+
+
 class Timelines:
-    """The last KEPT timelines computed, by (session, stored step, stored events): one per app."""
+    """The last KEPT timelines computed (as encoded JSON), by (session, stored step, stored events): one per app."""
 
     def __init__(self) -> None:
-        self._kept: OrderedDict[tuple, dict] = OrderedDict()
+        self._kept: OrderedDict[tuple, bytes] = OrderedDict()
 
-    def get(self, key: tuple) -> dict | None:
+    def get(self, key: tuple) -> bytes | None:
         found = self._kept.get(key)
         if found is not None:
             self._kept.move_to_end(key)
         return found
 
-    def keep(self, key: tuple, timeline: dict) -> None:
+    def keep(self, key: tuple, timeline: bytes) -> None:
         self._kept[key] = timeline
         self._kept.move_to_end(key)
         while len(self._kept) > KEPT:

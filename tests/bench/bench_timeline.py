@@ -6,7 +6,8 @@ Makes the session offline, as tests.factories.synthetic_robot_export does: a COA
 functions in a new SQLite file. Then serves that database (a real uvicorn, as the tests' LiveServer)
 and times GET /api/admin/live-sessions/{id}/timeline from request to the whole body read: the first
 call re-runs the session (study.live.replay), the later ones are the app's kept copy. Prints the
-decisions, presses, the body's size and the times, wall-clock.
+decisions, presses, the body's size and the times, wall-clock and this process's CPU (the server
+runs in it: on a shared machine the CPU says what the call costs, the wall-clock what it met).
 
     .venv/bin/python tests/bench/bench_timeline.py [--seconds 180] [--algorithm coach] [--repeats 3]
 """
@@ -70,19 +71,22 @@ def main() -> None:
         made = time.perf_counter() - t0
         with LiveServer(Settings(database_url=url, admin_token=ADMIN)) as server, \
                 httpx.Client(base_url=server.url, timeout=120) as client:
-            times = []
+            times, cpu = [], []
             for _ in range(1 + args.repeats):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 r = client.get(f"/api/admin/live-sessions/{session_id}/timeline",
                                headers={"Authorization": f"Bearer {ADMIN}"})
                 body = r.content
                 times.append(time.perf_counter() - t0)
+                cpu.append(time.process_time() - c0)
                 assert r.status_code == 200, r.text
             timeline = r.json()
     print(f"timeline of a {args.seconds:g}-second {args.algorithm} session ({len(timeline['decisions'])} decisions, "
           f"{len(timeline['presses'])} presses, made offline in {made:.1f} s): {len(body) / 1024:.0f} KB; "
           f"first (the replay) {times[0] * 1000:.0f} ms, then (kept) "
-          f"{', '.join(f'{t * 1000:.0f}' for t in times[1:])} ms (load average {os.getloadavg()[0]:.2f})")
+          f"{', '.join(f'{t * 1000:.0f}' for t in times[1:])} ms; the CPU of this process (server and client): "
+          f"first {cpu[0] * 1000:.0f} ms, then {', '.join(f'{c * 1000:.0f}' for c in cpu[1:])} ms "
+          f"(load average {os.getloadavg()[0]:.2f})")
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ from sqlalchemy import create_engine
 from sqlalchemy.orm import Session
 
 from server.cli import main
+from server.console.schemas import Timeline
 from server.live import store
 from tests.conftest import ADMIN_TOKEN
 from tests.factories import LiveSocket, bearer, live_session, settled
@@ -77,6 +78,7 @@ def test_the_timeline_is_the_replay_of_the_stored_session(live_server, api, admi
     r = api.get(f"/api/admin/live-sessions/{sid}/timeline", headers=admin)
     assert r.status_code == 200, r.text
     got = r.json()
+    assert Timeline.model_validate(got).model_dump(mode="json") == got  # the schema the OpenAPI document gives, exactly
     decisions, after, upto = rerun(live_server.settings.database_url, sid)
     assert [d["step"] for d in got["decisions"]] == list(range(1, upto + 1))
     assert [(d["action"], d["probs"]) for d in got["decisions"]] == decisions
