@@ -21,6 +21,8 @@ export const token = {
 /** Called with the error when the server says the token is no good (401 or 403 on who we are). */
 let onRefused = () => {};
 export const whenRefused = (handler) => { onRefused = handler; };
+/** The token was refused elsewhere than on a route (the event stream's `refused`, a socket's 4401). */
+export const refused = (words) => onRefused(new ApiError(401, words));
 
 function headers(extra = {}) {
   const h = { ...extra };
@@ -85,7 +87,8 @@ export function parseCsv(source) {
 export const csv = async (path) => parseCsv(await text(path));
 
 /** Server-sent events from `path`, each `data:` line parsed as JSON and handed to onEvent; onState hears
- *  "open", "retrying" and "closed". Reconnects by itself; returns a function that stops it. */
+ *  "open", "retrying" and "closed". Reconnects by itself; returns a function that stops it. A `refused`
+ *  event (the token was revoked meanwhile) ends it and signs out. */
 export function events(path, { onEvent, onState }) {
   let stopped = false;
   let controller = null;
@@ -111,7 +114,16 @@ export function events(path, { onEvent, onState }) {
             while ((end = buffer.search(/\r?\n\r?\n/)) >= 0) {
               const chunk = buffer.slice(0, end);
               buffer = buffer.slice(end).replace(/^\r?\n\r?\n/, "");
-              const data = chunk.split(/\r?\n/).filter((l) => l.startsWith("data:")).map((l) => l.slice(5).trimStart()).join("\n");
+              const lines = chunk.split(/\r?\n/);
+              const data = lines.filter((l) => l.startsWith("data:")).map((l) => l.slice(5).trimStart()).join("\n");
+              if (lines.some((l) => /^event:\s*refused$/.test(l))) {
+                stopped = true;
+                onState("closed", new ApiError(401, "refused"));
+                let words = "the token was refused";
+                try { words = JSON.parse(data).detail ?? words; } catch { /* keep the words */ }
+                refused(words);
+                return;
+              }
               if (data) {
                 try { onEvent(JSON.parse(data)); } catch { /* a comment or keep-alive */ }
               }

@@ -5,7 +5,7 @@
 import { ArenaView } from "../live/arena.js";
 import { ProbBars, setText } from "../live/bars.js";
 import { LiveSocket } from "../live/socket.js";
-import { token } from "./api.js";
+import { refused, token } from "./api.js";
 import { $, clock, el } from "./dom.js";
 
 const STATE = { connecting: "connecting…", connected: "watching", reconnecting: "connection lost, reconnecting…",
@@ -76,6 +76,7 @@ export async function show({ slug, id }) {
         socket.stop();
         words = status.code === 4404 ? "the server knows no such live session" : "this token may not watch this session";
         document.body.dataset.watch = "refused";
+        if (status.code === 4401) refused(status.reason || "the token was refused"); // revoked meanwhile: signed out
       }
       setText($("#watch-state"), words);
     },

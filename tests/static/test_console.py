@@ -288,7 +288,8 @@ def collaborator(site, slug: str) -> str:
 
 def test_a_collaborator_sees_only_its_study(new_page, site):
     """A collaborator token (`coachlab token create --study SLUG`) lists only its study; another study's pages,
-    data and report are refused in the page, not shown."""
+    data and report are refused in the page, not shown; revoked (`coachlab token revoke ID`) while the monitor
+    streams, the page signs out by itself."""
     slug = "shared"
     assert api(site, "POST", "/api/admin/studies", json={"slug": slug, "kind": "dog"}).status_code == 201
     token = collaborator(site, slug)
@@ -315,6 +316,14 @@ def test_a_collaborator_sees_only_its_study(new_page, site):
         page.click("#download")
     assert "participants.csv" in zipfile.ZipFile(downloading.value.path()).namelist()
     assert api(site, "GET", f"/api/admin/studies/{slug}/audit").json()[-1]["actor"].startswith("collaborator")
+    go(page, f"#s/{slug}/monitor", "monitor")  # revoked while its monitor streams: signed out by the stream itself
+    page.wait_for_selector("body[data-monitor=open]")
+    page.evaluate("window.notReloaded = true")
+    subprocess.run([COACHLAB, "token", "--database-url", site.settings.database_url, "revoke", token.split(".")[1]],
+                   capture_output=True, text=True, check=True)
+    page.wait_for_selector("#view-signin:not([hidden])", timeout=15_000)
+    assert page.inner_text("#signin-error").startswith("Signed out: ") and page.evaluate("window.notReloaded")
+    assert page.evaluate("sessionStorage.length") == 0
 
 
 class RobotCrowd(threading.Thread):
