@@ -79,7 +79,8 @@ def go(page, hash_: str, view: str) -> None:
 
 
 def create_study(page, site, slug: str) -> None:
-    """New study: a refused protocol shows its JSON path and stores nothing; the fixed one makes a draft."""
+    """New study: a refused protocol (pasted) shows its JSON path and stores nothing; the fixed one (uploaded) makes
+    a draft."""
     page.click("#new-study")
     page.fill("#create input[name=slug]", slug)
     page.select_option("#create select[name=kind]", "dog")
@@ -94,7 +95,10 @@ def create_study(page, site, slug: str) -> None:
     assert selected == '"layout"'  # the textarea selects where the path points
     assert api(site, "GET", f"/api/admin/studies/{slug}").status_code == 404  # nothing stored
     shot(page, f"console-create-error-{page.size}")
-    page.fill("#protocol", json.dumps(FIXED, indent=2))
+    fixed = json.dumps(FIXED, indent=2)  # the fixed one uploaded as a file rather than pasted
+    page.set_input_files("#protocol-file", files=[{"name": "protocol.json", "mimeType": "application/json",
+                                                   "buffer": fixed.encode()}])
+    wait_until(page, "(want) => document.querySelector('#protocol').value === want", fixed)
     page.click("#create button[type=submit]")
     row = page.locator(f"#studies tr[data-slug={slug}]")
     row.wait_for()
