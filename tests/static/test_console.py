@@ -127,6 +127,10 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     create_study(page, site, slug)
     page.click(f"#studies tr[data-slug={slug}] button[data-action=open]")
     page.wait_for_selector(f"#studies tr[data-slug={slug}][data-status=open]")
+    page.click(f"#studies tr[data-slug={slug}] button[data-action=paused]")  # paused, then open again
+    page.wait_for_selector(f"#studies tr[data-slug={slug}][data-status=paused]")
+    page.click(f"#studies tr[data-slug={slug}] button[data-action=open]")
+    page.wait_for_selector(f"#studies tr[data-slug={slug}][data-status=open]")
     page.click(f"#studies tr[data-slug={slug}] button[data-action=copy]")  # a new draft like it
     page.fill(f"#studies tr[data-slug={slug}] input[name=copy-slug]", f"{slug}-b")
     page.click(f"#studies tr[data-slug={slug}] form.copy button[type=submit]")
@@ -202,7 +206,7 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     assert sorted(archive.namelist()) == sorted([*written, "audit.csv"])
     assert {name: archive.read(name) for name in written} == written
     audit = list(csv.DictReader(io.StringIO(archive.read("audit.csv").decode())))
-    assert [r["action"] for r in audit][:3] == ["create", "open", "copy"]  # then the CSVs this test read
+    assert [r["action"] for r in audit][:5] == ["create", "open", "pause", "open", "copy"]  # then the CSVs it read
     assert audit[-1]["action"] == "export" and '"zip": true' in audit[-1]["detail"]  # the ZIP itself, by the admin
     assert audit[-1]["actor"] == "admin"
     page.wait_for_selector(f"#download-state:has-text('downloaded {slug}-export.zip')")
