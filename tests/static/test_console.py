@@ -9,11 +9,13 @@ from __future__ import annotations
 import csv
 import io
 import json
+import re
 import subprocess
 import sys
 import threading
 import time
 import zipfile
+from html import unescape
 from pathlib import Path
 
 import httpx
@@ -219,6 +221,17 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     assert page.locator("#report script").count() == 0
     no_sideways_scroll(page)
     shot(page, f"console-data-{page.size}")
+    if page.size == "1280x800":  # with the models (9 s more): the sections `coachlab report dog --models` writes
+        plain = page.locator("#report h2").all_inner_texts()
+        page.check("#report-form input[name=models]")
+        page.click("#report-form button[type=submit]")
+        page.wait_for_selector("body[data-report=shown]", timeout=120_000)
+        cli = subprocess.run([COACHLAB, "report", "dog", "--study", slug, "--cohort", "synthetic", "--models", "--format",
+                              "html", "--database-url", site.settings.database_url], capture_output=True, text=True,
+                             check=True).stdout
+        shown = page.locator("#report h2").all_inner_texts()
+        assert len(shown) > len(plain)
+        assert [t.casefold() for t in shown] == [unescape(t).casefold() for t in re.findall(r"<h2>(.*?)</h2>", cli)]
 
 
 def until(read, what: str, seconds: float = 90):
