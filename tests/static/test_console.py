@@ -118,6 +118,8 @@ def test_sign_in_takes_the_token_from_the_address_and_forgets_it_there(console, 
     console.fill("#token", "not-a-token")
     console.click("#signin-form button[type=submit]")
     console.wait_for_selector("#signin-error:has-text('Refused')")
+    no_sideways_scroll(console)
+    shot(console, f"console-signin-{console.size}")
     console.fill("#token", ADMIN_TOKEN)
     console.click("#signin-form button[type=submit]")
     console.wait_for_selector("body[data-ready=studies]")
@@ -232,6 +234,8 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
         shown = page.locator("#report h2").all_inner_texts()
         assert len(shown) > len(plain)
         assert [t.casefold() for t in shown] == [unescape(t).casefold() for t in re.findall(r"<h2>(.*?)</h2>", cli)]
+        no_sideways_scroll(page)
+        shot(page, f"console-data-models-{page.size}")
 
 
 def until(read, what: str, seconds: float = 90):
