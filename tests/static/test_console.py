@@ -224,13 +224,14 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     no_sideways_scroll(page)
     shot(page, f"console-data-{page.size}")
     if page.size == "1280x800":  # with the models (9 s more): the sections `coachlab report dog --models` writes
+        # (its calibrating crowds left out: they change numbers, not sections)
         plain = page.locator("#report h2").all_inner_texts()
         page.check("#report-form input[name=models]")
         page.click("#report-form button[type=submit]")
         page.wait_for_selector("body[data-report=shown]", timeout=120_000)
-        cli = subprocess.run([COACHLAB, "report", "dog", "--study", slug, "--cohort", "synthetic", "--models", "--format",
-                              "html", "--database-url", site.settings.database_url], capture_output=True, text=True,
-                             check=True).stdout
+        cli = subprocess.run([COACHLAB, "report", "dog", "--study", slug, "--cohort", "synthetic", "--models",
+                              "--models-bootstrap", "0", "--format", "html", "--database-url", site.settings.database_url],
+                             capture_output=True, text=True, check=True).stdout
         shown = page.locator("#report h2").all_inner_texts()
         assert len(shown) > len(plain)
         assert [t.casefold() for t in shown] == [unescape(t).casefold() for t in re.findall(r"<h2>(.*?)</h2>", cli)]
