@@ -472,12 +472,14 @@ def test_watch_a_robot_participant_then_replay_their_session(new_page, site):
     person = export(site, slug, "robot_participants")[0]
     assert person["training_session_id"] == sid
     curve = until(lambda: export(site, slug, "robot_curves"), "the training curve")  # measured after the test
-    go(narrow, f"#s/{slug}/p/{person['participant_id']}", "participant")
-    assert narrow.locator("#participant-chart circle").count() == len(curve) > 0
-    assert narrow.inner_text("[data-fact=score]") == person["score"] != ""
-    assert narrow.inner_text("[data-fact='test episodes']").startswith(f"{person['test_successes']} of {person['test_episodes']}")
-    no_sideways_scroll(narrow)
-    shot(narrow, f"console-robot-participant-{narrow.size}")
+    for page in (wide, narrow):
+        go(page, f"#s/{slug}/p/{person['participant_id']}", "participant")
+        assert page.locator("#participant-chart circle").count() == len(curve) > 0
+        assert page.inner_text("[data-fact=score]") == person["score"] != ""
+        assert page.inner_text("[data-fact='test episodes']").startswith(
+            f"{person['test_successes']} of {person['test_episodes']}")
+        no_sideways_scroll(page)
+        shot(page, f"console-robot-participant-{page.size}")
     narrow.click(f"a[data-replay='{sid}']")
     narrow.wait_for_selector("body[data-ready=replay]")
 
