@@ -20,7 +20,7 @@ import statistics
 from collections.abc import Iterable
 from datetime import datetime, timedelta, timezone
 
-from sqlalchemy import and_, func, select
+from sqlalchemy import and_, false, func, select
 from sqlalchemy.orm import Session
 
 from server.core.db import utcnow
@@ -32,6 +32,8 @@ from server.studies import service
 from server.studies.service import StudyProtocols
 
 DEFAULT_INACTIVE_MINUTES = 10.0
+ACTIVE = "active"
+"""A participant's status until they complete (server.participants): the unfinished, found by (study, status)."""
 TABLE_ROWS = 200
 """The comprehension failures and questionnaire answers shown: the newest this many (the export has all)."""
 
@@ -89,15 +91,13 @@ class Medians:
 
 
 def _unfinished(session: Session, slug: str) -> list:
+    """The study's unfinished participants, each with their last form answer's time (`form_seen`)."""
+    form_seen = (select(func.max(FormAnswer.answered_at)).where(FormAnswer.participant_id == Participant.id)
+                 .correlate(Participant).scalar_subquery())
     return list(session.execute(select(
         Participant.id, Participant.condition, Participant.cohort, Participant.started_at, Participant.shown_at,
-        Participant.n_responses).where(Participant.study == slug, Participant.status != "completed")))
-
-
-def _forms_seen(session: Session, slug: str) -> dict[str, datetime]:
-    return dict(session.execute(
-        select(FormAnswer.participant_id, func.max(FormAnswer.answered_at)).join(Participant)
-        .where(Participant.study == slug, Participant.status != "completed").group_by(FormAnswer.participant_id)).all())
+        Participant.n_responses, form_seen.label("form_seen")).where(Participant.study == slug,
+                                                                       Participant.status == ACTIVE)))
 
 
 def _dog_where(row, trials: dict) -> dict:
@@ -123,7 +123,7 @@ def _robot_runs(session: Session, slug: str) -> dict[str, tuple]:
         .join(Participant, Participant.id == RobotRun.participant_id)
         .outerjoin(live, live.c.id == session_of)
         .outerjoin(done, done.c.participant_id == RobotRun.participant_id)
-        .where(Participant.study == slug, Participant.status != "completed"))
+        .where(Participant.study == slug, Participant.status == ACTIVE))
     return {r[0]: r[1:] for r in rows}
 
 
@@ -149,7 +149,7 @@ def _table(session: Session, slug: str, form: str, only_wrong: bool) -> tuple[li
     every answer of the study found and sorted."""
     if only_wrong:
         where = [FormAnswer.participant_id.in_(select(Participant.id).where(Participant.study == slug)),
-                 FormAnswer.form == form, FormAnswer.correct.is_(False)]
+                 FormAnswer.form == form, FormAnswer.correct == false()]  # as ix_form_answers_wrong's WHERE
     else:
         unindexed = func.coalesce(FormAnswer.participant_id, FormAnswer.participant_id)
         where = [unindexed.in_(select(Participant.id).where(Participant.study == slug)), FormAnswer.form == form,
@@ -172,7 +172,6 @@ def monitor(*, session: Session, slug: str, studies: StudyProtocols, active_minu
     limit = inactive_minutes(served.protocol)
     counts = service.counts(session=session, active_minutes=active_minutes, slug=slug).get(slug, {})
     median, by = (kept or Medians()).of(session, slug, counts)
-    forms_seen = _forms_seen(session, slug)
     runs = _robot_runs(session, slug) if study.kind == "robot" else {}
     present, dropped = [], []
     for row in _unfinished(session, slug):
@@ -180,7 +179,7 @@ def monitor(*, session: Session, slug: str, studies: StudyProtocols, active_minu
             where, seen = _dog_where(row, served.trials), []
         else:
             where, seen = _robot_where(runs.get(row.id))
-        last = _latest(row.started_at, row.shown_at, forms_seen.get(row.id), *seen)
+        last = _latest(row.started_at, row.shown_at, row.form_seen, *seen)
         person = {"participant_id": row.id, "condition": row.condition, "cohort": row.cohort, **where,
                   "last_seen": last, "idle_seconds": round(max((now - last).total_seconds(), 0.0), 1)}
         (present if now - last <= timedelta(minutes=limit) else dropped).append(person)
@@ -199,7 +198,7 @@ def fingerprint(*, session: Session, slug: str) -> tuple:
     """One row that changes with any progress in the study: registrations, completions, and the unfinished
     participants' answers, trials shown and form answers, the robot study's phases and live sessions' steps
     (what `monitor` reads). A finished participant changes nothing more, so only the unfinished are read."""
-    mine, unfinished = Participant.study == slug, (Participant.study == slug) & (Participant.status != "completed")
+    mine, unfinished = Participant.study == slug, (Participant.study == slug) & (Participant.status == ACTIVE)
     people = session.execute(select(func.count(), func.count().filter(Participant.status == "completed"))
                              .where(mine)).one()
     progress = session.execute(select(func.coalesce(func.sum(Participant.n_responses), 0), func.max(Participant.shown_at),

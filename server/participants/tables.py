@@ -9,10 +9,12 @@ from sqlalchemy import (
     Boolean,
     Float,
     ForeignKey,
+    Index,
     Integer,
     String,
     Text,
     UniqueConstraint,
+    text,
 )
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
@@ -22,7 +24,9 @@ from server.studies.tables import Study
 
 class Participant(Base):
     __tablename__ = "participants"
-    __table_args__ = (UniqueConstraint("study", "platform", "worker_id", name="uq_participants_study_platform_worker"),)
+    __table_args__ = (UniqueConstraint("study", "platform", "worker_id", name="uq_participants_study_platform_worker"),
+                      Index("ix_participants_study_status", "study", "status", "cohort", "condition", "started_at"))
+    """The second: the console's monitor (migration console_0002)."""
 
     id: Mapped[str] = mapped_column(String(32), primary_key=True)
     token_hash: Mapped[str] = mapped_column(String(64), unique=True)
@@ -78,7 +82,10 @@ class FormAnswer(Base):
     """One answer to a comprehension-check question (per attempt) or a questionnaire item."""
 
     __tablename__ = "form_answers"
-    __table_args__ = (UniqueConstraint("participant_id", "form", "attempt", "item", name="uq_form_answers_item"),)
+    __table_args__ = (UniqueConstraint("participant_id", "form", "attempt", "item", name="uq_form_answers_item"),
+                      Index("ix_form_answers_wrong", "form", sqlite_where=text("correct = 0"),
+                            postgresql_where=text("correct = false")))
+    """The second: the console's monitor's wrong check answers (migration console_0002)."""
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
     participant_id: Mapped[str] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"), index=True)

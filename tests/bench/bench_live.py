@@ -15,7 +15,9 @@ whether it kept up and what it took, and the load average is printed beside the 
 `--neighbour D` runs a busy process beside it all, busy a share D of every 10 ms: a noisy
 neighbour, for how the figures hold when the server does not have the machine to itself.
 `--watchers K [K ...]` runs each configuration once per K with K researchers watching every
-session (WS /ws/watch/{id}, docs/console.md), each counting the frames and presses it gets.
+session (WS /ws/watch/{id}, docs/console.md), each counting the frames and presses it gets; with
+more than one K a summary follows: per K, each run's p99 and their median (give the Ks more than
+once, `--watchers 0 5 0 5 0 5`, to interleave the runs on a shared machine).
 
     .venv/bin/python tests/bench/bench_live.py [--config 30x1 50x2] [--seconds 20] [--neighbour 0.5] [--watchers 0 5]
 """
@@ -28,6 +30,7 @@ import json
 import os
 import random
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -150,7 +153,8 @@ async def drive(url: str, sessions: list[dict], warmup: float, seconds: float, w
             "load": (load_before, Path("/proc/loadavg").read_text().split()[:3])}
 
 
-def run(n: int, workers: int, seconds: float, warmup: float, watchers: int = 0) -> None:
+def run(n: int, workers: int, seconds: float, warmup: float, watchers: int = 0) -> list[tuple[float, float]]:
+    """One configuration's run, printed; each worker's (p99 lateness ms, CPU ms per tick)."""
     with tempfile.TemporaryDirectory() as tmp:
         drop = None
         if workers == 1:
@@ -187,6 +191,18 @@ def run(n: int, workers: int, seconds: float, warmup: float, watchers: int = 0) 
               f"p99 {late['p99']:.2f} ms, max {late['max']:.1f} ms, skipped {s['skipped']}, frames dropped "
               f"{s['dropped']}, CPU {100 * s['cpu_seconds'] / s['seconds']:.0f} % of a core "
               f"({1000 * s['cpu_seconds'] / max(s['ticks'], 1):.2f} ms per tick)")
+    return [(s["lateness_ms"]["p99"], 1000 * s["cpu_seconds"] / max(s["ticks"], 1)) for s in r["stats"].values()]
+
+
+def summary(config: str, runs: dict[int, list[list[tuple[float, float]]]]) -> None:
+    """Per number of watchers, the runs' p99s and their median: a K given more than once (--watchers 0 5 0 5)
+    interleaves the runs, so a shared machine's slow spells fall on both sides."""
+    print(f"\n{config}, by watchers per session (every run's worst worker):")
+    for k, got in runs.items():
+        p99 = [max(p for p, _ in w) for w in got]
+        cpu = [max(c for _, c in w) for w in got]
+        print(f"  {k} watcher(s): p99 lateness {', '.join(f'{p:.2f}' for p in p99)} ms, median {statistics.median(p99):.2f} ms; "
+              f"CPU per tick median {statistics.median(cpu):.2f} ms")
 
 
 NEIGHBOUR = """
@@ -216,10 +232,13 @@ def main() -> None:
     try:
         for config in args.config:
             n, workers = (int(v) for v in config.split("x"))
+            runs: dict[int, list] = {}
             for watchers in args.watchers:
                 if neighbour is not None:
                     print(f"\n(a neighbour busy {100 * args.neighbour:.0f} % of a core runs beside it)", end="")
-                run(n, workers, args.seconds, args.warmup, watchers)
+                runs.setdefault(watchers, []).append(run(n, workers, args.seconds, args.warmup, watchers))
+            if len(args.watchers) > 1:
+                summary(config, runs)
     finally:
         if neighbour is not None:
             neighbour.kill()
