@@ -143,17 +143,21 @@ def _robot_where(run: tuple | None) -> tuple[dict, list]:
 
 def _table(session: Session, slug: str, form: str, only_wrong: bool) -> tuple[list[dict], bool]:
     """The newest TABLE_ROWS of the study's answers to `form` (only the wrong ones: `only_wrong`), oldest first,
-    and whether there are more. Wrong answers are few: they are found through the participants' index and
-    sorted. Questionnaire answers are many: the study's participants are then an IN on an expression no
-    index serves, so the newest answers are walked backwards by id until enough are found, rather than
-    every answer of the study found and sorted."""
+    and whether there are more. Wrong answers are few: they are walked newest first in their own partial index
+    (ix_form_answers_wrong). Questionnaire answers are many: on SQLite the study's participants are then an IN
+    on an expression no index serves, so the newest answers are walked backwards by id until enough are found,
+    rather than every answer of the study found through the participants' index and sorted; PostgreSQL's
+    planner weighs both ways itself (the expression there makes it join every answer to every participant
+    while its statistics are not yet gathered)."""
+    studys = select(Participant.id).where(Participant.study == slug)
     if only_wrong:
-        where = [FormAnswer.participant_id.in_(select(Participant.id).where(Participant.study == slug)),
-                 FormAnswer.form == form, FormAnswer.correct == false()]  # as ix_form_answers_wrong's WHERE
+        where = [FormAnswer.participant_id.in_(studys), FormAnswer.form == form,
+                 FormAnswer.correct == false()]  # as ix_form_answers_wrong's WHERE
     else:
-        unindexed = func.coalesce(FormAnswer.participant_id, FormAnswer.participant_id)
-        where = [unindexed.in_(select(Participant.id).where(Participant.study == slug)), FormAnswer.form == form,
-                 FormAnswer.item != DONE_ITEM]
+        of = FormAnswer.participant_id
+        if session.get_bind().dialect.name == "sqlite":
+            of = func.coalesce(of, of)
+        where = [of.in_(studys), FormAnswer.form == form, FormAnswer.item != DONE_ITEM]
     rows = session.execute(
         select(FormAnswer.participant_id, FormAnswer.attempt, FormAnswer.item, FormAnswer.answer, FormAnswer.answered_at)
         .where(*where).order_by(FormAnswer.id.desc()).limit(TABLE_ROWS + 1))

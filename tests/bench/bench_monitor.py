@@ -5,7 +5,9 @@ PostgreSQL database): one dog study with --participants participants, of whom 90
 (each with a questionnaire of four answers and a passed check), 8% are in it now part-way
 through the trials and 2% dropped out 20 minutes ago (each with a failed check). Then times the
 monitor (one read transaction, as GET /api/admin/studies/{slug}/monitor runs it, JSON encoding
-of the response included) --repeats times and prints the median and the worst, wall-clock.
+of the response included) --repeats times and prints the median and the worst, wall-clock, and
+this process's CPU. On PostgreSQL the new rows are ANALYZEd first, as autovacuum would have done by
+then (--no-analyze: before; the planner then guesses and the monitor takes two to three times as long).
 
     .venv/bin/python tests/bench/bench_monitor.py [--participants 10000] [--repeats 20] [--database-url URL]
 """
@@ -21,7 +23,7 @@ import tempfile
 import time
 from datetime import timedelta
 
-from sqlalchemy import insert
+from sqlalchemy import insert, text
 
 from server.console.monitor import Medians, monitor
 from server.console.schemas import Monitor
@@ -31,7 +33,7 @@ from server.participants.tables import FormAnswer, Participant
 from server.studies.service import StudyProtocols, create_study
 
 
-def build(database_url: str, n: int, seed: int = 0) -> None:
+def build(database_url: str, n: int, seed: int = 0, analyze: bool = True) -> None:
     rng = random.Random(seed)
     engine = make_engine(database_url)
     upgrade(engine)
@@ -61,6 +63,10 @@ def build(database_url: str, n: int, seed: int = 0) -> None:
                           for item in ("learning", "change", "dog_owner", "strategy")]
         session.execute(insert(Participant), people)
         session.execute(insert(FormAnswer), forms)
+    if engine.dialect.name == "postgresql" and analyze:  # what autovacuum does after so many new rows
+        with engine.connect() as conn:
+            conn.execute(text("ANALYZE"))
+            conn.commit()
     engine.dispose()
 
 
@@ -69,10 +75,13 @@ def main() -> None:
     parser.add_argument("--participants", type=int, default=10_000)
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--database-url", help="an empty database (default: a new SQLite file)")
+    parser.add_argument("--no-analyze", action="store_true",
+                        help="PostgreSQL: time it before the planner's statistics are gathered (ANALYZE, as "
+                             "autovacuum runs it after so many new rows, is otherwise run once they are in)")
     args = parser.parse_args()
     folder = tempfile.mkdtemp()
     url = args.database_url or f"sqlite:///{os.path.join(folder, 'bench.db')}"
-    build(url, args.participants)
+    build(url, args.participants, analyze=not args.no_analyze)
     engine = make_engine(url)
     sessions, studies, kept = make_session_factory(engine), StudyProtocols(), Medians()
     times, cpu = [], []
