@@ -3,12 +3,16 @@
 uvicorn's own limits are set here: a connection whose request headers do not arrive
 within `header_timeout` seconds is closed (uvicorn itself would hold a half-sent request
 forever), SIGTERM waits at most GRACEFUL_SHUTDOWN_S for requests in flight, and worker processes
-get WORKER_HEALTHCHECK_S to start.
+get WORKER_HEALTHCHECK_S to start. uvicorn's log lines name each request and socket with its
+query string: a `token=` in it (the sockets' tokens: a participant's, a live session's, the admin's
+or a collaborator's on /ws/watch) is written as `token=...` (TokenRedaction).
 """
 
 from __future__ import annotations
 
 import asyncio
+import logging
+import re
 
 import uvicorn
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
@@ -58,6 +62,21 @@ class GuardedHttp(HttpToolsProtocol):
             self.transport.close()
 
 
+TOKEN_IN_QUERY = re.compile(r"([?&]token=)[^&\s\"]*")
+
+
+class TokenRedaction(logging.Filter):
+    """A log record's `token=` query values replaced by `...` (uvicorn passes the path as an argument)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if isinstance(record.args, tuple) and any(isinstance(a, str) and "token=" in a for a in record.args):
+            record.args = tuple(TOKEN_IN_QUERY.sub(r"\1...", a) if isinstance(a, str) else a for a in record.args)
+        return True
+
+
+REDACTION = TokenRedaction()
+
+
 class ServerConfig(uvicorn.Config):
     """uvicorn.Config with GuardedHttp and a graceful-shutdown bound.
 
@@ -69,6 +88,14 @@ class ServerConfig(uvicorn.Config):
         super().__init__(app, http=GuardedHttp, timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S,
                          timeout_worker_healthcheck=WORKER_HEALTHCHECK_S, ws_per_message_deflate=False, **kwargs)
         self.header_timeout = header_timeout
+
+    def configure_logging(self) -> None:
+        """uvicorn's logging (in the server's process and each worker's), its loggers with TokenRedaction."""
+        super().configure_logging()
+        for name in ("uvicorn.error", "uvicorn.access"):
+            logger = logging.getLogger(name)
+            if REDACTION not in logger.filters:
+                logger.addFilter(REDACTION)
 
 
 def serve(app, *, host: str, port: int, header_timeout: float, workers: int = 1, **kwargs) -> None:

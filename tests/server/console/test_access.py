@@ -12,11 +12,12 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from urllib.parse import unquote
+from urllib.parse import quote, unquote
 
 import httpx
 import pytest
 from sqlalchemy import create_engine, text
+from websockets.sync.client import connect
 
 from server.cli import main
 from tests.conftest import free_port
@@ -198,9 +199,10 @@ def test_the_cli_writes_its_changes_and_exports_to_the_audit_log(api, admin, liv
 
 
 @pytest.mark.slow
-def test_serve_prints_the_console_url_with_the_admin_token(tmp_path):
+def test_serve_prints_the_console_url_with_the_admin_token_and_logs_no_token(tmp_path):
     """`coachlab serve` as `make run` starts it (no COACHLAB_ variables: the token is made and kept): its
-    Console line opens /console/ with the admin token it printed, and that token is the admin."""
+    Console line opens /console/ with the admin token it printed, and that token is the admin; the server's
+    log names the sockets with `token=...`, never the admin's or a live session's token."""
     port, log = free_port(), tmp_path / "serve.log"
     env = {k: v for k, v in os.environ.items() if not k.startswith("COACHLAB_")}
     proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", f"sqlite:///{tmp_path / 's.db'}"],
@@ -220,6 +222,17 @@ def test_serve_prints_the_console_url_with_the_admin_token(tmp_path):
                 break
             time.sleep(0.1)
         assert (r.status_code, r.json()["role"]) == (200, "admin")
+        made = httpx.post(f"http://127.0.0.1:{port}/api/live-sessions", json={"algorithm": "coach"}, timeout=30).json()
+        with connect(f"ws://127.0.0.1:{port}/ws/watch/{made['session_id']}?token={quote(token, safe='')}",
+                     open_timeout=20) as ws:
+            ws.send('{"type": "pause"}')
+            assert json.loads(ws.recv(timeout=15))["detail"] == "watching is read-only"
+        with connect(f"ws://127.0.0.1:{port}/ws/live/{made['session_id']}?token={made['token']}", open_timeout=20) as ws:
+            assert json.loads(ws.recv(timeout=15))["type"] == "frame"
     finally:
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=30)
+    logged = log.read_text(errors="replace")
+    assert f"/ws/watch/{made['session_id']}?token=..." in logged and f"/ws/live/{made['session_id']}?token=..." in logged
+    after = logged[logged.index("Uvicorn running"):]  # the tokens are in the lines serve printed, and nowhere after
+    assert token not in after and quote(token, safe="") not in after and made["token"] not in after
