@@ -114,7 +114,7 @@ ANY_RESEARCHER = {("/api/admin/whoami", "get"), ("/api/admin/studies", "get")}
 
 def test_every_admin_route_refuses_everyone_but_the_admin_and_the_studys_collaborators(two_studies, admin, token_cli):
     """Walk the OpenAPI document: every /api/admin route, with no token, a wrong one, a revoked one, a
-    participant's, a collaborator of another study; and a collaborator of `pilot` only where the route is pilot's."""
+    participant's, a live session's, a collaborator of another study; and a collaborator of `pilot` only where the route is pilot's."""
     api = two_studies
     spec = api.get("/openapi.json").json()
     live = api.post("/api/live-sessions", json={"algorithm": "coach"}, headers=admin).json()
@@ -133,6 +133,7 @@ def test_every_admin_route_refuses_everyone_but_the_admin_and_the_studys_collabo
         for who, headers, wanted in (("no token", {}, 401), ("a wrong token", bearer(wrong), 401),
                                      ("a revoked token", bearer(revoked["token"]), 401),
                                      ("a participant's token", bearer(participant), 401),
+                                     ("a live session's token", bearer(live["token"]), 401),
                                      ("the admin token, mangled", bearer(admin["Authorization"][7:] + "x"), 401),
                                      ("another study's collaborator", bearer(other), 403)):
             if wanted == 403 and (path, method) in ANY_RESEARCHER:
