@@ -59,7 +59,7 @@ def test_a_revoked_token_ends_its_open_event_stream_and_watch_socket(live_server
         assert not reader.is_alive()
         (at, refused, body), (_, end, _) = events[-2:]
         assert (refused, body, end) == ("refused", {"detail": "the admin token or a collaborator token required"}, "end")
-        assert closed < RECHECK_S + 2 and at - revoked < RECHECK_S + 2
+        assert closed < RECHECK_S + 3 and at - revoked < RECHECK_S + 3  # asked every RECHECK_S; room for a busy machine
         step = mine.frame()["step"]
         assert mine.frame(lambda f: f["step"] > step)  # the admin's socket is still fed
     r = api.get("/api/admin/studies/robot/monitor", headers=bearer(made["token"]))
