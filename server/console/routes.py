@@ -59,8 +59,9 @@ def _whoami(*, session: Session, researcher: Researcher) -> WhoAmI:
 
 
 @router.get("/api/admin/whoami", response_model=WhoAmI)
-async def whoami(db: DatabaseDep, researcher: ResearcherDep) -> WhoAmI:
+async def whoami(db: DatabaseDep, kept: TimelinesDep, researcher: ResearcherDep) -> WhoAmI:
     """Who this token is: the admin (every study) or a collaborator (the studies it was made for), slugs sorted."""
+    kept.warm()  # a researcher signed in: the replays' process starts now, before a replay is asked for
     return await db.run(_whoami, kind="read", researcher=researcher)
 
 
@@ -166,12 +167,11 @@ def check_session_study(researcher: Researcher, study: str | None) -> None:
 async def live_timeline(session_id: str, db: DatabaseDep, kept: TimelinesDep, researcher: ResearcherDep) -> Response:
     """Every decision and every press of the stored session, re-run from its seed as `coachlab replay` does: each
     press with the decision it was credited to and the policy there just before and after the update."""
-    stored = await db.run(timeline.read, kind="read", session_id=session_id)
-    check_session_study(researcher, stored.study)
-    found = kept.get(stored.key)
+    key, study = await db.run(timeline.key_of, kind="read", session_id=session_id)
+    check_session_study(researcher, study)
+    found = kept.get(key)
     if found is None:
-        found = await asyncio.to_thread(timeline.encoded, stored)
-        kept.keep(stored.key, found)
+        found = await kept.compute(session_id)
     return Response(found, media_type="application/json")
 
 

@@ -18,13 +18,17 @@ the traces). COACH's long trace is a replacing one (docs/robot.md), so for a +4 
 reach of its decay, not of every feature.
 
 A session's timeline changes only with its stored step and events, so the app keeps the last
-few (`Timelines`); a finished session's is computed once.
+few (`Timelines`); a finished session's is computed once, in a process of the app's own (the
+replay never runs in the interpreter that ticks live sessions).
 """
 
 from __future__ import annotations
 
+import asyncio
 import math
+import multiprocessing
 from collections import OrderedDict
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import orjson
@@ -158,11 +162,83 @@ def encoded(stored: Stored) -> bytes:
     return orjson.dumps(compute(stored))
 
 
-class Timelines:
-    """The last KEPT timelines computed (as encoded JSON), by (session, stored step, stored events): one per app."""
+def key_of(*, session: Session, session_id: str) -> tuple[tuple, str | None]:
+    """(the key a timeline is kept by, the session's study) without building the session (NotFound: no such
+    session): what the route reads before it decides whether to compute."""
+    row = store.find(session=session, session_id=session_id)
+    if row is None:
+        raise NotFound(UNKNOWN_LIVE)
+    return (row.id, row.step, row.n_events), study_of_session(session=session, session_id=session_id)[1]
 
-    def __init__(self) -> None:
+
+_engines: dict = {}
+
+
+def encoded_from(database_url: str, session_id: str) -> tuple[tuple | None, bytes | None]:
+    """In the pool's process: (key, encoded timeline) of the stored session; (key, None) when it does not
+    replay exactly, (None, None) when it is gone (no exceptions across the process boundary)."""
+    if database_url not in _engines:
+        from server.core.db import make_engine, make_session_factory, read_only
+
+        _engines[database_url] = make_session_factory(read_only(make_engine(database_url)))
+    with _engines[database_url]() as session, session.begin():
+        try:
+            stored = read(session=session, session_id=session_id)
+        except NotFound:
+            return None, None
+    try:
+        return stored.key, encoded(stored)
+    except Conflict:
+        return stored.key, None
+
+
+def ready() -> bool:
+    """Nothing: the pool's process has imported this module (and the replay's) once it answers."""
+    return True
+
+
+class Timelines:
+    """The last KEPT timelines computed (as encoded JSON), by (session, stored step, stored events), and the
+    process that computes them: one per app.
+
+    A replay is a second and more of pure computation (a 3-minute session's 5,400 decisions through the
+    robot's physics, camera and learner): it runs in a process of its own, as the robot study's jobs do,
+    never in a thread of the interpreter that ticks live sessions at 30 Hz (it would hold their lock for
+    the whole replay). The process starts when a researcher signs in (`warm`: GET /api/admin/whoami,
+    the console's first call), so the import is done before the first replay is asked for."""
+
+    def __init__(self, database_url: str | None = None) -> None:
+        self.database_url = database_url
         self._kept: OrderedDict[tuple, bytes] = OrderedDict()
+        self._pool = None
+
+    def pool(self):
+        if self._pool is None:
+            context = multiprocessing.get_context("forkserver" if "forkserver" in multiprocessing.get_all_start_methods()
+                                                  else "spawn")
+            self._pool = ProcessPoolExecutor(1, mp_context=context)
+        return self._pool
+
+    def warm(self) -> None:
+        """Start the process now (its imports take a second or two), if it is not running."""
+        if self._pool is None:
+            self.pool().submit(ready)
+
+    async def compute(self, session_id: str) -> bytes:
+        """The session's encoded timeline, computed in the pool and kept; NotFound or Conflict as `compute`."""
+        key, body = await asyncio.get_running_loop().run_in_executor(self.pool(), encoded_from, self.database_url,
+                                                                     session_id)
+        if key is None:
+            raise NotFound(UNKNOWN_LIVE)
+        if body is None:
+            raise Conflict(REPLAY_DIFFERS)
+        self.keep(key, body)
+        return body
+
+    def stop(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
 
     def get(self, key: tuple) -> bytes | None:
         found = self._kept.get(key)

@@ -97,6 +97,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                                          settings.robot_workers)
         await app.state.robot_jobs.start()
         yield
+        app.state.timelines.stop()
         await app.state.robot_jobs.stop()
         await app.state.live.stop()
         await app.state.watch.stop()
@@ -124,7 +125,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.rng = random.Random()
     app.state.studies = StudyProtocols()
     app.state.medians = Medians()
-    app.state.timelines = Timelines()
+    app.state.timelines = Timelines(settings.database_url)
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:

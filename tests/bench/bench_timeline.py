@@ -4,12 +4,16 @@ Makes the session offline, as tests.factories.synthetic_robot_export does: a COA
 --algorithm tamer) trained on the follow behaviour for --seconds by the simulated trainer
 (study.live.offline_trainer: bouts, pauses, every press an event), stored by the live store's own
 functions in a new SQLite file. Then serves that database (a real uvicorn, as the tests' LiveServer)
-and times GET /api/admin/live-sessions/{id}/timeline from request to the whole body read: the first
-call re-runs the session (study.live.replay), the later ones are the app's kept copy. Prints the
-decisions, presses, the body's size and the times, wall-clock and this process's CPU (the server
-runs in it: on a shared machine the CPU says what the call costs, the wall-clock what it met).
+signs in as the console does (GET /api/admin/whoami, which starts the replays' process), waits
+--after seconds (a researcher finding the session), then times GET
+/api/admin/live-sessions/{id}/timeline from request to the whole body read: the first call re-runs
+the session (study.live.replay, in the app's process for replays), the later ones are the app's
+kept copy. Prints the
+decisions, presses, the body's size and the times, wall-clock, and this process's CPU (the server
+runs in it; the replay itself runs in the replays' process, so this is what the serving interpreter,
+the one that ticks live sessions, spent).
 
-    .venv/bin/python tests/bench/bench_timeline.py [--seconds 180] [--algorithm coach] [--repeats 3]
+    .venv/bin/python tests/bench/bench_timeline.py [--seconds 180] [--algorithm coach] [--repeats 3] [--after 5]
 """
 
 from __future__ import annotations
@@ -63,6 +67,8 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=180.0)
     parser.add_argument("--algorithm", choices=("coach", "tamer"), default="coach")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--after", type=float, default=5.0,
+                        help="seconds between signing in (GET /api/admin/whoami) and asking for the timeline")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         url = f"sqlite:///{Path(tmp) / 'timeline.db'}"
@@ -71,6 +77,9 @@ def main() -> None:
         made = time.perf_counter() - t0
         with LiveServer(Settings(database_url=url, admin_token=ADMIN)) as server, \
                 httpx.Client(base_url=server.url, timeout=120) as client:
+            signed_in = client.get("/api/admin/whoami", headers={"Authorization": f"Bearer {ADMIN}"})
+            assert signed_in.status_code == 200, signed_in.text
+            time.sleep(args.after)  # the researcher finds the session: meanwhile the replays' process starts
             times, cpu = [], []
             for _ in range(1 + args.repeats):
                 t0, c0 = time.perf_counter(), time.process_time()
