@@ -12,11 +12,12 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from urllib.parse import unquote
+from urllib.parse import quote, unquote
 
 import httpx
 import pytest
 from sqlalchemy import create_engine, text
+from websockets.sync.client import connect
 
 from server.cli import main
 from tests.conftest import free_port
@@ -113,7 +114,7 @@ ANY_RESEARCHER = {("/api/admin/whoami", "get"), ("/api/admin/studies", "get")}
 
 def test_every_admin_route_refuses_everyone_but_the_admin_and_the_studys_collaborators(two_studies, admin, token_cli):
     """Walk the OpenAPI document: every /api/admin route, with no token, a wrong one, a revoked one, a
-    participant's, a collaborator of another study; and a collaborator of `pilot` only where the route is pilot's."""
+    participant's, a live session's, a collaborator of another study; and a collaborator of `pilot` only where the route is pilot's."""
     api = two_studies
     spec = api.get("/openapi.json").json()
     live = api.post("/api/live-sessions", json={"algorithm": "coach"}, headers=admin).json()
@@ -132,6 +133,7 @@ def test_every_admin_route_refuses_everyone_but_the_admin_and_the_studys_collabo
         for who, headers, wanted in (("no token", {}, 401), ("a wrong token", bearer(wrong), 401),
                                      ("a revoked token", bearer(revoked["token"]), 401),
                                      ("a participant's token", bearer(participant), 401),
+                                     ("a live session's token", bearer(live["token"]), 401),
                                      ("the admin token, mangled", bearer(admin["Authorization"][7:] + "x"), 401),
                                      ("another study's collaborator", bearer(other), 403)):
             if wanted == 403 and (path, method) in ANY_RESEARCHER:
@@ -198,9 +200,10 @@ def test_the_cli_writes_its_changes_and_exports_to_the_audit_log(api, admin, liv
 
 
 @pytest.mark.slow
-def test_serve_prints_the_console_url_with_the_admin_token(tmp_path):
+def test_serve_prints_the_console_url_with_the_admin_token_and_logs_no_token(tmp_path):
     """`coachlab serve` as `make run` starts it (no COACHLAB_ variables: the token is made and kept): its
-    Console line opens /console/ with the admin token it printed, and that token is the admin."""
+    Console line opens /console/ with the admin token it printed, and that token is the admin; the server's
+    log names the sockets with `token=...`, never the admin's or a live session's token."""
     port, log = free_port(), tmp_path / "serve.log"
     env = {k: v for k, v in os.environ.items() if not k.startswith("COACHLAB_")}
     proc = subprocess.Popen([COACHLAB, "serve", "--port", str(port), "--database-url", f"sqlite:///{tmp_path / 's.db'}"],
@@ -220,6 +223,17 @@ def test_serve_prints_the_console_url_with_the_admin_token(tmp_path):
                 break
             time.sleep(0.1)
         assert (r.status_code, r.json()["role"]) == (200, "admin")
+        made = httpx.post(f"http://127.0.0.1:{port}/api/live-sessions", json={"algorithm": "coach"}, timeout=30).json()
+        with connect(f"ws://127.0.0.1:{port}/ws/watch/{made['session_id']}?token={quote(token, safe='')}",
+                     open_timeout=20) as ws:
+            ws.send('{"type": "pause"}')
+            assert json.loads(ws.recv(timeout=15))["detail"] == "watching is read-only"
+        with connect(f"ws://127.0.0.1:{port}/ws/live/{made['session_id']}?token={made['token']}", open_timeout=20) as ws:
+            assert json.loads(ws.recv(timeout=15))["type"] == "frame"
     finally:
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=30)
+    logged = log.read_text(errors="replace")
+    assert f"/ws/watch/{made['session_id']}?token=..." in logged and f"/ws/live/{made['session_id']}?token=..." in logged
+    after = logged[logged.index("Uvicorn running"):]  # the tokens are in the lines serve printed, and nowhere after
+    assert token not in after and quote(token, safe="") not in after and made["token"] not in after
