@@ -68,6 +68,8 @@ def register(subparsers) -> None:
     tb.add_argument("--algorithm", choices=ALGORITHMS, action="append", help="repeatable; default: both")
     tb.add_argument("--coach-config", metavar="JSON", help="COACH's settings to change (RealtimeCoachConfig fields)")
     tb.add_argument("--tamer-config", metavar="JSON", help="TAMER's settings to change (RealtimeTamerConfig fields)")
+    tb.add_argument("--no-unlearning", action="store_true",
+                    help="leave out the unlearning scenario (it keeps its own trainer whoever trains the table)")
     tb.add_argument("--ablation", action="store_true",
                     help="instead: the training runs for the reading and for each single piece added to or taken from "
                          "it (default --algorithm coach)")
@@ -82,7 +84,7 @@ def register(subparsers) -> None:
     c.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds per run (default 120)")
     c.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     c.add_argument("--coach-config", metavar="JSON", help="COACH's settings to change (RealtimeCoachConfig fields)")
-    _trainer_flag(c)
+    _trainer_flag(c, profiles=False)
     _reading_flags(c)
     c.set_defaults(handler=run_credit)
 
@@ -111,9 +113,16 @@ def register(subparsers) -> None:
     ev.set_defaults(handler=run_evaluate)
 
 
-def _trainer_flag(parser) -> None:
+def _trainer_flag(parser, profiles: bool = True) -> None:
     parser.add_argument("--trainer-config", metavar="JSON",
-                        help="the scripted trainer's settings to change (TrainerConfig fields), as JSON")
+                        help="the trainer's settings to change, as JSON (TrainerConfig fields for the scripted trainer, "
+                             "PersonConfig fields for a person profile)")
+    if profiles:
+        from study.robot.people import PROFILE_NOTES, TRAINERS
+
+        parser.add_argument("--trainer", choices=TRAINERS, default="scripted",
+                            help="who trains: scripted (default) or a person-like profile: "
+                                 + "; ".join(f"{k}: {v}" for k, v in PROFILE_NOTES.items()))
 
 
 def _reading_flags(parser) -> None:
@@ -169,10 +178,11 @@ def _agent_overrides(text: str | None, algorithm: str, flag: str) -> dict:
     return _overrides(text, RealtimeCoachConfig if algorithm == "coach" else RealtimeTamerConfig, flag)
 
 
-def _trainer_overrides(text: str | None) -> dict:
+def _trainer_overrides(text: str | None, profile: str = "scripted") -> dict:
+    from study.robot.people import PersonConfig
     from study.robot.trainers import TrainerConfig
 
-    return _overrides(text, TrainerConfig, "--trainer-config")
+    return _overrides(text, TrainerConfig if profile == "scripted" else PersonConfig, "--trainer-config")
 
 
 MAX_SECONDS = 3600.0  # an hour of simulated training; the paper trained each behaviour in under two minutes
@@ -206,16 +216,18 @@ def run_train(args) -> int:
     )
 
     agent = _agent_overrides(args.agent_config, args.algorithm, "--agent-config")
-    trainer = _trainer_overrides(args.trainer_config)
+    trainer = _trainer_overrides(args.trainer_config, args.trainer)
     names, configs, _ = _reading(args, {args.algorithm: agent})
     settings = RunSettings(behavior=args.behavior, algorithm=args.algorithm, seconds=args.seconds,
                            seed=args.seed, eval_episodes=args.episodes, agent=configs[args.algorithm], trainer=trainer,
-                           robot=configs["robot"], reading=args.reading, pieces=names)
+                           robot=configs["robot"], reading=args.reading, pieces=names, person=args.trainer)
     with tqdm(total=args.seconds, unit="sim s", file=sys.stderr, disable=args.no_progress, desc="train",
               bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} simulated s [{elapsed}<{remaining}]") as bar:
         r = run(settings, out=args.out, progress=lambda s: bar.update(min(s, bar.total - bar.n)))  # the last step may overshoot
     label = settings_label(args.reading, names, {args.algorithm: configs[args.algorithm], "robot": configs["robot"],
                                                  "trainer": trainer})
+    if args.trainer != "scripted":
+        label += f"; trainer {args.trainer}"
     print(json.dumps(r) if args.format == "json" else format_train(r, label, args.out))
     return 0
 
@@ -263,12 +275,13 @@ def run_table(args) -> int:
     _, _, robot = _reading(args, configs)  # checks the combination; table() builds it again per run
     common = dict(seeds=args.seeds, seconds=args.seconds, workers=args.workers,
                   behaviors=tuple(dict.fromkeys(args.behavior or BEHAVIORS)), algorithms=algorithms,
-                  agent_configs=configs, trainer_config=_trainer_overrides(args.trainer_config),
-                  first_seed=args.first_seed, reading=args.reading, robot_config=robot)
+                  agent_configs=configs, trainer_config=_trainer_overrides(args.trainer_config, args.trainer),
+                  first_seed=args.first_seed, reading=args.reading, robot_config=robot, person=args.trainer)
     if args.ablation:
         r = ablation(**common)
     else:
-        r = table(**common, with_=tuple(args.with_), without=tuple(args.without))
+        r = table(**common, with_=tuple(args.with_), without=tuple(args.without),
+                  unlearning_runs=not args.no_unlearning)
     print(json.dumps(r) if args.format == "json" else (format_ablation if args.ablation else format_table)(r))
     return 0
 

@@ -72,6 +72,7 @@ def drive(session: LiveSession, behavior: str, seconds: float, trainer, hands_rn
     hands = LocalHands(session, run.log)
     env = session.env
     takes_probs = "probs" in inspect.signature(trainer.watch).parameters
+    tend = getattr(trainer, "tend", None)  # a person's hands while the robot runs (study.robot.people)
 
     def tick(events):
         before = session.step
@@ -101,6 +102,8 @@ def drive(session: LiveSession, behavior: str, seconds: float, trainer, hands_rn
                 trainer.watch(gt, frame.action, t, env.dt, target, motion=env.command, **extra)
                 t += env.dt
                 over = lure is not None and lure.bout_over(hands, trainer, t)
+                if tend is not None:
+                    tend(hands, t, behavior)
                 landed = [Event("feedback", value) for _, value in trainer.due(t)]
                 if over:
                     break

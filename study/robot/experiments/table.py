@@ -46,9 +46,10 @@ def _ceiling_one(args) -> float:
     return ceiling(behavior, robot=robot)
 
 
-def _jobs(behaviors, algorithms, seeds, first_seed, seconds, configs, trainer_config, reading, names) -> list[RunSettings]:
+def _jobs(behaviors, algorithms, seeds, first_seed, seconds, configs, trainer_config, reading, names,
+          person="scripted") -> list[RunSettings]:
     return [RunSettings(behavior=b, algorithm=a, seed=s, seconds=seconds, agent=configs[a], trainer=trainer_config,
-                        robot=configs["robot"], reading=reading, pieces=tuple(names))
+                        robot=configs["robot"], reading=reading, pieces=tuple(names), person=person)
             for b in behaviors for a in algorithms for s in range(first_seed, first_seed + seeds)]
 
 
@@ -68,26 +69,30 @@ def _summary(runs, behaviors, algorithms) -> dict:
 
 def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=BEHAVIORS,
           algorithms=ALGORITHMS, agent_configs: dict | None = None, trainer_config: dict | None = None,
-          first_seed: int = 0, reading: str = "paper", with_=(), without=(), robot_config: dict | None = None) -> dict:
+          first_seed: int = 0, reading: str = "paper", with_=(), without=(), robot_config: dict | None = None,
+          person: str = "scripted", unlearning_runs: bool = True) -> dict:
     """All runs; returns {"runs": [...], "unlearning": [...], "summary": {...}, "wall_seconds"}.
 
     reading, with_, without: the reading's pieces (study.robot.readings); agent_configs ({"coach": {...},
     "tamer": {...}}) and robot_config override fields of the learners' and the robot's settings on
     top of them (also in the unlearning scenario); trainer_config: overrides of the training runs'
-    TrainerConfig. The ceiling depends on the robot's settings only."""
+    TrainerConfig (or, with `person`, a study.robot.people profile's PersonConfig); unlearning_runs=False leaves
+    out the unlearning scenario (its own trainer: the same whoever trains). The ceiling depends on the robot's
+    settings only."""
     t0 = time.perf_counter()
     names = pieces(reading, with_, without)
     configs = settings_of(names, {**(agent_configs or {}), "robot": robot_config or {}})
     trainer_config = dict(trainer_config or {})
     robot = settings_from(RobotConfig, configs["robot"])
-    jobs = _jobs(behaviors, algorithms, seeds, first_seed, seconds, configs, trainer_config, reading, names)
-    ujobs = [(a, s, configs[a], robot) for a in algorithms for s in range(first_seed, first_seed + seeds)]
+    jobs = _jobs(behaviors, algorithms, seeds, first_seed, seconds, configs, trainer_config, reading, names, person)
+    ujobs = [(a, s, configs[a], robot) for a in algorithms for s in range(first_seed, first_seed + seeds)
+             if unlearning_runs]
     with _pool(workers, len(jobs)) as pool:
         runs = list(pool.map(_train_one, jobs))
         unl = list(pool.map(_unlearn_one, ujobs))
         ceilings = dict(zip(behaviors, pool.map(_ceiling_one, [(b, robot) for b in behaviors])))
     summary = _summary(runs, behaviors, algorithms)
-    for a in algorithms:
+    for a in algorithms if unl else ():
         us = [u for u in unl if u["algorithm"] == a]
         given = [u for u in us if u["single_reward_given"]]
         summary[f"unlearning/{a}"] = {"stayed_before": sum(u["before"] == "nothing" for u in us),
@@ -98,13 +103,14 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=B
     return {"runs": runs, "unlearning": unl, "summary": summary, "ceiling": ceilings, "seeds": seeds, "seconds": seconds,
             "first_seed": first_seed, "threshold": THRESHOLD, "reading": reading, "pieces": list(names),
             "agent_configs": {a: configs[a] for a in algorithms}, "robot_config": configs["robot"],
-            "trainer_config": trainer_config, "wall_seconds": round(time.perf_counter() - t0, 1)}
+            "trainer_config": trainer_config, "person": person, "wall_seconds": round(time.perf_counter() - t0, 1)}
 
 
 def _label(result: dict) -> str:
     return settings_label(result.get("reading", "paper"), result.get("pieces", []),
                           {**result.get("agent_configs", {}), "robot": result.get("robot_config", {}),
-                           "trainer": result.get("trainer_config", {})})
+                           "trainer": result.get("trainer_config", {})}) + (
+        f"; trainer {result['person']}" if result.get("person", "scripted") != "scripted" else "")
 
 
 def format_table(result: dict) -> str:
@@ -146,7 +152,7 @@ def _toggles(reading: str) -> list[tuple[str, tuple, tuple]]:
 
 def ablation(reading: str = "paper", seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=BEHAVIORS,
              algorithms=("coach",), agent_configs: dict | None = None, trainer_config: dict | None = None,
-             first_seed: int = 0, robot_config: dict | None = None) -> dict:
+             first_seed: int = 0, robot_config: dict | None = None, person: str = "scripted") -> dict:
     """The training runs of `table` for the reading and for each single change of it (no unlearning, no ceiling).
 
     Returns {"variants": [{"label", "with", "without", "summary"}], ...}; the other arguments as for `table`."""
@@ -156,7 +162,7 @@ def ablation(reading: str = "paper", seeds: int = 10, seconds: float = 120.0, wo
     for label, with_, without in _toggles(reading):
         names = pieces(reading, with_, without)
         configs = settings_of(names, {**(agent_configs or {}), "robot": robot_config or {}})
-        batch = _jobs(behaviors, algorithms, seeds, first_seed, seconds, configs, trainer_config, reading, names)
+        batch = _jobs(behaviors, algorithms, seeds, first_seed, seconds, configs, trainer_config, reading, names, person)
         variants.append({"label": label, "with": list(with_), "without": list(without), "n": len(batch)})
         jobs += batch
     with _pool(workers, len(jobs)) as pool:
@@ -169,7 +175,7 @@ def ablation(reading: str = "paper", seeds: int = 10, seconds: float = 120.0, wo
     return {"reading": reading, "variants": variants, "seeds": seeds, "first_seed": first_seed, "seconds": seconds,
             "threshold": THRESHOLD, "behaviors": list(behaviors), "algorithms": list(algorithms),
             "agent_configs": dict(agent_configs or {}), "robot_config": dict(robot_config or {}),
-            "trainer_config": trainer_config, "wall_seconds": round(time.perf_counter() - t0, 1)}
+            "trainer_config": trainer_config, "person": person, "wall_seconds": round(time.perf_counter() - t0, 1)}
 
 
 def format_ablation(result: dict) -> str:
@@ -177,6 +183,8 @@ def format_ablation(result: dict) -> str:
     behaviors, first, n = result["behaviors"], result["first_seed"], result["seeds"]
     extra = settings_changed({**result["agent_configs"], "robot": result["robot_config"],
                               "trainer": result["trainer_config"]})
+    if result.get("person", "scripted") != "scripted":
+        extra += f"; trainer {result['person']}"
     lines = [f"{n} seeds ({first}-{first + n - 1}), {result['seconds']:g} simulated s each; mean success (runs "
              f"learned) per behaviour; single changes of the {result['reading']} reading; other settings changed: "
              f"{extra}.", ""]

@@ -20,6 +20,7 @@ from study.checks import settings_from
 from study.live import Event, LiveSession
 from study.robot.bouts import Lure, setup_bout
 from study.robot.learners import agent_config, save_agent
+from study.robot.people import person
 from study.robot.trainers import (
     BEHAVIORS,
     CURRICULA,
@@ -62,6 +63,9 @@ class RunSettings:
     """For the record: the reading (study.robot.readings) the overrides were built from; the overrides count."""
     pieces: tuple = ()
     """For the record: that reading's pieces, after any --with / --without."""
+    person: str = "scripted"
+    """Who trains: "scripted" (study.robot.trainers, `trainer` overriding TrainerConfig) or a person profile
+    (study.robot.people.PROFILES, `trainer` overriding PersonConfig)."""
 
     def robot_config(self) -> RobotConfig:
         return settings_from(RobotConfig, self.robot)
@@ -105,7 +109,11 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, re
     config = None if agent is not None else agent_config(settings.algorithm, **settings.agent)
     env = env if env is not None else TurtleBotEnv(config=settings.robot_config())
     session = LiveSession(settings.algorithm, settings.seed, config, agent=agent, env=env)
-    trainer = trainer_class(settings_from(TrainerConfig, settings.trainer), session.trainer_rng)
+    if settings.person == "scripted":
+        trainer = trainer_class(settings_from(TrainerConfig, settings.trainer), session.trainer_rng)
+    else:
+        trainer = person(settings.person, settings.trainer, session.trainer_rng)
+    tend = getattr(trainer, "tend", None)
     phases = CURRICULA[settings.behavior]
     total = sum(p.seconds for p in phases)
     curve, trail = [], []
@@ -135,6 +143,8 @@ def train(settings: RunSettings, agent=None, env: TurtleBotEnv | None = None, re
                     bin_n += 1
                 t += env.dt
                 over = lure is not None and lure.bout_over(env, trainer, t)
+                if tend is not None:
+                    tend(env, t, settings.behavior)
                 landed = [Event("feedback", value, t=when) for when, value in trainer.due(t)]
                 if over:
                     break
