@@ -39,6 +39,8 @@ class Credit:
     """COACH: the decay of the eligibility trace used (0.95 or 0.9999); TAMER: None."""
     shares: tuple[tuple[int, float], ...] = ()
     """TAMER: (decisions back, share of the delay density) for every decision credited."""
+    action: int | None = None
+    """The action of the decision credited (`back`), which a page can show the person; None: not reported."""
 
 
 def flush_subnormal(a: np.ndarray) -> None:

@@ -29,6 +29,23 @@ the 0.9999 trace (per feature, the actions last taken while it was active, each 
 most once: "reinforce a long history of behaviours" without the blow-up).
 alpha = 0.1 is the authors' value.
 
+The `live` reading (study.robot.readings) changes four things, each a setting whose
+default is Algorithm 1's, so the `paper` and `authors` readings are untouched:
+- hold = H > 1: a sampled action is held for H decisions before the next is drawn, so
+  the motion a person judges over a few hundred milliseconds is one decision of the
+  policy, not a blend of ten;
+- credit = "window": a press's +1 / -1 is credited evenly to the decisions window[0] to
+  window[1] steps back (the reaction time a person actually has, plus the motion they
+  judged), instead of the one decision d back and the 0.95 trace behind it:
+      params <- params + alpha f mean_{i in window} g(s_{t-i}, a_{t-i})
+  (a +4 still uses the long trace);
+- update = "policy_gradient" (grad log pi, already a setting): a press that lands on
+  an action the person did not judge, drawn from pi, moves the policy by zero in
+  expectation, where the preference update reinforces whatever pi already does;
+- step = "normalized": each decision's gradient is divided by 1 + |x|^2, so a press
+  moves the credited states' log-probabilities by about alpha whatever the number of
+  active features (stable at alpha ~ 1, which the raw step is not).
+
 Bias trace: under an accumulating 0.95 trace the always-on bias collects about 20
 gradients, so one press moves theta_a by about alpha * 20 = 2 and tanh(theta_a)
 saturates within a few presses; its gradient 1 - tanh^2 then vanishes and the
@@ -86,6 +103,14 @@ class RealtimeCoachConfig:
     greedy: bool = False
     """Act greedily instead of sampling from pi while training (the authors' robot did; the paper
     samples). Evaluation is greedy either way."""
+    hold: int = 1
+    """Decisions a sampled action is held for before the next draw (1: a new draw every decision, the paper)."""
+    credit: str = "trace"
+    """"trace" (Algorithm 1: the decision `delay` back and the traces) or "window" (see the module docstring)."""
+    window: tuple[int, int] = (6, 30)
+    """credit="window": the first and last decision back a +1 / -1 is spread over (6-30: 0.2-1.0 s)."""
+    step: str = "fixed"
+    """"fixed": alpha times the gradient (the paper); "normalized": each gradient over 1 + |x|^2."""
 
     def __post_init__(self):
         check_range("alpha", self.alpha, 0.0, 10.0)
@@ -99,6 +124,12 @@ class RealtimeCoachConfig:
         check_choice("bias_trace", self.bias_trace, ("trace", "replacing"))
         check_range("bias_init", self.bias_init, 0.0, 10.0)
         check_flag("greedy", self.greedy)
+        check_range("hold", self.hold, 1, 300, integer=True)
+        check_choice("credit", self.credit, ("trace", "window"))
+        check_pair("window", self.window)
+        check_range("window[0]", self.window[0], 0, 300, integer=True)
+        check_range("window[1]", self.window[1], self.window[0], 300, integer=True)
+        check_choice("step", self.step, ("fixed", "normalized"))
 
 
 class RealtimeCoach:
@@ -114,7 +145,9 @@ class RealtimeCoach:
         n_l = len(config.lambdas)
         self.eW = np.zeros((n_l, n_actions, n_features))
         self.etheta = np.zeros((n_l, n_actions))
-        self.history: deque = deque(maxlen=config.delay + 1)
+        span = max(config.delay, config.window[1]) if config.credit == "window" else config.delay
+        self.history: deque = deque(maxlen=span + 1)
+        self.held, self.held_left = None, 0
 
     # ------------------------------------------------------------------ acting
     def probs(self, x: np.ndarray) -> np.ndarray:
@@ -126,7 +159,13 @@ class RealtimeCoach:
         `probs`: `self.probs(x)` when the caller has just computed it (a live session shows them)."""
         greedy = self.config.greedy if greedy is None else greedy
         p = self.probs(x) if probs is None else probs
-        a = int(np.argmax(p)) if greedy else int(sample(p, self.rng))
+        if greedy:
+            a, self.held_left = int(np.argmax(p)), 0
+        elif self.held_left > 0:  # hold > 1: the action drawn last is still held
+            a, self.held_left = self.held, self.held_left - 1
+        else:
+            a = int(sample(p, self.rng))
+            self.held, self.held_left = a, self.config.hold - 1
         self.history.append((np.asarray(x, dtype=float), a))
         return a
 
@@ -138,6 +177,8 @@ class RealtimeCoach:
         coef[a] = 1.0
         if self.config.update == "policy_gradient":
             coef -= self.probs(x)
+        if self.config.step == "normalized":
+            coef /= 1.0 + float(x @ x)
         return coef[:, None] * x[None, :], coef * self.model.bias_grad()
 
     def _replacing(self, k: int) -> bool:
@@ -154,7 +195,7 @@ class RealtimeCoach:
         values = [value for _, value in presses]
         if len(self.history) <= self.config.delay:
             return Credit(float(sum(values)), None, None) if values else None  # no decision d steps back yet
-        x, a = self.history[0]
+        x, a = self.history[-1 - self.config.delay]
         gW, gth = self.gradient(x, a)
         for k, lam in enumerate(self.config.lambdas):
             if self._replacing(k):
@@ -173,11 +214,35 @@ class RealtimeCoach:
             return None
         f = float(sum(values))
         k = self.select_trace(values)
+        if k == 0 and self.config.credit == "window":
+            return self.learn_window(f)
         probs = tuple(self.probs(x))
         if f != 0.0:
             self.model.W += self.config.alpha * f * self.eW[k]
             self.model.theta += self.config.alpha * f * self.etheta[k]
-        return Credit(f, self.config.delay, probs, trace=self.config.lambdas[k])
+        return Credit(f, self.config.delay, probs, trace=self.config.lambdas[k], action=a)
+
+    def learn_window(self, f: float) -> Credit | None:
+        """credit="window": params += alpha f mean_i g(s_{t-i}, a_{t-i}) over the window's decisions.
+
+        The Credit names the window's most frequent action and the middle of its decisions in it."""
+        first, last = self.config.window
+        held = list(self.history)[::-1][first:last + 1]  # decisions `first` .. `last` back, nearest first
+        if not held:
+            return Credit(f, None, None)
+        gW, gth = np.zeros_like(self.model.W), np.zeros_like(self.model.theta)
+        for x, a in held:
+            w, th = self.gradient(x, a)
+            gW += w
+            gth += th
+        top = max(set(a for _, a in held), key=[a for _, a in held].count)
+        backs = [first + i for i, (_, a) in enumerate(held) if a == top]
+        middle = backs[len(backs) // 2]
+        probs = tuple(self.probs(held[middle - first][0]))
+        if f != 0.0:
+            self.model.W += self.config.alpha * f * gW / len(held)
+            self.model.theta += self.config.alpha * f * gth / len(held)
+        return Credit(f, middle, probs, trace=None, action=top)
 
     def reset_traces(self, now: float | None = None) -> None:
         """Pause / continue: forget the traces and the delay queue (the authors did so per episode).
@@ -186,6 +251,7 @@ class RealtimeCoach:
         self.eW[:] = 0.0
         self.etheta[:] = 0.0
         self.history.clear()
+        self.held, self.held_left = None, 0
 
     # -------------------------------------------------------------- loading
     @classmethod

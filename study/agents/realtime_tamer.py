@@ -155,7 +155,7 @@ class RealtimeTamer:
             return Credit(float(sum(h for _, h in presses)), None, None)
         i = n - 1 - int(np.argmax(shares[::-1]))  # the largest share, the latest on ties
         return Credit(float(sum(h for _, h in presses)), n - 1 - i, tuple(self.probs(self.pending[i].x)),
-                      shares=credited[::-1])
+                      shares=credited[::-1], action=self.pending[i].action)
 
     def fit(self, x: np.ndarray, a: int, label: float) -> None:
         """One gradient-descent step of R(x, a) towards label."""

@@ -1,4 +1,9 @@
-"""The robot case study's two readings: the paper's text, and the authors' public robot code.
+"""The robot case study's readings: the paper's text, the authors' public robot code, and `live`.
+
+`live` is not a reading of the paper's text but the configuration of COACH that people
+can teach in a few minutes (issue 28): still COACH, a softmax policy moved along its own
+gradient by the presses alone, with four changes (its pieces, below) measured one by one
+in docs/results.md.
 
 A reading is a named bundle of settings that exist anyway: fields of RealtimeCoachConfig
 ("coach"), RealtimeTamerConfig ("tamer") and RobotConfig ("robot"). "paper" changes
@@ -29,11 +34,21 @@ PIECES: dict[str, dict] = {
     "command": {"robot": {"command_period": 0.2}},
     # the trace as coded: the decay is computed and never stored, so nothing decays
     "trace-as-coded": {"coach": {"trace": "replacing", "lambdas": (1.0, 1.0)}},
+    # the live reading's changes (study.agents.realtime_coach's docstring says why each):
+    # each sampled action held for 8 decisions (0.26 s), so a person sees the motion the policy chose
+    "hold": {"coach": {"hold": 8}},
+    # a +1 / -1 spread evenly over the decisions 0.2-1.0 s before it lands
+    "window": {"coach": {"credit": "window", "window": (6, 30)}},
+    # grad log pi: a press landing on an action drawn from pi moves it by zero in expectation
+    "advantage": {"coach": {"update": "policy_gradient"}},
+    # each gradient over 1 + |x|^2, so a step of about alpha = 1 per press is stable
+    "normalized": {"coach": {"step": "normalized", "alpha": 1.0}},
 }
 
 READINGS: dict[str, tuple[str, ...]] = {
     "paper": (),
     "authors": ("greedy", "tiles", "trace", "delay", "speed", "command"),
+    "live": ("hold", "window", "advantage", "normalized"),
 }
 
 
