@@ -173,3 +173,58 @@ def test_on_the_tiles_one_press_moves_the_credited_preference_by_about_alpha_tim
     change = a.model.values(x) - before
     assert x.sum() == 3
     assert change[ROTATE_CCW] == pytest.approx(0.1 * 3 + np.tanh(0.1)) and not np.delete(change, ROTATE_CCW).any()
+
+
+# ---------------------------------------------------------------- the live reading's settings (issue 28)
+def test_hold_keeps_each_sampled_action_for_hold_decisions():
+    a = agent(hold=4)
+    picks = [a.act(X0) for _ in range(40)]
+    for i in range(0, 40, 4):  # each draw is held for 4 decisions, then a new draw
+        assert len(set(picks[i:i + 4])) == 1
+    assert len(set(picks)) > 1
+    a.reset_traces()           # a pause ends the hold: the next decision is a fresh draw
+    assert a.held_left == 0
+
+
+def test_window_credit_spreads_a_press_evenly_over_the_window_on_a_constructed_history():
+    """History, oldest first: (X0, 2) (X0, 2) (X1, 0) (X1, 1); window (1, 2): the decisions 1 and 2 back,
+    (X1, 0) and (X0, 2). Preference gradient: W[a] += alpha f x / 2 for each, theta[a] += alpha f / 2."""
+    a = agent(credit="window", window=(1, 2))
+    a.history.extend([(X0, 2), (X0, 2), (X1, 0), (X1, 1)])
+    c = a.learn([(0.0, -1.0)], 0.0)
+    expect_W = np.zeros((3, 2))
+    expect_W[0] = -0.5 * X1 / 2
+    expect_W[2] = -0.5 * X0 / 2
+    np.testing.assert_allclose(a.model.W, expect_W)
+    np.testing.assert_allclose(a.model.theta, [-0.25, 0, -0.25])
+    assert c.feedback == -1.0 and c.trace is None and c.action in (0, 2) and c.back in (1, 2)
+
+
+def test_window_credit_names_the_windows_most_frequent_action_and_its_middle_decision():
+    a = agent(credit="window", window=(0, 3))
+    a.history.extend([(X0, 1), (X0, 1), (X0, 1), (X1, 0)])  # 0 back: action 0; 1-3 back: action 1
+    c = a.learn([(0.0, 1.0)], 0.0)
+    assert (c.action, c.back) == (1, 2)
+
+
+def test_a_plus4_under_window_credit_still_uses_the_long_trace():
+    w, t = agent(credit="window", window=(0, 3), lambdas=(0.5, 0.9)), agent(lambdas=(0.5, 0.9))
+    for a in (w, t):
+        a.history.extend([(X0, 2), (X1, 0)])
+        a.learn([(0.0, 4.0)], 0.0)
+    np.testing.assert_allclose(w.model.W, t.model.W)
+
+
+def test_normalized_step_divides_each_gradient_by_one_plus_the_squared_norm():
+    raw, norm = agent(), agent(step="normalized")
+    for a in (raw, norm):
+        a.history.extend([(X0, 2), (X1, 0)])
+        a.learn([(0.0, 1.0)], 0.0)
+    np.testing.assert_allclose(norm.model.W, raw.model.W / (1 + X0 @ X0))
+    np.testing.assert_allclose(norm.model.theta, raw.model.theta / (1 + X0 @ X0))
+
+
+def test_the_live_settings_are_checked():
+    for bad in ({"hold": 0}, {"credit": "somewhere"}, {"window": (5, 2)}, {"step": "huge"}):
+        with pytest.raises(ValueError):
+            agent(**bad)
