@@ -45,6 +45,8 @@ def register(subparsers) -> None:
                         "as in the authors' HumanFeedbackEnvironment")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                    help="threads to spread the pairs over (default: up to 2); results do not depend on it")
+    p.add_argument("--cluster", metavar="ADDRESS",
+                   help="run the pairs on the Dask scheduler at ADDRESS (e.g. tcp://10.0.0.5:8786); the same results")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
 
@@ -91,8 +93,13 @@ def run(args) -> int:
     settings = settings_from_args(args)
     out = out_folder(args.out)
     total = settings.runs * settings.episodes * len(settings.agents) * len(settings.strategies)
+    from study.cluster import ClusterError
+
     with tqdm(total=total, unit="ep", file=sys.stderr, disable=args.no_progress, desc="cliff") as bar:
-        result = run_cliff(settings, progress=bar.update, workers=args.workers)
+        try:
+            result = run_cliff(settings, progress=bar.update, workers=args.workers, cluster=args.cluster)
+        except ClusterError as exc:
+            raise UsageError(f"--cluster: {exc}") from None
     try:
         write_results(result, out)
     except OSError as exc:

@@ -38,8 +38,25 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the simulation (default 0)")
     p.add_argument("--format", choices=("md", "json"), default="md", help="what to print (default md)")
     p.add_argument("--out", metavar="DIR", help="also write power.json and the figure power.png/.svg here")
+    p.add_argument("--cluster", metavar="ADDRESS",
+                   help="simulate the sizes on the Dask scheduler at ADDRESS (e.g. tcp://10.0.0.5:8786); the same results")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(handler=run)
+
+
+def power_of_size(job):
+    """One sample size: its simulated studies (seeded by its own SeedSequence) and the tests' rejection rates;
+    the same wherever it runs (here, or on a --cluster worker)."""
+    import numpy as np
+
+    from analysis.dog.power import rejection_rates
+    from study.dog.power import simulate_studies
+
+    protocol, model, n, reps, seq, measure, alpha, alternatives = job
+    studies = simulate_studies(protocol, model, n, reps, np.random.default_rng(seq),
+                               only=(measure.phase, measure.episode, measure.step))
+    measured = studies.measured(measure.phase, measure.episode, measure.step)
+    return rejection_rates(measured, alpha=alpha, alternatives=alternatives)
 
 
 def _sizes(text: str) -> list[int]:
@@ -91,11 +108,10 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     from tqdm import tqdm
 
-    from analysis.dog.power import rejection_rates, to_json, to_markdown
+    from analysis.dog.power import to_json, to_markdown
     from analysis.facts import facts_from
     from analysis.load import Measure
     from server.reports.answers import protocol_from
-    from study.dog.power import simulate_studies
     from study.dog.trainers import model_for
 
     protocol = protocol_from(args.protocol)
@@ -110,14 +126,23 @@ def run(args: argparse.Namespace) -> int:
         model = model_for(args.trainer)
     measure = Measure(episode=facts.final_episode, step=facts.first_step)
     bar = tqdm(total=len(sizes), unit="size", file=sys.stderr, disable=args.no_progress or None)
-    results = []
+    jobs = [(protocol, model, n, args.reps, seq, measure, args.alpha, facts.alternatives)
+            for n, seq in zip(sizes, np.random.SeedSequence(args.seed).spawn(len(sizes)))]
     try:
-        for n, seq in zip(sizes, np.random.SeedSequence(args.seed).spawn(len(sizes))):
-            studies = simulate_studies(protocol, model, n, args.reps, np.random.default_rng(seq),
-                                       only=(measure.phase, measure.episode, measure.step))
-            measured = studies.measured(measure.phase, measure.episode, measure.step)
-            results.append(rejection_rates(measured, alpha=args.alpha, alternatives=facts.alternatives))
-            bar.update()
+        if args.cluster:
+            from study.cluster import ClusterError, runner
+
+            try:
+                with runner(args.cluster) as pool:
+                    results = pool.map(power_of_size, jobs)
+            except ClusterError as exc:
+                raise UsageError(f"--cluster: {exc}") from None
+            bar.update(len(jobs))
+        else:
+            results = []
+            for job in jobs:
+                results.append(power_of_size(job))
+                bar.update()
     finally:
         bar.close()
     data = to_json(results, alpha=args.alpha, trainer=args.trainer, reps=args.reps, seed=args.seed,

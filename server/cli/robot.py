@@ -100,8 +100,12 @@ def register(subparsers) -> None:
     lv.add_argument("--session", metavar="SESSION_ID", help="drive this existing session (with its --token)")
     lv.add_argument("--token", help="the session's token with --session; otherwise a token allowed to create one")
     lv.add_argument("--reading", choices=tuple(READINGS), default="paper",
-                    help="for a new session: paper (default) or authors (docs/robot.md)")
+                    help="for a new session: paper (default), authors or live (docs/robot.md)")
     lv.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
+    from study.robot.people import TRAINERS
+
+    lv.add_argument("--trainer", choices=TRAINERS, default="scripted",
+                    help="who trains: scripted (default) or a person-like profile (see robot table --help)")
     lv.set_defaults(handler=run_live)
 
     ev = sub.add_parser("evaluate", help="score a live session's robot as it is now (greedy, fresh placements)")
@@ -276,12 +280,18 @@ def run_table(args) -> int:
     common = dict(seeds=args.seeds, seconds=args.seconds, workers=args.workers,
                   behaviors=tuple(dict.fromkeys(args.behavior or BEHAVIORS)), algorithms=algorithms,
                   agent_configs=configs, trainer_config=_trainer_overrides(args.trainer_config, args.trainer),
-                  first_seed=args.first_seed, reading=args.reading, robot_config=robot, person=args.trainer)
-    if args.ablation:
-        r = ablation(**common)
-    else:
-        r = table(**common, with_=tuple(args.with_), without=tuple(args.without),
-                  unlearning_runs=not args.no_unlearning)
+                  first_seed=args.first_seed, reading=args.reading, robot_config=robot, person=args.trainer,
+                  cluster=args.cluster)
+    from study.cluster import ClusterError
+
+    try:
+        if args.ablation:
+            r = ablation(**common)
+        else:
+            r = table(**common, with_=tuple(args.with_), without=tuple(args.without),
+                      unlearning_runs=not args.no_unlearning)
+    except ClusterError as exc:
+        raise UsageError(f"--cluster: {exc}") from None
     print(json.dumps(r) if args.format == "json" else (format_ablation if args.ablation else format_table)(r))
     return 0
 

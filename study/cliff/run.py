@@ -89,18 +89,34 @@ def run_pair(settings: CliffSettings, strategy_name: str, agent_name: str,
     return play_pair(settings, strategy_name, agent_name, compiled.train if loop is None else loop, progress)
 
 
+def _pair_on_worker(args):
+    """One pair on a cluster's worker (no progress callback crosses processes)."""
+    settings, strategy_name, agent_name = args
+    return run_pair(settings, strategy_name, agent_name)
+
+
 def run_cliff(settings: CliffSettings, progress: Callable[[int], None] | None = None,
-              workers: int = 1) -> CliffResult:
+              workers: int = 1, cluster: str | None = None) -> CliffResult:
     """Train every (strategy, agent) pair of `settings`; `progress(n)` hears of finished episodes.
 
     With workers > 1 the pairs run in that many threads (the compiled loop releases the
     GIL, and threads share one copy of the compiled code); each pair's result depends
-    only on the settings, so the steps are the same either way.
+    only on the settings, so the steps are the same either way. `cluster`: a Dask scheduler's
+    address (study.cluster): the pairs run on its workers instead, with the same steps; `progress`
+    then hears of each pair's episodes when the pair is done.
     """
     result = CliffResult(settings)
     pairs = [(st, ag) for st in settings.strategies for ag in settings.agents]
     began = time.perf_counter()
-    if workers <= 1 or len(pairs) == 1:
+    if cluster:
+        from study.cluster import runner
+
+        with runner(cluster) as pool:
+            done = pool.map(_pair_on_worker, [(settings, st, ag) for st, ag in pairs])
+        outcomes = dict(zip(pairs, done))
+        if progress is not None:
+            progress(settings.runs * settings.episodes * len(pairs))
+    elif workers <= 1 or len(pairs) == 1:
         outcomes = {(st, ag): run_pair(settings, st, ag, progress) for st, ag in pairs}
     else:
         lock = threading.Lock()

@@ -1,19 +1,19 @@
 """The case-study table: every behaviour x algorithm x seed, plus the unlearning scenario.
 
-Runs are independent, so they are spread over worker processes. The markdown output
+Runs are independent, so they are spread over worker processes, or over a Dask cluster's
+workers (`cluster`: its scheduler's address; study.cluster), with the same results. The markdown output
 is what docs/results.md quotes. `ablation` runs the table's training runs once per
 single change of a reading (study.robot.readings: one piece added to or taken from it).
 """
 
 from __future__ import annotations
 
-import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from study.checks import settings_from
+from study.cluster import runner
 from study.robot.experiments.ceiling import ceiling
 from study.robot.experiments.train import (
     THRESHOLD,
@@ -53,10 +53,6 @@ def _jobs(behaviors, algorithms, seeds, first_seed, seconds, configs, trainer_co
             for b in behaviors for a in algorithms for s in range(first_seed, first_seed + seeds)]
 
 
-def _pool(workers: int, jobs: int) -> ProcessPoolExecutor:
-    return ProcessPoolExecutor(max_workers=max(1, min(workers, jobs, os.cpu_count() or 1)))  # forks all up front
-
-
 def _summary(runs, behaviors, algorithms) -> dict:
     summary = {}
     for b in behaviors:
@@ -70,7 +66,7 @@ def _summary(runs, behaviors, algorithms) -> dict:
 def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=BEHAVIORS,
           algorithms=ALGORITHMS, agent_configs: dict | None = None, trainer_config: dict | None = None,
           first_seed: int = 0, reading: str = "paper", with_=(), without=(), robot_config: dict | None = None,
-          person: str = "scripted", unlearning_runs: bool = True) -> dict:
+          person: str = "scripted", unlearning_runs: bool = True, cluster: str | None = None) -> dict:
     """All runs; returns {"runs": [...], "unlearning": [...], "summary": {...}, "wall_seconds"}.
 
     reading, with_, without: the reading's pieces (study.robot.readings); agent_configs ({"coach": {...},
@@ -78,7 +74,7 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=B
     top of them (also in the unlearning scenario); trainer_config: overrides of the training runs'
     TrainerConfig (or, with `person`, a study.robot.people profile's PersonConfig); unlearning_runs=False leaves
     out the unlearning scenario (its own trainer: the same whoever trains). The ceiling depends on the robot's
-    settings only."""
+    settings only. `cluster`: a Dask scheduler's address to run on instead of `workers` local processes."""
     t0 = time.perf_counter()
     names = pieces(reading, with_, without)
     configs = settings_of(names, {**(agent_configs or {}), "robot": robot_config or {}})
@@ -87,9 +83,9 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=B
     jobs = _jobs(behaviors, algorithms, seeds, first_seed, seconds, configs, trainer_config, reading, names, person)
     ujobs = [(a, s, configs[a], robot) for a in algorithms for s in range(first_seed, first_seed + seeds)
              if unlearning_runs]
-    with _pool(workers, len(jobs)) as pool:
-        runs = list(pool.map(_train_one, jobs))
-        unl = list(pool.map(_unlearn_one, ujobs))
+    with runner(cluster, workers, len(jobs)) as pool:
+        runs = pool.map(_train_one, jobs)
+        unl = pool.map(_unlearn_one, ujobs)
         ceilings = dict(zip(behaviors, pool.map(_ceiling_one, [(b, robot) for b in behaviors])))
     summary = _summary(runs, behaviors, algorithms)
     for a in algorithms if unl else ():
@@ -152,7 +148,8 @@ def _toggles(reading: str) -> list[tuple[str, tuple, tuple]]:
 
 def ablation(reading: str = "paper", seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=BEHAVIORS,
              algorithms=("coach",), agent_configs: dict | None = None, trainer_config: dict | None = None,
-             first_seed: int = 0, robot_config: dict | None = None, person: str = "scripted") -> dict:
+             first_seed: int = 0, robot_config: dict | None = None, person: str = "scripted",
+             cluster: str | None = None) -> dict:
     """The training runs of `table` for the reading and for each single change of it (no unlearning, no ceiling).
 
     Returns {"variants": [{"label", "with", "without", "summary"}], ...}; the other arguments as for `table`."""
@@ -165,8 +162,8 @@ def ablation(reading: str = "paper", seeds: int = 10, seconds: float = 120.0, wo
         batch = _jobs(behaviors, algorithms, seeds, first_seed, seconds, configs, trainer_config, reading, names, person)
         variants.append({"label": label, "with": list(with_), "without": list(without), "n": len(batch)})
         jobs += batch
-    with _pool(workers, len(jobs)) as pool:
-        runs = list(pool.map(_train_one, jobs))
+    with runner(cluster, workers, len(jobs)) as pool:
+        runs = pool.map(_train_one, jobs)
     start = 0
     for v in variants:
         n = v.pop("n")
