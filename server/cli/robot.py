@@ -63,6 +63,9 @@ def register(subparsers) -> None:
     tb.add_argument("--first-seed", type=int, default=0, help="the first of them (default 0: seeds 0..N-1)")
     tb.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds per run (default 120)")
     tb.add_argument("--workers", type=int, default=2, help="processes running seeds in parallel (default 2)")
+    tb.add_argument("--cluster", metavar="ADDRESS",
+                    help="run the runs on the Dask scheduler at ADDRESS (e.g. tcp://10.0.0.5:8786) instead of --workers "
+                         "local processes; the same results (docs/robot.md)")
     tb.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     tb.add_argument("--behavior", choices=BEHAVIORS, action="append", help="repeatable; default: all five")
     tb.add_argument("--algorithm", choices=ALGORITHMS, action="append", help="repeatable; default: both")
@@ -131,7 +134,8 @@ def _trainer_flag(parser, profiles: bool = True) -> None:
 
 def _reading_flags(parser) -> None:
     parser.add_argument("--reading", choices=tuple(READINGS), default="paper",
-                        help="paper (the paper's text, default) or authors (their public robot code); docs/robot.md")
+                        help="paper (the paper's text, default), authors (their public robot code) or live (the COACH people "
+                             "can teach in a few minutes); docs/robot.md")
     parser.add_argument("--with", dest="with_", choices=tuple(PIECES), action="append", default=[], metavar="PIECE",
                         help=f"add one piece of a reading (repeatable): {', '.join(PIECES)}")
     parser.add_argument("--without", choices=REMOVABLE, action="append", default=[], metavar="PIECE",
@@ -336,7 +340,8 @@ def run_live(args) -> int:
             session_id, token = made["session_id"], made["token"]
         else:
             session_id, token = args.session, args.token
-        r = drive(args.url, session_id, token, args.behavior, args.seconds, args.seed, clock=args.clock)
+        r = drive(args.url, session_id, token, args.behavior, args.seconds, args.seed, clock=args.clock,
+                  person=None if args.trainer == "scripted" else args.trainer)
     except (LiveError, OSError) as exc:  # httpx's and websockets' errors are OSErrors or say why
         raise UsageError(f"live session at {args.url}: {exc}") from None
     except Exception as exc:

@@ -167,7 +167,7 @@ class Driver:
 
     def _flush_soon(self) -> None:
         batch = self._batch(final=False)
-        acks = [ack_json(o.event.value, o.step) for _, o in batch.events if o.event.kind == "feedback"]
+        acks = [ack_json(o.event.value, o.step, o.credit) for _, o in batch.events if o.event.kind == "feedback"]
         future = self.runner.writer.submit(batch)
         self.pending.add(future)
         future.add_done_callback(lambda f: self._committed(f, acks))

@@ -19,9 +19,9 @@ import numpy as np
 import orjson
 
 from study.live import Event, Frame
-from study.robot.turtlebot import ACTIONS
+from study.robot.turtlebot import ACTIONS, DT
 
-__all__ = ["BadMessage", "parse", "frame_json", "ack_json", "error_json", "png_data_url", "MAX_BYTES", "Close",
+__all__ = ["BadMessage", "parse", "frame_json", "ack_json", "CREDITED", "error_json", "png_data_url", "MAX_BYTES", "Close",
            "BAD_TOKEN", "UNKNOWN_SESSION", "DRIVEN", "FULL", "DATABASE_UNAVAILABLE", "SHUTTING_DOWN"]
 
 MAX_BYTES = 512
@@ -95,8 +95,17 @@ def frame_json(frame: Frame, camera: str | None = None) -> str:
     return orjson.dumps(message).decode()
 
 
-def ack_json(value: float, step: int) -> str:
-    return orjson.dumps({"type": "ack", "value": int(value), "step": int(step)}).decode()
+CREDITED = ("driving forward", "backing up", "turning right", "turning left", "standing still")
+"""How the page names each action (ACTIONS' order) when it says what a press was credited to."""
+
+
+def ack_json(value: float, step: int, credit=None) -> str:
+    """An acknowledged press; with the learner's Credit (study.agents.feedback) naming the decision credited,
+    also `credited`: {"action": words, "seconds": how long before the press landed} (the page's indicator)."""
+    message = {"type": "ack", "value": int(value), "step": int(step)}
+    if credit is not None and credit.action is not None and credit.back is not None:
+        message["credited"] = {"action": CREDITED[credit.action], "seconds": round(float(credit.back) * DT, 2)}
+    return orjson.dumps(message).decode()
 
 
 def error_json(detail: str, of: str | None) -> str:

@@ -23,8 +23,10 @@ class LiveCreate(BaseModel):
     seed: whole_number(ge=0, lt=2**31) | None = Field(
         None, description="Seeds the scene and the learner; the server picks one if absent.")
     label: str | None = Field(None, max_length=128, description="A name for the researcher's records.")
-    reading: Literal["paper", "authors"] = Field("paper", description="The robot as the paper's text describes it, "
-                                                 "or as the authors' public code runs it (docs/robot.md).")
+    reading: Literal["paper", "authors", "live"] = Field(
+        "paper", description="The robot as the paper's text describes it, as the authors' public code runs it, "
+                             "or `live`: the COACH people can teach in a few minutes (the /live/ page's default; "
+                             "docs/robot.md).")
 
 
 class LiveCreated(BaseModel):

@@ -59,7 +59,8 @@ def study_out(protocol: RobotProtocol) -> dict:
     """What the page renders of a robot study's protocol (RobotStudyOut's fields)."""
     return dict(behavior=protocol.behavior, objects=protocol.objects, budget_seconds=protocol.budget_seconds,
                 practice_seconds=protocol.practice_seconds, test_episodes=protocol.test_episodes,
-                playback_speed=protocol.playback_speed, texts=protocol.page_texts())
+                playback_speed=protocol.playback_speed, credit_indicator=protocol.credit_indicator,
+                texts=protocol.page_texts())
 
 
 @router.get("", response_model=RobotStudyOut)
@@ -117,7 +118,7 @@ def _then_state(step):
         participant = participant_of(session, participant_id, token, "robot")
         protocol = served_of(session, studies, participant).protocol
         if step is not None:
-            step(session=session, participant=participant, token=token)
+            step(session=session, participant=participant, token=token, protocol=protocol)
         return _state(session, participant, token, protocol, prolific_url)
 
     return work
@@ -139,7 +140,8 @@ async def get_state(participant_id: str, db: DatabaseDep, token: TokenDep, studi
 
 
 _TRAINING = _then_state(service.start_training)
-_TEST = _then_state(lambda *, session, participant, token: service.start_test(session=session, participant=participant))
+_TEST = _then_state(lambda *, session, participant, token, protocol: service.start_test(session=session,
+                                                                                       participant=participant))
 
 
 @router.post("/participants/{participant_id}/training", response_model=RobotState,

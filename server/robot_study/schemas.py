@@ -90,4 +90,5 @@ class RobotStudyOut(BaseModel):
     practice_seconds: float
     test_episodes: int
     playback_speed: float
+    credit_indicator: bool = Field(False, description="Show what each press was credited to (the ack's `credited`).")
     texts: dict = Field(description="Every text of the page, the figures filled in ({algorithm} waits for the end).")

@@ -119,8 +119,9 @@ def state(*, session: Session, participant: ParticipantRecord, token: str, proto
     return out
 
 
-def start_training(*, session: Session, participant: ParticipantRecord, token: str) -> bool:
-    """Practice -> training: the training session, with the assigned algorithm and the budget. False: already."""
+def start_training(*, session: Session, participant: ParticipantRecord, token: str, protocol: RobotProtocol) -> bool:
+    """Practice -> training: the training session, with the assigned algorithm, the protocol's reading and the
+    budget. False: already."""
     run = _run(session, participant, lock=True)
     if run.phase != "practice":
         return False
@@ -128,7 +129,8 @@ def start_training(*, session: Session, participant: ParticipantRecord, token: s
         raise Conflict(PRACTICE_NOT_OVER)
     training, _ = store.new_session(session=session, algorithm=participant.condition, seed=None,
                                     label=f"robot study {participant.id} training", limit_step=run.budget_step,
-                                    token=live_token(token, "training"), setup=_setup(run.behavior))
+                                    token=live_token(token, "training"), setup=_setup(run.behavior),
+                                    reading=protocol.reading)
     run.training_session_id, run.phase, run.updated_at = training.id, "training", utcnow()
     return True
 

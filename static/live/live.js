@@ -16,7 +16,8 @@ const ALGORITHMS = { coach: "Real-time COACH", tamer: "TAMER" };
 const PENDING_MS = 1000; // how long a sent pause or mode change outranks older frames
 
 const store = storage("coachlab:live");
-const panel = new Panel();
+// What a press was credited to, shown for a moment after its ack (on unless ?credit=off)
+const panel = new Panel({ showCredit: new URLSearchParams(location.search).get("credit") !== "off" });
 const arena = new ArenaView($("#arena"), { onPlace: place });
 let socket = null;
 let frame = null;       // the latest frame from the server
@@ -33,6 +34,7 @@ function query() {
   if (q.get("algorithm")) body.algorithm = q.get("algorithm");
   if (q.get("seed")) body.seed = Number(q.get("seed"));
   if (q.get("label")) body.label = q.get("label");
+  body.reading = q.get("reading") ?? "live"; // the COACH people can teach (docs/robot.md); ?reading=paper for the paper's
   return { body, token: q.get("token") };
 }
 
@@ -42,7 +44,8 @@ const retrying = () => panel.showConnection("the server is not answering: retryi
 async function session() {
   const { body, token } = query();
   const saved = store.get();
-  if (saved.session_id && (!body.algorithm || body.algorithm === saved.algorithm)) {
+  if (saved.session_id && (!body.algorithm || body.algorithm === saved.algorithm)
+      && (saved.reading ?? "paper") === body.reading) {
     try {
       const { data } = await call("GET", `/api/live-sessions/${saved.session_id}`, { token: saved.token, onRetry: retrying });
       return { ...saved, ...data };
@@ -51,7 +54,7 @@ async function session() {
     }
   }
   const { data } = await call("POST", "/api/live-sessions", { body: { algorithm: "coach", ...body }, token, onRetry: retrying });
-  store.save({ session_id: data.session_id, token: data.token, algorithm: body.algorithm ?? "coach" });
+  store.save({ session_id: data.session_id, token: data.token, algorithm: body.algorithm ?? "coach", reading: body.reading });
   const { data: state } = await call("GET", `/api/live-sessions/${data.session_id}`, { token: data.token, onRetry: retrying });
   return { ...store.get(), ...state };
 }

@@ -21,8 +21,13 @@ function text(sel, value) {
   if (el.textContent !== value) el.textContent = value;
 }
 
+const CREDIT_MS = 2500; // how long "credited: ..." stays up after a press's ack
+
 export class Panel {
-  constructor() {
+  /** `showCredit`: after each ack, say what the learner credited the press to (the server's `credited`). */
+  constructor({ showCredit = false } = {}) {
+    this.showCredit = showCredit;
+    this.creditTimer = null;
     this.counts = { 1: 0, 4: 0, "-1": 0 };
     this.bars = ACTIONS.map((action, i) => {
       const li = document.createElement("li");
@@ -114,13 +119,23 @@ export class Panel {
     });
   }
 
-  acked({ value, step }) {
+  acked({ value, step, credited }) {
     this.counts[value] += 1;
     this.renderCounts();
     this.say(`${sign(value)} acknowledged at step ${step}`);
+    if (this.showCredit && credited) this.credited(credited);
     const button = document.querySelector(`[data-feedback="${value}"]`);
     button.classList.add("acked");
     setTimeout(() => button.classList.remove("acked"), 250);
+  }
+
+  /** "credited: turning left, 0.2 s before your press", for a moment. */
+  credited({ action, seconds }) {
+    const el = $("#credited");
+    el.textContent = `credited: ${action}, ${seconds.toFixed(1)} s before your press`;
+    el.hidden = false;
+    clearTimeout(this.creditTimer);
+    this.creditTimer = setTimeout(() => { el.hidden = true; }, CREDIT_MS);
   }
 
   say(words, refused = false) {

@@ -72,7 +72,8 @@ function livePhase(which) {
   $("#live-intro").textContent = texts.paragraphs.join(" ");
   $("#live-next").hidden = true;
   show("live");
-  return liveView.open(state[which], { objects: state.objects, onSpent: () => spent(which) });
+  return liveView.open(state[which], { objects: state.objects, onSpent: () => spent(which),
+                                       showCredit: which === "training" && Boolean(study.credit_indicator) });
 }
 
 function spent(which) {

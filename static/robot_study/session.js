@@ -49,8 +49,9 @@ export class LiveView {
   }
 
   /** Drive `live` ({session_id, token, limit_step}) until its budget is spent; `objects`: what may be moved. */
-  async open(live, { objects, onSpent }) {
+  async open(live, { objects, onSpent, showCredit = false }) {
     this.close();
+    this.showCredit = showCredit;
     this.live = live;
     this.onSpent = onSpent;
     this.spent = false;
@@ -106,12 +107,22 @@ export class LiveView {
       this.counts[m.value] += 1;
       this.renderCounts();
       this.say(`${sign(m.value)} received`);
+      if (this.showCredit && m.credited) this.credited(m.credited);
       const button = document.querySelector(`[data-feedback="${m.value}"]`);
       button.classList.add("acked");
       setTimeout(() => button.classList.remove("acked"), 250);
     } else if (m.type === "error") {
       this.say(REFUSALS[m.detail] ?? `Refused: ${m.detail}`, true);
     }
+  }
+
+  /** The protocol's credit indicator: "credited: turning left, 0.2 s before your press", for a moment. */
+  credited({ action, seconds }) {
+    const el = $("#credited");
+    el.textContent = `credited: ${action}, ${seconds.toFixed(1)} s before your press`;
+    el.hidden = false;
+    clearTimeout(this.creditTimer);
+    this.creditTimer = setTimeout(() => { el.hidden = true; }, 2500);
   }
 
   status(s) {

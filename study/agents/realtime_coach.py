@@ -125,7 +125,7 @@ class RealtimeCoachConfig:
         check_range("bias_init", self.bias_init, 0.0, 10.0)
         check_flag("greedy", self.greedy)
         check_range("hold", self.hold, 1, 300, integer=True)
-        check_choice("credit", self.credit, ("trace", "window"))
+        check_choice("credit", self.credit, ("trace", "window", "run"))
         check_pair("window", self.window)
         check_range("window[0]", self.window[0], 0, 300, integer=True)
         check_range("window[1]", self.window[1], self.window[0], 300, integer=True)
@@ -145,7 +145,7 @@ class RealtimeCoach:
         n_l = len(config.lambdas)
         self.eW = np.zeros((n_l, n_actions, n_features))
         self.etheta = np.zeros((n_l, n_actions))
-        span = max(config.delay, config.window[1]) if config.credit == "window" else config.delay
+        span = max(config.delay, config.window[1]) if config.credit in ("window", "run") else config.delay
         self.history: deque = deque(maxlen=span + 1)
         self.held, self.held_left = None, 0
 
@@ -216,6 +216,8 @@ class RealtimeCoach:
         k = self.select_trace(values)
         if k == 0 and self.config.credit == "window":
             return self.learn_window(f)
+        if k == 0 and self.config.credit == "run":
+            return self.learn_run(f)
         probs = tuple(self.probs(x))
         if f != 0.0:
             self.model.W += self.config.alpha * f * self.eW[k]
@@ -243,6 +245,35 @@ class RealtimeCoach:
             self.model.W += self.config.alpha * f * gW / len(held)
             self.model.theta += self.config.alpha * f * gth / len(held)
         return Credit(f, middle, probs, trace=None, action=top)
+
+    def learn_run(self, f: float) -> Credit | None:
+        """credit="run": params += alpha f mean_i g(s_{t-i}, a_{t-i}) over the run of one action that holds the
+        decision window[0] back: the motion a person saw start at least that long before their press (the
+        same action on both sides of it, up to window[1] back and up to now).
+
+        The Credit names that action and the run's first decision (its onset, which the person reacted to)."""
+        first, last = self.config.window
+        back = list(self.history)[::-1][:last + 1]  # decisions 0 .. `last` back, nearest first
+        if len(back) <= first:
+            return Credit(f, None, None)
+        a = back[first][1]
+        lo = first
+        while lo > 0 and back[lo - 1][1] == a:
+            lo -= 1
+        hi = first
+        while hi + 1 < len(back) and back[hi + 1][1] == a:
+            hi += 1
+        run = back[lo:hi + 1]
+        gW, gth = np.zeros_like(self.model.W), np.zeros_like(self.model.theta)
+        for x, _ in run:
+            w, th = self.gradient(x, a)
+            gW += w
+            gth += th
+        probs = tuple(self.probs(back[hi][0]))
+        if f != 0.0:
+            self.model.W += self.config.alpha * f * gW / len(run)
+            self.model.theta += self.config.alpha * f * gth / len(run)
+        return Credit(f, hi, probs, trace=None, action=a)
 
     def reset_traces(self, now: float | None = None) -> None:
         """Pause / continue: forget the traces and the delay queue (the authors did so per episode).

@@ -153,19 +153,27 @@ class RemoteScene:
 
 def drive(url: str, session_id: str, token: str, behavior: str, seconds: float, seed: int,
           trainer_config: TrainerConfig | ModelTrainerConfig = TrainerConfig(), clock: str = "wall",
-          limit_step: int | None = None) -> LiveDriveResult:
+          limit_step: int | None = None, person: str | None = None) -> LiveDriveResult:
     """Train `behavior` on the live session for `seconds` (see the module docstring); a
     ModelTrainerConfig trains with study.robot.press_judging' trainer, which reads the policy's
     probabilities from each frame.
 
     `clock`: "wall" counts wall-clock seconds, pauses included; "session" counts the session's
     simulated seconds, which run only while the robot runs (a time budget such as the robot
-    study's). `limit_step`: the session's last decision, if it has a budget: the drive ends there."""
+    study's). `limit_step`: the session's last decision, if it has a budget: the drive ends there.
+    `person`: a study.robot.people profile trains instead (trainer_config then ignored): it sees the frames'
+    poses only, and its hands move the ball through the page's messages after a success."""
     if clock not in ("wall", "session"):
         raise ValueError(f"clock must be 'wall' or 'session', not {clock!r}")
     ws_url = url.replace("http://", "ws://").replace("https://", "wss://").rstrip("/")
     model = isinstance(trainer_config, ModelTrainerConfig)
-    trainer = (ModelTrainer if model else Trainer)(trainer_config, seed_streams(seed)[2])
+    if person is not None:
+        from study.robot.people import person as person_of
+
+        trainer, model = person_of(person, None, seed_streams(seed)[2]), False
+    else:
+        trainer = (ModelTrainer if model else Trainer)(trainer_config, seed_streams(seed)[2])
+    tend = getattr(trainer, "tend", None)
     hands = np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
     start = time.monotonic()
     with connect(f"{ws_url}/ws/live/{session_id}?token={token}", open_timeout=30) as ws:
@@ -202,6 +210,8 @@ def drive(url: str, session_id: str, token: str, behavior: str, seconds: float, 
                         trainer.watch(gt, ACTIONS.index(frame["action"]), t, now - t, target, **extra)
                     gt, t = scene.env.ground_truth(), now
                     over = lure is not None and lure.bout_over(scene, trainer, t)
+                    if tend is not None:
+                        tend(scene, t, behavior)
                     for _, value in trainer.due(t):
                         scene.send(type="feedback", value=int(value))
                         sent[int(value)] = sent.get(int(value), 0) + 1

@@ -22,6 +22,8 @@ __all__ = ["RobotProtocol", "BEHAVIORS", "PRACTICE_LEARNER", "steps", "duration"
 BEHAVIORS = ("follow", "push-pull", "cylinder")
 """What a crowd can teach in a few minutes with the ball (and, for the lure, the cylinder)."""
 Algorithm = Literal["coach", "tamer"]
+Reading = Literal["paper", "authors", "live"]
+"""study.robot.readings: what the training robot is built under."""
 PRACTICE_LEARNER = ("coach", {"alpha": 0.0})
 """The practice robot: a COACH policy that never changes (step size 0), so nothing is learnable."""
 
@@ -48,6 +50,10 @@ class RobotProtocol(BaseModel):
 
     behavior: Literal["follow", "push-pull", "cylinder"] = Field("follow", description="What participants teach.")
     algorithms: list[Algorithm] = Field(["coach", "tamer"], min_length=1, description="Assigned at random, balanced.")
+    reading: Reading = Field("paper", description="The reading the training robot learns under (study.robot.readings): "
+                             "paper, authors, or live (the COACH people can teach in a few minutes; docs/robot.md).")
+    credit_indicator: bool = Field(False, description="After each press, show for a moment what the learner credited it "
+                                   "to (as /live/ does); off by default: it changes what is being measured.")
     budget_seconds: float = Field(180.0, ge=5, le=3600, description="Training time, simulated s (pauses do not count).")
     practice_seconds: float = Field(30.0, ge=1, le=600, description="The practice on a robot that cannot learn.")
     curve_every: float = Field(15.0, ge=1, le=600, description="The training curve is measured this often, simulated s.")

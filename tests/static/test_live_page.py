@@ -6,6 +6,8 @@ off the screen's pixels (tests/static/live_helpers.py).
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 
 import httpx
@@ -310,3 +312,32 @@ def test_where_the_server_asks_for_a_token_the_page_says_so_and_takes_one(tmp_pa
         assert httpx.get(f"{server.url}/api/admin/live-sessions", headers=bearer(ADMIN_TOKEN)).json() == []
         start(page, socket, server, f"/live/?token={ADMIN_TOKEN}")
         assert page.is_hidden("#banner")
+
+
+def test_the_page_defaults_to_the_live_reading_and_says_what_each_press_was_credited_to(site, new_page):
+    """On by default: after a press's ack, "credited: <action>, <s> s before your press" from the ack's `credited`,
+    for a moment; ?credit=off turns it off; ?reading=paper makes the paper's robot."""
+    from server.live.messages import CREDITED
+
+    page, socket = open_live(new_page)
+    start(page, socket, site, "/live/?seed=9")
+    session_id = page.get_attribute("body", "data-session")
+    exported = httpx.get(f"{site.url}/api/admin/export/live_sessions.csv", headers=bearer(ADMIN_TOKEN)).text
+    (row,) = [r for r in csv.DictReader(io.StringIO(exported)) if r["session_id"] == session_id]
+    assert row["reading"] == "live"
+    socket.wait(lambda: socket.frame()["step"] > 60, "a second of decisions")
+    ack = press_and_see_ack(page, socket, "1", 1)
+    credited = ack["credited"]
+    assert credited["action"] in CREDITED and 0.2 <= credited["seconds"] <= 1.5
+    page.wait_for_selector("#credited:not([hidden])")
+    assert page.inner_text("#credited") == f"credited: {credited['action']}, {credited['seconds']:.1f} s before your press"
+    shot(page, "live-credited")
+    page.wait_for_selector("#credited[hidden]", state="attached", timeout=5000)  # gone after a moment
+
+    page2, socket2 = open_live(new_page)
+    start(page2, socket2, site, "/live/?seed=9&credit=off&reading=paper")
+    socket2.wait(lambda: socket2.frame()["step"] > 30, "decisions")
+    ack = press_and_see_ack(page2, socket2, "1", 1)
+    assert ack["credited"]["seconds"] == 0.2  # the paper's decision d = 6 back
+    page2.wait_for_timeout(300)
+    assert page2.locator("#credited").is_hidden()

@@ -79,6 +79,31 @@ def test_feedback_is_stored_then_acknowledged_with_the_step_it_was_applied_at(li
     assert got["feedback"] == {"+1": 1, "+4": 1, "-1": 1}
 
 
+def test_each_ack_says_what_the_press_was_credited_to_and_the_live_reading_holds_its_actions(live_server, client):
+    """The paper's COACH: the decision d = 6 back (0.2 s); the live reading: a window of decisions, named by the
+    action held most in it, 0.2-1.0 s before the press (the page's "credited: ..." indicator)."""
+    from server.live.messages import CREDITED
+
+    paper, live = live_session(client, seed=5), live_session(client, seed=5, reading="live")
+    for made, seconds in ((paper, {0.2}), (live, None)):
+        with LiveSocket(live_server.url, made) as ws:
+            frames = [ws.frame(lambda f: f["step"] >= 40)] + [ws.frame() for _ in range(30)]
+            for value in (1, -1):
+                ws.send(type="feedback", value=value)
+                ws.until(lambda m: m["type"] == "ack")
+        for ack in ws.acks:
+            assert ack["credited"]["action"] in CREDITED
+            if seconds is not None:
+                assert {ack["credited"]["seconds"]} == seconds
+            else:
+                assert 0.2 <= ack["credited"]["seconds"] <= 1.0
+        if made is live:  # 30 decisions held per draw: few changes of action in 30 frames
+            actions = [f["action"] for f in frames]
+            assert sum(a != b for a, b in zip(actions, actions[1:])) <= 3
+    stored = client.get(f"/api/live-sessions/{live['session_id']}", headers=bearer(live["token"])).json()
+    assert stored["feedback"] == {"+1": 1, "+4": 0, "-1": 1}
+
+
 @pytest.mark.slow
 def test_pause_moves_and_test_mode(live_server, client):
     made = live_session(client, seed=3)

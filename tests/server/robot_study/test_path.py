@@ -86,3 +86,30 @@ def test_a_server_stopped_during_the_test_computes_the_rest_when_it_is_back(tmp_
         after = _call(client, "GET", base, headers=auth)
         assert after["phase"] == "questionnaire" and after["training"]["session_id"] == training["session_id"]
         assert after["training"]["step"] == training["limit_step"]
+
+
+def test_a_protocol_can_train_under_the_live_reading_with_the_credit_indicator_on(tmp_path):
+    """The protocol's `reading` builds the training robot (the live_sessions export says which), its
+    `credit_indicator` reaches the page's study; by default: the paper's robot and no indicator."""
+    from tests.server.robot_study.conftest import short_robot_server
+
+    server = short_robot_server(tmp_path, f"sqlite:///{tmp_path / 'study.db'}", reading="live", credit_indicator=True,
+                                algorithms=["coach"])
+    token = secrets.token_urlsafe(32)
+    auth = bearer(token)
+    with server, httpx.Client(base_url=server.url, timeout=60) as client:
+        assert client.get("/api/robot-study").json()["credit_indicator"] is True
+        me = _call(client, "POST", "/api/robot-study/participants", json={"platform": "direct"}, headers=auth)
+        base = f"/api/robot-study/participants/{me['participant_id']}"
+        ws = server.url.replace("http://", "ws://")
+        _until_spent(client, base, auth, "practice", lambda live: _practise(ws, live, __import__("numpy").random.default_rng(1)))
+        _call(client, "POST", f"{base}/training", headers=auth, retry_on="the practice is not over yet")
+        training = _call(client, "GET", base, headers=auth)["training"]
+        rows = {r["session_id"]: r for r in exported(client, "live_sessions.csv")}
+        assert rows[training["session_id"]]["reading"] == "live"
+        assert rows[training["session_id"]]["algorithm"] == "coach"
+        practice = _call(client, "GET", base, headers=auth)["practice"]
+        assert rows[practice["session_id"]]["reading"] == "paper"  # the practice robot is everyone's
+    from study.robot_study.protocol import RobotProtocol
+
+    assert (RobotProtocol().reading, RobotProtocol().credit_indicator) == ("paper", False)
