@@ -111,6 +111,12 @@ class RealtimeCoachConfig:
     """credit="window": the first and last decision back a +1 / -1 is spread over (6-30: 0.2-1.0 s)."""
     step: str = "fixed"
     """"fixed": alpha times the gradient (the paper); "normalized": each gradient over 1 + |x|^2."""
+    redraw: bool = False
+    """hold > 1: a -1 ends the hold at once, so the next decision draws afresh from the punished policy (the
+    person sees the robot answer; False: the held action runs out its time)."""
+    bias_step: float = 1.0
+    """The biases' gradient is multiplied by this (1: the paper; below 1 the state-free biases, which every press
+    moves, cannot outgrow the features' weights, which only presses in like states move)."""
 
     def __post_init__(self):
         check_range("alpha", self.alpha, 0.0, 10.0)
@@ -130,6 +136,8 @@ class RealtimeCoachConfig:
         check_range("window[0]", self.window[0], 0, 300, integer=True)
         check_range("window[1]", self.window[1], self.window[0], 300, integer=True)
         check_choice("step", self.step, ("fixed", "normalized"))
+        check_range("bias_step", self.bias_step, 0.0, 1.0)
+        check_flag("redraw", self.redraw)
 
 
 class RealtimeCoach:
@@ -179,7 +187,8 @@ class RealtimeCoach:
             coef -= self.probs(x)
         if self.config.step == "normalized":
             coef /= 1.0 + float(x @ x)
-        return coef[:, None] * x[None, :], coef * self.model.bias_grad()
+        gth = coef * self.model.bias_grad()
+        return coef[:, None] * x[None, :], gth if self.config.bias_step == 1.0 else gth * self.config.bias_step
 
     def _replacing(self, k: int) -> bool:
         return self.config.trace == "replacing" or (self.config.trace == "mixed" and k > 0)
@@ -213,6 +222,8 @@ class RealtimeCoach:
         if not values:
             return None
         f = float(sum(values))
+        if f < 0.0 and self.config.redraw:
+            self.held_left = 0
         k = self.select_trace(values)
         if k == 0 and self.config.credit == "window":
             return self.learn_window(f)

@@ -2,7 +2,7 @@
 
 `live` is not a reading of the paper's text but the configuration of COACH that people
 can teach in a few minutes (issue 28): still COACH, a softmax policy moved along its own
-gradient by the presses alone, with four changes (its pieces, below) measured one by one
+gradient by the presses alone, with five changes (its pieces, below) measured one by one
 in docs/results.md.
 
 A reading is a named bundle of settings that exist anyway: fields of RealtimeCoachConfig
@@ -35,20 +35,26 @@ PIECES: dict[str, dict] = {
     # the trace as coded: the decay is computed and never stored, so nothing decays
     "trace-as-coded": {"coach": {"trace": "replacing", "lambdas": (1.0, 1.0)}},
     # the live reading's changes (study.agents.realtime_coach's docstring says why each):
-    # each sampled action held for 8 decisions (0.26 s), so a person sees the motion the policy chose
-    "hold": {"coach": {"hold": 8}},
+    # each sampled action held for 30 decisions (1 s), so a person sees the motion the policy chose
+    "hold": {"coach": {"hold": 30}},
     # a +1 / -1 spread evenly over the decisions 0.2-1.0 s before it lands
     "window": {"coach": {"credit": "window", "window": (6, 30)}},
     # grad log pi: a press landing on an action drawn from pi moves it by zero in expectation
     "advantage": {"coach": {"update": "policy_gradient"}},
     # each gradient over 1 + |x|^2, so a step of about alpha = 1 per press is stable
     "normalized": {"coach": {"step": "normalized", "alpha": 1.0}},
+    # the state-free biases step at a fifth of the rate, so they cannot outgrow the features' weights
+    "bias-step": {"coach": {"bias_step": 0.2}},
+    # tried for live and left out (docs/notebook/robot.md): the held action's whole run is credited ...
+    "run": {"coach": {"credit": "run", "window": (9, 45)}},
+    # ... and a -1 ends the hold at once
+    "redraw": {"coach": {"redraw": True}},
 }
 
 READINGS: dict[str, tuple[str, ...]] = {
     "paper": (),
     "authors": ("greedy", "tiles", "trace", "delay", "speed", "command"),
-    "live": ("hold", "window", "advantage", "normalized"),
+    "live": ("hold", "window", "advantage", "normalized", "bias-step"),
 }
 
 

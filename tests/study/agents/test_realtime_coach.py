@@ -228,3 +228,35 @@ def test_the_live_settings_are_checked():
     for bad in ({"hold": 0}, {"credit": "somewhere"}, {"window": (5, 2)}, {"step": "huge"}):
         with pytest.raises(ValueError):
             agent(**bad)
+
+
+def test_run_credit_takes_the_run_of_one_action_holding_the_decision_window0_back():
+    """History, oldest first: (X0,1) (X0,2) (X1,2) (X1,2) (X0,3); window (1, 4): the decision 1 back is (X1, 2),
+    whose run of action 2 is the decisions 1-3 back; g(x, 2) of each, averaged: W[2] += alpha f (X1+X1+X0)/3."""
+    a = agent(credit="run", window=(1, 4))
+    a.history.extend([(X0, 1), (X0, 2), (X1, 2), (X1, 2), (X0, 3)])
+    c = a.learn([(0.0, 1.0)], 0.0)
+    expect = np.zeros((3 + 2, 2))[:3]
+    expect[2] = 0.5 * (X1 + X1 + X0) / 3
+    np.testing.assert_allclose(a.model.W, expect)
+    np.testing.assert_allclose(a.model.theta, [0, 0, 0.5])
+    assert (c.action, c.back) == (2, 3)  # the run's onset, three decisions back
+
+
+def test_bias_step_scales_only_the_biases_gradient():
+    full, small = agent(), agent(bias_step=0.2)
+    for a in (full, small):
+        a.history.extend([(X0, 2), (X1, 0)])
+        a.learn([(0.0, 1.0)], 0.0)
+    np.testing.assert_allclose(small.model.W, full.model.W)
+    np.testing.assert_allclose(small.model.theta, 0.2 * full.model.theta)
+
+
+def test_redraw_ends_the_hold_on_a_minus_one_only():
+    a = agent(hold=50, redraw=True)
+    for _ in range(3):
+        a.act(X0)
+    a.learn([(0.0, 1.0)], 0.0)
+    assert a.held_left == 47            # a +1 leaves the hold running
+    a.learn([(0.0, -1.0)], 0.0)
+    assert a.held_left == 0             # a -1: the next decision draws afresh
