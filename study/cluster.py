@@ -30,7 +30,7 @@ class ClusterError(RuntimeError):
 class ClusterRunner:
     """A Dask client as a `map` that keeps the items' order; the client closes with the context."""
 
-    def __init__(self, address: str, timeout: float = 30.0):
+    def __init__(self, address: str, timeout: float = 10.0):
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover - the cluster extra is not installed

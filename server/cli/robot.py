@@ -73,6 +73,8 @@ def register(subparsers) -> None:
     tb.add_argument("--tamer-config", metavar="JSON", help="TAMER's settings to change (RealtimeTamerConfig fields)")
     tb.add_argument("--no-unlearning", action="store_true",
                     help="leave out the unlearning scenario (it keeps its own trainer whoever trains the table)")
+    tb.add_argument("--no-ceiling", action="store_true",
+                    help="leave out the ceiling fit (it depends on the robot's settings only, not on trainer or learner)")
     tb.add_argument("--ablation", action="store_true",
                     help="instead: the training runs for the reading and for each single piece added to or taken from "
                          "it (default --algorithm coach)")
@@ -293,7 +295,7 @@ def run_table(args) -> int:
             r = ablation(**common)
         else:
             r = table(**common, with_=tuple(args.with_), without=tuple(args.without),
-                      unlearning_runs=not args.no_unlearning)
+                      unlearning_runs=not args.no_unlearning, ceiling_fit=not args.no_ceiling)
     except ClusterError as exc:
         raise UsageError(f"--cluster: {exc}") from None
     print(json.dumps(r) if args.format == "json" else (format_ablation if args.ablation else format_table)(r))

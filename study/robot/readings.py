@@ -17,7 +17,7 @@ the line of their code it comes from: docs/robot.md, "Two readings".
 
 from __future__ import annotations
 
-__all__ = ["PIECES", "READINGS", "pieces", "settings_of", "configs_of"]
+__all__ = ["PIECES", "READINGS", "ABLATED", "pieces", "settings_of", "configs_of"]
 
 PIECES: dict[str, dict] = {
     # GreedyProbPolicy around the ParametricBoltzmann: the most probable action, not a sample
@@ -56,6 +56,16 @@ READINGS: dict[str, tuple[str, ...]] = {
     "authors": ("greedy", "tiles", "trace", "delay", "speed", "command"),
     "live": ("hold", "window", "advantage", "normalized", "bias-step"),
 }
+
+
+ABLATED: dict[str, tuple[str, ...]] = {
+    "paper": ("greedy", "tiles", "trace", "delay", "speed", "command", "trace-as-coded"),
+    "authors": ("greedy", "tiles", "trace", "delay", "speed", "command", "trace-as-coded"),
+    "live": ("hold", "window", "advantage", "normalized", "bias-step", "run", "redraw"),
+}
+"""The pieces an ablation (`robot table --ablation`) takes from or adds to each reading, one at a time: the
+paper and the authors' code are compared piece by piece, the live reading by its own switches and the two
+tried for it and left out."""
 
 
 def pieces(reading: str = "paper", with_=(), without=()) -> tuple[str, ...]:

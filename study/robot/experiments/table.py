@@ -24,7 +24,7 @@ from study.robot.experiments.train import (
 )
 from study.robot.experiments.unlearning import unlearning
 from study.robot.learners import ALGORITHMS
-from study.robot.readings import PIECES, READINGS, pieces, settings_of
+from study.robot.readings import ABLATED, READINGS, pieces, settings_of
 from study.robot.trainers import BEHAVIORS
 from study.robot.turtlebot import RobotConfig
 
@@ -66,7 +66,8 @@ def _summary(runs, behaviors, algorithms) -> dict:
 def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=BEHAVIORS,
           algorithms=ALGORITHMS, agent_configs: dict | None = None, trainer_config: dict | None = None,
           first_seed: int = 0, reading: str = "paper", with_=(), without=(), robot_config: dict | None = None,
-          person: str = "scripted", unlearning_runs: bool = True, cluster: str | None = None) -> dict:
+          person: str = "scripted", unlearning_runs: bool = True, cluster: str | None = None,
+          ceiling_fit: bool = True) -> dict:
     """All runs; returns {"runs": [...], "unlearning": [...], "summary": {...}, "wall_seconds"}.
 
     reading, with_, without: the reading's pieces (study.robot.readings); agent_configs ({"coach": {...},
@@ -74,7 +75,7 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=B
     top of them (also in the unlearning scenario); trainer_config: overrides of the training runs'
     TrainerConfig (or, with `person`, a study.robot.people profile's PersonConfig); unlearning_runs=False leaves
     out the unlearning scenario (its own trainer: the same whoever trains). The ceiling depends on the robot's
-    settings only. `cluster`: a Dask scheduler's address to run on instead of `workers` local processes."""
+    settings only (ceiling_fit=False leaves it out: "-" in the table). `cluster`: a Dask scheduler's address to run on instead of `workers` local processes."""
     t0 = time.perf_counter()
     names = pieces(reading, with_, without)
     configs = settings_of(names, {**(agent_configs or {}), "robot": robot_config or {}})
@@ -86,7 +87,7 @@ def table(seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=B
     with runner(cluster, workers, len(jobs)) as pool:
         runs = pool.map(_train_one, jobs)
         unl = pool.map(_unlearn_one, ujobs)
-        ceilings = dict(zip(behaviors, pool.map(_ceiling_one, [(b, robot) for b in behaviors])))
+        ceilings = dict(zip(behaviors, pool.map(_ceiling_one, [(b, robot) for b in behaviors]))) if ceiling_fit else {}
     summary = _summary(runs, behaviors, algorithms)
     for a in algorithms if unl else ():
         us = [u for u in unl if u["algorithm"] == a]
@@ -141,9 +142,10 @@ def format_table(result: dict) -> str:
 
 
 def _toggles(reading: str) -> list[tuple[str, tuple, tuple]]:
-    """(label, with_, without) for the reading itself and each single piece added to or taken from it."""
+    """(label, with_, without) for the reading itself and each single piece of ABLATED[reading] added to or
+    taken from it."""
     own = READINGS[reading]
-    return [(reading, (), ())] + [(f"-{n}", (), (n,)) if n in own else (f"+{n}", (n,), ()) for n in PIECES]
+    return [(reading, (), ())] + [(f"-{n}", (), (n,)) if n in own else (f"+{n}", (n,), ()) for n in ABLATED[reading]]
 
 
 def ablation(reading: str = "paper", seeds: int = 10, seconds: float = 120.0, workers: int = 2, behaviors=BEHAVIORS,

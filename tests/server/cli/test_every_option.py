@@ -140,6 +140,8 @@ BESIDE: dict[tuple[str, str, str | None], dict] = {
     ("crowd", "--budget-seconds", None): {"--study": "robot", "--practice-seconds": "1"},
     ("crowd", "--practice-seconds", None): {"--study": "robot", "--budget-seconds": "5"},
     **{(c, "--without", None): {"--reading": "authors"} for c in ("robot train", "robot credit")},
+    **{(c, "--without", p): {"--reading": "live"} for c in ("robot train", "robot credit", "robot table")
+       for p in ("hold", "window", "advantage", "normalized", "bias-step")},
     ("robot table", "--with", None): {"--ablation": DROP},  # refused with --ablation
     ("robot table", "--without", None): {"--ablation": DROP, "--reading": "authors"},
     ("robot table", "--tamer-config", None): {"--algorithm": ["tamer"]},
@@ -177,6 +179,7 @@ BAD: dict[tuple[str, str], tuple[str, ...]] = {
     ("cliff", "--tamer-reading"): ("no-such-reading",),
     ("cliff", "--action-reading"): ("no-such-reading",),
     ("robot live", "--url"): ("ftp://127.0.0.1", "http://127.0.0.1:{port}"),
+    **{(c, "--cluster"): ("tcp://127.0.0.1:{port}",) for c in ("robot table", "cliff", "power")},
     ("robot live", "--session"): ("no-such-session",),
     ("robot live", "--token"): ("no-such-token",),
     ("robot evaluate", "session_id"): ("no-such-session",),
