@@ -47,9 +47,11 @@ from server.live import admin_routes as live_admin
 from server.live import routes as live
 from server.live.runner import LiveRunner
 from server.participants import form_routes as forms
+from server.participants.service import prepare_batch
 from server.robot_study import admin_routes as robot_admin
 from server.robot_study import routes as robot
 from server.robot_study.jobs import RobotJobs
+from server.robot_study.service import socket_token_refusal
 from server.studies import admin_routes as studies_admin
 from server.studies import routes as studies_pages
 from server.studies.service import (
@@ -75,13 +77,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI):
         engine = make_engine(settings.database_url, pool_size=settings.db_slots + LANE_CONNECTIONS + BACKGROUND_CONNECTIONS)
         upgrade(engine)
-        app.state.database = Database(engine, slots=settings.db_slots, wait_s=settings.db_wait_s)
+        app.state.database = Database(engine, slots=settings.db_slots, wait_s=settings.db_wait_s,
+                                      prepare=prepare_batch)
         app.state.session_factory = make_session_factory(engine)
         save_study_facts(app.state.session_factory, protocol.facts())
         with app.state.session_factory() as session, session.begin():
             ensure_default_studies(session=session, protocols={
                 "dog": protocol_file_data(settings.protocol_file), "robot": protocol_file_data(settings.robot_protocol_file)})
-        app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions)
+        app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions,
+                                    token_refusal=socket_token_refusal)
         await app.state.live.start()
         app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, app.state.studies,
                                          settings.robot_workers)
