@@ -1,8 +1,9 @@
 """Issue 28's figures: every person-like profile x (live COACH, TAMER, paper COACH, authors COACH) x behaviour.
 
 Each (reading, learner, profile) is one `coachlab robot table` (study.robot.experiments.table.table, the
-same call as the command's), saved as JSON under --out as it finishes, so an interrupted sweep goes on from
-where it stopped; then one markdown table: runs learned (mean success) per behaviour, and by how many runs a
+same call as the command's), saved as JSON under --out as it finishes; a sweep runs only the seeds no earlier
+file there holds (a run depends on its own seed, not on the table it ran in), so an interrupted or shorter
+sweep is gone on from; then one markdown table: runs learned (mean success) per behaviour, and by how many runs a
 cell misses issue 28's goal. docs/results.md quotes it.
 
     nice -n 10 .venv/bin/python tests/bench/people_tables.py [--seeds 10] [--first-seed 100] [--seconds 180]
@@ -16,6 +17,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 from study.robot.experiments.table import table  # noqa: E402
@@ -28,22 +31,47 @@ LEARNERS = (("live", "coach"), ("paper", "tamer"), ("paper", "coach"), ("authors
 """TAMER is the same under the paper and the live reading (the live reading's pieces are COACH's)."""
 
 
+def _summary(runs: list[dict], algorithm: str) -> dict:
+    return {f"{b}/{algorithm}": {"mean_success": float(np.mean([r["success"] for r in rs])),
+                                 "learned": sum(r["learned"] for r in rs), "runs": len(rs)}
+            for b in BEHAVIORS if (rs := [r for r in runs if r["behavior"] == b])}
+
+
+def one(reading: str, algorithm: str, profile: str, seeds: int, first_seed: int, seconds: float, workers: int,
+        out: Path) -> dict:
+    """The table of one (reading, learner, profile): the runs of earlier sweeps' files in `out` for the same
+    settings are taken as they are (a run depends on its own seed only), the missing seeds are run and saved."""
+    stem = f"{reading}-{algorithm}-{profile}-"
+    have: dict[int, list[dict]] = {}
+    wall = 0.0
+    for path in sorted(out.glob(f"{stem}*-{seconds:g}.json")):
+        r = json.loads(path.read_text())
+        if r["person"] == profile and r["reading"] == reading and r["seconds"] == seconds:
+            wall += r["wall_seconds"]
+            for run in r["runs"]:
+                have.setdefault(run["seed"], []).append(run)
+    missing = [s for s in range(first_seed, first_seed + seeds) if s not in have]
+    while missing:  # one table per run of consecutive missing seeds
+        start = missing[0]
+        n = next((i for i, s in enumerate(missing) if s != start + i), len(missing))
+        r = table(seeds=n, seconds=seconds, workers=workers, algorithms=(algorithm,), first_seed=start,
+                  reading=reading, person=profile, unlearning_runs=False, ceiling_fit=False)
+        path = out / f"{stem}{start}-{n}-{seconds:g}.json"
+        path.write_text(json.dumps(r))
+        print(f"{path.name}: {r['wall_seconds']} s", file=sys.stderr, flush=True)
+        wall += r["wall_seconds"]
+        for run in r["runs"]:
+            have.setdefault(run["seed"], []).append(run)
+        missing = missing[n:]
+    runs = [run for s in range(first_seed, first_seed + seeds) for run in have[s]]
+    return {"runs": runs, "summary": _summary(runs, algorithm), "wall_seconds": wall}
+
+
 def sweep(seeds: int, first_seed: int, seconds: float, workers: int, out: Path, only=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
-    results = {}
-    for reading, algorithm in LEARNERS:
-        if only and f"{reading}/{algorithm}" not in only:
-            continue
-        for profile in PROFILES:
-            path = out / f"{reading}-{algorithm}-{profile}-{first_seed}-{seeds}-{seconds:g}.json"
-            if not path.exists():
-                r = table(seeds=seeds, seconds=seconds, workers=workers, algorithms=(algorithm,),
-                          first_seed=first_seed, reading=reading, person=profile, unlearning_runs=False,
-                          ceiling_fit=False)
-                path.write_text(json.dumps(r))
-                print(f"{path.name}: {r['wall_seconds']} s", file=sys.stderr, flush=True)
-            results[(reading, algorithm, profile)] = json.loads(path.read_text())
-    return results
+    return {(reading, algorithm, profile): one(reading, algorithm, profile, seeds, first_seed, seconds, workers, out)
+            for reading, algorithm in LEARNERS if not only or f"{reading}/{algorithm}" in only
+            for profile in PROFILES}
 
 
 def markdown(results: dict, seeds: int) -> str:
@@ -60,8 +88,7 @@ def markdown(results: dict, seeds: int) -> str:
                          + (f", {short:g} short" if short > 0 else ""))
         who = "TAMER" if algorithm == "tamer" else f"COACH ({reading})"
         lines.append(f"| {who} | {profile} | " + " | ".join(cells) + " |")
-    wall = sum(r["wall_seconds"] for r in results.values())
-    return "\n".join(lines + ["", f"wall time {wall:.0f} s"])
+    return "\n".join(lines)
 
 
 def main(argv=None) -> int:
