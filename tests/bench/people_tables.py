@@ -8,6 +8,11 @@ cell misses issue 28's goal. docs/results.md quotes it.
 
     nice -n 10 .venv/bin/python tests/bench/people_tables.py [--seeds 10] [--first-seed 100] [--seconds 180]
         [--workers 2] [--out runs/people] [--only live/coach]
+    .venv/bin/python tests/bench/people_tables.py --ablation A.json B.json ...
+
+--ablation prints one ablation table (study.robot.experiments.table.format_ablation) of the seeds of
+several `coachlab robot table --ablation --format json` outputs of the same settings on consecutive seeds:
+the table the same command prints for all of those seeds at once.
 """
 
 from __future__ import annotations
@@ -91,6 +96,28 @@ def markdown(results: dict, seeds: int) -> str:
     return "\n".join(lines)
 
 
+def merged_ablation(parts: list[dict]) -> dict:
+    """One ablation result from parts on consecutive seeds (each variant's counts added, means weighted)."""
+    parts = sorted(parts, key=lambda r: r["first_seed"])
+    for a, b in zip(parts, parts[1:]):
+        if b["first_seed"] != a["first_seed"] + a["seeds"]:
+            raise SystemExit("people_tables.py: --ablation parts are not on consecutive seeds")
+        if {k: v for k, v in a.items() if k not in ("variants", "seeds", "first_seed", "wall_seconds")} != \
+                {k: v for k, v in b.items() if k not in ("variants", "seeds", "first_seed", "wall_seconds")}:
+            raise SystemExit("people_tables.py: --ablation parts differ in their settings")
+    out = {**parts[0], "seeds": sum(r["seeds"] for r in parts),
+           "wall_seconds": round(sum(r["wall_seconds"] for r in parts), 1), "variants": []}
+    for i, v in enumerate(parts[0]["variants"]):
+        summary = {}
+        for key in v["summary"]:
+            cells = [r["variants"][i]["summary"][key] for r in parts]
+            n = sum(c["runs"] for c in cells)
+            summary[key] = {"runs": n, "learned": sum(c["learned"] for c in cells),
+                            "mean_success": sum(c["mean_success"] * c["runs"] for c in cells) / n}
+        out["variants"].append({**v, "summary": summary})
+    return out
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=10)
@@ -99,7 +126,13 @@ def main(argv=None) -> int:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", type=Path, default=ROOT / "runs" / "people")
     p.add_argument("--only", action="append", help="reading/algorithm, repeatable: live/coach, paper/tamer, ...")
+    p.add_argument("--ablation", nargs="+", type=Path, metavar="JSON", help="merge ablation outputs instead")
     a = p.parse_args(argv)
+    if a.ablation:
+        from study.robot.experiments.table import format_ablation
+
+        print(format_ablation(merged_ablation([json.loads(f.read_text()) for f in a.ablation])))
+        return 0
     results = sweep(a.seeds, a.first_seed, a.seconds, a.workers, a.out, a.only)
     print(markdown(results, a.seeds))
     return 0
