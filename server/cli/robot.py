@@ -63,11 +63,18 @@ def register(subparsers) -> None:
     tb.add_argument("--first-seed", type=int, default=0, help="the first of them (default 0: seeds 0..N-1)")
     tb.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds per run (default 120)")
     tb.add_argument("--workers", type=int, default=2, help="processes running seeds in parallel (default 2)")
+    tb.add_argument("--cluster", metavar="ADDRESS",
+                    help="run the runs on the Dask scheduler at ADDRESS (e.g. tcp://10.0.0.5:8786) instead of --workers "
+                         "local processes; the same results (docs/robot.md)")
     tb.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     tb.add_argument("--behavior", choices=BEHAVIORS, action="append", help="repeatable; default: all five")
     tb.add_argument("--algorithm", choices=ALGORITHMS, action="append", help="repeatable; default: both")
     tb.add_argument("--coach-config", metavar="JSON", help="COACH's settings to change (RealtimeCoachConfig fields)")
     tb.add_argument("--tamer-config", metavar="JSON", help="TAMER's settings to change (RealtimeTamerConfig fields)")
+    tb.add_argument("--no-unlearning", action="store_true",
+                    help="leave out the unlearning scenario (it keeps its own trainer whoever trains the table)")
+    tb.add_argument("--no-ceiling", action="store_true",
+                    help="leave out the ceiling fit (it depends on the robot's settings only, not on trainer or learner)")
     tb.add_argument("--ablation", action="store_true",
                     help="instead: the training runs for the reading and for each single piece added to or taken from "
                          "it (default --algorithm coach)")
@@ -82,7 +89,7 @@ def register(subparsers) -> None:
     c.add_argument("--seconds", type=float, default=120.0, help="simulated training seconds per run (default 120)")
     c.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     c.add_argument("--coach-config", metavar="JSON", help="COACH's settings to change (RealtimeCoachConfig fields)")
-    _trainer_flag(c)
+    _trainer_flag(c, profiles=False)
     _reading_flags(c)
     c.set_defaults(handler=run_credit)
 
@@ -98,8 +105,12 @@ def register(subparsers) -> None:
     lv.add_argument("--session", metavar="SESSION_ID", help="drive this existing session (with its --token)")
     lv.add_argument("--token", help="the session's token with --session; otherwise a token allowed to create one")
     lv.add_argument("--reading", choices=tuple(READINGS), default="paper",
-                    help="for a new session: paper (default) or authors (docs/robot.md)")
+                    help="for a new session: paper (default), authors or live (docs/robot.md)")
     lv.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
+    from study.robot.people import TRAINERS
+
+    lv.add_argument("--trainer", choices=TRAINERS, default="scripted",
+                    help="who trains: scripted (default) or a person-like profile (see robot table --help)")
     lv.set_defaults(handler=run_live)
 
     ev = sub.add_parser("evaluate", help="score a live session's robot as it is now (greedy, fresh placements)")
@@ -111,14 +122,22 @@ def register(subparsers) -> None:
     ev.set_defaults(handler=run_evaluate)
 
 
-def _trainer_flag(parser) -> None:
+def _trainer_flag(parser, profiles: bool = True) -> None:
     parser.add_argument("--trainer-config", metavar="JSON",
-                        help="the scripted trainer's settings to change (TrainerConfig fields), as JSON")
+                        help="the trainer's settings to change, as JSON (TrainerConfig fields for the scripted trainer, "
+                             "PersonConfig fields for a person profile)")
+    if profiles:
+        from study.robot.people import PROFILE_NOTES, TRAINERS
+
+        parser.add_argument("--trainer", choices=TRAINERS, default="scripted",
+                            help="who trains: scripted (default) or a person-like profile: "
+                                 + "; ".join(f"{k}: {v}" for k, v in PROFILE_NOTES.items()))
 
 
 def _reading_flags(parser) -> None:
     parser.add_argument("--reading", choices=tuple(READINGS), default="paper",
-                        help="paper (the paper's text, default) or authors (their public robot code); docs/robot.md")
+                        help="paper (the paper's text, default), authors (their public robot code) or live (the COACH people "
+                             "can teach in a few minutes); docs/robot.md")
     parser.add_argument("--with", dest="with_", choices=tuple(PIECES), action="append", default=[], metavar="PIECE",
                         help=f"add one piece of a reading (repeatable): {', '.join(PIECES)}")
     parser.add_argument("--without", choices=REMOVABLE, action="append", default=[], metavar="PIECE",
@@ -169,10 +188,11 @@ def _agent_overrides(text: str | None, algorithm: str, flag: str) -> dict:
     return _overrides(text, RealtimeCoachConfig if algorithm == "coach" else RealtimeTamerConfig, flag)
 
 
-def _trainer_overrides(text: str | None) -> dict:
+def _trainer_overrides(text: str | None, profile: str = "scripted") -> dict:
+    from study.robot.people import PersonConfig
     from study.robot.trainers import TrainerConfig
 
-    return _overrides(text, TrainerConfig, "--trainer-config")
+    return _overrides(text, TrainerConfig if profile == "scripted" else PersonConfig, "--trainer-config")
 
 
 MAX_SECONDS = 3600.0  # an hour of simulated training; the paper trained each behaviour in under two minutes
@@ -206,16 +226,18 @@ def run_train(args) -> int:
     )
 
     agent = _agent_overrides(args.agent_config, args.algorithm, "--agent-config")
-    trainer = _trainer_overrides(args.trainer_config)
+    trainer = _trainer_overrides(args.trainer_config, args.trainer)
     names, configs, _ = _reading(args, {args.algorithm: agent})
     settings = RunSettings(behavior=args.behavior, algorithm=args.algorithm, seconds=args.seconds,
                            seed=args.seed, eval_episodes=args.episodes, agent=configs[args.algorithm], trainer=trainer,
-                           robot=configs["robot"], reading=args.reading, pieces=names)
+                           robot=configs["robot"], reading=args.reading, pieces=names, person=args.trainer)
     with tqdm(total=args.seconds, unit="sim s", file=sys.stderr, disable=args.no_progress, desc="train",
               bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} simulated s [{elapsed}<{remaining}]") as bar:
         r = run(settings, out=args.out, progress=lambda s: bar.update(min(s, bar.total - bar.n)))  # the last step may overshoot
     label = settings_label(args.reading, names, {args.algorithm: configs[args.algorithm], "robot": configs["robot"],
                                                  "trainer": trainer})
+    if args.trainer != "scripted":
+        label += f"; trainer {args.trainer}"
     print(json.dumps(r) if args.format == "json" else format_train(r, label, args.out))
     return 0
 
@@ -263,12 +285,19 @@ def run_table(args) -> int:
     _, _, robot = _reading(args, configs)  # checks the combination; table() builds it again per run
     common = dict(seeds=args.seeds, seconds=args.seconds, workers=args.workers,
                   behaviors=tuple(dict.fromkeys(args.behavior or BEHAVIORS)), algorithms=algorithms,
-                  agent_configs=configs, trainer_config=_trainer_overrides(args.trainer_config),
-                  first_seed=args.first_seed, reading=args.reading, robot_config=robot)
-    if args.ablation:
-        r = ablation(**common)
-    else:
-        r = table(**common, with_=tuple(args.with_), without=tuple(args.without))
+                  agent_configs=configs, trainer_config=_trainer_overrides(args.trainer_config, args.trainer),
+                  first_seed=args.first_seed, reading=args.reading, robot_config=robot, person=args.trainer,
+                  cluster=args.cluster)
+    from study.cluster import ClusterError
+
+    try:
+        if args.ablation:
+            r = ablation(**common)
+        else:
+            r = table(**common, with_=tuple(args.with_), without=tuple(args.without),
+                      unlearning_runs=not args.no_unlearning, ceiling_fit=not args.no_ceiling)
+    except ClusterError as exc:
+        raise UsageError(f"--cluster: {exc}") from None
     print(json.dumps(r) if args.format == "json" else (format_ablation if args.ablation else format_table)(r))
     return 0
 
@@ -313,7 +342,8 @@ def run_live(args) -> int:
             session_id, token = made["session_id"], made["token"]
         else:
             session_id, token = args.session, args.token
-        r = drive(args.url, session_id, token, args.behavior, args.seconds, args.seed, clock=args.clock)
+        r = drive(args.url, session_id, token, args.behavior, args.seconds, args.seed, clock=args.clock,
+                  person=None if args.trainer == "scripted" else args.trainer)
     except (LiveError, OSError) as exc:  # httpx's and websockets' errors are OSErrors or say why
         raise UsageError(f"live session at {args.url}: {exc}") from None
     except Exception as exc:

@@ -178,7 +178,7 @@ class Driver:
         exc = future.exception()
         if exc is None:
             for o in presses:
-                self._post(ack_json(o.event.value, o.step))
+                self._post(ack_json(o.event.value, o.step, o.credit))
             if presses and self.runner.watch.watched(self.session_id):
                 for o in presses:
                     self.runner.watch.publish(self.session_id, press_json(o.event.value, o.step, o.credited_step),

@@ -29,6 +29,23 @@ the 0.9999 trace (per feature, the actions last taken while it was active, each 
 most once: "reinforce a long history of behaviours" without the blow-up).
 alpha = 0.1 is the authors' value.
 
+The `live` reading (study.robot.readings) changes four things, each a setting whose
+default is Algorithm 1's, so the `paper` and `authors` readings are untouched:
+- hold = H > 1: a sampled action is held for H decisions before the next is drawn, so
+  the motion a person judges over a few hundred milliseconds is one decision of the
+  policy, not a blend of ten;
+- credit = "window": a press's +1 / -1 is credited evenly to the decisions window[0] to
+  window[1] steps back (the reaction time a person actually has, plus the motion they
+  judged), instead of the one decision d back and the 0.95 trace behind it:
+      params <- params + alpha f mean_{i in window} g(s_{t-i}, a_{t-i})
+  (a +4 still uses the long trace);
+- update = "policy_gradient" (grad log pi, already a setting): a press that lands on
+  an action the person did not judge, drawn from pi, moves the policy by zero in
+  expectation, where the preference update reinforces whatever pi already does;
+- step = "normalized": each decision's gradient is divided by 1 + |x|^2, so a press
+  moves the credited states' log-probabilities by about alpha whatever the number of
+  active features (stable at alpha ~ 1, which the raw step is not).
+
 Bias trace: under an accumulating 0.95 trace the always-on bias collects about 20
 gradients, so one press moves theta_a by about alpha * 20 = 2 and tanh(theta_a)
 saturates within a few presses; its gradient 1 - tanh^2 then vanishes and the
@@ -86,6 +103,20 @@ class RealtimeCoachConfig:
     greedy: bool = False
     """Act greedily instead of sampling from pi while training (the authors' robot did; the paper
     samples). Evaluation is greedy either way."""
+    hold: int = 1
+    """Decisions a sampled action is held for before the next draw (1: a new draw every decision, the paper)."""
+    credit: str = "trace"
+    """"trace" (Algorithm 1: the decision `delay` back and the traces) or "window" (see the module docstring)."""
+    window: tuple[int, int] = (6, 30)
+    """credit="window": the first and last decision back a +1 / -1 is spread over (6-30: 0.2-1.0 s)."""
+    step: str = "fixed"
+    """"fixed": alpha times the gradient (the paper); "normalized": each gradient over 1 + |x|^2."""
+    redraw: bool = False
+    """hold > 1: a -1 ends the hold at once, so the next decision draws afresh from the punished policy (the
+    person sees the robot answer; False: the held action runs out its time)."""
+    bias_step: float = 1.0
+    """The biases' gradient is multiplied by this (1: the paper; below 1 the state-free biases, which every press
+    moves, cannot outgrow the features' weights, which only presses in like states move)."""
 
     def __post_init__(self):
         check_range("alpha", self.alpha, 0.0, 10.0)
@@ -99,6 +130,14 @@ class RealtimeCoachConfig:
         check_choice("bias_trace", self.bias_trace, ("trace", "replacing"))
         check_range("bias_init", self.bias_init, 0.0, 10.0)
         check_flag("greedy", self.greedy)
+        check_range("hold", self.hold, 1, 300, integer=True)
+        check_choice("credit", self.credit, ("trace", "window", "run"))
+        check_pair("window", self.window)
+        check_range("window[0]", self.window[0], 0, 300, integer=True)
+        check_range("window[1]", self.window[1], self.window[0], 300, integer=True)
+        check_choice("step", self.step, ("fixed", "normalized"))
+        check_range("bias_step", self.bias_step, 0.0, 1.0)
+        check_flag("redraw", self.redraw)
 
 
 class RealtimeCoach:
@@ -114,7 +153,9 @@ class RealtimeCoach:
         n_l = len(config.lambdas)
         self.eW = np.zeros((n_l, n_actions, n_features))
         self.etheta = np.zeros((n_l, n_actions))
-        self.history: deque = deque(maxlen=config.delay + 1)
+        span = max(config.delay, config.window[1]) if config.credit in ("window", "run") else config.delay
+        self.history: deque = deque(maxlen=span + 1)
+        self.held, self.held_left = None, 0
 
     # ------------------------------------------------------------------ acting
     def probs(self, x: np.ndarray) -> np.ndarray:
@@ -126,7 +167,13 @@ class RealtimeCoach:
         `probs`: `self.probs(x)` when the caller has just computed it (a live session shows them)."""
         greedy = self.config.greedy if greedy is None else greedy
         p = self.probs(x) if probs is None else probs
-        a = int(np.argmax(p)) if greedy else int(sample(p, self.rng))
+        if greedy:
+            a, self.held_left = int(np.argmax(p)), 0
+        elif self.held_left > 0:  # hold > 1: the action drawn last is still held
+            a, self.held_left = self.held, self.held_left - 1
+        else:
+            a = int(sample(p, self.rng))
+            self.held, self.held_left = a, self.config.hold - 1
         self.history.append((np.asarray(x, dtype=float), a))
         return a
 
@@ -138,7 +185,10 @@ class RealtimeCoach:
         coef[a] = 1.0
         if self.config.update == "policy_gradient":
             coef -= self.probs(x)
-        return coef[:, None] * x[None, :], coef * self.model.bias_grad()
+        if self.config.step == "normalized":
+            coef /= 1.0 + float(x @ x)
+        gth = coef * self.model.bias_grad()
+        return coef[:, None] * x[None, :], gth if self.config.bias_step == 1.0 else gth * self.config.bias_step
 
     def _replacing(self, k: int) -> bool:
         return self.config.trace == "replacing" or (self.config.trace == "mixed" and k > 0)
@@ -154,7 +204,7 @@ class RealtimeCoach:
         values = [value for _, value in presses]
         if len(self.history) <= self.config.delay:
             return Credit(float(sum(values)), None, None) if values else None  # no decision d steps back yet
-        x, a = self.history[0]
+        x, a = self.history[-1 - self.config.delay]
         gW, gth = self.gradient(x, a)
         for k, lam in enumerate(self.config.lambdas):
             if self._replacing(k):
@@ -172,12 +222,69 @@ class RealtimeCoach:
         if not values:
             return None
         f = float(sum(values))
+        if f < 0.0 and self.config.redraw:
+            self.held_left = 0
         k = self.select_trace(values)
+        if k == 0 and self.config.credit == "window":
+            return self.learn_window(f)
+        if k == 0 and self.config.credit == "run":
+            return self.learn_run(f)
         probs = tuple(self.probs(x))
         if f != 0.0:
             self.model.W += self.config.alpha * f * self.eW[k]
             self.model.theta += self.config.alpha * f * self.etheta[k]
-        return Credit(f, self.config.delay, probs, trace=self.config.lambdas[k])
+        return Credit(f, self.config.delay, probs, trace=self.config.lambdas[k], action=a)
+
+    def learn_window(self, f: float) -> Credit | None:
+        """credit="window": params += alpha f mean_i g(s_{t-i}, a_{t-i}) over the window's decisions.
+
+        The Credit names the window's most frequent action and the middle of its decisions in it."""
+        first, last = self.config.window
+        held = list(self.history)[::-1][first:last + 1]  # decisions `first` .. `last` back, nearest first
+        if not held:
+            return Credit(f, None, None)
+        gW, gth = np.zeros_like(self.model.W), np.zeros_like(self.model.theta)
+        for x, a in held:
+            w, th = self.gradient(x, a)
+            gW += w
+            gth += th
+        top = max(set(a for _, a in held), key=[a for _, a in held].count)
+        backs = [first + i for i, (_, a) in enumerate(held) if a == top]
+        middle = backs[len(backs) // 2]
+        probs = tuple(self.probs(held[middle - first][0]))
+        if f != 0.0:
+            self.model.W += self.config.alpha * f * gW / len(held)
+            self.model.theta += self.config.alpha * f * gth / len(held)
+        return Credit(f, middle, probs, trace=None, action=top)
+
+    def learn_run(self, f: float) -> Credit | None:
+        """credit="run": params += alpha f mean_i g(s_{t-i}, a_{t-i}) over the run of one action that holds the
+        decision window[0] back: the motion a person saw start at least that long before their press (the
+        same action on both sides of it, up to window[1] back and up to now).
+
+        The Credit names that action and the run's first decision (its onset, which the person reacted to)."""
+        first, last = self.config.window
+        back = list(self.history)[::-1][:last + 1]  # decisions 0 .. `last` back, nearest first
+        if len(back) <= first:
+            return Credit(f, None, None)
+        a = back[first][1]
+        lo = first
+        while lo > 0 and back[lo - 1][1] == a:
+            lo -= 1
+        hi = first
+        while hi + 1 < len(back) and back[hi + 1][1] == a:
+            hi += 1
+        run = back[lo:hi + 1]
+        gW, gth = np.zeros_like(self.model.W), np.zeros_like(self.model.theta)
+        for x, _ in run:
+            w, th = self.gradient(x, a)
+            gW += w
+            gth += th
+        probs = tuple(self.probs(back[hi][0]))
+        if f != 0.0:
+            self.model.W += self.config.alpha * f * gW / len(run)
+            self.model.theta += self.config.alpha * f * gth / len(run)
+        return Credit(f, hi, probs, trace=None, action=a)
 
     def reset_traces(self, now: float | None = None) -> None:
         """Pause / continue: forget the traces and the delay queue (the authors did so per episode).
@@ -186,6 +293,7 @@ class RealtimeCoach:
         self.eW[:] = 0.0
         self.etheta[:] = 0.0
         self.history.clear()
+        self.held, self.held_left = None, 0
 
     # -------------------------------------------------------------- loading
     @classmethod

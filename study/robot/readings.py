@@ -1,4 +1,9 @@
-"""The robot case study's two readings: the paper's text, and the authors' public robot code.
+"""The robot case study's readings: the paper's text, the authors' public robot code, and `live`.
+
+`live` is not a reading of the paper's text but the configuration of COACH that people
+can teach in a few minutes (issue 28): still COACH, a softmax policy moved along its own
+gradient by the presses alone, with five changes (its pieces, below) measured one by one
+in docs/results.md.
 
 A reading is a named bundle of settings that exist anyway: fields of RealtimeCoachConfig
 ("coach"), RealtimeTamerConfig ("tamer") and RobotConfig ("robot"). "paper" changes
@@ -12,7 +17,7 @@ the line of their code it comes from: docs/robot.md, "Two readings".
 
 from __future__ import annotations
 
-__all__ = ["PIECES", "READINGS", "pieces", "settings_of", "configs_of"]
+__all__ = ["PIECES", "READINGS", "ABLATED", "pieces", "settings_of", "configs_of"]
 
 PIECES: dict[str, dict] = {
     # GreedyProbPolicy around the ParametricBoltzmann: the most probable action, not a sample
@@ -29,12 +34,38 @@ PIECES: dict[str, dict] = {
     "command": {"robot": {"command_period": 0.2}},
     # the trace as coded: the decay is computed and never stored, so nothing decays
     "trace-as-coded": {"coach": {"trace": "replacing", "lambdas": (1.0, 1.0)}},
+    # the live reading's changes (study.agents.realtime_coach's docstring says why each):
+    # each sampled action held for 30 decisions (1 s), so a person sees the motion the policy chose
+    "hold": {"coach": {"hold": 30}},
+    # a +1 / -1 spread evenly over the decisions 0.2-1.0 s before it lands
+    "window": {"coach": {"credit": "window", "window": (6, 30)}},
+    # grad log pi: a press landing on an action drawn from pi moves it by zero in expectation
+    "advantage": {"coach": {"update": "policy_gradient"}},
+    # each gradient over 1 + |x|^2, so a step of about alpha = 1 per press is stable
+    "normalized": {"coach": {"step": "normalized", "alpha": 1.0}},
+    # the state-free biases step at a fifth of the rate, so they cannot outgrow the features' weights
+    "bias-step": {"coach": {"bias_step": 0.2}},
+    # tried for live and left out (docs/notebook/robot.md): the held action's whole run is credited ...
+    "run": {"coach": {"credit": "run", "window": (9, 45)}},
+    # ... and a -1 ends the hold at once
+    "redraw": {"coach": {"redraw": True}},
 }
 
 READINGS: dict[str, tuple[str, ...]] = {
     "paper": (),
     "authors": ("greedy", "tiles", "trace", "delay", "speed", "command"),
+    "live": ("hold", "window", "advantage", "normalized", "bias-step"),
 }
+
+
+ABLATED: dict[str, tuple[str, ...]] = {
+    "paper": ("greedy", "tiles", "trace", "delay", "speed", "command", "trace-as-coded"),
+    "authors": ("greedy", "tiles", "trace", "delay", "speed", "command", "trace-as-coded"),
+    "live": ("hold", "window", "advantage", "normalized", "bias-step", "run", "redraw"),
+}
+"""The pieces an ablation (`robot table --ablation`) takes from or adds to each reading, one at a time: the
+paper and the authors' code are compared piece by piece, the live reading by its own switches and the two
+tried for it and left out."""
 
 
 def pieces(reading: str = "paper", with_=(), without=()) -> tuple[str, ...]:
