@@ -91,12 +91,14 @@ def _event(body: Monitor) -> str:
 
 @router.get("/api/admin/studies/{slug}/events", response_class=StreamingResponse, responses={
     200: {"content": {"text/event-stream": {}}, "description": "Server-sent events: `monitor`, each a whole Monitor; "
-          "`refused` (`{\"detail\"}`) and the end, when the collaborator token was revoked meanwhile"},
+          "`refused` (`{\"detail\"}`) and the end, when the collaborator token was revoked meanwhile. A request "
+          "whose Accept does not name text/event-stream (an SSE client's always does) gets the first event only"},
     **STUDY_REFUSALS})
 async def study_events(slug: str, request: Request, db: DatabaseDep, settings: SettingsDep, studies: StudiesDep,
                        kept: MediansDep, researcher: StudyResearcherDep) -> StreamingResponse:
     """The study's monitor as a stream: one at once, then a fresh one within POLL_S of any progress; a collaborator
-    token revoked meanwhile ends it within RECHECK_S (a `refused` event)."""
+    token revoked meanwhile ends it within RECHECK_S (a `refused` event). Only for a client that asks for a stream
+    (`Accept: text/event-stream`): any other gets the first event and the end."""
 
     async def read() -> tuple[tuple, Monitor]:
         mark = await db.run(fingerprint, kind="read", slug=slug)
@@ -104,10 +106,13 @@ async def study_events(slug: str, request: Request, db: DatabaseDep, settings: S
                                             active_minutes=settings.active_minutes))
 
     mark, first = await read()  # an unknown slug is a 404 here, before the stream starts
+    streaming = "text/event-stream" in request.headers.get("accept", "")
 
     async def stream():
         nonlocal mark
         yield _event(first)
+        if not streaming:  # a client that did not ask for a stream (an SSE client always does): the one event
+            return
         sent = spoke = checked = time.monotonic()
         while not await request.is_disconnected():
             await asyncio.sleep(POLL_S)

@@ -38,7 +38,7 @@ HEADERS = {"Authorization": f"Bearer {ADMIN}"}
 
 def read(url: str, into: list, stop: threading.Event) -> None:
     """Every monitor event's (arrival, {participant: trial}) until `stop` (seen at the next line)."""
-    with httpx.Client(timeout=60) as client, client.stream("GET", url, headers=HEADERS) as r:
+    with httpx.Client(timeout=60) as client, client.stream("GET", url, headers={**HEADERS, "Accept": "text/event-stream"}) as r:
         assert r.status_code == 200, r.read()
         for line in r.iter_lines():
             if line.startswith("data: "):

@@ -86,7 +86,8 @@ def test_a_robot_studys_monitor_says_the_phase_and_the_live_session(api, admin):
 def read_events(url: str, headers: dict, into: list, stop: threading.Event) -> None:
     """Each `monitor` event's body and when it arrived, until `stop` (the stream is closed by the client
     at the next line: an event or the keep-alive comment)."""
-    with httpx.Client(timeout=30) as client, client.stream("GET", url, headers=headers) as r:
+    with httpx.Client(timeout=30) as client, \
+            client.stream("GET", url, headers={**headers, "Accept": "text/event-stream"}) as r:
         assert r.status_code == 200 and r.headers["content-type"].startswith("text/event-stream")
         try:
             for line in r.iter_lines():
@@ -124,3 +125,12 @@ def test_the_event_stream_sends_a_fresh_monitor_after_each_answer(pilot, admin, 
     stop.set()
     reader.join(timeout=10)
     assert len(seen) == 3 and not reader.is_alive()
+
+
+def test_a_client_that_asks_for_no_stream_gets_the_first_event_and_the_end(pilot, admin):
+    """curl's `Accept: */*`, a fuzzer's: one `monitor` event, then the response ends (an SSE client asks for
+    text/event-stream and gets the stream, above)."""
+    r = pilot.get("/api/admin/studies/pilot/events", headers={**admin, "Accept": "*/*"})
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/event-stream")
+    assert r.text.startswith("event: monitor\ndata: ") and r.text.count("event: ") == 1
+    assert json.loads(r.text.split("data: ", 1)[1])["study"] == "pilot"

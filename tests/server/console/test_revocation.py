@@ -20,7 +20,8 @@ from tests.server.console.test_watch import Watch
 
 def read_stream(url: str, headers: dict, into: list) -> None:
     """Every (event, data) of the stream until the server ends it, each with when it arrived."""
-    with httpx.Client(timeout=30) as client, client.stream("GET", url, headers=headers) as r:
+    with httpx.Client(timeout=30) as client, \
+            client.stream("GET", url, headers={**headers, "Accept": "text/event-stream"}) as r:
         assert r.status_code == 200, r.read()
         event = "message"
         for line in r.iter_lines():
