@@ -32,16 +32,17 @@ def _time(value) -> str:
 def run(args) -> int:
     from server.cli.serve import settings_from
     from server.console.commands import on_database
-    from server.core.errors import StudyError
+    from server.core.errors import NotFound, StudyError
 
     settings = settings_from(args)
     kwargs = {"create": lambda: {"studies": args.study.split(","), "label": args.label},
               "list": dict, "revoke": lambda: {"token_id": args.id}}[args.action]()
     try:
         result = on_database(settings.database_url, args.action, **kwargs)
-    except StudyError as exc:
-        raise UsageError(exc.detail + (f": {args.study}" if args.action == "create" else f": {args.id}"
-                                       if args.action == "revoke" else "")) from None
+    except StudyError as exc:  # an unknown study or token is named; a bad label says what is wrong with it
+        named = getattr(args, {"create": "study", "revoke": "id"}.get(args.action, ""), None) \
+            if isinstance(exc, NotFound) else None
+        raise UsageError(exc.detail + (f": {named}" if named else "")) from None
     except Exception as exc:  # an unreachable server, an unwritable file: say which, in one line
         raise UsageError(f"cannot open database {settings.database_url}: {str(exc).splitlines()[0]}") from None
     if args.format == "json":

@@ -87,7 +87,7 @@ def documented_values(command: tuple[str, ...], action) -> tuple[str, ...]:
 
 # ---------- cheap calls ----------
 # Each command's call is a dict: option -> value (None for a flag, a list for a repeated option); "" holds the
-# positionals. {tmp}, {port}, {url}, {dog}, {robot} and {session} are filled in per case (see Context).
+# positionals. {tmp}, {port}, {url}, {dog}, {robot}, {session} and {token} are filled in per case (see Context).
 
 CHEAP: dict[tuple[str, ...], dict] = {
     ("serve",): {"--port": "{port}", "--database-url": "sqlite:///{tmp}/serve.db"},
@@ -117,6 +117,9 @@ CHEAP: dict[tuple[str, ...], dict] = {
     ("study", "pause"): {"": ["dog"]},
     ("study", "close"): {"": ["robot"]},
     ("study", "copy"): {"": ["dog", "dog-2"]},
+    ("token", "create"): {"--study": "dog", "--label": "a collaborator"},
+    ("token", "list"): {},
+    ("token", "revoke"): {"": ["{token}"]},
 }
 """A short real run of each command. robot table: --ablation, the table's training runs without the ceiling fit
 and the unlearning scenario, which take a minute even for one seed (see ACCEPTED); its --format values run."""
@@ -191,6 +194,9 @@ BAD: dict[tuple[str, str], tuple[str, ...]] = {
     ("study create", "--exclude"): ("no-such-study",),
     **{(f"study {c}", "slug"): ("no-such-study",) for c in ("show", "open", "pause", "close", "copy")},
     ("study copy", "new"): ("dog", "Not URL-safe"),
+    ("token create", "--study"): ("no-such-study", "dog,no-such-study"),
+    ("token create", "--label"): ("x" * 201,),
+    ("token revoke", "id"): ("no-such-token",),
     ("export", "--study"): ("no-such-study",),
     **{(f"report {r}", "--study"): ("no-such-study",) for r in ("dog", "robot")},
     ("crowd", "--study"): ("no-such-study",),
@@ -231,6 +237,10 @@ class Context:
             if key in text:
                 made = self.request.getfixturevalue(fixture)
                 text = text.replace(key, str(made[part] if part else made))
+        if "{token}" in text:  # a collaborator token in this case's own database (the default one in its folder)
+            code, out, err = coachlab(["token", "create", "--study", "dog", "--format", "json"], self.tmp)
+            assert code == 0, err
+            text = text.replace("{token}", json.loads(out)["id"])
         return text.replace("{tmp}", str(self.tmp)).replace("{port}", str(self.port))
 
 
