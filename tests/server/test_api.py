@@ -144,7 +144,9 @@ def test_admin_needs_the_token(api):
     for path in ("/api/admin/summary", "/api/admin/export/responses.csv", "/api/admin/export/participants.csv"):
         assert api.get(path).status_code == 401
         denied = api.get(path, headers=bearer("guess"))
-        assert (denied.status_code, denied.json()) == (401, {"detail": "admin token required"})
+        # a study's routes take the study's collaborators too (issue 27), and say so
+        assert (denied.status_code, denied.json()) == (
+            401, {"detail": "the admin token or a collaborator token required"})
 
 
 def test_exports_hide_worker_ids_and_neutralise_formulas(api, admin):

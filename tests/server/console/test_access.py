@@ -76,8 +76,8 @@ def test_a_token_is_printed_once_stored_hashed_listed_and_revoked(two_studies, t
 
 @pytest.mark.parametrize("argv, reason", [
     (("create", "--study", "nowhere"), "coachlab: error: no study has this slug: nowhere\n"),
-    (("create", "--study", ","), "coachlab: error: a collaborator token needs at least one study: ,\n"),
-    (("create", "--study", "dog", "--label", "x" * 201), "coachlab: error: label: at most 200 characters: dog\n"),
+    (("create", "--study", ","), "coachlab: error: a collaborator token needs at least one study\n"),
+    (("create", "--study", "dog", "--label", "x" * 201), "coachlab: error: label: at most 200 characters\n"),
     (("revoke", "deadbeef"), "coachlab: error: no collaborator token has this id: deadbeef\n"),
 ])
 def test_bad_token_commands_exit_2_with_one_line_and_store_nothing(api, token_cli, argv, reason):
