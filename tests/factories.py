@@ -162,13 +162,7 @@ def synthetic_robot_export(folder, people, *, behavior: str = "follow", seconds:
             live = store.build(row)
             make = ModelTrainer if isinstance(trainer_config, ModelTrainerConfig) else Trainer
             run = drive(live, behavior, seconds, make(trainer_config, live.trainer_rng), np.random.default_rng([seed, 31]))
-            owner = store.worker_name()
-            store.take_lease(session=db, session_id=row.id, owner=owner, seconds=600)
-            counts = live.counts
-            store.write(session=db, batch=store.Batch(
-                row.id, owner, list(enumerate(run.log, 1)), 1, 0, "".join(map(str, run.actions)),
-                {"step": live.step, "t": live.t, "paused": live.paused, "mode": live.mode, "n_plus1": counts[1.0],
-                 "n_plus4": counts[4.0], "n_minus1": counts[-1.0], "n_events": len(run.log)}, lease_seconds=None))
+            store_driven(db, row, live, run)
             presses = [(o.step, float(o.event.value)) for o in run.log if o.event.kind == "feedback"]
             fb = summarize(presses, dt=DT, limit_step=limit)
             score = success_share(live.agent, behavior, test_episodes, seed=2)
@@ -188,6 +182,20 @@ def synthetic_robot_export(folder, people, *, behavior: str = "follow", seconds:
     (folder / "robot_participants.csv").write_text(to_csv(rows, PARTICIPANT_COLUMNS), encoding="utf-8")
     return folder
 
+
+
+def store_driven(db, row, live, run) -> None:
+    """Store a session trained offline (study.live.offline_trainer.drive on store.build(row)) as the live
+    store writes a finished one: every event and action in one batch, the lease released."""
+    from server.live import store
+
+    owner = store.worker_name()
+    store.take_lease(session=db, session_id=row.id, owner=owner, seconds=600)
+    counts = live.counts
+    store.write(session=db, batch=store.Batch(
+        row.id, owner, list(enumerate(run.log, 1)), 1, 0, "".join(map(str, run.actions)),
+        {"step": live.step, "t": live.t, "paused": live.paused, "mode": live.mode, "n_plus1": counts[1.0],
+         "n_plus4": counts[4.0], "n_minus1": counts[-1.0], "n_events": len(run.log)}, lease_seconds=None))
 
 def settled(client: httpx.Client, session_id: str, admin_token: str) -> dict:
     """The session's admin row once no worker runs it (its last batch is stored when the lease is released)."""

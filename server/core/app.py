@@ -20,6 +20,7 @@ from sqlalchemy.exc import OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeout
 from starlette.exceptions import HTTPException
 
+from server.console import report_routes as reports
 from server.console import routes as console
 from server.console.monitor import Medians
 from server.console.timeline import Timelines
@@ -50,7 +51,6 @@ from server.live import admin_routes as live_admin
 from server.live import routes as live
 from server.live.runner import LiveRunner
 from server.live.watch import bus_for
-from server.reports import routes as reports
 from server.participants import form_routes as forms
 from server.robot_study import admin_routes as robot_admin
 from server.robot_study import routes as robot

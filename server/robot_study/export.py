@@ -15,6 +15,7 @@ from sqlalchemy import Select, select, union
 from sqlalchemy.orm import Session
 
 from server.core.export import iso_time, worker_hash
+from server.live import export as live_export
 from server.live.tables import LiveEventRow
 from server.participants.forms import FORM_COLUMNS, QUESTIONNAIRE, answer_rows_from
 from server.participants.tables import Participant, StudyMeta
@@ -105,3 +106,12 @@ EXPORTS = {
     "robot_curves.csv": (curve_rows_from, CURVE_COLUMNS),
     "robot_questionnaire.csv": (questionnaire_rows_from, FORM_COLUMNS),
 }
+
+
+def _sessions_of(rows_from):
+    return lambda session, study="robot": rows_from(session, ids=session_ids(study))
+
+
+LIVE_EXPORTS = {name: (_sessions_of(rows_from), columns) for name, (rows_from, columns) in live_export.EXPORTS.items()}
+"""The live sessions' files (server.live.export) of one robot study: its participants' sessions only,
+each file with the same columns as the whole database's."""

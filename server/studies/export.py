@@ -9,7 +9,6 @@ from sqlalchemy.orm import Session
 
 from server.core.export import to_csv
 from server.dog import export as dog_export
-from server.live import export as live_export
 from server.robot_study import export as robot_export
 from server.studies.service import DEFAULT_STUDIES, get_study
 from server.studies.tables import Study
@@ -19,15 +18,9 @@ def _of_study(rows_from):
     return lambda session, slug: rows_from(session, study=slug)
 
 
-def _of_sessions(rows_from):
-    return lambda session, slug: rows_from(session, ids=robot_export.session_ids(slug))
-
-
-EXPORTS = {
-    "dog": {name: (_of_study(rows_from), columns) for name, (rows_from, columns) in dog_export.EXPORTS.items()},
-    "robot": {**{name: (_of_study(rows_from), columns) for name, (rows_from, columns) in robot_export.EXPORTS.items()},
-              **{name: (_of_sessions(rows_from), columns) for name, (rows_from, columns) in live_export.EXPORTS.items()}},
-}
+EXPORTS = {kind: {name: (_of_study(rows_from), columns) for name, (rows_from, columns) in exports.items()}
+           for kind, exports in {"dog": dog_export.EXPORTS,
+                                 "robot": {**robot_export.EXPORTS, **robot_export.LIVE_EXPORTS}}.items()}
 """A study's kind -> its export files (the names `coachlab export` writes), each (rows(session, slug), columns).
 A robot study's hold its participants' live sessions and their events too (live_sessions.csv and
 live_events.csv: the live sessions' files of the whole database, only these sessions' rows)."""

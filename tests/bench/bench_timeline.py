@@ -38,6 +38,7 @@ from study.live.offline_trainer import drive  # noqa: E402
 from study.robot.trainers import Trainer, TrainerConfig  # noqa: E402
 from study.robot.turtlebot import DT  # noqa: E402
 from tests.conftest import LiveServer  # noqa: E402
+from tests.factories import store_driven  # noqa: E402
 
 ADMIN = "bench-admin-token-0123456789abcdefghijklmnop"
 
@@ -50,13 +51,7 @@ def build(database_url: str, algorithm: str, seconds: float, seed: int = 11) -> 
                                    limit_step=int(round(seconds / DT)))
         live = store.build(row)
         run = drive(live, "follow", seconds, Trainer(TrainerConfig(), live.trainer_rng), np.random.default_rng([seed, 31]))
-        owner = store.worker_name()
-        store.take_lease(session=db, session_id=row.id, owner=owner, seconds=600)
-        counts = live.counts
-        store.write(session=db, batch=store.Batch(
-            row.id, owner, list(enumerate(run.log, 1)), 1, 0, "".join(map(str, run.actions)),
-            {"step": live.step, "t": live.t, "paused": live.paused, "mode": live.mode, "n_plus1": counts[1.0],
-             "n_plus4": counts[4.0], "n_minus1": counts[-1.0], "n_events": len(run.log)}, lease_seconds=None))
+        store_driven(db, row, live, run)
         session_id = row.id
     engine.dispose()
     return session_id

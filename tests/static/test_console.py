@@ -25,7 +25,7 @@ from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from study.agents.realtime_coach import RealtimeCoachConfig
 from study.robot.turtlebot import ACTIONS
-from tests.factories import answer, bearer, current_trial, settled, submit_questionnaire
+from tests.factories import answer, bearer, current_trial, settled, store_driven, submit_questionnaire
 from tests.static.pages import shot, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
@@ -399,13 +399,7 @@ def stored_session(site, seconds: float) -> str:
             row, _ = store.new_session(session=db, algorithm="coach", seed=11, label="replay-bench")
             live = store.build(row)
             run = drive(live, "follow", seconds, Scripted(TrainerConfig(), live.trainer_rng), np.random.default_rng([11, 31]))
-            owner = store.worker_name()
-            store.take_lease(session=db, session_id=row.id, owner=owner, seconds=600)
-            counts = live.counts
-            store.write(session=db, batch=store.Batch(
-                row.id, owner, list(enumerate(run.log, 1)), 1, 0, "".join(map(str, run.actions)),
-                {"step": live.step, "t": live.t, "paused": live.paused, "mode": live.mode, "n_plus1": counts[1.0],
-                 "n_plus4": counts[4.0], "n_minus1": counts[-1.0], "n_events": len(run.log)}, lease_seconds=None))
+            store_driven(db, row, live, run)
             return row.id
     finally:
         engine.dispose()
