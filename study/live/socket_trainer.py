@@ -57,6 +57,24 @@ def create_session(url: str, algorithm: str, seed: int, token: str | None = None
     return r.json()
 
 
+def mirror(e: TurtleBotEnv, f: dict) -> None:
+    """Set a local env to a frame the live socket sent (poses, ball, cylinder, time) and render its camera:
+    a trainer then sees what the page shows, without simulating."""
+    e.robot.position, e.robot.angle = (f["robot"]["x"], f["robot"]["y"]), f["robot"]["heading"]
+    for name, body, present, place, remove in (
+            ("ball", e.ball, e.ball_present, e.place_ball, e.remove_ball),
+            ("cylinder", e.cyl_body, e.cylinder_present, e.place_cylinder, e.remove_cylinder)):
+        if f[name] is None:
+            if present:
+                remove()
+        elif present:
+            body.position = (f[name]["x"], f[name]["y"])  # the mirror never simulates: no reindexing needed
+        else:
+            place(f[name]["x"], f[name]["y"])
+    e.time = f["t"]
+    e.observe()
+
+
 class RemoteScene:
     """A live session's scene as the trainer's hands reach it: a TurtleBotEnv mirror kept in step with
     the frames; placing, removing and carrying the robot send the page's messages."""
@@ -110,20 +128,7 @@ class RemoteScene:
         return frame
 
     def _mirror(self, f: dict) -> None:
-        e = self.env
-        e.robot.position, e.robot.angle = (f["robot"]["x"], f["robot"]["y"]), f["robot"]["heading"]
-        for name, body, present, place, remove in (
-                ("ball", e.ball, e.ball_present, e.place_ball, e.remove_ball),
-                ("cylinder", e.cyl_body, e.cylinder_present, e.place_cylinder, e.remove_cylinder)):
-            if f[name] is None:
-                if present:
-                    remove()
-            elif present:
-                body.position = (f[name]["x"], f[name]["y"])  # the mirror never simulates: no reindexing needed
-            else:
-                place(f[name]["x"], f[name]["y"])
-        e.time = f["t"]
-        e.observe()
+        mirror(self.env, f)
 
     # -------------------------------------------------------------- hands
     def place_ball(self, x: float, y: float) -> None:

@@ -28,6 +28,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 from study.live.session import seed_streams  # noqa: E402
+from study.live.socket_trainer import mirror  # noqa: E402
 from study.robot.bouts import setup_bout  # noqa: E402
 from study.robot.people import person  # noqa: E402
 from study.robot.trainers import CURRICULA, TARGETS  # noqa: E402
@@ -68,20 +69,7 @@ class PageHands:
         while not self.frames:
             self.page.wait_for_timeout(50)
         f = self.frames[-1]
-        e = self.env
-        e.robot.position, e.robot.angle = (f["robot"]["x"], f["robot"]["y"]), f["robot"]["heading"]
-        for name, body, present, place, remove in (
-                ("ball", e.ball, e.ball_present, e.place_ball, e.remove_ball),
-                ("cylinder", e.cyl_body, e.cylinder_present, e.place_cylinder, e.remove_cylinder)):
-            if f[name] is None:
-                if present:
-                    remove()
-            elif present:
-                body.position = (f[name]["x"], f[name]["y"])
-            else:
-                place(f[name]["x"], f[name]["y"])
-        e.time = f["t"]
-        e.observe()
+        mirror(self.env, f)
         return f
 
     def wait(self, check, seconds: float = 10.0) -> dict:
