@@ -53,6 +53,12 @@ def _share_one_tls_context() -> None:
 
 _share_one_tls_context()
 
+os.environ.setdefault("COACHLAB_PREPARE_REPLAYS", "false")
+"""The servers the tests start (in-process and `coachlab serve`) do not make released sessions' replay
+timelines in the background unless a test asks for it (Settings(prepare_replays=True)): each would start a
+replays' process of its own for sessions nobody replays. tests/server/console/test_timeline.py and the
+console's pages run with it on."""
+
 
 def unavailable(reason: str) -> None:
     """Skip on a laptop that lacks a service; fail in CI, where nothing may skip."""

@@ -197,6 +197,61 @@ def store_driven(db, row, live, run) -> None:
         {"step": live.step, "t": live.t, "paused": live.paused, "mode": live.mode, "n_plus1": counts[1.0],
          "n_plus4": counts[4.0], "n_minus1": counts[-1.0], "n_events": len(run.log)}, lease_seconds=None))
 
+def offline_session(database_url: str, *, seconds: float, seed: int = 11, algorithm: str = "coach",
+                    label: str = "offline", stored_seed: int | None = None) -> str:
+    """A session of `seconds` simulated seconds driven by the scripted trainer in-process on the follow behaviour,
+    every hand's move an event (study.live.offline_trainer), stored in the database by store_driven: what a
+    session leaves behind once released (or what another worker stored), made in seconds rather than minutes.
+    `stored_seed`: the seed stored with it instead (its log then does not replay)."""
+    import numpy as np
+    from sqlalchemy import create_engine
+    from sqlalchemy.orm import Session
+
+    from server.live import store
+    from study.live.offline_trainer import drive
+    from study.robot.trainers import Trainer, TrainerConfig
+
+    engine = create_engine(database_url)
+    try:
+        with Session(engine) as db, db.begin():
+            row, _ = store.new_session(session=db, algorithm=algorithm, seed=seed, label=label)
+            live = store.build(row)
+            run = drive(live, "follow", seconds, Trainer(TrainerConfig(), live.trainer_rng),
+                        np.random.default_rng([seed, 31]))
+            store_driven(db, row, live, run)
+            if stored_seed is not None:
+                row.seed = stored_seed
+            return row.id
+    finally:
+        engine.dispose()
+
+
+def stored_timeline(database_url: str, session_id: str, seconds: float = 60) -> tuple[tuple, bytes | None]:
+    """((step, n_events) of the session, its stored replay timeline's JSON or None: it does not replay) once
+    the app has stored one for the session's present step and events."""
+    import zlib
+
+    from sqlalchemy import create_engine
+    from sqlalchemy.orm import Session
+
+    from server.console.tables import StoredTimeline
+    from server.live.tables import LiveSessionRow
+
+    engine = create_engine(database_url)
+    deadline = time.monotonic() + seconds
+    try:
+        while True:
+            with Session(engine) as session:
+                live, made = session.get(LiveSessionRow, session_id), session.get(StoredTimeline, session_id)
+                key = (live.step, live.n_events)
+                if made is not None and (made.step, made.n_events) == key:
+                    return key, None if made.body is None else zlib.decompress(made.body)
+            assert time.monotonic() < deadline, f"no timeline stored for {session_id} at {key}"
+            time.sleep(0.1)
+    finally:
+        engine.dispose()
+
+
 def settled(client: httpx.Client, session_id: str, admin_token: str) -> dict:
     """The session's admin row once no worker runs it (its last batch is stored when the lease is released)."""
     deadline = time.monotonic() + 20

@@ -175,6 +175,8 @@ async def live_timeline(session_id: str, db: DatabaseDep, kept: TimelinesDep, re
     key, study = await db.run(timeline.key_of, kind="read", session_id=session_id)
     check_session_study(researcher, study)
     found = kept.get(key)
+    if found is None and (found := await db.run(timeline.stored_body, kind="read", key=key)) is not None:
+        kept.keep(key, found)
     if found is None:
         found = await kept.compute(session_id)
     return Response(found, media_type="application/json")

@@ -1,10 +1,10 @@
-"""The console's tables: collaborator tokens (stored hashed) and the audit log."""
+"""The console's tables: collaborator tokens (stored hashed), the audit log, and the replays' timelines."""
 
 from __future__ import annotations
 
 from datetime import datetime
 
-from sqlalchemy import JSON, Integer, String, Text
+from sqlalchemy import JSON, ForeignKey, Integer, LargeBinary, String, Text
 from sqlalchemy.orm import Mapped, mapped_column
 
 from server.core.db import Base
@@ -39,3 +39,18 @@ class AuditEntry(Base):
     study: Mapped[str | None] = mapped_column(String(64), index=True)
     detail: Mapped[dict] = mapped_column(JSON, default=dict)
     """What exactly: the files exported, the new status, the copy's slug, the token's id."""
+
+
+class StoredTimeline(Base):
+    """A live session's replay timeline (server/console/timeline.py), made once the session was released,
+    so a replay opens with a read instead of a re-run. It is the session's as of (step, n_events): a
+    session driven again later gets a new one."""
+
+    __tablename__ = "live_timelines"
+
+    session_id: Mapped[str] = mapped_column(ForeignKey("live_sessions.id", ondelete="CASCADE"), primary_key=True)
+    step: Mapped[int] = mapped_column(Integer)
+    n_events: Mapped[int] = mapped_column(Integer)
+    body: Mapped[bytes | None] = mapped_column(LargeBinary)
+    """The timeline's JSON, zlib-compressed; None: the stored log does not replay exactly (409)."""
+    made_at: Mapped[datetime] = mapped_column()

@@ -17,16 +17,23 @@ credited one's (lambda^k >= REACH_WEIGHT, within the bout: a pause or a change o
 the traces). COACH's long trace is a replacing one (docs/robot.md), so for a +4 this is the
 reach of its decay, not of every feature.
 
-A session's timeline changes only with its stored step and events, so the app keeps the last
-few (`Timelines`); a finished session's is computed once, in a process of the app's own (the
-replay never runs in the interpreter that ticks live sessions).
+A session's timeline changes only with its stored step and events. So it is made once, when the
+session is released (its page went, its time ran out, the worker stopped) or found released with no
+timeline of its step (`Timelines`' sweep: a crashed worker's sessions, databases older than the table),
+and stored (console.tables.StoredTimeline): a replay then opens with a read, on any worker. A session
+still driven (paused, say) is replayed when asked for. The re-runs happen in a process of the app's
+own, at a lower priority (the replay never runs in, nor takes a core from, the interpreter that ticks
+live sessions); the app also keeps the last few timelines it sent.
 """
 
 from __future__ import annotations
 
 import asyncio
+import logging
 import math
 import multiprocessing
+import os
+import zlib
 from collections import OrderedDict
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -35,8 +42,11 @@ import orjson
 from sqlalchemy import or_, select
 from sqlalchemy.orm import Session
 
+from server.console.tables import StoredTimeline
+from server.core.db import sqlite_path, utcnow
 from server.core.errors import Conflict, NotFound
 from server.live import store
+from server.live.tables import LiveSessionRow
 from server.live.schemas import UNKNOWN_LIVE
 from server.participants.tables import Participant
 from server.robot_study.tables import RobotRun
@@ -44,12 +54,18 @@ from study.live import LiveSession, replay
 from study.live.replay import LoggedEvent
 from study.robot.turtlebot import ACTIONS
 
+log = logging.getLogger("coachlab.console")
+
 REPLAY_DIFFERS = "the session's stored log does not replay exactly (coachlab replay says where)"
 REACH_WEIGHT = 0.01
 DIGITS = 6
 """Probabilities are rounded as the stored events' are (server.live.store)."""
 KEPT = 8
 """Timelines an app keeps."""
+SWEEP_S = 5.0
+"""How often an idle app looks for released sessions without a timeline."""
+NICE = 5
+"""The replays' process yields the cores to the app's own (live sessions tick at 30 Hz)."""
 LOOKBACK = 1000
 """Decisions whose features are kept for the presses to come: more than COACH's largest delay (300) and
 TAMER's credit window (0.8 s: 24 decisions) reach back."""
@@ -148,7 +164,8 @@ def compute(stored: Stored) -> dict:
         listed()
         features.pop(frame.step - LOOKBACK, None)
 
-    mismatch = replay(live, stored.events, stored.actions, stored.upto, on_decision=on_decision, on_applied=on_applied)
+    mismatch = replay(live, stored.events, stored.actions, stored.upto, on_decision=on_decision, on_applied=on_applied,
+                      scene=False)
     if mismatch is not None:
         raise Conflict(REPLAY_DIFFERS)
     listed()
@@ -171,25 +188,77 @@ def key_of(*, session: Session, session_id: str) -> tuple[tuple, str | None]:
     return (row.id, row.step, row.n_events), study_of_session(session=session, session_id=session_id)[1]
 
 
-_engines: dict = {}
+def stored_body(*, session: Session, key: tuple) -> bytes | None:
+    """The stored timeline of the session as of `key` (its JSON), None when none is stored for that step;
+    Conflict when the stored log was found not to replay exactly."""
+    row = session.get(StoredTimeline, key[0])
+    if row is None or (row.step, row.n_events) != key[1:]:
+        return None
+    if row.body is None:
+        raise Conflict(REPLAY_DIFFERS)
+    return zlib.decompress(row.body)
 
 
-def encoded_from(database_url: str, session_id: str) -> tuple[tuple | None, bytes | None]:
-    """In the pool's process: (key, encoded timeline) of the stored session; (key, None) when it does not
-    replay exactly, (None, None) when it is gone (no exceptions across the process boundary)."""
-    if database_url not in _engines:
+def _in_transaction(session_factory, fn, **kw):
+    with session_factory() as session, session.begin():
+        return fn(session=session, **kw)
+
+
+def released_without_timeline(*, session: Session, skip: set[tuple]) -> tuple | None:
+    """A session no worker drives (released, or its holder's lease ran out) whose stored timeline is
+    missing or older than its log, newest first; none of `skip`'s keys (their making failed here)."""
+    s, t = LiveSessionRow, StoredTimeline
+    rows = session.execute(
+        select(s.id, s.step, s.n_events).outerjoin(t, t.session_id == s.id)
+        .where(s.step > 0, or_(s.lease_owner.is_(None), s.lease_until < utcnow()),
+               or_(t.session_id.is_(None), t.step != s.step, t.n_events != s.n_events))
+        .order_by(s.updated_at.desc()).limit(len(skip) + 1)).all()
+    return next((tuple(r) for r in rows if tuple(r) not in skip), None)
+
+
+def _store(*, session: Session, key: tuple, body: bytes | None) -> None:
+    row = session.get(StoredTimeline, key[0]) or StoredTimeline(session_id=key[0])
+    row.step, row.n_events, row.made_at = key[1], key[2], utcnow()
+    row.body = None if body is None else zlib.compress(body, 1)
+    session.add(row)
+
+
+_factories: dict = {}
+
+
+def prepared(database_url: str, session_id: str) -> tuple[tuple | None, bytes | None, bool]:
+    """In the pool's process: (key, encoded timeline, whether it was stored) of the stored session: the timeline
+    is also stored for the next replay. (key, None, _) when the session does not replay exactly (stored as
+    such), (None, None, False) when it is gone. No exceptions across the process boundary but the database's
+    on reading; one on storing is logged, and the timeline still given."""
+    if database_url not in _factories:
         from server.core.db import make_engine, make_session_factory, read_only
 
-        _engines[database_url] = make_session_factory(read_only(make_engine(database_url)))
-    with _engines[database_url]() as session, session.begin():
+        engine = make_engine(database_url, pool_size=1)
+        _factories[database_url] = (make_session_factory(read_only(engine)), make_session_factory(engine))
+    reader, writer = _factories[database_url]
+    with reader() as session, session.begin():
         try:
             stored = read(session=session, session_id=session_id)
         except NotFound:
-            return None, None
+            return None, None, False
     try:
-        return stored.key, encoded(stored)
+        body = encoded(stored)
     except Conflict:
-        return stored.key, None
+        body = None
+    try:
+        with writer() as session, session.begin():
+            kept = store.find(session=session, session_id=session_id) is not None
+            if kept:
+                _store(session=session, key=stored.key, body=body)
+    except Exception:
+        log.exception("live session %s: its replay timeline could not be stored", session_id)
+        kept = False
+    return stored.key, body, kept
+
+
+def _lower_priority() -> None:
+    os.nice(NICE)
 
 
 def ready() -> bool:
@@ -198,25 +267,34 @@ def ready() -> bool:
 
 
 class Timelines:
-    """The last KEPT timelines computed (as encoded JSON), by (session, stored step, stored events), and the
-    process that computes them: one per app.
+    """One app's timelines: the process that makes them, the sweep that makes each released session's
+    (stored for every worker), and the last KEPT sent, by (session, stored step, stored events).
 
     A replay is a second and more of pure computation (a 3-minute session's 5,400 decisions through the
     robot's physics, camera and learner): it runs in a process of its own, as the robot study's jobs do,
     never in a thread of the interpreter that ticks live sessions at 30 Hz (it would hold their lock for
     the whole replay). The process starts when a researcher signs in (`warm`: GET /api/admin/whoami,
-    the console's first call), so the import is done before the first replay is asked for."""
+    the console's first call) or a released session needs its timeline, whichever is first.
 
-    def __init__(self, database_url: str | None = None) -> None:
+    Several workers may make the same session's timeline at once (each sweeps): the last one stored
+    wins, and they are equal."""
+
+    def __init__(self, database_url: str | None = None, prepare: bool = True) -> None:
         self.database_url = database_url
+        self.prepare = prepare and database_url is not None and (
+            sqlite_path(database_url) is not None or not database_url.startswith("sqlite"))
+        """Make released sessions' timelines (not for an in-memory database: the process cannot open it)."""
         self._kept: OrderedDict[tuple, bytes] = OrderedDict()
         self._pool = None
+        self._running: dict[str, asyncio.Future] = {}
+        self._wake = asyncio.Event()
+        self._sweeper: asyncio.Task | None = None
 
     def pool(self):
         if self._pool is None:
             context = multiprocessing.get_context("forkserver" if "forkserver" in multiprocessing.get_all_start_methods()
                                                   else "spawn")
-            self._pool = ProcessPoolExecutor(1, mp_context=context)
+            self._pool = ProcessPoolExecutor(1, mp_context=context, initializer=_lower_priority)
         return self._pool
 
     def warm(self) -> None:
@@ -224,10 +302,54 @@ class Timelines:
         if self._pool is None:
             self.pool().submit(ready)
 
+    def start(self, session_factory) -> None:
+        """Sweep for released sessions without a timeline: now, whenever one is `released`, and every SWEEP_S."""
+        if self.prepare and self._sweeper is None:
+            self._sweeper = asyncio.create_task(self._sweep(session_factory))
+
+    def released(self, session_id: str) -> None:
+        """A worker of this app stopped driving the session: make its timeline soon."""
+        self._wake.set()
+
+    async def _sweep(self, session_factory) -> None:
+        failed: set[tuple] = set()  # keys whose making raised here: not retried by this app
+        quiet = False
+        while True:
+            try:
+                while (key := await asyncio.to_thread(_in_transaction, session_factory, released_without_timeline,
+                                                      skip=set(failed))) is not None:
+                    try:
+                        _, _, kept = await self._prepare(key[0])
+                    except Exception:
+                        log.exception("live session %s: its replay timeline could not be made", key[0])
+                        kept = False
+                    if not kept:
+                        failed.add(key)
+                quiet = False
+            except Exception as exc:  # the database is away: try again at the next sweep
+                if not quiet:
+                    log.warning("the replays' sweep could not read the live sessions: %s", exc)
+                quiet = True
+            try:
+                await asyncio.wait_for(self._wake.wait(), SWEEP_S)
+            except TimeoutError:
+                pass
+            self._wake.clear()
+
+    async def _prepare(self, session_id: str) -> tuple[tuple | None, bytes | None, bool]:
+        """`prepared` in the pool: one re-run per session at a time (a replay asked for while the sweep makes
+        the session's timeline waits for that one)."""
+        running = self._running.get(session_id)
+        if running is None:
+            running = self._running[session_id] = asyncio.get_running_loop().run_in_executor(
+                self.pool(), prepared, self.database_url, session_id)
+            running.add_done_callback(lambda _: self._running.pop(session_id, None))
+        return await asyncio.shield(running)
+
     async def compute(self, session_id: str) -> bytes:
-        """The session's encoded timeline, computed in the pool and kept; NotFound or Conflict as `compute`."""
-        key, body = await asyncio.get_running_loop().run_in_executor(self.pool(), encoded_from, self.database_url,
-                                                                     session_id)
+        """The session's encoded timeline, made in the pool (and stored there) and kept; NotFound or Conflict
+        as `compute`."""
+        key, body, _ = await self._prepare(session_id)
         if key is None:
             raise NotFound(UNKNOWN_LIVE)
         if body is None:
@@ -236,6 +358,9 @@ class Timelines:
         return body
 
     def stop(self) -> None:
+        if self._sweeper is not None:
+            self._sweeper.cancel()
+            self._sweeper = None
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None

@@ -92,11 +92,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.watch = bus_for(settings.database_url)
         await app.state.watch.start()
         app.state.live = LiveRunner(app.state.session_factory, settings.live_max_sessions, app.state.watch,
-                                    token_refusal=socket_token_refusal)
+                                    token_refusal=socket_token_refusal, on_released=app.state.timelines.released)
         await app.state.live.start()
         app.state.robot_jobs = RobotJobs(app.state.session_factory, settings.database_url, app.state.studies,
                                          settings.robot_workers)
         await app.state.robot_jobs.start()
+        app.state.timelines.start(app.state.session_factory)
         yield
         app.state.timelines.stop()
         await app.state.robot_jobs.stop()
@@ -126,7 +127,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.rng = random.Random()
     app.state.studies = StudyProtocols()
     app.state.medians = Medians()
-    app.state.timelines = Timelines(settings.database_url)
+    app.state.timelines = Timelines(settings.database_url, prepare=settings.prepare_replays)
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:

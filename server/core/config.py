@@ -40,6 +40,8 @@ class Settings(BaseSettings):
     db_wait_s: float = Field(10.0, gt=0, le=60, description="How long a request may wait for its turn at the "
                                                              "database before it answers 503 with Retry-After.")
     header_timeout_s: float = Field(10.0, gt=0, le=300, description="A connection whose request headers take longer is closed.")
+    prepare_replays: bool = Field(True, description="Make each released live session's replay timeline at once, in a "
+                                  "background process of lower priority, so the console's replay opens with a read.")
     live_max_sessions: int = Field(30, ge=1, le=1000, description="Live sessions one worker ticks at once; more connections are closed with 4503.")
     live_create: Literal["auto", "token", "admin", "open"] = Field(
         "auto", description="Who may create live sessions: auto (open on loopback, else a token), token (admin or a "

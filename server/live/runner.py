@@ -62,9 +62,13 @@ class Stats:
 
 
 class LiveRunner:
-    def __init__(self, session_factory, max_sessions: int, watch: LocalBus | None = None, token_refusal=None):
+    def __init__(self, session_factory, max_sessions: int, watch: LocalBus | None = None, token_refusal=None,
+                 on_released=None):
         self.session_factory = session_factory
         self.token_refusal = token_refusal
+        self.on_released = on_released
+        """on_released(session_id): this worker stopped driving the session and stored its last batch (the
+        app makes its replay timeline then)."""
         """token_refusal(session=, session_id=, token=) -> why the token, not this session's, is someone
         else's (closed 4403 with it), or None: no one's (4401)."""
         self.max_sessions = max_sessions
@@ -150,6 +154,8 @@ class LiveRunner:
             if mismatch is not None:
                 log.warning("live session %s: replay disagrees with its log at %s", session_id, mismatch)
             await driver.run(live, seq, self._first_deadline(session_id))
+            if self.on_released is not None:
+                self.on_released(session_id)
         finally:
             self.slots.pop(session_id, None)
             if self.drivers.get(session_id) is driver:

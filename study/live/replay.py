@@ -59,7 +59,8 @@ def _check(batch: list[LoggedEvent], outcomes) -> Mismatch | None:
 
 def replay(session: LiveSession, events: Iterable[LoggedEvent], actions: Sequence[int] | None, upto: int,
            on_decision: Callable[[Frame, dict], None] | None = None,
-           on_applied: Callable[[LiveSession, list[Outcome]], None] | None = None) -> Mismatch | None:
+           on_applied: Callable[[LiveSession, list[Outcome]], None] | None = None,
+           scene: bool = True) -> Mismatch | None:
     """Drive `session` from its step to decision `upto` through `events` (in order, none applied yet).
 
     `actions[k]` is the stored action of decision `session.step + 1 + k`; None when the
@@ -72,6 +73,7 @@ def replay(session: LiveSession, events: Iterable[LoggedEvent], actions: Sequenc
     just after they were applied, before the decision they precede (there is none after the last step's):
     the session is then as its next decision will see it (`session.env.features()`, say), and a press is
     credited by the next decision's learning step (or a pause among the step's events: then already).
+    `scene=False`: on_decision is given None for the scene (the ground truth searches the camera's labels for each object: a timeline does without).
     Returns the first disagreement, or None when the replay matches the log."""
     pending = deque(events)
     expected = iter(actions or ())
@@ -96,7 +98,7 @@ def replay(session: LiveSession, events: Iterable[LoggedEvent], actions: Sequenc
             outcomes = session.apply([e.event for e in batch])
             if on_applied is not None:
                 on_applied(session, outcomes)
-            scene = session.env.ground_truth() if on_decision is not None else None
+            truth = session.env.ground_truth() if on_decision is not None and scene else None
             frame = replace(session.tick(()), outcomes=tuple(outcomes))
         bad = _check(batch, frame.outcomes)
         if bad is not None:
@@ -104,7 +106,7 @@ def replay(session: LiveSession, events: Iterable[LoggedEvent], actions: Sequenc
         if frame.step == before:
             return Mismatch(before + 1, "action", "a decision", "none (the session is paused)")
         if on_decision is not None:
-            on_decision(frame, scene)
+            on_decision(frame, truth)
         if actions is None:
             continue
         want = next(expected, None)

@@ -25,7 +25,8 @@ from server.core.config import Settings
 from tests.conftest import ADMIN_TOKEN, LiveServer
 from study.agents.realtime_coach import RealtimeCoachConfig
 from study.robot.turtlebot import ACTIONS
-from tests.factories import answer, bearer, current_trial, settled, store_driven, submit_questionnaire
+from tests.factories import (answer, bearer, current_trial, offline_session, settled, stored_timeline,
+                             submit_questionnaire)
 from tests.static.pages import shot, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
@@ -42,7 +43,8 @@ COACHLAB = str(Path(sys.executable).with_name("coachlab"))
 def site(tmp_path_factory):
     """One real server (uvicorn, a SQLite file of its own) for every test of this module."""
     folder = tmp_path_factory.mktemp("console")
-    with LiveServer(Settings(database_url=f"sqlite:///{folder / 'console.db'}", admin_token=ADMIN_TOKEN)) as server:
+    with LiveServer(Settings(database_url=f"sqlite:///{folder / 'console.db'}", admin_token=ADMIN_TOKEN,
+                             prepare_replays=True)) as server:
         yield server
 
 
@@ -381,30 +383,6 @@ ROBOT = {"algorithms": ["coach"], "budget_seconds": 15, "practice_seconds": 2, "
 """A short robot study, COACH only (its credit goes d decisions back)."""
 
 
-def stored_session(site, seconds: float) -> str:
-    """A live session of `seconds` simulated seconds driven by the scripted trainer in-process, every hand's
-    move an event (study.live.offline_trainer), stored by the live store's own functions in the site's
-    database: what a 3-minute session leaves behind, made in seconds rather than minutes."""
-    import numpy as np
-    from sqlalchemy import create_engine
-    from sqlalchemy.orm import Session
-
-    from server.live import store
-    from study.live.offline_trainer import drive
-    from study.robot.trainers import Trainer as Scripted, TrainerConfig
-
-    engine = create_engine(site.settings.database_url)
-    try:
-        with Session(engine) as db, db.begin():
-            row, _ = store.new_session(session=db, algorithm="coach", seed=11, label="replay-bench")
-            live = store.build(row)
-            run = drive(live, "follow", seconds, Scripted(TrainerConfig(), live.trainer_rng), np.random.default_rng([11, 31]))
-            store_driven(db, row, live, run)
-            return row.id
-    finally:
-        engine.dispose()
-
-
 def watching(pages, delay: int) -> None:
     """Each watch view shows the driver's frames and presses, each credited d decisions back (or not yet); the
     pages watch at the same time (the session's training lasts seconds)."""
@@ -517,10 +495,14 @@ def test_watch_a_robot_participant_then_replay_their_session(new_page, site):
 
 def test_a_three_minute_session_replays_at_once(new_page, site):
     """The replay view of a 3-minute session (5,400 decisions), measured at 1280x800 and printed (the figure is in
-    docs/console.md; tests do not assert on wall-clock time): opened first (the server re-runs the session for its
-    timeline) and again (the timeline the app keeps), each from the address to drawn."""
+    docs/console.md; tests do not assert on wall-clock time): the session is stored as a released one is, the app
+    makes and stores its timeline in the background (timed from the session's last batch), then the view is opened
+    first (the stored timeline read) and again (the copy the app keeps), each from the address to drawn."""
     console = signed_in(new_page, site, "1280x800")
-    sid = stored_session(site, 180)
+    sid = offline_session(site.settings.database_url, seconds=180, label="replay-bench")
+    stored = time.perf_counter()
+    stored_timeline(site.settings.database_url, sid)
+    made = time.perf_counter() - stored
     times = []
     for _ in ("first", "again"):
         go(console, "#studies", "studies")
@@ -531,9 +513,9 @@ def test_a_three_minute_session_replays_at_once(new_page, site):
     decisions = int(console.evaluate("document.querySelector('#replay-scrub').max"))
     assert decisions >= 5_400
     (first, first_fetch, first_draw), (again, fetch, draw) = times
-    print(f"\nreplay view of {decisions} decisions at 1280x800: first open {first * 1000:.0f} ms (timeline "
-          f"{first_fetch} ms, the server re-running the session; drawn in {first_draw} ms), again {again * 1000:.0f} ms "
-          f"(timeline {fetch} ms, drawn in {draw} ms)")
+    print(f"\nreplay view of {decisions} decisions at 1280x800: timeline made and stored {made * 1000:.0f} ms after the "
+          f"session's last batch; first open {first * 1000:.0f} ms (timeline {first_fetch} ms, read from the database; "
+          f"drawn in {first_draw} ms), again {again * 1000:.0f} ms (timeline {fetch} ms, drawn in {draw} ms)")
     shot(console, "console-replay-3min", full_page=False)
 
 

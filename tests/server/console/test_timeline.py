@@ -9,15 +9,18 @@ import io
 import json
 import secrets
 
+import httpx
 import pytest
 from sqlalchemy import create_engine
 from sqlalchemy.orm import Session
 
 from server.cli import main
+from server.console import timeline
 from server.console.schemas import Timeline
+from server.core.config import Settings
 from server.live import store
-from tests.conftest import ADMIN_TOKEN
-from tests.factories import LiveSocket, bearer, live_session, settled
+from tests.conftest import ADMIN_TOKEN, LiveServer
+from tests.factories import LiveSocket, bearer, live_session, offline_session, settled, stored_timeline
 
 ACTIONS = ["forward", "backward", "rotate_cw", "rotate_ccw", "nothing"]
 
@@ -130,3 +133,27 @@ def test_a_timeline_is_the_admins_or_its_studys_collaborators(live_server, api, 
         r = api.get(url(sid), headers=headers)
         assert (who, r.status_code, r.json()) == (who, status, {"detail": detail})
     assert api.get(url(loose), headers=admin).status_code == 200
+
+
+def test_a_released_session_has_its_timeline_made_and_stored_and_the_replay_reads_it(fresh_database_url):
+    """With prepare_replays (the default of `coachlab serve`): a session released by its page, and one another
+    worker stored, each get their timeline stored by the app's sweep, equal to the re-run's; the route sends the
+    stored one; a log that does not replay is stored as such and answered 409 without a re-run."""
+    with LiveServer(Settings(database_url=fresh_database_url, admin_token=ADMIN_TOKEN, prepare_replays=True)) as server, \
+            httpx.Client(base_url=server.url, timeout=60) as client:
+        admin = bearer(ADMIN_TOKEN)
+        released = drive(server, client, seed=7)["session_id"]
+        other = offline_session(fresh_database_url, seed=8, seconds=10)
+        for sid in (released, other):
+            key, body = stored_timeline(fresh_database_url, sid)
+            engine = create_engine(fresh_database_url)
+            with Session(engine) as session:
+                assert timeline.encoded(timeline.read(session=session, session_id=sid)) == body
+            engine.dispose()
+            assert len(json.loads(body)["decisions"]) == key[0]
+            served = client.get(f"/api/admin/live-sessions/{sid}/timeline", headers=admin)
+            assert (served.status_code, served.content) == (200, body)
+        broken = offline_session(fresh_database_url, seed=9, seconds=3, stored_seed=10)
+        assert stored_timeline(fresh_database_url, broken)[1] is None
+        r = client.get(f"/api/admin/live-sessions/{broken}/timeline", headers=admin)
+        assert (r.status_code, r.json()) == (409, {"detail": timeline.REPLAY_DIFFERS})
