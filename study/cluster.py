@@ -18,7 +18,9 @@ worker processes makes the equality test a few lines.
 from __future__ import annotations
 
 import os
+import socket
 from concurrent.futures import ProcessPoolExecutor
+from urllib.parse import urlsplit
 
 __all__ = ["runner", "ClusterRunner", "ClusterError"]
 
@@ -35,6 +37,9 @@ class ClusterRunner:
             from distributed import Client
         except ImportError:  # pragma: no cover - the cluster extra is not installed
             raise ClusterError("--cluster needs Dask's distributed scheduler: pip install 'coachlab[cluster]'") from None
+        refused = _refused(address)
+        if refused is not None:  # Dask's client would retry a closed port until its timeout
+            raise ClusterError(f"cannot reach the Dask scheduler at {address}: {refused}")
         try:
             self.client = Client(address, timeout=timeout, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
@@ -53,6 +58,22 @@ class ClusterRunner:
     def __exit__(self, *exc):
         self.client.close()
         return False
+
+
+def _refused(address: str) -> str | None:
+    """Why nothing answers at a tcp:// address at once (connection refused, no such host), or None: it may be
+    a scheduler (or another protocol, which Dask's client then judges)."""
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    if parts.scheme != "tcp" or parts.hostname is None:
+        return None
+    try:
+        port = parts.port or 8786
+        with socket.create_connection((parts.hostname, port), timeout=2.0):
+            return None
+    except (ConnectionRefusedError, socket.gaierror) as exc:
+        return str(exc)
+    except (OSError, ValueError):
+        return None  # slow or odd: left to Dask's own timeout and message
 
 
 class _LocalRunner:

@@ -20,11 +20,13 @@ opens that many studies through the admin API, half of each kind. Each robot stu
 participant, who sends its page's requests up to its first live session (the study,
 registration, its state) and then holds its place to the end of the run, as a person would
 while training over the live socket (whose load is bench_live's: a worker ticks tens of
-sessions, not hundreds). The rest of the C participants are spread over the dog studies in
+sessions, not hundreds). Beside them, C participants are spread over the dog studies in
 turn, each by its study's `/s/{slug}/` page's requests (`/api/studies/{slug}`,
-`/api/studies/{slug}/participants`), going the whole way as above. So nearly as many
-participants answer as in the single study's row (C minus the robot studies), and answers/s
-compare with it directly.
+`/api/studies/{slug}/participants`), going the whole way as above. So as many participants
+answer as in the single study's row (C), and answers/s compare with it directly: the robot
+participants are extra clients, not ones taken from the answering C (at C = 100, ten idle
+robot participants among the hundred would leave 90 to answer, and a server the bench does
+not saturate then takes a tenth fewer answers for that alone).
 
     .venv/bin/python tests/bench/bench_load.py [--seconds 8] [--concurrency 10 100 500]
         [--configs sqlite:1 postgresql:1 postgresql:2] [--get-each-trial] [--studies 1 20]
@@ -235,8 +237,8 @@ async def baseline_client(port: int, stop: float, tally: Tally) -> None:
 
 def drive(client, port: int, concurrency: int, seconds: float, studies: list | None = None,
           **options) -> tuple[Tally, float]:
-    """`concurrency` clients until `seconds` have passed; with `studies`, one client in each robot
-    study and the others over the dog studies in turn."""
+    """`concurrency` clients until `seconds` have passed; with `studies`, those over the dog studies in
+    turn and, beside them, one client in each robot study."""
     async def run() -> tuple[Tally, float]:
         tally = Tally()
         start = time.monotonic()
@@ -244,10 +246,8 @@ def drive(client, port: int, concurrency: int, seconds: float, studies: list | N
         if studies:
             robots = [s for s in studies if s[1] == "robot"]
             dogs = [s for s in studies if s[1] == "dog"]
-            spread = [{"study": s} for s in robots] + [{"study": dogs[k % len(dogs)]}
-                                                       for k in range(concurrency - len(robots))]
-        await asyncio.gather(*(client(port, start + seconds, tally, **options, **spread[k])
-                               for k in range(concurrency)))
+            spread = [{"study": s} for s in robots] + [{"study": dogs[k % len(dogs)]} for k in range(concurrency)]
+        await asyncio.gather(*(client(port, start + seconds, tally, **options, **where) for where in spread))
         return tally, time.monotonic() - start
     return asyncio.run(run())
 

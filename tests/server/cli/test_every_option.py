@@ -1,6 +1,8 @@
-"""Every documented value of every option of every command, and a bad value for every option, through the
-real console script (`.venv/bin/coachlab` in a subprocess, one per case; all marked slow, as every run of a
-command is).
+"""Every documented value of every option of every command, and a bad value for every option, through
+`server.cli.main` as the console script calls it (in this process, with the case's own working directory,
+environment, stdout and stderr: a subprocess per case spent a second importing the package, for
+hundreds of cases); `coachlab serve`, which runs until stopped, in a subprocess of the real console script,
+which `test_the_console_script_is_the_same_main` also runs. All marked slow, as every run of a command is.
 
 (a) The values come from the argparse tree that `coachlab ... --help` prints (each option's `choices`); the
 few options that document their values only in the help text (the cliff world's agents, strategies and
@@ -18,19 +20,22 @@ in CHEAP, or an option without a bad value, fails `test_every_command_and_option
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import os
 import signal
 import subprocess
 import sys
 import time
+import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import httpx
 import pytest
 
-from server.cli import build_parser
+from server.cli import build_parser, main
 from tests.conftest import ADMIN_TOKEN, free_port
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
@@ -279,11 +284,44 @@ def environment(folder: Path) -> dict[str, str]:
 
 
 def coachlab(argv: list[str], cwd: Path) -> tuple[int, str, str]:
-    """Run the console script; `coachlab serve`, which runs until stopped, is stopped (SIGTERM) once it answers."""
-    if argv[0] != "serve":
-        run = subprocess.run([COACHLAB, *argv], capture_output=True, text=True, cwd=cwd, env=environment(cwd),
-                             timeout=TIMEOUT_S)
-        return run.returncode, run.stdout, run.stderr
+    """Run the command as the console script does (`server.cli.main`), in `cwd` with environment(cwd), and give
+    (exit code, stdout, stderr); `coachlab serve` runs the console script and is stopped (SIGTERM) once it answers."""
+    if argv[0] == "serve":
+        return served(argv, cwd)
+    out, err = Stream(), Stream()
+    saved_cwd, saved_env = os.getcwd(), dict(os.environ)
+    try:
+        os.chdir(cwd)
+        os.environ.update(environment(cwd))
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(argv)
+            except SystemExit as exc:  # as the interpreter turns it into an exit code
+                code = exc.code if isinstance(exc.code, int) else 0 if exc.code is None else 1
+                if isinstance(exc.code, str):
+                    print(exc.code, file=sys.stderr)
+            except BaseException:
+                traceback.print_exc()
+                code = 1
+    finally:
+        os.chdir(saved_cwd)
+        os.environ.clear()
+        os.environ.update(saved_env)
+    return code, out.text(), err.text()
+
+
+class Stream(io.TextIOWrapper):
+    """A text stream with a binary buffer beneath, as sys.stdout has, read back as text."""
+
+    def __init__(self) -> None:
+        super().__init__(io.BytesIO(), encoding="utf-8", write_through=True)
+
+    def text(self) -> str:
+        self.flush()
+        return self.buffer.getvalue().decode()
+
+
+def served(argv: list[str], cwd: Path) -> tuple[int, str, str]:
     proc = subprocess.Popen([COACHLAB, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd,
                             env=environment(cwd))
     url = f"http://127.0.0.1:{argv[argv.index('--port') + 1]}/healthz"
@@ -460,3 +498,13 @@ def test_a_bad_value_exits_2_with_one_line(command, option, value, request, tmp_
     assert line.startswith("coachlab") and ": error: " in line, line
     said = (option.lstrip("-"), option.lstrip("-").replace("-", "_"), ctx.fill(value), "database", "session")
     assert any(word in line for word in said), line
+
+
+@pytest.mark.slow
+def test_the_console_script_is_the_same_main(tmp_path):
+    """The installed `coachlab` is server.cli.main: a command and a bad value through it give what the cases above
+    get in-process."""
+    for argv in (["study", "list"], ["study", "show", "no-such-study"], ["power", "--participants", "x"]):
+        run = subprocess.run([COACHLAB, *argv], capture_output=True, text=True, cwd=tmp_path, env=environment(tmp_path),
+                             timeout=TIMEOUT_S)
+        assert (run.returncode, run.stdout, run.stderr) == coachlab(argv, tmp_path), argv
