@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import re
 import subprocess
 import sys
@@ -37,6 +38,8 @@ BAD = {"layout": {"start": [9, 9]}}
 """A dog protocol the studies API refuses: its start cell lies outside the grid."""
 FIXED = {"layout": {"start": [1, 0]}}
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
+MONITOR_ANSWERS = int(os.environ.get("CONSOLE_MONITOR_ANSWERS", "10"))
+"""Answers whose way to the monitor is timed (and printed) per size; docs/console.md's figure takes 50."""
 
 
 @pytest.fixture(scope="module")
@@ -180,7 +183,7 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     assert len(seen | {started(page)}) > 2 and page.evaluate("window.notReloaded")  # counts moved by themselves
     no_sideways_scroll(page)
     shot(page, f"console-monitor-{page.size}")
-    answer_to_monitor(page, site, slug, answers=50 if page.size == "1280x800" else 10)
+    answer_to_monitor(page, site, slug, answers=MONITOR_ANSWERS)
 
     # 4. a participant: their slider values by trial, their check and questionnaire
     people = export(site, slug, "participants")
