@@ -28,14 +28,19 @@ router = APIRouter(tags=["studies"])
 NO_BUDGETS = "budget_seconds and practice_seconds are for a robot study's synthetic participants"
 
 
-def _page(*, session: Session, slug: str, studies: StudyProtocols) -> DogStudyPage | RobotStudyPage:
+def _page(*, session: Session, slug: str, studies: StudyProtocols) -> bytes:
+    """The study's page JSON: its row read (the status may have changed), the JSON built once per status and title
+    of the protocol it serves (every participant of a study asks for the same page)."""
     study = service.get_study(session=session, slug=slug)
     served = studies.served(study)
-    head = {"slug": study.slug, "kind": study.kind, "title": study.title, "status": study.status,
-            "notice": participants.NEW_REFUSED.get(study.status)}
-    if study.kind == "dog":
-        return DogStudyPage(**head, **dict(dog_page.study_out(served.protocol)))
-    return RobotStudyPage(**head, **robot.study_out(served.protocol))
+    page = served.pages.get((study.status, study.title))
+    if page is None:
+        head = {"slug": study.slug, "kind": study.kind, "title": study.title, "status": study.status,
+                "notice": participants.NEW_REFUSED.get(study.status)}
+        model = (DogStudyPage(**head, **dict(dog_page.study_out(served.protocol))) if study.kind == "dog"
+                 else RobotStudyPage(**head, **robot.study_out(served.protocol)))
+        page = served.pages[study.status, study.title] = model.model_dump_json().encode()
+    return page
 
 
 def _kind(*, session: Session, slug: str, studies: StudyProtocols) -> str:
@@ -55,10 +60,9 @@ async def get_study(slug: str, db: DatabaseDep, studies: StudiesDep) -> DogStudy
     """What the study's page renders (as GET /api/study or /api/robot-study for its kind), with its kind and status
     and, unless it is open, why it takes no new participants.
 
-    Answered as the page's own JSON: FastAPI would validate the returned page again against both members of
-    the union before serializing it, which cost more than the page's read (a py-spy profile)."""
-    page = await db.run(_page, kind="read", slug=slug, studies=studies)
-    return Response(page.model_dump_json(), media_type="application/json")
+    Answered as the page's own JSON, kept per study state (`_page`): FastAPI would validate the returned page
+    again against both members of the union before serializing it, which cost more than the page's read."""
+    return Response(await db.run(_page, kind="read", slug=slug, studies=studies), media_type="application/json")
 
 
 def _eligibility(*, session: Session, slug: str, body, token: str | None) -> str:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import json
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from pydantic import BaseModel, ValidationError
@@ -245,6 +245,8 @@ class Served:
     protocol: BaseModel
     trials: dict
     """condition -> its trials (the dog's); empty for the robot."""
+    pages: dict = field(default_factory=dict)
+    """(status, title) -> the study's page JSON (GET /api/studies/{slug}), encoded once for that state."""
 
 
 class StudyProtocols:

@@ -28,8 +28,12 @@ participants are extra clients, not ones taken from the answering C (at C = 100,
 robot participants among the hundred would leave 90 to answer, and a server the bench does
 not saturate then takes a tenth fewer answers for that alone).
 
+`--repeats N`: each row N times, the rows of one concurrency interleaved (1, 20, 1, 20, ...), then
+the median answers/s and CPU per request of each row: on a shared virtual machine the same run
+differs by a tenth or more from one minute to the next, as much as the rows differ.
+
     .venv/bin/python tests/bench/bench_load.py [--seconds 8] [--concurrency 10 100 500]
-        [--configs sqlite:1 postgresql:1 postgresql:2] [--get-each-trial] [--studies 1 20]
+        [--configs sqlite:1 postgresql:1 postgresql:2] [--get-each-trial] [--studies 1 20] [--repeats 1]
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ import asyncio
 import json
 import os
 import secrets
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -337,16 +342,21 @@ def main() -> None:
                         help="the page before issue 24: GET .../trial before every answer")
     parser.add_argument("--studies", type=int, nargs="+", default=[1],
                         help="a row per number of open studies (default 1: the default dog study by its old URLs)")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="run each row this many times, interleaved, and print the medians (default 1)")
     args = parser.parse_args()
     if min(args.studies) < 1:
         parser.error("--studies must be at least 1")
+    if args.repeats < 1:
+        parser.error("--repeats must be at least 1")
+    runs: dict[tuple, list[tuple[float, float]]] = {}
     print("| config | studies | C | requests/s | answers/s | baseline POST/s | x baseline | answer p50 / p99 ms | "
           "registration p50 / p99 ms | server CPU per request | errors | load avg |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for config in args.configs:
             backend, workers = config.split(":")
-            for c, n_studies in [(c, n) for c in args.concurrency for n in args.studies]:
+            for c, n_studies in [(c, n) for c in args.concurrency for _ in range(args.repeats) for n in args.studies]:
                 before = load()
                 with database(backend, Path(tmp), f"base{c}_{n_studies}") as url:
                     port = free_port()
@@ -373,6 +383,15 @@ def main() -> None:
                       f"{pct(study.latency['answer'], 0.5)} / {pct(study.latency['answer'], 0.99)} | "
                       f"{pct(study.latency['register'], 0.5)} / {pct(study.latency['register'], 0.99)} | "
                       f"{1000 * cpu / max(study.requests, 1):.2f} ms | {errors} | {before}-{load()} |", flush=True)
+                runs.setdefault((config, c, n_studies), []).append((answers, 1000 * cpu / max(study.requests, 1)))
+    if args.repeats > 1:
+        print("\n| config | C | studies | runs | median answers/s | x the first row's | median CPU per request |")
+        print("|---|---|---|---|---|---|---|")
+        for (config, c, n_studies), done in runs.items():
+            first = statistics.median(a for a, _ in runs[config, c, args.studies[0]])
+            answers = statistics.median(a for a, _ in done)
+            print(f"| {config} | {c} | {n_studies} | {len(done)} | {answers:.0f} | {answers / first:.2f} | "
+                  f"{statistics.median(m for _, m in done):.2f} ms |")
 
 
 if __name__ == "__main__":
