@@ -356,15 +356,15 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for config in args.configs:
             backend, workers = config.split(":")
-            for c, n_studies in [(c, n) for c in args.concurrency for _ in range(args.repeats) for n in args.studies]:
+            for c, run, n_studies in [(c, r, n) for c in args.concurrency for r in range(args.repeats) for n in args.studies]:
                 before = load()
-                with database(backend, Path(tmp), f"base{c}_{n_studies}") as url:
+                with database(backend, Path(tmp), f"base{c}_{n_studies}_{run}") as url:
                     port = free_port()
                     argv = [sys.executable, "tests/bench/baseline_app.py", "--port", str(port), "--database-url", url,
                             "--workers", workers]
                     with server(argv, port, "POST /rows"):
                         base, base_s = drive(baseline_client, port, c, args.seconds)
-                with database(backend, Path(tmp), f"study{c}_{n_studies}") as url:
+                with database(backend, Path(tmp), f"study{c}_{n_studies}_{run}") as url:
                     port = free_port()
                     argv = [COACHLAB, "serve", "--port", str(port), "--database-url", url, "--workers", workers]
                     with server(argv, port, "GET /healthz") as proc:
