@@ -18,12 +18,14 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/coachlab serve
 
+# Three workers on two cores: a third of the suite's time is tests waiting on a browser, a server or a socket,
+# which a third worker fills; worksteal hands the last long tests to idle workers.
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 tests
+	$(BIN)/python -m pytest -n 3 --dist worksteal tests
 
 # The fast tests only (no browser, no server subprocesses, no long training), for the edit-test loop.
 check: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -m "not browser and not slow" tests
+	$(BIN)/python -m pytest -n 3 --dist worksteal -m "not browser and not slow" tests
 
 bench: $(STAMP)
 	for b in tests/bench/bench_*.py; do $(BIN)/python $$b || exit 1; done
