@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/coachlab serve
 
-# Three workers on two cores: a third of the suite's time is tests waiting on a browser, a server or a socket,
+# Three workers on two cores: much of the suite waits on a browser, a server or a socket,
 # which a third worker fills; worksteal hands the last long tests to idle workers.
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 3 --dist worksteal tests
