@@ -198,7 +198,7 @@ def store_driven(db, row, live, run) -> None:
          "n_plus4": counts[4.0], "n_minus1": counts[-1.0], "n_events": len(run.log)}, lease_seconds=None))
 
 def offline_session(database_url: str, *, seconds: float, seed: int = 11, algorithm: str = "coach",
-                    label: str = "offline", stored_seed: int | None = None) -> str:
+                    label: str = "offline", limit_step: int | None = None, stored_seed: int | None = None) -> str:
     """A session of `seconds` simulated seconds driven by the scripted trainer in-process on the follow behaviour,
     every hand's move an event (study.live.offline_trainer), stored in the database by store_driven: what a
     session leaves behind once released (or what another worker stored), made in seconds rather than minutes.
@@ -214,7 +214,7 @@ def offline_session(database_url: str, *, seconds: float, seed: int = 11, algori
     engine = create_engine(database_url)
     try:
         with Session(engine) as db, db.begin():
-            row, _ = store.new_session(session=db, algorithm=algorithm, seed=seed, label=label)
+            row, _ = store.new_session(session=db, algorithm=algorithm, seed=seed, label=label, limit_step=limit_step)
             live = store.build(row)
             run = drive(live, "follow", seconds, Trainer(TrainerConfig(), live.trainer_rng),
                         np.random.default_rng([seed, 31]))

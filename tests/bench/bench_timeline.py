@@ -28,19 +28,14 @@ import time
 from pathlib import Path
 
 import httpx
-import numpy as np
-from sqlalchemy.orm import Session
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout, for the tests' own helpers
 from server.core.config import Settings  # noqa: E402
 from server.core.db import make_engine  # noqa: E402
 from server.core.migrate import upgrade  # noqa: E402
-from server.live import store  # noqa: E402
-from study.live.offline_trainer import drive  # noqa: E402
-from study.robot.trainers import Trainer, TrainerConfig  # noqa: E402
 from study.robot.turtlebot import DT  # noqa: E402
 from tests.conftest import LiveServer  # noqa: E402
-from tests.factories import store_driven, stored_timeline  # noqa: E402
+from tests.factories import offline_session, stored_timeline  # noqa: E402
 
 ADMIN = "bench-admin-token-0123456789abcdefghijklmnop"
 
@@ -48,15 +43,9 @@ ADMIN = "bench-admin-token-0123456789abcdefghijklmnop"
 def build(database_url: str, algorithm: str, seconds: float, seed: int = 11) -> str:
     engine = make_engine(database_url)
     upgrade(engine)
-    with Session(engine) as db, db.begin():
-        row, _ = store.new_session(session=db, algorithm=algorithm, seed=seed, label="bench",
-                                   limit_step=int(round(seconds / DT)))
-        live = store.build(row)
-        run = drive(live, "follow", seconds, Trainer(TrainerConfig(), live.trainer_rng), np.random.default_rng([seed, 31]))
-        store_driven(db, row, live, run)
-        session_id = row.id
     engine.dispose()
-    return session_id
+    return offline_session(database_url, seconds=seconds, seed=seed, algorithm=algorithm, label="bench",
+                           limit_step=int(round(seconds / DT)))
 
 
 def main() -> None:
