@@ -31,11 +31,8 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
-import multiprocessing
-import os
 import zlib
 from collections import OrderedDict
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import orjson
@@ -45,6 +42,7 @@ from sqlalchemy.orm import Session
 from server.console.tables import StoredTimeline
 from server.core.db import sqlite_path, utcnow
 from server.core.errors import Conflict, NotFound
+from server.core.processes import worker_pool
 from server.live import store
 from server.live.tables import LiveSessionRow
 from server.live.schemas import UNKNOWN_LIVE
@@ -257,10 +255,6 @@ def prepared(database_url: str, session_id: str) -> tuple[tuple | None, bytes | 
     return stored.key, body, kept
 
 
-def _lower_priority() -> None:
-    os.nice(NICE)
-
-
 def ready() -> bool:
     """Nothing: the pool's process has imported this module (and the replay's) once it answers."""
     return True
@@ -292,9 +286,7 @@ class Timelines:
 
     def pool(self):
         if self._pool is None:
-            context = multiprocessing.get_context("forkserver" if "forkserver" in multiprocessing.get_all_start_methods()
-                                                  else "spawn")
-            self._pool = ProcessPoolExecutor(1, mp_context=context, initializer=_lower_priority)
+            self._pool = worker_pool(1, nice=NICE)
         return self._pool
 
     def warm(self) -> None:

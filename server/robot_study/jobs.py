@@ -20,11 +20,11 @@ import asyncio
 import contextlib
 import itertools
 import logging
-import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
 from sqlalchemy.exc import IntegrityError
 
+from server.core.processes import worker_pool
 from server.participants.tables import Participant
 from server.robot_study import service
 from server.studies.service import StudyProtocols
@@ -147,9 +147,7 @@ class RobotJobs:
                 continue
             try:
                 if self.pool is None:
-                    context = multiprocessing.get_context("forkserver" if "forkserver" in
-                                                          multiprocessing.get_all_start_methods() else "spawn")
-                    self.pool = ProcessPoolExecutor(self.workers, mp_context=context)
+                    self.pool = worker_pool(self.workers)
                 result = await self.loop.run_in_executor(self.pool, fn, *args)
             except Exception as exc:  # noqa: BLE001  the job's own error goes to the job
                 if not future.done():

@@ -170,3 +170,48 @@ def test_sigkill_loses_no_acknowledged_answer(fresh_database_url, tmp_path):
     finally:
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=15)
+
+
+def descendants(pid: int) -> set[int]:
+    """Every process below `pid` (from /proc: children, their children, ...)."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rpartition(")")[2].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    found, todo = set(), [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            if child not in found:
+                found.add(child)
+                todo.append(child)
+    return found
+
+
+def alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_a_sigkilled_server_leaves_no_process_of_its_pools_behind(tmp_path):
+    """The replays' process (started when a researcher signs in) and its forkserver end within seconds of the
+    server's SIGKILL: they are not the killed process's children, so nothing else would end them."""
+    port = free_port()
+    proc = start_server(f"sqlite:///{tmp_path / 'study.db'}", port, tmp_path / "serve.log")
+    try:
+        assert httpx.get(f"http://127.0.0.1:{port}/api/admin/whoami", headers=bearer(CRASH_ADMIN)).status_code == 200
+        deadline = time.monotonic() + 60
+        while len(pool := descendants(proc.pid)) < 2:  # the forkserver and the replays' worker below it
+            assert time.monotonic() < deadline, f"the replays' process did not start: {pool}"
+            time.sleep(0.1)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    deadline = time.monotonic() + 20
+    while left := [p for p in pool if alive(p)]:
+        assert time.monotonic() < deadline, f"still running after the server's SIGKILL: {left}"
+        time.sleep(0.2)
