@@ -46,6 +46,13 @@ default is Algorithm 1's, so the `paper` and `authors` readings are untouched:
   moves the credited states' log-probabilities by about alpha whatever the number of
   active features (stable at alpha ~ 1, which the raw step is not).
 
+Tried for it and left out (docs/notebook/robot.md, "Issue 28"): punish = "preference", under
+window or run credit a -1 moves along grad h_a, lowering only the credited action's
+preference ("not this"). Under grad log pi a -1 also raises every other action b by
+alpha p_b, which favours whatever pi already prefers (a state-free bias such as "do
+nothing" can grow from the other actions' -1s), and it barely moves an action pi is
+already sure of (1 - p_a is small); people press -1 far more often than +1.
+
 Bias trace: under an accumulating 0.95 trace the always-on bias collects about 20
 gradients, so one press moves theta_a by about alpha * 20 = 2 and tanh(theta_a)
 saturates within a few presses; its gradient 1 - tanh^2 then vanishes and the
@@ -114,6 +121,9 @@ class RealtimeCoachConfig:
     redraw: bool = False
     """hold > 1: a -1 ends the hold at once, so the next decision draws afresh from the punished policy (the
     person sees the robot answer; False: the held action runs out its time)."""
+    punish: str = "gradient"
+    """"gradient": a -1 moves along the same gradient as a +1; "preference": under window or run credit a -1
+    lowers only the credited action's preference (grad h_a), "not this" (see the module docstring)."""
     bias_step: float = 1.0
     """The biases' gradient is multiplied by this (1: the paper; below 1 the state-free biases, which every press
     moves, cannot outgrow the features' weights, which only presses in like states move)."""
@@ -137,6 +147,7 @@ class RealtimeCoachConfig:
         check_range("window[1]", self.window[1], self.window[0], 300, integer=True)
         check_choice("step", self.step, ("fixed", "normalized"))
         check_range("bias_step", self.bias_step, 0.0, 1.0)
+        check_choice("punish", self.punish, ("gradient", "preference"))
         check_flag("redraw", self.redraw)
 
 
@@ -178,12 +189,13 @@ class RealtimeCoach:
         return a
 
     # ---------------------------------------------------------------- learning
-    def gradient(self, x: np.ndarray, a: int) -> tuple[np.ndarray, np.ndarray]:
-        """g(s, a) for W and theta: grad h_a (preference) or grad log pi(a|s) (policy_gradient)."""
+    def gradient(self, x: np.ndarray, a: int, negative: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """g(s, a) for W and theta: grad h_a (preference) or grad log pi(a|s) (policy_gradient); with
+        `negative` (a -1 under window or run credit) and punish="preference", grad h_a whatever `update` says."""
         n_actions = self.model.W.shape[0]
         coef = np.zeros(n_actions)
         coef[a] = 1.0
-        if self.config.update == "policy_gradient":
+        if self.config.update == "policy_gradient" and not (negative and self.config.punish == "preference"):
             coef -= self.probs(x)
         if self.config.step == "normalized":
             coef /= 1.0 + float(x @ x)
@@ -245,7 +257,7 @@ class RealtimeCoach:
             return Credit(f, None, None)
         gW, gth = np.zeros_like(self.model.W), np.zeros_like(self.model.theta)
         for x, a in held:
-            w, th = self.gradient(x, a)
+            w, th = self.gradient(x, a, f < 0.0)
             gW += w
             gth += th
         top = max(set(a for _, a in held), key=[a for _, a in held].count)
@@ -277,7 +289,7 @@ class RealtimeCoach:
         run = back[lo:hi + 1]
         gW, gth = np.zeros_like(self.model.W), np.zeros_like(self.model.theta)
         for x, _ in run:
-            w, th = self.gradient(x, a)
+            w, th = self.gradient(x, a, f < 0.0)
             gW += w
             gth += th
         probs = tuple(self.probs(back[hi][0]))

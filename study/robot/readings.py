@@ -47,8 +47,10 @@ PIECES: dict[str, dict] = {
     "bias-step": {"coach": {"bias_step": 0.2}},
     # tried for live and left out (docs/notebook/robot.md): the held action's whole run is credited ...
     "run": {"coach": {"credit": "run", "window": (9, 45)}},
-    # ... and a -1 ends the hold at once
+    # ... a -1 ends the hold at once ...
     "redraw": {"coach": {"redraw": True}},
+    # ... and a -1 lowers only the credited action's preference ("not this", issue 28's second round)
+    "not-this": {"coach": {"punish": "preference"}},
 }
 
 READINGS: dict[str, tuple[str, ...]] = {
@@ -61,10 +63,10 @@ READINGS: dict[str, tuple[str, ...]] = {
 ABLATED: dict[str, tuple[str, ...]] = {
     "paper": ("greedy", "tiles", "trace", "delay", "speed", "command", "trace-as-coded"),
     "authors": ("greedy", "tiles", "trace", "delay", "speed", "command", "trace-as-coded"),
-    "live": ("hold", "window", "advantage", "normalized", "bias-step", "run", "redraw"),
+    "live": ("hold", "window", "advantage", "normalized", "bias-step", "run", "redraw", "not-this"),
 }
 """The pieces an ablation (`robot table --ablation`) takes from or adds to each reading, one at a time: the
-paper and the authors' code are compared piece by piece, the live reading by its own switches and the two
+paper and the authors' code are compared piece by piece, the live reading by its own switches and those
 tried for it and left out."""
 
 

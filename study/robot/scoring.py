@@ -27,10 +27,11 @@ import numpy as np
 from study.robot import scenes
 from study.robot.turtlebot import RobotConfig, TurtleBotEnv
 
-__all__ = ["evaluate", "episode", "plot_trajectory"]
+__all__ = ["evaluate", "episode", "setup_episode", "plot_trajectory"]
 
 
-def _setup(env, behavior: str, k: int, rng: np.random.Generator) -> None:
+def setup_episode(env, behavior: str, k: int, rng: np.random.Generator) -> None:
+    """Lay out evaluation episode k of the behaviour (see the module docstring); diagnostics reuse the placements."""
     env.reset(seed=int(rng.integers(2**31)))
     env.remove_ball()
     env.remove_cylinder()
@@ -71,7 +72,7 @@ def episode(agent, behavior: str, k: int, rng: np.random.Generator, env: TurtleB
 
     `on_step(env)`, if given, sees the scene once set up and after every decision (a watcher's view)."""
     env = env if env is not None else TurtleBotEnv()
-    _setup(env, behavior, k, rng)
+    setup_episode(env, behavior, k, rng)
     if on_step is not None:
         on_step(env)
     steps = int(round(LIMITS[behavior] / env.dt))
@@ -141,7 +142,7 @@ def trajectory_figure(agent, behavior: str, seed: int = 0, robot: RobotConfig = 
     rng = np.random.default_rng(seed)
     env = TurtleBotEnv(config=robot)
     trail: list = []
-    _setup(env, behavior, 0, rng)
+    setup_episode(env, behavior, 0, rng)
     start = env.render_top_down(300)
     rng = np.random.default_rng(seed)
     ok = episode(agent, behavior, 0, rng, env, trail)

@@ -260,3 +260,22 @@ def test_redraw_ends_the_hold_on_a_minus_one_only():
     assert a.held_left == 47            # a +1 leaves the hold running
     a.learn([(0.0, -1.0)], 0.0)
     assert a.held_left == 0             # a -1: the next decision draws afresh
+
+
+def test_punish_preference_lowers_only_the_credited_actions_preference_and_leaves_a_plus_one_alone():
+    """Window credit over (X0, 1) and (X1, 1), policy gradient: a -1 under punish="preference" moves row 1 of W
+    by -alpha (X0 + X1) / 2 and the bias of action 1 alone (grad h_1), where the gradient update would also raise
+    actions 0 and 2; a +1 is the policy gradient either way."""
+    def trained(punish, value):
+        a = agent(credit="window", window=(0, 1), update="policy_gradient", punish=punish)
+        a.history.extend([(X0, 1), (X1, 1)])
+        a.learn([(0.0, value)], 0.0)
+        return a
+
+    np_, pg = trained("preference", -1.0), trained("gradient", -1.0)
+    expect = np.zeros((3, 2))
+    expect[1] = -0.5 * (X0 + X1) / 2
+    np.testing.assert_allclose(np_.model.W, expect)
+    np.testing.assert_allclose(np_.model.theta, [0.0, -0.5, 0.0])
+    assert (pg.model.W[0] > 0).any() and (pg.model.W[2] > 0).any()
+    np.testing.assert_allclose(trained("preference", 1.0).model.W, trained("gradient", 1.0).model.W)
