@@ -106,14 +106,22 @@ def test_errors_are_sentences_that_say_what_to_do(site, sized_page):
     assert text.startswith("This study link is not valid. Please open the study again")
     assert "value_error" not in text and "[" not in text and "saved" not in text  # nothing was saved
     page.unroute("**/api/participants")
+    refusing = []  # the answers' route is in place before the page loads (not added between two key presses)
+
+    def responses(route) -> None:
+        if refusing:
+            route.fulfill(status=404, content_type="application/json", body=json.dumps({"detail": "Not Found"}))
+        else:
+            route.continue_()
+
+    page.route("**/responses", responses)
     page.reload()
     start(page)
     assert wait_for_turn(page) == "answer"
     page.keyboard.press("Enter")  # one answer saved...
     wait_until(page, "document.querySelector('#progress').textContent.startsWith('2 /')")
     assert wait_for_turn(page) == "answer"
-    page.route("**/responses", lambda route: route.fulfill(status=404, content_type="application/json",
-                                                           body=json.dumps({"detail": "Not Found"})))
+    refusing.append(True)
     page.keyboard.press("Enter")  # ...then the next is refused
     text = _error_text(page)
     assert text.startswith("Something went wrong on our side. Reload the page to try again")
