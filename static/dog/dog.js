@@ -167,7 +167,10 @@ async function submitAnswer() {
     }));
     store.save({ answered: trial.index + 1 });
   } catch (err) {
-    if (!(err instanceof ApiError && err.status === 409)) throw err; // 409: answered already (another tab); resync
+    if (!(err instanceof ApiError && err.status === 409)) { // 409: answered already (another tab); resync
+      $("#trial-status").textContent = ""; // the banner says what happened: not "Saving…" beneath it
+      throw err;
+    }
   }
   return next ? showNext(next) : nextTrial(); // the reply (201, or 200 for a retry) carries what comes next
 }

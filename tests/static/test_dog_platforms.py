@@ -126,5 +126,6 @@ def test_errors_are_sentences_that_say_what_to_do(site, sized_page):
     text = _error_text(page)
     assert text.startswith("Something went wrong on our side. Reload the page to try again")
     assert "Your answers so far are saved." in text and "Not Found" not in text
+    assert page.inner_text("#trial-status") == ""  # no "Saving..." left under the banner
     assert "Contact: " in text
     shot(page, f"error-{page.size}", full_page=False)
