@@ -34,9 +34,11 @@ import math
 import zlib
 from collections import OrderedDict
 from dataclasses import dataclass
+from datetime import datetime, timedelta
 
 import orjson
 from sqlalchemy import or_, select
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from server.console.tables import StoredTimeline
@@ -202,13 +204,14 @@ def _in_transaction(session_factory, fn, **kw):
         return fn(session=session, **kw)
 
 
-def released_without_timeline(*, session: Session, skip: set[tuple]) -> tuple | None:
-    """A session no worker drives (released, or its holder's lease ran out) whose stored timeline is
-    missing or older than its log, newest first; none of `skip`'s keys (their making failed here)."""
+def released_without_timeline(*, session: Session, skip: set[tuple], before: datetime) -> tuple | None:
+    """A session no worker drives (released, or its holder's lease ran out), last written before `before`,
+    whose stored timeline is missing or older than its log, newest first; none of `skip`'s keys (their making
+    failed here)."""
     s, t = LiveSessionRow, StoredTimeline
     rows = session.execute(
         select(s.id, s.step, s.n_events).outerjoin(t, t.session_id == s.id)
-        .where(s.step > 0, or_(s.lease_owner.is_(None), s.lease_until < utcnow()),
+        .where(s.step > 0, s.updated_at < before, or_(s.lease_owner.is_(None), s.lease_until < utcnow()),
                or_(t.session_id.is_(None), t.step != s.step, t.n_events != s.n_events))
         .order_by(s.updated_at.desc()).limit(len(skip) + 1)).all()
     return next((tuple(r) for r in rows if tuple(r) not in skip), None)
@@ -249,6 +252,8 @@ def prepared(database_url: str, session_id: str) -> tuple[tuple | None, bytes | 
             kept = store.find(session=session, session_id=session_id) is not None
             if kept:
                 _store(session=session, key=stored.key, body=body)
+    except IntegrityError:  # another worker stored the same timeline first
+        kept = True
     except Exception:
         log.exception("live session %s: its replay timeline could not be stored", session_id)
         kept = False
@@ -281,6 +286,7 @@ class Timelines:
         self._kept: OrderedDict[tuple, bytes] = OrderedDict()
         self._pool = None
         self._running: dict[str, asyncio.Future] = {}
+        self._released: set[str] = set()
         self._wake = asyncio.Event()
         self._sweeper: asyncio.Task | None = None
 
@@ -300,22 +306,21 @@ class Timelines:
             self._sweeper = asyncio.create_task(self._sweep(session_factory))
 
     def released(self, session_id: str) -> None:
-        """A worker of this app stopped driving the session: make its timeline soon."""
+        """A worker of this app stopped driving the session: make its timeline now."""
+        self._released.add(session_id)
         self._wake.set()
 
     async def _sweep(self, session_factory) -> None:
         failed: set[tuple] = set()  # keys whose making raised here: not retried by this app
         quiet = False
         while True:
-            try:
-                while (key := await asyncio.to_thread(_in_transaction, session_factory, released_without_timeline,
-                                                      skip=set(failed))) is not None:
-                    try:
-                        _, _, kept = await self._prepare(key[0])
-                    except Exception:
-                        log.exception("live session %s: its replay timeline could not be made", key[0])
-                        kept = False
-                    if not kept:
+            while self._released:
+                await self._make(self._released.pop(), failed)
+            try:  # the others', written more than SWEEP_S ago: a worker makes the ones it released itself
+                while (key := await asyncio.to_thread(
+                        _in_transaction, session_factory, released_without_timeline, skip=set(failed),
+                        before=utcnow() - timedelta(seconds=SWEEP_S))) is not None:
+                    if not await self._make(key[0], failed, key):
                         failed.add(key)
                 quiet = False
             except Exception as exc:  # the database is away: try again at the next sweep
@@ -327,6 +332,18 @@ class Timelines:
             except TimeoutError:
                 pass
             self._wake.clear()
+
+    async def _make(self, session_id: str, failed: set[tuple], key: tuple | None = None) -> bool:
+        """Make and store the session's timeline; whether it is stored (a failure is logged, its key kept in
+        `failed` so that this app does not retry it)."""
+        try:
+            made, _, kept = await self._prepare(session_id)
+        except Exception:
+            log.exception("live session %s: its replay timeline could not be made", session_id)
+            made, kept = key, False
+        if not kept and made is not None:
+            failed.add(made)
+        return kept
 
     async def _prepare(self, session_id: str) -> tuple[tuple | None, bytes | None, bool]:
         """`prepared` in the pool: one re-run per session at a time (a replay asked for while the sweep makes
