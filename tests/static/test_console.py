@@ -173,7 +173,7 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     go(page, f"#s/{slug}/monitor", "monitor")
     page.wait_for_selector("body[data-monitor=open]")
     page.evaluate("window.notReloaded = true")
-    crowd, seen = Crowd(site, slug, 6), set()
+    crowd, seen = dog_crowd(site, slug, 6), set()
     while crowd.is_alive():
         seen.add(started(page))
         page.wait_for_timeout(50)
@@ -282,27 +282,41 @@ def answer_to_monitor(page, site, slug: str, answers: int) -> None:
           f"(median {lags[len(lags) // 2] * 1000:.0f} ms, max {lags[-1] * 1000:.0f} ms)")
 
 
-class Crowd(threading.Thread):
-    """`coachlab crowd --study SLUG`'s library call in a thread of its own (Playwright's loop holds this one)."""
+class InThread(threading.Thread):
+    """A crowd's library call in a thread of its own (Playwright's loop holds this one); join() waits for it and
+    raises what it raised."""
 
-    def __init__(self, site, slug: str, participants: int):
+    def __init__(self, call, what: str, timeout: float):
         super().__init__(daemon=True)
-        self.site, self.slug, self.participants, self.result, self.error = site, slug, participants, None, None
+        self.call, self.what, self.timeout, self.result, self.error = call, what, timeout, None, None
         self.start()
 
     def run(self) -> None:
-        from study.dog.crowd import run_crowd
-
         try:
-            self.result = run_crowd(self.site.url, self.participants, concurrency=2, seed=1, study=self.slug)
+            self.result = self.call()
         except BaseException as exc:  # noqa: BLE001 (said by join)
             self.error = exc
 
-    def join(self, timeout: float = 120) -> None:
-        super().join(timeout)
-        assert not self.is_alive(), "the crowd did not finish"
+    def join(self) -> None:
+        super().join(self.timeout)
+        assert not self.is_alive(), f"{self.what} did not finish"
         if self.error:
             raise self.error
+
+
+def dog_crowd(site, slug: str, participants: int) -> InThread:
+    """`coachlab crowd --study SLUG`'s library call for a dog study."""
+    from study.dog.crowd import run_crowd
+
+    return InThread(lambda: run_crowd(site.url, participants, concurrency=2, seed=1, study=slug), "the crowd", 120)
+
+
+def robot_crowd(site, slug: str) -> InThread:
+    """`coachlab crowd --study SLUG` for a robot study: the scripted trainer drives each live session over its
+    socket."""
+    from study.robot_study.crowd import run_crowd
+
+    return InThread(lambda: run_crowd(site.url, 1, concurrency=1, seed=4, study=slug), "the robot crowd", 180)
 
 
 def export(site, slug: str, name: str) -> list[dict]:
@@ -357,30 +371,6 @@ def test_a_collaborator_sees_only_its_study(new_page, site):
     assert page.evaluate("sessionStorage.length") == 0
 
 
-class RobotCrowd(threading.Thread):
-    """`coachlab crowd --study SLUG` for a robot study (the scripted trainer drives each live session over its
-    socket), in a thread of its own."""
-
-    def __init__(self, site, slug: str):
-        super().__init__(daemon=True)
-        self.site, self.slug, self.result, self.error = site, slug, None, None
-        self.start()
-
-    def run(self) -> None:
-        from study.robot_study.crowd import run_crowd
-
-        try:
-            self.result = run_crowd(self.site.url, 1, concurrency=1, seed=4, study=self.slug)
-        except BaseException as exc:  # noqa: BLE001 (said by join)
-            self.error = exc
-
-    def join(self, timeout: float = 180) -> None:
-        super().join(timeout)
-        assert not self.is_alive(), "the robot crowd did not finish"
-        if self.error:
-            raise self.error
-
-
 ROBOT = {"algorithms": ["coach"], "budget_seconds": 15, "practice_seconds": 2, "test_episodes": 2, "curve_every": 5,
          "probe_episodes": 2}
 """A short robot study, COACH only (its credit goes d decisions back)."""
@@ -417,7 +407,7 @@ def test_watch_a_robot_participant_then_replay_their_session(new_page, site):
     assert api(site, "POST", "/api/admin/studies", json={"slug": slug, "kind": "robot", "protocol": ROBOT}).status_code == 201
     assert api(site, "PATCH", f"/api/admin/studies/{slug}", json={"status": "open"}).status_code == 200
     go(wide, f"#s/{slug}/monitor", "monitor")
-    crowd = RobotCrowd(site, slug)
+    crowd = robot_crowd(site, slug)
     wait_until(wide, "[...document.querySelectorAll('#present tr')].some((r) => r.textContent.includes('training')"
                      " && r.querySelector('a[data-watch]'))", timeout=60_000)
     sid = wide.locator("#present tr:has-text('training') a[data-watch]").get_attribute("data-watch")
