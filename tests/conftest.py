@@ -128,7 +128,8 @@ class LiveServer:
         self.settings = settings
         self.port = free_port()
         self.url = f"http://{host}:{self.port}"
-        config = ServerConfig(create_app(settings), host=host, port=self.port, log_level="warning",
+        self.app = create_app(settings)
+        config = ServerConfig(self.app, host=host, port=self.port, log_level="warning",
                               header_timeout=settings.header_timeout_s)
         self.server = uvicorn.Server(config)
         self.thread = threading.Thread(target=self.server.run, daemon=True)
@@ -172,6 +173,7 @@ def wipe(database_url: str) -> None:
 def api(live_server) -> Iterator[httpx.Client]:
     """An httpx client on an emptied study database (both backends)."""
     wipe(live_server.settings.database_url)
+    live_server.app.state.studies.reset()
     with httpx.Client(base_url=live_server.url, timeout=30) as client:
         yield client
 

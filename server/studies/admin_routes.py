@@ -12,7 +12,7 @@ from sqlalchemy.orm import Session
 
 from server.console import audit
 from server.console.tokens import ADMIN, ADMIN_ACTION, NOT_YOUR_STUDY, Researcher
-from server.core.deps import DatabaseDep, ResearcherDep, SettingsDep, StudyResearcherDep, require_admin
+from server.core.deps import DatabaseDep, ResearcherDep, SettingsDep, StudiesDep, StudyResearcherDep, require_admin
 from server.core.errors import (
     RESEARCHER_ONLY,
     BAD_SLUG,
@@ -91,10 +91,12 @@ async def get_study(slug: str, db: DatabaseDep, settings: SettingsDep, researche
               responses=documented((403, NOT_YOUR_STUDY), (404, UNKNOWN_STUDY), (409, BAD_TRANSITION),
                                    (409, PROTOCOL_FIXED), (409, UNKNOWN_EXCLUSION)))
 async def change_study(slug: str, body: StudyChange, db: DatabaseDep, settings: SettingsDep,
-                       researcher: StudyResearcherDep) -> StudyDetail:
+                       researcher: StudyResearcherDep, studies: StudiesDep) -> StudyDetail:
     """Open, pause or close a study, or change its title or exclusions (a refused change changes nothing)."""
-    return StudyDetail(**await db.run(_change, slug=slug, body=body, active_minutes=settings.active_minutes,
-                                      actor=researcher.actor))
+    changed = await db.run(_change, slug=slug, body=body, active_minutes=settings.active_minutes,
+                           actor=researcher.actor)
+    studies.changed(slug)  # this app's participants see the new page at once
+    return StudyDetail(**changed)
 
 
 @router.post("/{slug}/copy", response_model=StudyDetail, status_code=status.HTTP_201_CREATED,

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import re
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -249,13 +250,43 @@ class Served:
     """(status, title) -> the study's page JSON (GET /api/studies/{slug}), encoded once for that state."""
 
 
+PAGE_FRESH_S = 2.0
+"""How long an app answers a study's page (GET /api/studies/{slug}) from the row it last read. A change made in
+this app is seen at once; one made by another worker or by `coachlab study` within this time. The page only
+informs: registration reads the row in its own transaction and refuses with the status's sentence, as it must
+for a page loaded just before the change anyway."""
+
+
 class StudyProtocols:
     """Each study's parsed protocol, per app, parsed again only when the study's row holds another (a draft's
-    changed protocol; the default studies' at start-up). The row, status included, is read by every request."""
+    changed protocol; the default studies' at start-up). The row, status included, is read by every request
+    that acts on the study; the page alone is kept for PAGE_FRESH_S (`fresh_page`)."""
 
     def __init__(self) -> None:
         self._served: dict[str, Served] = {}
         self._kinds: dict[str, str] = {}
+        self._pages: dict[str, tuple[float, bytes]] = {}
+        self._changed: dict[str, float] = {}
+
+    def fresh_page(self, slug: str) -> bytes | None:
+        """The study's page JSON if its row was read less than PAGE_FRESH_S ago and not changed here since."""
+        kept = self._pages.get(slug)
+        return kept[1] if kept is not None and time.monotonic() - kept[0] < PAGE_FRESH_S else None
+
+    def keep_page(self, slug: str, page: bytes, read_from: float) -> None:
+        """Keep a page built from a row read in a transaction begun at `read_from` (time.monotonic()), unless
+        this app changed the study since then (that read may predate the change)."""
+        if read_from > self._changed.get(slug, float("-inf")):
+            self._pages[slug] = (read_from, page)
+
+    def reset(self) -> None:
+        """Forget every study, as a new app would: the database was emptied behind the app (the tests' wipe)."""
+        self._served.clear(), self._kinds.clear(), self._pages.clear(), self._changed.clear()
+
+    def changed(self, slug: str) -> None:
+        """This app changed the study's row (status, title, protocol): its page is read again."""
+        self._changed[slug] = time.monotonic()
+        self._pages.pop(slug, None)
 
     def kind_of(self, slug: str) -> str | None:
         """The study's kind if this app has seen the study (a study keeps its kind and is never deleted)."""

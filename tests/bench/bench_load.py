@@ -28,12 +28,24 @@ participants are extra clients, not ones taken from the answering C (at C = 100,
 robot participants among the hundred would leave 90 to answer, and a server the bench does
 not saturate then takes a tenth fewer answers for that alone).
 
+`--before REV`: one more row, first in each round, the default dog study by its old URLs on the
+server as it was at git revision REV (checked out into a temporary worktree and run from there
+with this checkout's virtual environment): the product's figure before a change, in the same
+run. For issue 26, "today's single-study figure" is the server before studies existed:
+`--before 5754239` (main just before the studies were merged).
+
+`--side-by-side`: a round's rows run at the same time, each server driven by its own client
+process, so that whatever else slows the shared machine slows them alike; the servers share its
+two cores, so each row's absolute figures are about half a row's alone (no baseline row is run),
+and their ratio in a round is the per-request cost compared (the summary's "median of each
+round's x").
+
 `--repeats N`: each row N times, the rows of one concurrency interleaved (1, 20, 1, 20, ...), then
 the median answers/s and CPU per request of each row: on a shared virtual machine the same run
 differs by a tenth or more from one minute to the next, as much as the rows differ.
 
     .venv/bin/python tests/bench/bench_load.py [--seconds 8] [--concurrency 10 100 500]
-        [--configs sqlite:1 postgresql:1 postgresql:2] [--get-each-trial] [--studies 1 20] [--repeats 1]
+        [--configs sqlite:1 postgresql:1 postgresql:2] [--get-each-trial] [--studies 1 20] [--before REV] [--side-by-side] [--repeats 1]
 """
 
 from __future__ import annotations
@@ -41,6 +53,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import multiprocessing
 import os
 import secrets
 import statistics
@@ -49,7 +62,8 @@ import sys
 import tempfile
 import time
 from collections import Counter
-from contextlib import contextmanager
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import httpx
@@ -276,9 +290,10 @@ def database(backend: str, folder: Path, name: str):
 
 
 @contextmanager
-def server(argv: list[str], port: int, ready: str):
-    env = {**os.environ, "COACHLAB_ADMIN_TOKEN": ADMIN, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+def server(argv: list[str], port: int, ready: str, code: Path = ROOT):
+    """A server process run from `code` (this checkout, or a worktree of --before's revision)."""
+    env = {**os.environ, "COACHLAB_ADMIN_TOKEN": ADMIN, "PYTHONPATH": str(code)}
+    proc = subprocess.Popen(argv, cwd=code, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120  # a busy shared machine starts servers slowly
         while True:
@@ -297,6 +312,20 @@ def server(argv: list[str], port: int, ready: str):
     finally:
         proc.terminate()
         proc.wait(timeout=30)
+
+
+@contextmanager
+def checkout(rev: str | None, folder: Path):
+    """The code of git revision `rev` in a temporary worktree (None: this checkout)."""
+    if rev is None:
+        yield ROOT
+        return
+    tree = folder / "before"
+    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "--quiet", str(tree), rev], check=True)
+    try:
+        yield tree
+    finally:
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=True)
 
 
 def cpu_seconds(pid: int) -> float:
@@ -332,6 +361,10 @@ def load() -> str:
     return Path("/proc/loadavg").read_text().split()[0]
 
 
+SERVE_FROM_CODE = "import sys; from server.cli import main; sys.exit(main(sys.argv[1:]))"
+"""`coachlab` of the code on PYTHONPATH (the installed script would import it too, but says so less plainly)."""
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=8.0, help="driving time per run (default 8)")
@@ -342,8 +375,12 @@ def main() -> None:
                         help="the page before issue 24: GET .../trial before every answer")
     parser.add_argument("--studies", type=int, nargs="+", default=[1],
                         help="a row per number of open studies (default 1: the default dog study by its old URLs)")
+    parser.add_argument("--before", metavar="REV",
+                        help="add a first row: the default dog study on the server as it was at this git revision")
     parser.add_argument("--repeats", type=int, default=1,
                         help="run each row this many times, interleaved, and print the medians (default 1)")
+    parser.add_argument("--side-by-side", action="store_true",
+                        help="run a round's rows at once, each server with its own client process (no baseline)")
     args = parser.parse_args()
     if min(args.studies) < 1:
         parser.error("--studies must be at least 1")
@@ -353,44 +390,77 @@ def main() -> None:
     print("| config | studies | C | requests/s | answers/s | baseline POST/s | x baseline | answer p50 / p99 ms | "
           "registration p50 / p99 ms | server CPU per request | errors | load avg |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    with tempfile.TemporaryDirectory() as tmp:
+    rows = [(args.before, 1)] * bool(args.before) + [(None, n) for n in args.studies]
+    """(revision or None for this checkout, number of studies) per row of a round."""
+    with tempfile.TemporaryDirectory() as tmp, checkout(args.before, Path(tmp)) as before_code:
+        def study_server(stack: ExitStack, backend: str, workers: str, name: str, rev: str | None,
+                         n_studies: int) -> tuple[int, int, list | None]:
+            """A row's server, up, with its studies open: (port, pid, studies)."""
+            url = stack.enter_context(database(backend, Path(tmp), name))
+            port = free_port()
+            argv = ([sys.executable, "-c", SERVE_FROM_CODE] if rev else [COACHLAB]) + [
+                "serve", "--port", str(port), "--database-url", url, "--workers", workers]
+            proc = stack.enter_context(server(argv, port, "GET /healthz", before_code if rev else ROOT))
+            return port, proc.pid, open_studies(port, n_studies) if n_studies > 1 else None
+
+        def report(config: str, c: int, rev, n_studies: int, study: Tally, study_s: float, cpu: float,
+                   base_rate: float | None, before: str) -> None:
+            answers = len(study.latency["answer"]) / study_s
+            errors = ", ".join(f"{n} {k}" for k, n in sorted(study.errors.items())) or "0"
+            label = f"{n_studies} (at {rev})" if rev else f"{n_studies}"
+            backend, workers = config.split(":")
+            base = (f"{base_rate:.0f} | {answers / base_rate:.2f}" if base_rate else "- | -")
+            print(f"| {backend}, {workers} worker{'s' if workers != '1' else ''} | {label} | {c} | "
+                  f"{study.requests / study_s:.0f} | {answers:.0f} | {base} | "
+                  f"{pct(study.latency['answer'], 0.5)} / {pct(study.latency['answer'], 0.99)} | "
+                  f"{pct(study.latency['register'], 0.5)} / {pct(study.latency['register'], 0.99)} | "
+                  f"{1000 * cpu / max(study.requests, 1):.2f} ms | {errors} | {before}-{load()} |", flush=True)
+            runs.setdefault((config, c, label), []).append((answers, 1000 * cpu / max(study.requests, 1)))
+
         for config in args.configs:
             backend, workers = config.split(":")
-            for c, run, n_studies in [(c, r, n) for c in args.concurrency for r in range(args.repeats) for n in args.studies]:
-                before = load()
-                with database(backend, Path(tmp), f"base{c}_{n_studies}_{run}") as url:
-                    port = free_port()
-                    argv = [sys.executable, "tests/bench/baseline_app.py", "--port", str(port), "--database-url", url,
-                            "--workers", workers]
-                    with server(argv, port, "POST /rows"):
-                        base, base_s = drive(baseline_client, port, c, args.seconds)
-                with database(backend, Path(tmp), f"study{c}_{n_studies}_{run}") as url:
-                    port = free_port()
-                    argv = [COACHLAB, "serve", "--port", str(port), "--database-url", url, "--workers", workers]
-                    with server(argv, port, "GET /healthz") as proc:
-                        studies = open_studies(port, n_studies) if n_studies > 1 else None
-                        cpu = cpu_seconds(proc.pid)
+            for c, run in [(c, r) for c in args.concurrency for r in range(args.repeats)]:
+                if args.side_by_side:
+                    before = load()
+                    with ExitStack() as stack:
+                        up = [study_server(stack, backend, workers, f"study{c}_{n}_{run}_{k}", rev, n)
+                              for k, (rev, n) in enumerate(rows)]
+                        with ProcessPoolExecutor(len(rows), mp_context=multiprocessing.get_context("fork")) as pool:
+                            cpu = [cpu_seconds(pid) for _, pid, _ in up]
+                            driven = [pool.submit(drive, participant, port, c, args.seconds, studies,
+                                                  get_each_trial=args.get_each_trial) for port, _, studies in up]
+                            driven = [d.result() for d in driven]
+                            cpu = [cpu_seconds(pid) - t for (_, pid, _), t in zip(up, cpu)]
+                    for (rev, n), (study, study_s), used in zip(rows, driven, cpu):
+                        report(config, c, rev, n, study, study_s, used, None, before)
+                    continue
+                for rev, n_studies in rows:
+                    before = load()
+                    with database(backend, Path(tmp), f"base{c}_{n_studies}_{run}") as url:
+                        port = free_port()
+                        argv = [sys.executable, "tests/bench/baseline_app.py", "--port", str(port),
+                                "--database-url", url, "--workers", workers]
+                        with server(argv, port, "POST /rows"):
+                            base, base_s = drive(baseline_client, port, c, args.seconds)
+                    with ExitStack() as stack:
+                        port, pid, studies = study_server(stack, backend, workers,
+                                                          f"study{c}_{n_studies}_{run}{'_before' * bool(rev)}",
+                                                          rev, n_studies)
+                        cpu = cpu_seconds(pid)
                         study, study_s = drive(participant, port, c, args.seconds, studies,
                                                get_each_trial=args.get_each_trial)
-                        cpu = cpu_seconds(proc.pid) - cpu
-                base_rate = len(base.latency["post"]) / base_s
-                answers = len(study.latency["answer"]) / study_s
-                errors = ", ".join(f"{n} {k}" for k, n in sorted(study.errors.items())) or "0"
-                if base.errors:
-                    errors += f" (baseline: {sum(base.errors.values())})"
-                print(f"| {backend}, {workers} worker{'s' if workers != '1' else ''} | {n_studies} | {c} | {study.requests / study_s:.0f} | "
-                      f"{answers:.0f} | {base_rate:.0f} | {answers / base_rate:.2f} | "
-                      f"{pct(study.latency['answer'], 0.5)} / {pct(study.latency['answer'], 0.99)} | "
-                      f"{pct(study.latency['register'], 0.5)} / {pct(study.latency['register'], 0.99)} | "
-                      f"{1000 * cpu / max(study.requests, 1):.2f} ms | {errors} | {before}-{load()} |", flush=True)
-                runs.setdefault((config, c, n_studies), []).append((answers, 1000 * cpu / max(study.requests, 1)))
+                        cpu = cpu_seconds(pid) - cpu
+                    report(config, c, rev, n_studies, study, study_s, cpu, len(base.latency["post"]) / base_s, before)
     if args.repeats > 1:
-        print("\n| config | C | studies | runs | median answers/s | x the first row's | median CPU per request |")
-        print("|---|---|---|---|---|---|---|")
-        for (config, c, n_studies), done in runs.items():
-            first = statistics.median(a for a, _ in runs[config, c, args.studies[0]])
+        print("\n| config | C | studies | runs | median answers/s | x the first row's | median of each round's x | "
+              "median CPU per request |")
+        print("|---|---|---|---|---|---|---|---|")
+        for (config, c, label), done in runs.items():
+            firsts = next(d for (f, k, _), d in runs.items() if (f, k) == (config, c))
+            first = statistics.median(a for a, _ in firsts)
             answers = statistics.median(a for a, _ in done)
-            print(f"| {config} | {c} | {n_studies} | {len(done)} | {answers:.0f} | {answers / first:.2f} | "
+            paired = statistics.median(a / b for (a, _), (b, _) in zip(done, firsts))  # a round's rows side by side
+            print(f"| {config} | {c} | {label} | {len(done)} | {answers:.0f} | {answers / first:.2f} | {paired:.2f} | "
                   f"{statistics.median(m for _, m in done):.2f} ms |")
 
 

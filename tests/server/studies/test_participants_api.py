@@ -31,6 +31,24 @@ def test_the_page_of_a_study_says_its_kind_status_and_texts(api, admin):
     assert api.get("/api/studies/dog").json()["texts"] == api.get("/api/study").json()["texts"]
 
 
+def test_the_page_shows_a_change_made_here_at_once_and_one_made_elsewhere_after_its_fresh_time(
+        api, admin, live_server, capsys, monkeypatch):
+    from server.cli import main
+    from server.studies import service
+
+    monkeypatch.setattr(service, "PAGE_FRESH_S", 60.0)  # a slow machine's pause must not look like the time passing
+    make(api, admin, "s")
+    assert api.get("/api/studies/s").json()["status"] == "open"
+    api.patch("/api/admin/studies/s", json={"status": "paused"}, headers=admin)
+    assert api.get("/api/studies/s").json()["notice"] == "this study is paused: it takes no new participants for now"
+    assert main(["study", "--database-url", live_server.settings.database_url, "close", "s"]) == 0  # another process
+    capsys.readouterr()
+    assert api.get("/api/studies/s").json()["status"] == "paused"  # the page this app read, not yet PAGE_FRESH_S old
+    assert join(api, "s").json() == {"detail": "this study is closed"}  # registration reads the row itself
+    monkeypatch.setattr(service, "PAGE_FRESH_S", 0.0)
+    assert api.get("/api/studies/s").json()["notice"] == "this study is closed"
+
+
 def test_draft_paused_and_closed_studies_refuse_as_their_status_says(api, admin):
     make(api, admin, "s", status=None)
     r = join(api, "s")
