@@ -18,6 +18,17 @@ REPORTS = ("dog", "robot", "live")
 COMMANDS = ("serve", "study", "token", "backup", "export", "report", "crowd", "power", "cliff", "robot", "replay")
 
 
+DATABASE_URL_HELP = "SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)"
+
+
+def database_url_after_action() -> argparse.ArgumentParser:
+    """A parent parser for the actions of `study` and `token`: `--database-url` after the action too
+    (`coachlab study open pilot --database-url URL`), as people type it; given before, it is kept (SUPPRESS)."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument("--database-url", default=argparse.SUPPRESS, help=DATABASE_URL_HELP)
+    return parent
+
+
 class UsageError(Exception):
     """Bad input from the command line or a file it names: exit 2, one line."""
 

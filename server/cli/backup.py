@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from server.cli import UsageError
+from server.cli import DATABASE_URL_HELP, UsageError
 
 
 def register(subparsers) -> None:
@@ -12,7 +12,7 @@ def register(subparsers) -> None:
                               description="Write a consistent copy of a SQLite study database (SQLite's online backup "
                                           "API: answers still in the write-ahead log are included). For PostgreSQL it "
                                           "prints the pg_dump command to run instead.")
-    p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    p.add_argument("--database-url", help=DATABASE_URL_HELP)
     p.add_argument("--out", required=True, metavar="FILE", help="the copy to write (must not exist)")
     p.set_defaults(handler=run)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from server.cli import UsageError
+from server.cli import DATABASE_URL_HELP, UsageError
 
 
 def register(subparsers) -> None:
@@ -14,7 +14,7 @@ def register(subparsers) -> None:
                                           "comprehension.csv, the live sessions' live_sessions.csv and live_events.csv "
                                           "(docs/live.md), the robot study's robot_participants.csv, robot_curves.csv "
                                           "and robot_questionnaire.csv (docs/robot-study.md) and study.json (the study's facts, read by `coachlab report`).")
-    p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    p.add_argument("--database-url", help=DATABASE_URL_HELP)
     p.add_argument("--study", metavar="SLUG",
                    help="one study's files only (its kind's, each row with its slug, and its study.json); default: the "
                         "default studies' files and the live sessions' in DIR, every other study's in DIR/SLUG/")

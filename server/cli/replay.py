@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from server.cli import UsageError
+from server.cli import DATABASE_URL_HELP, UsageError
 
 
 def register(subparsers) -> None:
@@ -13,7 +13,7 @@ def register(subparsers) -> None:
                                           "every decision matches the stored one, 1 at the first mismatch, 2 for an "
                                           "unknown session.")
     p.add_argument("session_id", metavar="SESSION_ID")
-    p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    p.add_argument("--database-url", help=DATABASE_URL_HELP)
     p.set_defaults(handler=run)
 
 

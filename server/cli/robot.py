@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from server.cli import UsageError, check_range, out_folder
+from server.cli import DATABASE_URL_HELP, UsageError, check_range, out_folder
 from study.robot.readings import PIECES, READINGS
 
 BEHAVIORS = ("push-pull", "hide", "follow", "alternate", "cylinder")
@@ -117,7 +117,7 @@ def register(subparsers) -> None:
     ev.add_argument("session_id", metavar="SESSION_ID")
     ev.add_argument("--behavior", required=True, choices=BEHAVIORS)
     ev.add_argument("--episodes", type=int, default=8, help="greedy evaluation episodes (default 8)")
-    ev.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    ev.add_argument("--database-url", help=DATABASE_URL_HELP)
     ev.add_argument("--format", choices=("md", "json"), default="md", help="md (default) or one JSON object")
     ev.set_defaults(handler=run_evaluate)
 

@@ -7,7 +7,7 @@ import os
 import socket
 from urllib.parse import quote
 
-from server.cli import UsageError, check_range
+from server.cli import DATABASE_URL_HELP, UsageError, check_range
 
 
 def register(subparsers) -> None:
@@ -16,7 +16,7 @@ def register(subparsers) -> None:
                                           "from COACHLAB_* variables.")
     p.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1; 0.0.0.0 in Docker)")
     p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
-    p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    p.add_argument("--database-url", help=DATABASE_URL_HELP)
     p.add_argument("--protocol", metavar="FILE", help="a JSON protocol instead of the paper's dog study")
     p.add_argument("--robot-protocol", metavar="FILE",
                    help="a JSON robot-study protocol (docs/robot-study.md) instead of the defaults")

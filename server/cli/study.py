@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from server.cli import UsageError
+from server.cli import DATABASE_URL_HELP, UsageError, database_url_after_action
 
 TRANSITIONS = {"open": "open", "pause": "paused", "close": "closed"}
 """Command -> the status it sets."""
@@ -15,9 +15,10 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("study", help="the server's studies: create, list, show, open, pause, close, copy",
                               description="A study is a slug, a kind (dog or robot), a protocol and a status: "
                                           "draft, open, paused or closed. Its participants' page is /s/SLUG/.")
-    p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    p.add_argument("--database-url", help=DATABASE_URL_HELP)
     sub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
-    c = sub.add_parser("create", help="a new study (a draft)")
+    after = [database_url_after_action()]
+    c = sub.add_parser("create", help="a new study (a draft)", parents=after)
     c.add_argument("slug", metavar="SLUG", help="lowercase letters, digits and hyphens (its URL: /s/SLUG/)")
     c.add_argument("--kind", choices=("dog", "robot"), required=True, help="the dog study's or the robot study's kind")
     c.add_argument("--protocol", metavar="FILE", help="a JSON protocol of the kind (default: the kind's default)")
@@ -25,15 +26,16 @@ def register(subparsers) -> None:
     c.add_argument("--exclude", metavar="SLUG,...", help="studies whose participants may not take part in this one")
     c.add_argument("--format", choices=("text", "json"), default="text")
     for name in ("list", "show"):
-        s = sub.add_parser(name, help="every study with its counts" if name == "list" else "one study in full")
+        s = sub.add_parser(name, help="every study with its counts" if name == "list" else "one study in full",
+                           parents=after)
         if name == "show":
             s.add_argument("slug", metavar="SLUG")
         s.add_argument("--format", choices=("text", "json"), default="text", help="text (default) or JSON")
     for name, status in TRANSITIONS.items():
-        t = sub.add_parser(name, help=f"make the study {status}")
+        t = sub.add_parser(name, help=f"make the study {status}", parents=after)
         t.add_argument("slug", metavar="SLUG")
         t.add_argument("--format", choices=("text", "json"), default="text")
-    k = sub.add_parser("copy", help="a new draft with the study's kind, protocol and exclusions")
+    k = sub.add_parser("copy", help="a new draft with the study's kind, protocol and exclusions", parents=after)
     k.add_argument("slug", metavar="SLUG")
     k.add_argument("new", metavar="NEW")
     k.add_argument("--title", help="its title (default: the study's, with (copy))")

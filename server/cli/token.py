@@ -4,22 +4,23 @@ from __future__ import annotations
 
 import json
 
-from server.cli import UsageError
+from server.cli import DATABASE_URL_HELP, UsageError, database_url_after_action
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("token", help="collaborator tokens for the console: create, list, revoke",
                               description="A collaborator token sees only the studies it was made for, in the console "
                                           "(/console/) and the admin API; it is printed once and stored hashed.")
-    p.add_argument("--database-url", help="SQLAlchemy URL (default $COACHLAB_DATABASE_URL or sqlite:///data/coachlab.db)")
+    p.add_argument("--database-url", help=DATABASE_URL_HELP)
     sub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
-    c = sub.add_parser("create", help="a new token for these studies (printed once)")
+    after = [database_url_after_action()]
+    c = sub.add_parser("create", help="a new token for these studies (printed once)", parents=after)
     c.add_argument("--study", required=True, metavar="SLUG[,SLUG]", help="the studies it may see")
     c.add_argument("--label", metavar="NAME", help="whose it is, for the list and the audit log")
     c.add_argument("--format", choices=("text", "json"), default="text")
-    s = sub.add_parser("list", help="every token: id, studies, label, when made and revoked")
+    s = sub.add_parser("list", help="every token: id, studies, label, when made and revoked", parents=after)
     s.add_argument("--format", choices=("text", "json"), default="text")
-    r = sub.add_parser("revoke", help="revoke a token (it is refused from then on)")
+    r = sub.add_parser("revoke", help="revoke a token (it is refused from then on)", parents=after)
     r.add_argument("id", metavar="ID")
     r.add_argument("--format", choices=("text", "json"), default="text")
     p.set_defaults(handler=run)

@@ -202,6 +202,9 @@ BAD: dict[tuple[str, str], tuple[str, ...]] = {
     ("token create", "--study"): ("no-such-study", "dog,no-such-study"),
     ("token create", "--label"): ("x" * 201,),
     ("token revoke", "id"): ("no-such-token",),
+    **{(f"study {c}", "--database-url"): ("nosuch://x",)
+       for c in ("create", "list", "show", "open", "pause", "close", "copy")},
+    **{(f"token {c}", "--database-url"): ("nosuch://x",) for c in ("create", "list", "revoke")},
     ("export", "--study"): ("no-such-study",),
     **{(f"report {r}", "--study"): ("no-such-study",) for r in ("dog", "robot")},
     ("crowd", "--study"): ("no-such-study",),

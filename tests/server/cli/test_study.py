@@ -89,3 +89,14 @@ def test_a_report_or_export_of_an_unknown_or_other_kinds_study_says_so_in_one_li
                 else [*argv, "--database-url", fresh_database_url])
     out, err = capsys.readouterr()
     assert code == 2 and out == "" and err.count("\n") == 1 and reason in err, err
+
+
+def test_the_database_url_may_follow_the_action(fresh_database_url, capsys):
+    """As people type it: `coachlab study open SLUG --database-url URL` (and `token list ... --database-url URL`)."""
+    assert main(["study", "create", "late", "--kind", "dog", "--database-url", fresh_database_url]) == 0
+    assert main(["study", "open", "late", "--database-url", fresh_database_url]) == 0
+    capsys.readouterr()
+    assert main(["study", "--database-url", fresh_database_url, "show", "late", "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)["status"] == "open"
+    assert main(["token", "list", "--format", "json", "--database-url", fresh_database_url]) == 0
+    assert json.loads(capsys.readouterr().out) == []
