@@ -124,6 +124,10 @@ class RealtimeCoachConfig:
     punish: str = "gradient"
     """"gradient": a -1 moves along the same gradient as a +1; "preference": under window or run credit a -1
     lowers only the credited action's preference (grad h_a), "not this" (see the module docstring)."""
+    punish_step: float = 1.0
+    """A -1's step is alpha times this (1: the paper). Below 1, the many -1s people give (a quarter of them for
+    the blend between two held actions, which no decision matches) move the policy less than the +1s. Tried
+    for the live reading and left out: no better on held-out seeds (docs/notebook/robot.md, third round)."""
     bias_step: float = 1.0
     """The biases' gradient is multiplied by this (1: the paper; below 1 the state-free biases, which every press
     moves, cannot outgrow the features' weights, which only presses in like states move)."""
@@ -147,6 +151,7 @@ class RealtimeCoachConfig:
         check_range("window[1]", self.window[1], self.window[0], 300, integer=True)
         check_choice("step", self.step, ("fixed", "normalized"))
         check_range("bias_step", self.bias_step, 0.0, 1.0)
+        check_range("punish_step", self.punish_step, 0.0, 1.0)
         check_choice("punish", self.punish, ("gradient", "preference"))
         check_flag("redraw", self.redraw)
 
@@ -234,21 +239,23 @@ class RealtimeCoach:
         if not values:
             return None
         f = float(sum(values))
+        step = self.config.alpha * (self.config.punish_step if f < 0.0 else 1.0)
         if f < 0.0 and self.config.redraw:
             self.held_left = 0
         k = self.select_trace(values)
         if k == 0 and self.config.credit == "window":
-            return self.learn_window(f)
+            return self.learn_window(f, step)
         if k == 0 and self.config.credit == "run":
-            return self.learn_run(f)
+            return self.learn_run(f, step)
         probs = tuple(self.probs(x))
         if f != 0.0:
-            self.model.W += self.config.alpha * f * self.eW[k]
-            self.model.theta += self.config.alpha * f * self.etheta[k]
+            self.model.W += step * f * self.eW[k]
+            self.model.theta += step * f * self.etheta[k]
         return Credit(f, self.config.delay, probs, trace=self.config.lambdas[k], action=a)
 
-    def learn_window(self, f: float) -> Credit | None:
-        """credit="window": params += alpha f mean_i g(s_{t-i}, a_{t-i}) over the window's decisions.
+    def learn_window(self, f: float, step: float) -> Credit | None:
+        """credit="window": params += step f mean_i g(s_{t-i}, a_{t-i}) over the window's decisions (step: alpha,
+        times punish_step for a -1).
 
         The Credit names the window's most frequent action and the middle of its decisions in it."""
         first, last = self.config.window
@@ -265,12 +272,12 @@ class RealtimeCoach:
         middle = backs[len(backs) // 2]
         probs = tuple(self.probs(held[middle - first][0]))
         if f != 0.0:
-            self.model.W += self.config.alpha * f * gW / len(held)
-            self.model.theta += self.config.alpha * f * gth / len(held)
+            self.model.W += step * f * gW / len(held)
+            self.model.theta += step * f * gth / len(held)
         return Credit(f, middle, probs, trace=None, action=top)
 
-    def learn_run(self, f: float) -> Credit | None:
-        """credit="run": params += alpha f mean_i g(s_{t-i}, a_{t-i}) over the run of one action that holds the
+    def learn_run(self, f: float, step: float) -> Credit | None:
+        """credit="run": params += step f mean_i g(s_{t-i}, a_{t-i}) over the run of one action that holds the
         decision window[0] back: the motion a person saw start at least that long before their press (the
         same action on both sides of it, up to window[1] back and up to now).
 
@@ -294,8 +301,8 @@ class RealtimeCoach:
             gth += th
         probs = tuple(self.probs(back[hi][0]))
         if f != 0.0:
-            self.model.W += self.config.alpha * f * gW / len(run)
-            self.model.theta += self.config.alpha * f * gth / len(run)
+            self.model.W += step * f * gW / len(run)
+            self.model.theta += step * f * gth / len(run)
         return Credit(f, hi, probs, trace=None, action=a)
 
     def reset_traces(self, now: float | None = None) -> None:

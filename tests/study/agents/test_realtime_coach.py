@@ -279,3 +279,20 @@ def test_punish_preference_lowers_only_the_credited_actions_preference_and_leave
     np.testing.assert_allclose(np_.model.theta, [0.0, -0.5, 0.0])
     assert (pg.model.W[0] > 0).any() and (pg.model.W[2] > 0).any()
     np.testing.assert_allclose(trained("preference", 1.0).model.W, trained("gradient", 1.0).model.W)
+
+
+def test_punish_step_scales_a_minus_one_and_leaves_a_plus_one_alone():
+    """punish_step = 0.25 (tried for the live reading, left out): a -1 under window credit moves the parameters a
+    quarter as far as at 1, a +1 as far; the credit reports the step's feedback as scaled."""
+    def trained(value, **kw):
+        a = agent(credit="window", window=(0, 1), update="policy_gradient", **kw)
+        a.history.extend([(X0, 1), (X1, 2)])
+        return a, a.learn([(0.0, value)], 0.0)
+
+    (full, _), (quarter, credit) = trained(-1.0), trained(-1.0, punish_step=0.25)
+    np.testing.assert_allclose(quarter.model.W, 0.25 * full.model.W)
+    np.testing.assert_allclose(quarter.model.theta, 0.25 * full.model.theta)
+    assert credit.feedback == -1.0
+    np.testing.assert_allclose(trained(1.0, punish_step=0.25)[0].model.W, trained(1.0)[0].model.W)
+    with pytest.raises(ValueError, match="punish_step"):
+        RealtimeCoachConfig(punish_step=1.5)
