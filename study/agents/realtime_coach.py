@@ -112,6 +112,10 @@ class RealtimeCoachConfig:
     samples). Evaluation is greedy either way."""
     hold: int = 1
     """Decisions a sampled action is held for before the next draw (1: a new draw every decision, the paper)."""
+    held: str = "action"
+    """hold > 1: what is held. "action": the action drawn; "noise": the uniform number it was drawn with, so each
+    decision takes the action that number picks under its own state's pi (temporally correlated exploration,
+    as gSDE holds its noise: the motion is steady where pi is, and answers the state where pi is sure)."""
     credit: str = "trace"
     """"trace" (Algorithm 1: the decision `delay` back and the traces) or "window" (see the module docstring)."""
     window: tuple[int, int] = (6, 30)
@@ -145,6 +149,7 @@ class RealtimeCoachConfig:
         check_range("bias_init", self.bias_init, 0.0, 10.0)
         check_flag("greedy", self.greedy)
         check_range("hold", self.hold, 1, 300, integer=True)
+        check_choice("held", self.held, ("action", "noise"))
         check_choice("credit", self.credit, ("trace", "window", "run"))
         check_pair("window", self.window)
         check_range("window[0]", self.window[0], 0, 300, integer=True)
@@ -154,6 +159,11 @@ class RealtimeCoachConfig:
         check_range("punish_step", self.punish_step, 0.0, 1.0)
         check_choice("punish", self.punish, ("gradient", "preference"))
         check_flag("redraw", self.redraw)
+
+
+def _pick(p: np.ndarray, u: float) -> int:
+    """The action whose cumulative probability first exceeds u (softmax.sample_row's rule)."""
+    return int(min(np.searchsorted(np.cumsum(p), u * float(np.sum(p)), side="right"), len(p) - 1))
 
 
 class RealtimeCoach:
@@ -171,7 +181,7 @@ class RealtimeCoach:
         self.etheta = np.zeros((n_l, n_actions))
         span = max(config.delay, config.window[1]) if config.credit in ("window", "run") else config.delay
         self.history: deque = deque(maxlen=span + 1)
-        self.held, self.held_left = None, 0
+        self.held, self.held_left, self.held_u = None, 0, 0.0
 
     # ------------------------------------------------------------------ acting
     def probs(self, x: np.ndarray) -> np.ndarray:
@@ -185,8 +195,12 @@ class RealtimeCoach:
         p = self.probs(x) if probs is None else probs
         if greedy:
             a, self.held_left = int(np.argmax(p)), 0
-        elif self.held_left > 0:  # hold > 1: the action drawn last is still held
-            a, self.held_left = self.held, self.held_left - 1
+        elif self.held_left > 0:  # hold > 1: the action drawn last (or the number it was drawn with) is still held
+            a = self.held if self.config.held == "action" else _pick(p, self.held_u)
+            self.held_left -= 1
+        elif self.config.held == "noise":
+            self.held_u = float(self.rng.random())
+            a, self.held_left = _pick(p, self.held_u), self.config.hold - 1
         else:
             a = int(sample(p, self.rng))
             self.held, self.held_left = a, self.config.hold - 1

@@ -296,3 +296,18 @@ def test_punish_step_scales_a_minus_one_and_leaves_a_plus_one_alone():
     np.testing.assert_allclose(trained(1.0, punish_step=0.25)[0].model.W, trained(1.0)[0].model.W)
     with pytest.raises(ValueError, match="punish_step"):
         RealtimeCoachConfig(punish_step=1.5)
+
+
+def test_held_noise_keeps_the_drawn_number_and_lets_each_state_pick_its_action():
+    """hold = 3, held = "noise": one uniform number per three decisions, each decision taking the action it picks
+    under that decision's pi; so the robot turns where pi is sure of it and drives on where pi is sure of that."""
+    a = agent(hold=3, held="noise")
+    a.model.W[:] = [[8.0, 0.0], [0.0, 0.0], [0.0, 8.0]]     # X0 (mostly feature 0): action 0; X1: action 2
+    u = np.random.default_rng(0).random()                   # the agent's generator's first number
+    acted = [a.act(x) for x in (X0, X1, X0, X1)]
+    assert acted[:3] == [0, 2, 0]                           # one number, three states' own choices
+    assert a.held_u != u                                    # the fourth decision drew a new number
+    probs = a.probs(X1)
+    assert acted[3] == int(np.searchsorted(np.cumsum(probs), a.held_u * probs.sum(), side="right"))
+    with pytest.raises(ValueError, match="held"):
+        RealtimeCoachConfig(held="policy")
