@@ -49,8 +49,11 @@ PIECES: dict[str, dict] = {
     "run": {"coach": {"credit": "run", "window": (9, 45)}},
     # ... a -1 ends the hold at once ...
     "redraw": {"coach": {"redraw": True}},
-    # ... and a -1 lowers only the credited action's preference ("not this", issue 28's second round)
+    # ... and a -1 lowers only the credited action's preference ("not this", issue 28's second round);
+    # the third round's: a -1 steps half as far as a +1, and the number an action was drawn with is held, not it
     "not-this": {"coach": {"punish": "preference"}},
+    "punish-step": {"coach": {"punish_step": 0.5}},
+    "held-noise": {"coach": {"held": "noise"}},
 }
 
 READINGS: dict[str, tuple[str, ...]] = {
@@ -67,7 +70,8 @@ ABLATED: dict[str, tuple[str, ...]] = {
 }
 """The pieces an ablation (`robot table --ablation`) takes from or adds to each reading, one at a time: the
 paper and the authors' code are compared piece by piece, the live reading by its own switches and those
-tried for it and left out."""
+tried for it and left out in the first two rounds (the third round's, `punish-step` and `held-noise`, were
+measured per profile on seeds 0-9 and 200-209: docs/notebook/robot.md)."""
 
 
 def pieces(reading: str = "paper", with_=(), without=()) -> tuple[str, ...]:
