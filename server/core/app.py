@@ -106,6 +106,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         engine.dispose()
 
     app = FastAPI(title="CoachLab", version="0.1.0", lifespan=lifespan, docs_url=None, redoc_url=None,
+                  telemetry=None if settings.telemetry else {"tracing": False, "metrics": False, "logs": False},
                   responses=documented((400, BAD_BODY), (413, TOO_LARGE), (503, OVERLOADED), (503, DB_UNAVAILABLE)),
                   description="Crowd studies of human feedback after COACH (MacGlashan et al., ICML 2017).")
     fastapi_openapi = app.openapi

@@ -42,6 +42,9 @@ class Settings(BaseSettings):
     header_timeout_s: float = Field(10.0, gt=0, le=300, description="A connection whose request headers take longer is closed.")
     prepare_replays: bool = Field(True, description="Make each released live session's replay timeline at once, in a "
                                   "background process of lower priority, so the console's replay opens with a read.")
+    telemetry: bool = Field(False, description="FastAPI's native OpenTelemetry spans, metrics and logs (exported by an "
+                            "OpenTelemetry SDK the environment configures). Off, a request skips FastAPI's look at "
+                            "the global providers, which reads the environment three times per request.")
     live_max_sessions: int = Field(30, ge=1, le=1000, description="Live sessions one worker ticks at once; more connections are closed with 4503.")
     live_create: Literal["auto", "token", "admin", "open"] = Field(
         "auto", description="Who may create live sessions: auto (open on loopback, else a token), token (admin or a "
