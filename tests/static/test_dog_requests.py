@@ -16,9 +16,11 @@ from concurrent.futures import ThreadPoolExecutor
 from itertools import groupby
 from urllib.parse import urlsplit
 
+import httpx
 import pytest
 
 from tests.bench import bench_load
+from tests.conftest import ADMIN_TOKEN
 from tests.static.pages import (
     answer_everything,
     exported,
@@ -79,6 +81,35 @@ def test_the_page_sends_one_request_per_answer_and_the_load_benchmark_sends_the_
     (benched,) = {ID.search(path).group() for _, path in sent if ID.search(path)}
     assert runs(bench) == [(r, len(exported(site, "responses", benched)) if r == ANSWER else 1) for r in WHOLE_STUDY]
     assert [r for r, _ in runs(bench)] == [r for r, _ in runs(seen)]  # the same requests, whatever the condition
+
+
+def test_a_studys_own_link_sends_the_same_requests_as_the_load_benchmarks_participants_of_it(site, page):
+    """The bench's many-studies rows (`--studies 20`) drive participants by /s/{slug}/: the page of such a study,
+    recorded in Chromium, and the bench's participant with `slug` send the same requests in the same order."""
+    admin = {"Authorization": f"Bearer {ADMIN_TOKEN}"}
+    with httpx.Client(base_url=site.url, headers=admin, timeout=30) as api:
+        assert api.post("/api/admin/studies", json={"slug": "second", "kind": "dog"}).status_code == 201
+        assert api.patch("/api/admin/studies/second", json={"status": "open"}).status_code == 200
+    own = ["GET /api/studies/second", "POST /api/studies/second/participants", *WHOLE_STUDY[2:]]
+    seen = recorder(page)
+    page.goto(f"{site.url}/s/second/")
+    start(page)
+    answer_everything(page)
+    assert [r for r, _ in runs(seen)] == own
+
+    sent: list[tuple[str, str]] = []
+    tally = bench_load.Tally()
+
+    async def one() -> bool:
+        conn = bench_load.Connection(site.port, log=sent)
+        try:
+            return await bench_load.participant_path(conn, tally, slug="second")
+        finally:
+            conn.close()
+
+    with ThreadPoolExecutor(1) as thread:
+        assert thread.submit(lambda: asyncio.run(one())).result() and not tally.errors, tally.errors
+    assert [r for r, _ in runs([shape(method, path) for method, path in sent])] == own
 
 
 def test_a_reload_asks_for_the_trial_once_and_a_lost_reply_is_retried_without_asking(site, page):
