@@ -320,8 +320,7 @@ class Timelines:
                 while (key := await asyncio.to_thread(
                         _in_transaction, session_factory, released_without_timeline, skip=set(failed),
                         before=utcnow() - timedelta(seconds=SWEEP_S))) is not None:
-                    if not await self._make(key[0], failed, key):
-                        failed.add(key)
+                    await self._make(key[0], failed, key)
                 quiet = False
             except Exception as exc:  # the database is away: try again at the next sweep
                 if not quiet:
@@ -333,17 +332,16 @@ class Timelines:
                 pass
             self._wake.clear()
 
-    async def _make(self, session_id: str, failed: set[tuple], key: tuple | None = None) -> bool:
-        """Make and store the session's timeline; whether it is stored (a failure is logged, its key kept in
-        `failed` so that this app does not retry it)."""
+    async def _make(self, session_id: str, failed: set[tuple], key: tuple | None = None) -> None:
+        """Make and store the session's timeline (`key`: the one the sweep found). A failure is logged and its
+        key kept in `failed`, so that this app does not retry it."""
         try:
             made, _, kept = await self._prepare(session_id)
         except Exception:
             log.exception("live session %s: its replay timeline could not be made", session_id)
             made, kept = key, False
-        if not kept and made is not None:
-            failed.add(made)
-        return kept
+        if not kept and (made or key) is not None:
+            failed.add(made or key)
 
     async def _prepare(self, session_id: str) -> tuple[tuple | None, bytes | None, bool]:
         """`prepared` in the pool: one re-run per session at a time (a replay asked for while the sweep makes

@@ -36,7 +36,5 @@ def _watch(parent: int) -> None:
         time.sleep(WATCH_S)
         try:
             os.kill(parent, 0)
-        except ProcessLookupError:
-            os._exit(0)
-        except PermissionError:  # the pid was taken by another user's process: ours is gone
+        except (ProcessLookupError, PermissionError):  # gone (PermissionError: its pid is another user's now)
             os._exit(0)

@@ -281,7 +281,7 @@ class StudyProtocols:
 
     def reset(self) -> None:
         """Forget every study, as a new app would: the database was emptied behind the app (the tests' wipe)."""
-        self._served.clear(), self._kinds.clear(), self._pages.clear(), self._changed.clear()
+        self.__init__()
 
     def changed(self, slug: str) -> None:
         """This app changed the study's row (status, title, protocol): its page is read again."""

@@ -71,7 +71,7 @@ import numpy as np
 
 from study.agents.feedback import Credit, Press, flush_subnormal
 from study.agents.linear import LinearModel
-from study.agents.softmax import sample, softmax
+from study.agents.softmax import sample, sample_row, softmax
 from study.checks import (
     check_choice,
     check_flag,
@@ -161,11 +161,6 @@ class RealtimeCoachConfig:
         check_flag("redraw", self.redraw)
 
 
-def _pick(p: np.ndarray, u: float) -> int:
-    """The action whose cumulative probability first exceeds u (softmax.sample_row's rule)."""
-    return int(min(np.searchsorted(np.cumsum(p), u * float(np.sum(p)), side="right"), len(p) - 1))
-
-
 class RealtimeCoach:
     """Real-time COACH; see the module docstring for the update."""
 
@@ -196,11 +191,11 @@ class RealtimeCoach:
         if greedy:
             a, self.held_left = int(np.argmax(p)), 0
         elif self.held_left > 0:  # hold > 1: the action drawn last (or the number it was drawn with) is still held
-            a = self.held if self.config.held == "action" else _pick(p, self.held_u)
+            a = self.held if self.config.held == "action" else int(sample_row(p, self.held_u))
             self.held_left -= 1
         elif self.config.held == "noise":
             self.held_u = float(self.rng.random())
-            a, self.held_left = _pick(p, self.held_u), self.config.hold - 1
+            a, self.held_left = int(sample_row(p, self.held_u)), self.config.hold - 1
         else:
             a = int(sample(p, self.rng))
             self.held, self.held_left = a, self.config.hold - 1
