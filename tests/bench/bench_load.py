@@ -64,6 +64,7 @@ import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack, contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
@@ -365,6 +366,85 @@ SERVE_FROM_CODE = "import sys; from server.cli import main; sys.exit(main(sys.ar
 """`coachlab` of the code on PYTHONPATH (the installed script would import it too, but says so less plainly)."""
 
 
+def study_server(stack: ExitStack, backend: str, workers: str, folder: Path, name: str, code: Path,
+                 n_studies: int) -> tuple[int, int, list | None]:
+    """A row's server, run from `code` on a database of its own, up, with its studies open: (port, pid,
+    studies). The context is `stack`'s."""
+    url = stack.enter_context(database(backend, folder, name))
+    port = free_port()
+    argv = ([COACHLAB] if code == ROOT else [sys.executable, "-c", SERVE_FROM_CODE]) + [
+        "serve", "--port", str(port), "--database-url", url, "--workers", workers]
+    proc = stack.enter_context(server(argv, port, "GET /healthz", code))
+    return port, proc.pid, open_studies(port, n_studies) if n_studies > 1 else None
+
+
+@dataclass
+class Row:
+    """One row's run: what the server did for its participants, and the bare baseline's rate (None side by side)."""
+
+    label: str
+    study: Tally
+    seconds: float
+    cpu: float
+    base_rate: float | None
+    load_before: str
+
+    @property
+    def answers(self) -> float:
+        return len(self.study.latency["answer"]) / self.seconds
+
+    @property
+    def cpu_ms(self) -> float:
+        return 1000 * self.cpu / max(self.study.requests, 1)
+
+    def line(self, config: str, c: int) -> str:
+        backend, workers = config.split(":")
+        errors = ", ".join(f"{n} {k}" for k, n in sorted(self.study.errors.items())) or "0"
+        base = f"{self.base_rate:.0f} | {self.answers / self.base_rate:.2f}" if self.base_rate else "- | -"
+        latency = self.study.latency
+        return (f"| {backend}, {workers} worker{'s' if workers != '1' else ''} | {self.label} | {c} | "
+                f"{self.study.requests / self.seconds:.0f} | {self.answers:.0f} | {base} | "
+                f"{pct(latency['answer'], 0.5)} / {pct(latency['answer'], 0.99)} | "
+                f"{pct(latency['register'], 0.5)} / {pct(latency['register'], 0.99)} | "
+                f"{self.cpu_ms:.2f} ms | {errors} | {self.load_before}-{load()} |")
+
+
+def side_by_side_round(rows, backend: str, workers: str, c: int, run: int, folder: Path, args) -> list[Row]:
+    """Every row's server at once, each driven by a client process of its own."""
+    before = load()
+    with ExitStack() as stack:
+        up = [study_server(stack, backend, workers, folder, f"study{c}_{n}_{run}_{k}", code, n)
+              for k, (_, code, n) in enumerate(rows)]
+        with ProcessPoolExecutor(len(rows), mp_context=multiprocessing.get_context("fork")) as pool:
+            cpu = [cpu_seconds(pid) for _, pid, _ in up]
+            driven = [pool.submit(drive, participant, port, c, args.seconds, studies,
+                                  get_each_trial=args.get_each_trial) for port, _, studies in up]
+            driven = [d.result() for d in driven]
+            cpu = [cpu_seconds(pid) - t for (_, pid, _), t in zip(up, cpu)]
+    return [Row(label, study, seconds, used, None, before)
+            for (label, _, _), (study, seconds), used in zip(rows, driven, cpu)]
+
+
+def one_at_a_time_round(rows, backend: str, workers: str, c: int, run: int, folder: Path, args) -> list[Row]:
+    """Each row in turn, after the bare FastAPI baseline on a database of its own."""
+    done = []
+    for k, (label, code, n_studies) in enumerate(rows):
+        before = load()
+        with database(backend, folder, f"base{c}_{run}_{k}") as url:
+            port = free_port()
+            argv = [sys.executable, "tests/bench/baseline_app.py", "--port", str(port), "--database-url", url,
+                    "--workers", workers]
+            with server(argv, port, "POST /rows"):
+                base, base_s = drive(baseline_client, port, c, args.seconds)
+        with ExitStack() as stack:
+            port, pid, studies = study_server(stack, backend, workers, folder, f"study{c}_{run}_{k}", code, n_studies)
+            cpu = cpu_seconds(pid)
+            study, seconds = drive(participant, port, c, args.seconds, studies, get_each_trial=args.get_each_trial)
+            cpu = cpu_seconds(pid) - cpu
+        done.append(Row(label, study, seconds, cpu, len(base.latency["post"]) / base_s, before))
+    return done
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=8.0, help="driving time per run (default 8)")
@@ -386,82 +466,32 @@ def main() -> None:
         parser.error("--studies must be at least 1")
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
-    runs: dict[tuple, list[tuple[float, float]]] = {}
+    runs: dict[tuple, list[Row]] = {}
     print("| config | studies | C | requests/s | answers/s | baseline POST/s | x baseline | answer p50 / p99 ms | "
           "registration p50 / p99 ms | server CPU per request | errors | load avg |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    rows = [(args.before, 1)] * bool(args.before) + [(None, n) for n in args.studies]
-    """(revision or None for this checkout, number of studies) per row of a round."""
+    round_of = side_by_side_round if args.side_by_side else one_at_a_time_round
     with tempfile.TemporaryDirectory() as tmp, checkout(args.before, Path(tmp)) as before_code:
-        def study_server(stack: ExitStack, backend: str, workers: str, name: str, rev: str | None,
-                         n_studies: int) -> tuple[int, int, list | None]:
-            """A row's server, up, with its studies open: (port, pid, studies)."""
-            url = stack.enter_context(database(backend, Path(tmp), name))
-            port = free_port()
-            argv = ([sys.executable, "-c", SERVE_FROM_CODE] if rev else [COACHLAB]) + [
-                "serve", "--port", str(port), "--database-url", url, "--workers", workers]
-            proc = stack.enter_context(server(argv, port, "GET /healthz", before_code if rev else ROOT))
-            return port, proc.pid, open_studies(port, n_studies) if n_studies > 1 else None
-
-        def report(config: str, c: int, rev, n_studies: int, study: Tally, study_s: float, cpu: float,
-                   base_rate: float | None, before: str) -> None:
-            answers = len(study.latency["answer"]) / study_s
-            errors = ", ".join(f"{n} {k}" for k, n in sorted(study.errors.items())) or "0"
-            label = f"{n_studies} (at {rev})" if rev else f"{n_studies}"
-            backend, workers = config.split(":")
-            base = (f"{base_rate:.0f} | {answers / base_rate:.2f}" if base_rate else "- | -")
-            print(f"| {backend}, {workers} worker{'s' if workers != '1' else ''} | {label} | {c} | "
-                  f"{study.requests / study_s:.0f} | {answers:.0f} | {base} | "
-                  f"{pct(study.latency['answer'], 0.5)} / {pct(study.latency['answer'], 0.99)} | "
-                  f"{pct(study.latency['register'], 0.5)} / {pct(study.latency['register'], 0.99)} | "
-                  f"{1000 * cpu / max(study.requests, 1):.2f} ms | {errors} | {before}-{load()} |", flush=True)
-            runs.setdefault((config, c, label), []).append((answers, 1000 * cpu / max(study.requests, 1)))
-
+        rows = ([(f"1 (at {args.before})", before_code, 1)] if args.before else []) + [
+            (str(n), ROOT, n) for n in args.studies]
+        """(label, the code its server runs, number of studies) per row of a round."""
         for config in args.configs:
             backend, workers = config.split(":")
             for c, run in [(c, r) for c in args.concurrency for r in range(args.repeats)]:
-                if args.side_by_side:
-                    before = load()
-                    with ExitStack() as stack:
-                        up = [study_server(stack, backend, workers, f"study{c}_{n}_{run}_{k}", rev, n)
-                              for k, (rev, n) in enumerate(rows)]
-                        with ProcessPoolExecutor(len(rows), mp_context=multiprocessing.get_context("fork")) as pool:
-                            cpu = [cpu_seconds(pid) for _, pid, _ in up]
-                            driven = [pool.submit(drive, participant, port, c, args.seconds, studies,
-                                                  get_each_trial=args.get_each_trial) for port, _, studies in up]
-                            driven = [d.result() for d in driven]
-                            cpu = [cpu_seconds(pid) - t for (_, pid, _), t in zip(up, cpu)]
-                    for (rev, n), (study, study_s), used in zip(rows, driven, cpu):
-                        report(config, c, rev, n, study, study_s, used, None, before)
-                    continue
-                for rev, n_studies in rows:
-                    before = load()
-                    with database(backend, Path(tmp), f"base{c}_{n_studies}_{run}") as url:
-                        port = free_port()
-                        argv = [sys.executable, "tests/bench/baseline_app.py", "--port", str(port),
-                                "--database-url", url, "--workers", workers]
-                        with server(argv, port, "POST /rows"):
-                            base, base_s = drive(baseline_client, port, c, args.seconds)
-                    with ExitStack() as stack:
-                        port, pid, studies = study_server(stack, backend, workers,
-                                                          f"study{c}_{n_studies}_{run}{'_before' * bool(rev)}",
-                                                          rev, n_studies)
-                        cpu = cpu_seconds(pid)
-                        study, study_s = drive(participant, port, c, args.seconds, studies,
-                                               get_each_trial=args.get_each_trial)
-                        cpu = cpu_seconds(pid) - cpu
-                    report(config, c, rev, n_studies, study, study_s, cpu, len(base.latency["post"]) / base_s, before)
+                for row in round_of(rows, backend, workers, c, run, Path(tmp), args):
+                    print(row.line(config, c), flush=True)
+                    runs.setdefault((config, c, row.label), []).append(row)
     if args.repeats > 1:
         print("\n| config | C | studies | runs | median answers/s | x the first row's | median of each round's x | "
               "median CPU per request |")
         print("|---|---|---|---|---|---|---|---|")
         for (config, c, label), done in runs.items():
             firsts = next(d for (f, k, _), d in runs.items() if (f, k) == (config, c))
-            first = statistics.median(a for a, _ in firsts)
-            answers = statistics.median(a for a, _ in done)
-            paired = statistics.median(a / b for (a, _), (b, _) in zip(done, firsts))  # a round's rows side by side
+            first = statistics.median(r.answers for r in firsts)
+            answers = statistics.median(r.answers for r in done)
+            paired = statistics.median(r.answers / f.answers for r, f in zip(done, firsts))  # a round's rows side by side
             print(f"| {config} | {c} | {label} | {len(done)} | {answers:.0f} | {answers / first:.2f} | {paired:.2f} | "
-                  f"{statistics.median(m for _, m in done):.2f} ms |")
+                  f"{statistics.median(r.cpu_ms for r in done):.2f} ms |")
 
 
 if __name__ == "__main__":
