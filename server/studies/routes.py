@@ -5,7 +5,6 @@ A participant's own routes stay where they are for the study's kind (/api/partic
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 from fastapi import APIRouter, Request, Response, status
@@ -61,15 +60,11 @@ async def get_study(slug: str, db: DatabaseDep, studies: StudiesDep) -> DogStudy
     """What the study's page renders (as GET /api/study or /api/robot-study for its kind), with its kind and status
     and, unless it is open, why it takes no new participants.
 
-    The row is read again after PAGE_FRESH_S (service.StudyProtocols.fresh_page): every participant of a study asks
+    The row is read again after PAGE_FRESH_S (service.StudyProtocols.page): every participant of a study asks
     for this page, and registration checks the status itself. Answered as the page's own JSON, kept per study
     state (`_page`): FastAPI would validate the returned page
     again against both members of the union before serializing it, which cost more than the page's read."""
-    page = studies.fresh_page(slug)
-    if page is None:
-        read_from = time.monotonic()
-        page = await db.run(_page, kind="read", slug=slug, studies=studies)
-        studies.keep_page(slug, page, read_from)
+    page = await studies.page(slug, lambda: db.run(_page, kind="read", slug=slug, studies=studies))
     return Response(page, media_type="application/json")
 
 

@@ -260,7 +260,7 @@ for a page loaded just before the change anyway."""
 class StudyProtocols:
     """Each study's parsed protocol, per app, parsed again only when the study's row holds another (a draft's
     changed protocol; the default studies' at start-up). The row, status included, is read by every request
-    that acts on the study; the page alone is kept for PAGE_FRESH_S (`fresh_page`)."""
+    that acts on the study; the page alone is kept for PAGE_FRESH_S (`page`)."""
 
     def __init__(self) -> None:
         self._served: dict[str, Served] = {}
@@ -268,16 +268,17 @@ class StudyProtocols:
         self._pages: dict[str, tuple[float, bytes]] = {}
         self._changed: dict[str, float] = {}
 
-    def fresh_page(self, slug: str) -> bytes | None:
-        """The study's page JSON if its row was read less than PAGE_FRESH_S ago and not changed here since."""
+    async def page(self, slug: str, read) -> bytes:
+        """The study's page JSON: the one read less than PAGE_FRESH_S ago, unless this app changed the study
+        since; else `await read()`'s, kept if no change here came while it read (that read may predate it)."""
         kept = self._pages.get(slug)
-        return kept[1] if kept is not None and time.monotonic() - kept[0] < PAGE_FRESH_S else None
-
-    def keep_page(self, slug: str, page: bytes, read_from: float) -> None:
-        """Keep a page built from a row read in a transaction begun at `read_from` (time.monotonic()), unless
-        this app changed the study since then (that read may predate the change)."""
+        if kept is not None and time.monotonic() - kept[0] < PAGE_FRESH_S:
+            return kept[1]
+        read_from = time.monotonic()
+        page = await read()
         if read_from > self._changed.get(slug, float("-inf")):
             self._pages[slug] = (read_from, page)
+        return page
 
     def reset(self) -> None:
         """Forget every study, as a new app would: the database was emptied behind the app (the tests' wipe)."""
