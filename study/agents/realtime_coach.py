@@ -29,8 +29,9 @@ the 0.9999 trace (per feature, the actions last taken while it was active, each 
 most once: "reinforce a long history of behaviours" without the blow-up).
 alpha = 0.1 is the authors' value.
 
-The `live` reading (study.robot.readings) changes four things, each a setting whose
-default is Algorithm 1's, so the `paper` and `authors` readings are untouched:
+The `live` reading (study.robot.readings) changes these things, each a setting whose
+default is Algorithm 1's, so the `paper` and `authors` readings are untouched (the state-free
+biases' smaller step, bias_step, is one more):
 - hold = H > 1: a sampled action is held for H decisions before the next is drawn, so
   the motion a person judges over a few hundred milliseconds is one decision of the
   policy, not a blend of ten;
@@ -44,7 +45,14 @@ default is Algorithm 1's, so the `paper` and `authors` readings are untouched:
   expectation, where the preference update reinforces whatever pi already does;
 - step = "normalized": each decision's gradient is divided by 1 + |x|^2, so a press
   moves the credited states' log-probabilities by about alpha whatever the number of
-  active features (stable at alpha ~ 1, which the raw step is not).
+  active features (stable at alpha ~ 1, which the raw step is not);
+- replay = N: the last N presses are kept and, after each press, all step again at the
+  present parameters, at replay_step of their first step. A single pass of small steps
+  leaves the policy near uniform for minutes, though a few dozen labelled scenes fitted
+  to convergence would pass every behaviour (docs/notebook/robot.md, fourth round); the
+  replay moves it towards that fit. A replayed -1 goes along grad log(1 - pi(a)), which
+  fades as pi(a) does: replayed along -grad log pi it would push pi(a) towards zero
+  without end and swamp the +1s.
 
 Tried for it and left out (docs/notebook/robot.md, "Issue 28"): punish = "preference", under
 window or run credit a -1 moves along grad h_a, lowering only the credited action's
@@ -132,6 +140,18 @@ class RealtimeCoachConfig:
     """A -1's step is alpha times this (1: the paper). Below 1, the many -1s people give (a quarter of them for
     the blend between two held actions, which no decision matches) move the policy less than the +1s. Tried
     for the live reading and left out: no better on held-out seeds (docs/notebook/robot.md, third round)."""
+    replay: int = 0
+    """Under window credit, the last this many presses are kept (the decisions each was spread over, and its
+    step) and, after each press, all are stepped along again at the present parameters, each at `replay_step`
+    of its own step (0: none, the paper). A press then keeps counting at every later one, so the few dozen
+    presses of a few minutes move the policy towards a fit of all of them, not only of the latest (as Deep
+    COACH replays its feedback)."""
+    replay_step: float = 0.05
+    """replay > 0: a kept press's step at each replay, as a share of its first."""
+    replay_punish: str = "bounded"
+    """replay > 0: "bounded": a kept -1 replays along grad log(1 - pi(a)), which fades as pi(a) does, so a -1
+    replayed again and again cannot drive pi(a) towards zero without end, as a +1's grad log pi(a) fades as pi(a)
+    nears one; "gradient": along -grad log pi(a), as when it landed (far worse: docs/notebook/robot.md)."""
     bias_step: float = 1.0
     """The biases' gradient is multiplied by this (1: the paper; below 1 the state-free biases, which every press
     moves, cannot outgrow the features' weights, which only presses in like states move)."""
@@ -157,6 +177,9 @@ class RealtimeCoachConfig:
         check_choice("step", self.step, ("fixed", "normalized"))
         check_range("bias_step", self.bias_step, 0.0, 1.0)
         check_range("punish_step", self.punish_step, 0.0, 1.0)
+        check_range("replay", self.replay, 0, 1000, integer=True)
+        check_range("replay_step", self.replay_step, 0.0, 1.0)
+        check_choice("replay_punish", self.replay_punish, ("bounded", "gradient"))
         check_choice("punish", self.punish, ("gradient", "preference"))
         check_flag("redraw", self.redraw)
 
@@ -177,6 +200,7 @@ class RealtimeCoach:
         span = max(config.delay, config.window[1]) if config.credit in ("window", "run") else config.delay
         self.history: deque = deque(maxlen=span + 1)
         self.held, self.held_left, self.held_u = None, 0, 0.0
+        self.kept: deque = deque(maxlen=max(config.replay, 1))  # replay: (X, A, signed step) of the last presses
 
     # ------------------------------------------------------------------ acting
     def probs(self, x: np.ndarray) -> np.ndarray:
@@ -283,7 +307,30 @@ class RealtimeCoach:
         if f != 0.0:
             self.model.W += step * f * gW / len(held)
             self.model.theta += step * f * gth / len(held)
+            if self.config.replay:
+                self.replay_kept(np.array([x for x, _ in held]), np.array([a for _, a in held]), step * f)
         return Credit(f, middle, probs, trace=None, action=top)
+
+    def replay_kept(self, X: np.ndarray, A: np.ndarray, step: float) -> None:
+        """replay > 0: keep this press (its decisions X, A and its signed step), then step every kept press again
+        along its mean grad log pi (grad log(1 - pi) for a -1 under replay_punish="bounded"), taken at the present
+        parameters, at `replay_step` of its own step. The replay is Algorithm 1's grad log pi whatever `update` says."""
+        self.kept.append((X, A, step))
+        X = np.concatenate([k[0] for k in self.kept])
+        A = np.concatenate([k[1] for k in self.kept])
+        weights = np.concatenate([np.full(len(k[1]), k[2] / len(k[1])) for k in self.kept])
+        rows = np.arange(len(A))
+        p = softmax(X @ self.model.W.T + np.tanh(self.model.theta))
+        coef = -p
+        coef[rows, A] += 1.0
+        if self.config.replay_punish == "bounded":  # d log(1 - p_a) = -p_a / (1 - p_a) d log p_a
+            pa = p[rows, A]
+            coef *= np.where(weights < 0.0, pa / np.maximum(1.0 - pa, 1e-12), 1.0)[:, None]
+        if self.config.step == "normalized":
+            weights = weights / (1.0 + np.einsum("nf,nf->n", X, X))
+        coef *= (self.config.replay_step * weights)[:, None]
+        self.model.W += coef.T @ X
+        self.model.theta += coef.sum(axis=0) * self.model.bias_grad() * self.config.bias_step
 
     def learn_run(self, f: float, step: float) -> Credit | None:
         """credit="run": params += step f mean_i g(s_{t-i}, a_{t-i}) over the run of one action that holds the

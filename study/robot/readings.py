@@ -2,7 +2,7 @@
 
 `live` is not a reading of the paper's text but the configuration of COACH that people
 can teach in a few minutes (issue 28): still COACH, a softmax policy moved along its own
-gradient by the presses alone, with five changes (its pieces, below) measured one by one
+gradient by the presses alone, with six changes (its pieces, below) measured one by one
 in docs/results.md.
 
 A reading is a named bundle of settings that exist anyway: fields of RealtimeCoachConfig
@@ -45,6 +45,8 @@ PIECES: dict[str, dict] = {
     "normalized": {"coach": {"step": "normalized", "alpha": 1.0}},
     # the state-free biases step at a fifth of the rate, so they cannot outgrow the features' weights
     "bias-step": {"coach": {"bias_step": 0.2}},
+    # the fourth round's: the last 200 presses kept, and all stepped again (at 5 % of their step) after each press
+    "replay": {"coach": {"replay": 200}},
     # tried for live and left out (docs/notebook/robot.md): the held action's whole run is credited ...
     "run": {"coach": {"credit": "run", "window": (9, 45)}},
     # ... a -1 ends the hold at once ...
@@ -59,14 +61,14 @@ PIECES: dict[str, dict] = {
 READINGS: dict[str, tuple[str, ...]] = {
     "paper": (),
     "authors": ("greedy", "tiles", "trace", "delay", "speed", "command"),
-    "live": ("hold", "window", "advantage", "normalized", "bias-step"),
+    "live": ("hold", "window", "advantage", "normalized", "bias-step", "replay"),
 }
 
 
 ABLATED: dict[str, tuple[str, ...]] = {
     "paper": ("greedy", "tiles", "trace", "delay", "speed", "command", "trace-as-coded"),
     "authors": ("greedy", "tiles", "trace", "delay", "speed", "command", "trace-as-coded"),
-    "live": ("hold", "window", "advantage", "normalized", "bias-step", "run", "redraw", "not-this"),
+    "live": ("hold", "window", "advantage", "normalized", "bias-step", "replay", "run", "redraw", "not-this"),
 }
 """The pieces an ablation (`robot table --ablation`) takes from or adds to each reading, one at a time: the
 paper and the authors' code are compared piece by piece, the live reading by its own switches and those

@@ -311,3 +311,67 @@ def test_held_noise_keeps_the_drawn_number_and_lets_each_state_pick_its_action()
     assert acted[3] == int(np.searchsorted(np.cumsum(probs), a.held_u * probs.sum(), side="right"))
     with pytest.raises(ValueError, match="held"):
         RealtimeCoachConfig(held="policy")
+
+
+def _grad_log_pi(a, x, action):
+    """grad log pi(action | x) for W and theta at the agent's present parameters, by hand."""
+    h = a.model.W @ x + np.tanh(a.model.theta)
+    p = np.exp(h - h.max())
+    p /= p.sum()
+    coef = -p
+    coef[action] += 1.0
+    return np.outer(coef, x), coef * (1.0 - np.tanh(a.model.theta) ** 2), p[action]
+
+
+def test_replay_steps_every_kept_press_again_at_the_present_parameters_on_a_constructed_history():
+    """replay = 2, replay_step = 0.5, window (0, 0): after each press, every kept press (the newest included)
+    steps again along grad log pi at the parameters as they are then, at half its own step; a -1 along
+    grad log(1 - pi) = -pi / (1 - pi) grad log pi. A third press pushes the first out."""
+    a = agent(credit="window", window=(0, 0), update="policy_gradient", replay=2, replay_step=0.5, delay=0)
+    W, theta = np.zeros((3, 2)), np.zeros(3)
+
+    def press(x, action, value, kept):
+        nonlocal W, theta
+        a.history.append((x, action))
+        a.learn([(0.0, value)], 0.0)
+        gW, gth, _ = _grad_log_pi(a_ref, x, action)
+        W, theta = W + 0.5 * value * gW, theta + 0.5 * value * gth   # the press itself, at alpha 0.5
+        a_ref.model.W[:], a_ref.model.theta[:] = W, theta
+        dW, dth = np.zeros_like(W), np.zeros_like(theta)
+        for kx, ka, kv in kept:                                      # then each kept press, all at these parameters
+            gW, gth, p = _grad_log_pi(a_ref, kx, ka)
+            scale = 0.5 * 0.5 * kv * (1.0 if kv > 0 else p / (1.0 - p))
+            dW, dth = dW + scale * gW, dth + scale * gth
+        W, theta = W + dW, theta + dth
+        a_ref.model.W[:], a_ref.model.theta[:] = W, theta
+        np.testing.assert_allclose(a.model.W, W)
+        np.testing.assert_allclose(a.model.theta, theta)
+
+    a_ref = agent()
+    press(X0, 1, 1.0, [(X0, 1, 1.0)])
+    press(X1, 2, -1.0, [(X0, 1, 1.0), (X1, 2, -1.0)])
+    press(X1, 0, 1.0, [(X1, 2, -1.0), (X1, 0, 1.0)])
+    a.reset_traces()                      # a pause forgets the traces, not the presses
+    assert len(a.kept) == 2
+
+
+def test_a_replayed_press_fades_as_pi_agrees_with_it_and_a_bounded_minus_one_as_pi_drops_the_action():
+    """Replayed again and again, a +1 on an action pi is sure of moves it no more (grad log pi fades as pi(a)
+    nears one); a -1 on an action pi has dropped moves nothing under "bounded", where along -grad log pi it
+    would go on pushing pi(a) towards zero with nearly the whole step."""
+    def replayed(value, W0, **kw):
+        a = agent(credit="window", window=(0, 0), update="policy_gradient", replay=1, replay_step=1.0, **kw)
+        a.model.W[:] = W0
+        a.kept.append((np.array([X0]), np.array([1]), value))
+        before = a.model.W.copy()
+        a.replay_kept(np.array([X0]), np.array([1]), value)  # the same press twice: kept holds only the latest
+        return np.abs(a.model.W - before).sum()
+
+    sure_of_1 = np.array([[0.0, 0.0], [20.0, 0.0], [0.0, 0.0]])
+    dropped_1 = -sure_of_1
+    assert replayed(1.0, sure_of_1) < 1e-6
+    assert replayed(-1.0, dropped_1) < 1e-6
+    assert replayed(-1.0, dropped_1, replay_punish="gradient") > 0.9 * 2 * np.abs(X0).sum()
+    for bad in ({"replay": -1}, {"replay_step": 2.0}, {"replay_punish": "forever"}):
+        with pytest.raises(ValueError):
+            agent(**bad)
