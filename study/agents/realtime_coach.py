@@ -126,8 +126,10 @@ class RealtimeCoachConfig:
     as gSDE holds its noise: the motion is steady where pi is, and answers the state where pi is sure)."""
     credit: str = "trace"
     """"trace" (Algorithm 1: the decision `delay` back and the traces) or "window" (see the module docstring)."""
-    window: tuple[int, int] = (6, 30)
-    """credit="window": the first and last decision back a +1 / -1 is spread over (6-30: 0.2-1.0 s)."""
+    window: tuple[int, int] = (6, 15)
+    """credit="window": the first and last decision back a +1 / -1 is spread over (6-15: 0.2-0.5 s, the likeliest
+    part of a person's 0.2-0.8 s reaction to the middle of the 0.4 s they judged; 6-30 reaches back to the action
+    held before the one judged more often: docs/notebook/robot.md, fourth round)."""
     step: str = "fixed"
     """"fixed": alpha times the gradient (the paper); "normalized": each gradient over 1 + |x|^2."""
     redraw: bool = False

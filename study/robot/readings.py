@@ -37,8 +37,8 @@ PIECES: dict[str, dict] = {
     # the live reading's changes (study.agents.realtime_coach's docstring says why each):
     # each sampled action held for 30 decisions (1 s), so a person sees the motion the policy chose
     "hold": {"coach": {"hold": 30}},
-    # a +1 / -1 spread evenly over the decisions 0.2-1.0 s before it lands
-    "window": {"coach": {"credit": "window", "window": (6, 30)}},
+    # a +1 / -1 spread evenly over the decisions 0.2-0.5 s before it lands
+    "window": {"coach": {"credit": "window", "window": (6, 15)}},
     # grad log pi: a press landing on an action drawn from pi moves it by zero in expectation
     "advantage": {"coach": {"update": "policy_gradient"}},
     # each gradient over 1 + |x|^2, so a step of about alpha = 1 per press is stable

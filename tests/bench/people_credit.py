@@ -4,7 +4,7 @@
 motion a press was for, so this journals one: for every press, the motion it judged (`seen`, which may be
 "shaking", DITHER, matching no action) and when it landed. Per press value it prints the share of presses
 for shaking and for standing still, and how often the decisions COACH could credit hold the judged motion:
-the share over the live reading's window (0.2-1.0 s back) and the decision 0.2 s and 0.5 s back.
+the share over the live reading's window (0.2-0.5 s back) and the decision 0.2 s and 0.5 s back.
 --situations instead trains one run per seed and prints, over states from the behaviour's evaluation
 placements (after up to 2 s of random actions), the greedy action per situation (its set of right actions).
 
@@ -51,6 +51,10 @@ class JournalPerson(Person):
             self.presses.append((self.last_press, value, self.seen))
 
 
+FIRST, LAST = settings_of(pieces("live"))["coach"]["window"]
+"""The live reading's window: the decisions FIRST to LAST back."""
+
+
 def journalled(profile, overrides=None, rng=None):
     return JournalPerson(replace(PROFILES[profile], **(overrides or {})), rng)
 
@@ -65,13 +69,13 @@ def press_shares(settings_of_seed, seeds) -> dict:
         acts = np.array([a for _, a in p.decisions])
         for landed, value, seen in p.presses:
             i = int(np.searchsorted(times, landed))  # the first decision at or after the press
-            if i < 30:
+            if i < max(LAST, 15):
                 continue
             s = sums[value]
             s["presses"] += 1
             s["for shaking"] += seen == DITHER
             s["for standing still"] += seen == NOTHING
-            s["window 0.2-1.0 s holds it"] += float(np.mean(acts[i - 30:i - 5] == seen))
+            s["the live window holds it"] += float(np.mean(acts[i - LAST:i - FIRST + 1] == seen))
             s["0.2 s back is it"] += acts[i - 6] == seen
             s["0.5 s back is it"] += acts[i - 15] == seen
     return {v: {"presses": s["presses"], **{k: c / s["presses"] for k, c in s.items() if k != "presses"}}

@@ -28,6 +28,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 from study.robot.experiments.table import table  # noqa: E402
 from study.robot.people import PROFILES  # noqa: E402
+from study.robot.readings import pieces, settings_of  # noqa: E402
 from study.robot.trainers import BEHAVIORS  # noqa: E402
 
 GOAL = {"follow": 9, "push-pull": 8, "hide": 7, "cylinder": 7, "alternate": 5}
@@ -49,9 +50,11 @@ def one(reading: str, algorithm: str, profile: str, seeds: int, first_seed: int,
     stem = f"{reading}-{algorithm}-{profile}-"
     have: dict[int, list[dict]] = {}
     wall = 0.0
+    configs = json.loads(json.dumps({algorithm: settings_of(pieces(reading))[algorithm]}))  # as a file holds it
     for path in sorted(out.glob(f"{stem}*-{seconds:g}.json")):
         r = json.loads(path.read_text())
-        if r["person"] == profile and r["reading"] == reading and r["seconds"] == seconds:
+        same = (r["person"], r["reading"], r["seconds"], r["agent_configs"]) == (profile, reading, seconds, configs)
+        if same:  # a file of the reading as it was before a change of its pieces is not taken
             wall += r["wall_seconds"]
             for run in r["runs"]:
                 have.setdefault(run["seed"], []).append(run)

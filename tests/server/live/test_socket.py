@@ -81,7 +81,7 @@ def test_feedback_is_stored_then_acknowledged_with_the_step_it_was_applied_at(li
 
 def test_each_ack_says_what_the_press_was_credited_to_and_the_live_reading_holds_its_actions(live_server, client):
     """The paper's COACH: the decision d = 6 back (0.2 s); the live reading: a window of decisions, named by the
-    action held most in it, 0.2-1.0 s before the press (the page's "credited: ..." indicator)."""
+    action held most in it, 0.2-0.5 s before the press (the page's "credited: ..." indicator)."""
     from server.live.messages import CREDITED
 
     paper, live = live_session(client, seed=5), live_session(client, seed=5, reading="live")
@@ -96,7 +96,7 @@ def test_each_ack_says_what_the_press_was_credited_to_and_the_live_reading_holds
             if seconds is not None:
                 assert {ack["credited"]["seconds"]} == seconds
             else:
-                assert 0.2 <= ack["credited"]["seconds"] <= 1.0
+                assert 0.2 <= ack["credited"]["seconds"] <= 0.5
         if made is live:  # 30 decisions held per draw: few changes of action in 30 frames
             actions = [f["action"] for f in frames]
             assert sum(a != b for a, b in zip(actions, actions[1:])) <= 3
