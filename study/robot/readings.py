@@ -43,8 +43,8 @@ PIECES: dict[str, dict] = {
     "advantage": {"coach": {"update": "policy_gradient"}},
     # each gradient over 1 + |x|^2, so a step of about alpha = 1 per press is stable
     "normalized": {"coach": {"step": "normalized", "alpha": 1.0}},
-    # the state-free biases step at a fifth of the rate, so they cannot outgrow the features' weights
-    "bias-step": {"coach": {"bias_step": 0.2}},
+    # the state-free biases step at a twentieth of the rate, so they cannot outgrow the features' weights
+    "bias-step": {"coach": {"bias_step": 0.05}},
     # the fourth round's: the last 200 presses kept, and all stepped again (at 5 % of their step) after each press
     "replay": {"coach": {"replay": 200}},
     # tried for live and left out (docs/notebook/robot.md): the held action's whole run is credited ...
