@@ -93,7 +93,7 @@ def markdown(results: dict, seeds: int) -> str:
             c = r["summary"][f"{b}/{algorithm}"]
             short = GOAL[b] * scale - c["learned"]
             cells.append(f"{c['learned']}/{c['runs']} ({c['mean_success']:.2f})"
-                         + (f", {short:g} short" if short > 0 else ""))
+                         + (f", {short:g} short" if short > 0 else ", met"))
         who = "TAMER" if algorithm == "tamer" else f"COACH ({reading})"
         lines.append(f"| {who} | {profile} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
