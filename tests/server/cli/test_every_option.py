@@ -36,6 +36,7 @@ import httpx
 import pytest
 
 from server.cli import build_parser, main
+from study.robot.readings import READINGS
 from tests.conftest import ADMIN_TOKEN, free_port
 
 COACHLAB = str(Path(sys.executable).with_name("coachlab"))
@@ -149,7 +150,7 @@ BESIDE: dict[tuple[str, str, str | None], dict] = {
     ("crowd", "--practice-seconds", None): {"--study": "robot", "--budget-seconds": "5"},
     **{(c, "--without", None): {"--reading": "authors"} for c in ("robot train", "robot credit")},
     **{(c, "--without", p): {"--reading": "live"} for c in ("robot train", "robot credit", "robot table")
-       for p in ("hold", "window", "advantage", "normalized", "bias-step")},
+       for p in READINGS["live"]},
     ("robot table", "--with", None): {"--ablation": DROP},  # refused with --ablation
     ("robot table", "--without", None): {"--ablation": DROP, "--reading": "authors"},
     ("robot table", "--tamer-config", None): {"--algorithm": ["tamer"]},
