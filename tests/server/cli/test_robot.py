@@ -116,13 +116,13 @@ def test_cli_readings_are_bundles_of_settings_each_piece_switchable(capsys):
 
 @pytest.mark.slow
 def test_the_live_readings_ablation_switches_its_own_pieces_and_those_left_out(capsys):
-    """--ablation on the live reading: the reading, each of its five switches taken out, run, redraw and not-this
+    """--ablation on the live reading: the reading, each of its six switches taken out, run, redraw and not-this
     added (the authors' pieces belong to the paper/authors ablation, which keeps its eight rows)."""
     assert main(["robot", "table", "--reading", "live", "--ablation", "--seeds", "1", "--seconds", "2",
                  "--behavior", "follow", "--workers", "1", "--trainer", "rewarder", "--format", "json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [v["label"] for v in out["variants"]] == ["live", "-hold", "-window", "-advantage", "-normalized",
-                                                     "-bias-step", "+run", "+redraw", "+not-this"]
+                                                     "-bias-step", "-replay", "+run", "+redraw", "+not-this"]
     assert all(v["summary"]["follow/coach"]["runs"] == 1 for v in out["variants"])
     from study.robot.experiments.table import _toggles
 
