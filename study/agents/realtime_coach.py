@@ -29,9 +29,8 @@ the 0.9999 trace (per feature, the actions last taken while it was active, each 
 most once: "reinforce a long history of behaviours" without the blow-up).
 alpha = 0.1 is the authors' value.
 
-The `live` reading (study.robot.readings) changes these things, each a setting whose
-default is Algorithm 1's, so the `paper` and `authors` readings are untouched (the state-free
-biases' smaller step, bias_step, is one more):
+The `live` reading (study.robot.readings) changes six things, each a setting whose
+default is Algorithm 1's, so the `paper` and `authors` readings are untouched:
 - hold = H > 1: a sampled action is held for H decisions before the next is drawn, so
   the motion a person judges over a few hundred milliseconds is one decision of the
   policy, not a blend of ten;
@@ -46,13 +45,14 @@ biases' smaller step, bias_step, is one more):
 - step = "normalized": each decision's gradient is divided by 1 + |x|^2, so a press
   moves the credited states' log-probabilities by about alpha whatever the number of
   active features (stable at alpha ~ 1, which the raw step is not);
-- replay = N: the last N presses are kept and, after each press, all step again at the
-  present parameters, at replay_step of their first step. A single pass of small steps
-  leaves the policy near uniform for minutes, though a few dozen labelled scenes fitted
-  to convergence would pass every behaviour (docs/notebook/robot.md, fourth round); the
-  replay moves it towards that fit. A replayed -1 goes along grad log(1 - pi(a)), which
-  fades as pi(a) does: replayed along -grad log pi it would push pi(a) towards zero
-  without end and swamp the +1s.
+- bias_step < 1: the state-free biases step at that share of the rate, since every press
+  moves them and only presses in like states move the features' weights;
+- rehearse = N: the last N presses are kept and, after each press, all step again at the
+  present parameters, at rehearse_step of their first step. One small step per press
+  fits the presses of a few minutes poorly, and a larger step overshoots on the latest;
+  rehearsal moves the policy towards a fit of all of them (as Deep COACH replays its
+  feedback). A rehearsed -1 goes along grad log(1 - pi(a)), which fades as pi(a) does:
+  along -grad log pi it would push pi(a) towards zero without end and swamp the +1s.
 
 Tried for it and left out (docs/notebook/robot.md, "Issue 28"): punish = "preference", under
 window or run credit a -1 moves along grad h_a, lowering only the credited action's
@@ -127,9 +127,9 @@ class RealtimeCoachConfig:
     credit: str = "trace"
     """"trace" (Algorithm 1: the decision `delay` back and the traces) or "window" (see the module docstring)."""
     window: tuple[int, int] = (6, 15)
-    """credit="window": the first and last decision back a +1 / -1 is spread over (6-15: 0.2-0.5 s, the likeliest
-    part of a person's 0.2-0.8 s reaction to the middle of the 0.4 s they judged; 6-30 reaches back to the action
-    held before the one judged more often: docs/notebook/robot.md, fourth round)."""
+    """credit="window": the first and last decision back a +1 / -1 is spread over (6-15: 0.2-0.5 s after the
+    shortest reaction; a longer window reaches further back onto the action held before the one a person reacted
+    to, since people press at the onset of a motion: docs/notebook/robot.md, fourth round)."""
     step: str = "fixed"
     """"fixed": alpha times the gradient (the paper); "normalized": each gradient over 1 + |x|^2."""
     redraw: bool = False
@@ -142,18 +142,16 @@ class RealtimeCoachConfig:
     """A -1's step is alpha times this (1: the paper). Below 1, the many -1s people give (a quarter of them for
     the blend between two held actions, which no decision matches) move the policy less than the +1s. Tried
     for the live reading and left out: no better on held-out seeds (docs/notebook/robot.md, third round)."""
-    replay: int = 0
-    """Under window credit, the last this many presses are kept (the decisions each was spread over, and its
-    step) and, after each press, all are stepped along again at the present parameters, each at `replay_step`
-    of its own step (0: none, the paper). A press then keeps counting at every later one, so the few dozen
-    presses of a few minutes move the policy towards a fit of all of them, not only of the latest (as Deep
-    COACH replays its feedback)."""
-    replay_step: float = 0.05
-    """replay > 0: a kept press's step at each replay, as a share of its first."""
-    replay_punish: str = "bounded"
-    """replay > 0: "bounded": a kept -1 replays along grad log(1 - pi(a)), which fades as pi(a) does, so a -1
-    replayed again and again cannot drive pi(a) towards zero without end, as a +1's grad log pi(a) fades as pi(a)
-    nears one; "gradient": along -grad log pi(a), as when it landed (far worse: docs/notebook/robot.md)."""
+    rehearse: int = 0
+    """Under window or run credit (not the traces), the last this many presses are kept (the decisions each was spread over, and its
+    signed step) and, after each press, all step again at the present parameters, each at `rehearse_step` of its
+    first step (0: none, the paper): a press keeps counting at every later one (see the module docstring)."""
+    rehearse_step: float = 0.05
+    """rehearse > 0: a kept press's step at each rehearsal, as a share of its first."""
+    rehearse_punish: str = "bounded"
+    """rehearse > 0: "bounded": a kept -1 steps along grad log(1 - pi(a)), which fades as pi(a) does, as a kept
+    +1's grad log pi(a) fades as pi(a) nears one; "gradient": along -grad log pi(a), as when it landed (how the
+    two compare: docs/notebook/robot.md, fourth round)."""
     bias_step: float = 1.0
     """The biases' gradient is multiplied by this (1: the paper; below 1 the state-free biases, which every press
     moves, cannot outgrow the features' weights, which only presses in like states move)."""
@@ -179,9 +177,9 @@ class RealtimeCoachConfig:
         check_choice("step", self.step, ("fixed", "normalized"))
         check_range("bias_step", self.bias_step, 0.0, 1.0)
         check_range("punish_step", self.punish_step, 0.0, 1.0)
-        check_range("replay", self.replay, 0, 1000, integer=True)
-        check_range("replay_step", self.replay_step, 0.0, 1.0)
-        check_choice("replay_punish", self.replay_punish, ("bounded", "gradient"))
+        check_range("rehearse", self.rehearse, 0, 1000, integer=True)
+        check_range("rehearse_step", self.rehearse_step, 0.0, 1.0)
+        check_choice("rehearse_punish", self.rehearse_punish, ("bounded", "gradient"))
         check_choice("punish", self.punish, ("gradient", "preference"))
         check_flag("redraw", self.redraw)
 
@@ -202,7 +200,7 @@ class RealtimeCoach:
         span = max(config.delay, config.window[1]) if config.credit in ("window", "run") else config.delay
         self.history: deque = deque(maxlen=span + 1)
         self.held, self.held_left, self.held_u = None, 0, 0.0
-        self.kept: deque = deque(maxlen=max(config.replay, 1))  # replay: (X, A, signed step) of the last presses
+        self.kept: deque = deque(maxlen=max(config.rehearse, 1))  # rehearse > 0: (X, A, signed step) of the last presses
 
     # ------------------------------------------------------------------ acting
     def probs(self, x: np.ndarray) -> np.ndarray:
@@ -309,28 +307,32 @@ class RealtimeCoach:
         if f != 0.0:
             self.model.W += step * f * gW / len(held)
             self.model.theta += step * f * gth / len(held)
-            if self.config.replay:
-                self.replay_kept(np.array([x for x, _ in held]), np.array([a for _, a in held]), step * f)
+            if self.config.rehearse:
+                self.rehearse_kept(np.array([x for x, _ in held]), np.array([a for _, a in held]), step * f)
         return Credit(f, middle, probs, trace=None, action=top)
 
-    def replay_kept(self, X: np.ndarray, A: np.ndarray, step: float) -> None:
-        """replay > 0: keep this press (its decisions X, A and its signed step), then step every kept press again
-        along its mean grad log pi (grad log(1 - pi) for a -1 under replay_punish="bounded"), taken at the present
-        parameters, at `replay_step` of its own step. The replay is Algorithm 1's grad log pi whatever `update` says."""
+    def rehearse_kept(self, X: np.ndarray, A: np.ndarray, step: float) -> None:
+        """rehearse > 0: keep this press (its decisions X, A and its signed step), then step every kept press again
+        at `rehearse_step` of its own step, along its mean grad log pi taken at the present parameters (whatever
+        `update` says: rehearsal is Algorithm 1's gradient); under rehearse_punish="bounded" a -1 along
+        grad log(1 - pi(a)) instead, which for h is q - pi, q the softmax of the other actions' preferences (q_a = 0),
+        written so, not as pi(a) / (1 - pi(a)) grad log pi(a), so that it stays exact as pi(a) nears one."""
         self.kept.append((X, A, step))
         X = np.concatenate([k[0] for k in self.kept])
         A = np.concatenate([k[1] for k in self.kept])
         weights = np.concatenate([np.full(len(k[1]), k[2] / len(k[1])) for k in self.kept])
         rows = np.arange(len(A))
-        p = softmax(X @ self.model.W.T + np.tanh(self.model.theta))
-        coef = -p
-        coef[rows, A] += 1.0
-        if self.config.replay_punish == "bounded":  # d log(1 - p_a) = -p_a / (1 - p_a) d log p_a
-            pa = p[rows, A]
-            coef *= np.where(weights < 0.0, pa / np.maximum(1.0 - pa, 1e-12), 1.0)[:, None]
+        prefs = X @ self.model.W.T + np.tanh(self.model.theta)
+        coef = -softmax(prefs)
+        coef[rows, A] += 1.0                               # grad log pi(a) = onehot(a) - pi
+        if self.config.rehearse_punish == "bounded" and (weights < 0.0).any():
+            minus = weights < 0.0
+            others = prefs[minus].copy()
+            others[np.arange(len(others)), A[minus]] = -np.inf
+            coef[minus] = softmax(prefs[minus]) - softmax(others)   # -(q - pi), times the -1's negative weight
         if self.config.step == "normalized":
             weights = weights / (1.0 + np.einsum("nf,nf->n", X, X))
-        coef *= (self.config.replay_step * weights)[:, None]
+        coef *= (self.config.rehearse_step * weights)[:, None]
         self.model.W += coef.T @ X
         self.model.theta += coef.sum(axis=0) * self.model.bias_grad() * self.config.bias_step
 
@@ -361,6 +363,8 @@ class RealtimeCoach:
         if f != 0.0:
             self.model.W += step * f * gW / len(run)
             self.model.theta += step * f * gth / len(run)
+            if self.config.rehearse:
+                self.rehearse_kept(np.array([x for x, _ in run]), np.full(len(run), a), step * f)
         return Credit(f, hi, probs, trace=None, action=a)
 
     def reset_traces(self, now: float | None = None) -> None:

@@ -46,7 +46,7 @@ PIECES: dict[str, dict] = {
     # the state-free biases step at a twentieth of the rate, so they cannot outgrow the features' weights
     "bias-step": {"coach": {"bias_step": 0.05}},
     # the fourth round's: the last 200 presses kept, and all stepped again (at 5 % of their step) after each press
-    "replay": {"coach": {"replay": 200}},
+    "rehearse": {"coach": {"rehearse": 200, "rehearse_step": 0.05, "rehearse_punish": "bounded"}},
     # tried for live and left out (docs/notebook/robot.md): the held action's whole run is credited ...
     "run": {"coach": {"credit": "run", "window": (9, 45)}},
     # ... a -1 ends the hold at once ...
@@ -61,14 +61,14 @@ PIECES: dict[str, dict] = {
 READINGS: dict[str, tuple[str, ...]] = {
     "paper": (),
     "authors": ("greedy", "tiles", "trace", "delay", "speed", "command"),
-    "live": ("hold", "window", "advantage", "normalized", "bias-step", "replay"),
+    "live": ("hold", "window", "advantage", "normalized", "bias-step", "rehearse"),
 }
 
 
 ABLATED: dict[str, tuple[str, ...]] = {
     "paper": ("greedy", "tiles", "trace", "delay", "speed", "command", "trace-as-coded"),
     "authors": ("greedy", "tiles", "trace", "delay", "speed", "command", "trace-as-coded"),
-    "live": ("hold", "window", "advantage", "normalized", "bias-step", "replay", "run", "redraw", "not-this"),
+    "live": ("hold", "window", "advantage", "normalized", "bias-step", "rehearse", "run", "redraw", "not-this"),
 }
 """The pieces an ablation (`robot table --ablation`) takes from or adds to each reading, one at a time: the
 paper and the authors' code are compared piece by piece, the live reading by its own switches and those

@@ -4,7 +4,7 @@
 motion a press was for, so this journals one: for every press, the motion it judged (`seen`, which may be
 "shaking", DITHER, matching no action) and when it landed. Per press value it prints the share of presses
 for shaking and for standing still, and how often the decisions COACH could credit hold the judged motion:
-the share over the live reading's window (0.2-0.5 s back) and the decision 0.2 s and 0.5 s back.
+the share over the live reading's window (FIRST to LAST decisions back) and the decision 0.2 s and 0.5 s back.
 --situations instead trains one run per seed and prints, over states from the behaviour's evaluation
 placements (after up to 2 s of random actions), the greedy action per situation (its set of right actions).
 

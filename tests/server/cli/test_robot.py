@@ -122,7 +122,7 @@ def test_the_live_readings_ablation_switches_its_own_pieces_and_those_left_out(c
                  "--behavior", "follow", "--workers", "1", "--trainer", "rewarder", "--format", "json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [v["label"] for v in out["variants"]] == ["live", "-hold", "-window", "-advantage", "-normalized",
-                                                     "-bias-step", "-replay", "+run", "+redraw", "+not-this"]
+                                                     "-bias-step", "-rehearse", "+run", "+redraw", "+not-this"]
     assert all(v["summary"]["follow/coach"]["runs"] == 1 for v in out["variants"])
     from study.robot.experiments.table import _toggles
 

@@ -313,65 +313,104 @@ def test_held_noise_keeps_the_drawn_number_and_lets_each_state_pick_its_action()
         RealtimeCoachConfig(held="policy")
 
 
-def _grad_log_pi(a, x, action):
-    """grad log pi(action | x) for W and theta at the agent's present parameters, by hand."""
+def _grad_log_pi(a, x, action, normalized=False, bias_step=1.0):
+    """grad log pi(action | x) for W and theta at the agent's present parameters, by hand (over 1 + |x|^2 when
+    `normalized`, the biases' part times `bias_step`), and pi(action | x)."""
     h = a.model.W @ x + np.tanh(a.model.theta)
     p = np.exp(h - h.max())
     p /= p.sum()
     coef = -p
     coef[action] += 1.0
-    return np.outer(coef, x), coef * (1.0 - np.tanh(a.model.theta) ** 2), p[action]
+    if normalized:
+        coef /= 1.0 + x @ x
+    return np.outer(coef, x), coef * (1.0 - np.tanh(a.model.theta) ** 2) * bias_step, p[action]
 
 
-def test_replay_steps_every_kept_press_again_at_the_present_parameters_on_a_constructed_history():
-    """replay = 2, replay_step = 0.5, window (0, 0): after each press, every kept press (the newest included)
-    steps again along grad log pi at the parameters as they are then, at half its own step; a -1 along
-    grad log(1 - pi) = -pi / (1 - pi) grad log pi. A third press pushes the first out."""
-    a = agent(credit="window", window=(0, 0), update="policy_gradient", replay=2, replay_step=0.5, delay=0)
-    W, theta = np.zeros((3, 2)), np.zeros(3)
+REHEARSALS = {
+    "one decision a press, fixed step": ({}, (0, 0), 1.0),
+    "three decisions a press, normalized, small bias step, half a -1": (
+        {"step": "normalized", "bias_step": 0.05, "punish_step": 0.5}, (0, 2), 0.5),
+}
 
-    def press(x, action, value, kept):
-        nonlocal W, theta
-        a.history.append((x, action))
+
+@pytest.mark.parametrize("case", REHEARSALS)
+def test_rehearsal_steps_every_kept_press_again_at_the_present_parameters_on_a_constructed_history(case):
+    """rehearse = 2, rehearse_step = 0.5: after each press (its own step first: the mean over its window's
+    decisions), every kept press (the newest included) steps again along its mean grad log pi at the parameters as
+    they are then, at half its own step; a -1 along grad log(1 - pi) = -pi / (1 - pi) grad log pi. A third press
+    pushes the first out. All by hand, with the live reading's normalized step, bias step and punish step too."""
+    extra, window, punish_step = REHEARSALS[case]
+    normalized, bias_step = extra.get("step") == "normalized", extra.get("bias_step", 1.0)
+    a = agent(credit="window", window=window, update="policy_gradient", rehearse=2, rehearse_step=0.5, delay=0,
+              **extra)
+    ref = agent()
+    grad = lambda x, act: _grad_log_pi(ref, x, act, normalized, bias_step)  # noqa: E731
+    span = window[1] - window[0] + 1
+    kept = []
+
+    def press(decisions, value):
+        for d in decisions:
+            a.history.append(d)
         a.learn([(0.0, value)], 0.0)
-        gW, gth, _ = _grad_log_pi(a_ref, x, action)
-        W, theta = W + 0.5 * value * gW, theta + 0.5 * value * gth   # the press itself, at alpha 0.5
-        a_ref.model.W[:], a_ref.model.theta[:] = W, theta
-        dW, dth = np.zeros_like(W), np.zeros_like(theta)
-        for kx, ka, kv in kept:                                      # then each kept press, all at these parameters
-            gW, gth, p = _grad_log_pi(a_ref, kx, ka)
-            scale = 0.5 * 0.5 * kv * (1.0 if kv > 0 else p / (1.0 - p))
-            dW, dth = dW + scale * gW, dth + scale * gth
-        W, theta = W + dW, theta + dth
-        a_ref.model.W[:], a_ref.model.theta[:] = W, theta
-        np.testing.assert_allclose(a.model.W, W)
-        np.testing.assert_allclose(a.model.theta, theta)
+        step = 0.5 * value * (punish_step if value < 0 else 1.0)          # alpha 0.5
+        held = decisions[::-1][window[0]:window[1] + 1]
+        gW, gth = sum(grad(x, act)[0] for x, act in held), sum(grad(x, act)[1] for x, act in held)
+        ref.model.W += step * gW / span
+        ref.model.theta += step * gth / span
+        kept.append((held, step))
+        del kept[:-2]
+        dW, dth = np.zeros_like(ref.model.W), np.zeros_like(ref.model.theta)
+        for k_held, k_step in kept:                                       # all at the same parameters
+            for x, act in k_held:
+                gW, gth, p = grad(x, act)
+                scale = 0.5 * k_step / span * (1.0 if k_step > 0 else p / (1.0 - p))
+                dW, dth = dW + scale * gW, dth + scale * gth
+        ref.model.W += dW
+        ref.model.theta += dth
+        np.testing.assert_allclose(a.model.W, ref.model.W, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(a.model.theta, ref.model.theta, rtol=1e-12, atol=1e-15)
 
-    a_ref = agent()
-    press(X0, 1, 1.0, [(X0, 1, 1.0)])
-    press(X1, 2, -1.0, [(X0, 1, 1.0), (X1, 2, -1.0)])
-    press(X1, 0, 1.0, [(X1, 2, -1.0), (X1, 0, 1.0)])
+    press([(X0, 1), (X1, 1), (X0, 1)][-span:], 1.0)
+    press([(X1, 2), (X0, 2), (X1, 0)][-span:], -1.0)
+    press([(X1, 0), (X0, 1), (X1, 0)][-span:], 1.0)
+    assert len(a.kept) == 2
     a.reset_traces()                      # a pause forgets the traces, not the presses
     assert len(a.kept) == 2
 
 
-def test_a_replayed_press_fades_as_pi_agrees_with_it_and_a_bounded_minus_one_as_pi_drops_the_action():
-    """Replayed again and again, a +1 on an action pi is sure of moves it no more (grad log pi fades as pi(a)
+def test_a_rehearsed_press_fades_as_pi_agrees_with_it_and_a_bounded_minus_one_as_pi_drops_the_action():
+    """Rehearsed again and again, a +1 on an action pi is sure of moves it no more (grad log pi fades as pi(a)
     nears one); a -1 on an action pi has dropped moves nothing under "bounded", where along -grad log pi it
     would go on pushing pi(a) towards zero with nearly the whole step."""
-    def replayed(value, W0, **kw):
-        a = agent(credit="window", window=(0, 0), update="policy_gradient", replay=1, replay_step=1.0, **kw)
+    def rehearsed(value, W0, **kw):
+        a = agent(credit="window", window=(0, 0), update="policy_gradient", rehearse=1, rehearse_step=1.0, **kw)
         a.model.W[:] = W0
         a.kept.append((np.array([X0]), np.array([1]), value))
         before = a.model.W.copy()
-        a.replay_kept(np.array([X0]), np.array([1]), value)  # the same press twice: kept holds only the latest
+        a.rehearse_kept(np.array([X0]), np.array([1]), value)  # the same press twice: kept holds only the latest
         return np.abs(a.model.W - before).sum()
 
     sure_of_1 = np.array([[0.0, 0.0], [20.0, 0.0], [0.0, 0.0]])
     dropped_1 = -sure_of_1
-    assert replayed(1.0, sure_of_1) < 1e-6
-    assert replayed(-1.0, dropped_1) < 1e-6
-    assert replayed(-1.0, dropped_1, replay_punish="gradient") > 0.9 * 2 * np.abs(X0).sum()
-    for bad in ({"replay": -1}, {"replay_step": 2.0}, {"replay_punish": "forever"}):
-        with pytest.raises(ValueError):
+    assert rehearsed(1.0, sure_of_1) < 1e-6
+    assert rehearsed(-1.0, dropped_1) < 1e-6
+    assert rehearsed(-1.0, dropped_1, rehearse_punish="gradient") > 0.9 * 2 * np.abs(X0).sum()
+    for bad in ({"rehearse": -1}, {"rehearse_step": 2.0}, {"rehearse_punish": "forever"}):
+        with pytest.raises(ValueError, match="rehearse"):
             agent(**bad)
+
+
+def test_rehearsal_keeps_the_run_a_press_was_credited_to_and_nothing_under_the_traces():
+    """Under run credit the press kept is the run it was credited to (every decision of it); under Algorithm 1's
+    traces nothing is kept, so the setting changes nothing there."""
+    run = agent(credit="run", window=(1, 3), update="policy_gradient", rehearse=4, delay=0)
+    run.history.extend([(X1, 0), (X0, 2), (X0, 2), (X1, 1)])   # 1-2 back: the run of action 2
+    run.learn([(0.0, 1.0)], 0.0)
+    (X, A, step), = run.kept
+    assert A.tolist() == [2, 2] and step == 0.5
+    traced, plain = agent(rehearse=4), agent()
+    for a in (traced, plain):
+        a.history.extend([(X0, 2), (X1, 0)])
+        a.learn([(0.0, 1.0)], 0.0)
+    assert not traced.kept
+    np.testing.assert_array_equal(traced.model.W, plain.model.W)
