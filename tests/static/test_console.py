@@ -173,14 +173,14 @@ def test_a_study_from_protocol_to_report(console, site, tmp_path):
     go(page, f"#s/{slug}/monitor", "monitor")
     page.wait_for_selector("body[data-monitor=open]")
     page.evaluate("window.notReloaded = true")
-    crowd, seen = dog_crowd(site, slug, 6), set()
-    while crowd.is_alive():
-        seen.add(started(page))
-        page.wait_for_timeout(50)
-    crowd.join()
-    assert crowd.result.completed == 6
-    wait_until(page, "document.querySelector('[data-number=completed] strong').textContent === '6'")
-    assert len(seen | {started(page)}) > 2 and page.evaluate("window.notReloaded")  # counts moved by themselves
+    # in two halves, so that the page must show a state in between by itself (one crowd of six can finish
+    # within one of the stream's polls on a quick machine)
+    for half, seed in enumerate((1, 2), start=1):
+        crowd = dog_crowd(site, slug, 3, seed=seed)
+        crowd.join()
+        assert crowd.result.completed == 3
+        wait_until(page, f"document.querySelector('[data-number=completed] strong').textContent === '{3 * half}'")
+    assert started(page) == 6 and page.evaluate("window.notReloaded")  # the counts moved by themselves
     no_sideways_scroll(page)
     shot(page, f"console-monitor-{page.size}")
     answer_to_monitor(page, site, slug, answers=MONITOR_ANSWERS)
@@ -304,11 +304,11 @@ class InThread(threading.Thread):
             raise self.error
 
 
-def dog_crowd(site, slug: str, participants: int) -> InThread:
+def dog_crowd(site, slug: str, participants: int, seed: int = 1) -> InThread:
     """`coachlab crowd --study SLUG`'s library call for a dog study."""
     from study.dog.crowd import run_crowd
 
-    return InThread(lambda: run_crowd(site.url, participants, concurrency=2, seed=1, study=slug), "the crowd", 120)
+    return InThread(lambda: run_crowd(site.url, participants, concurrency=2, seed=seed, study=slug), "the crowd", 120)
 
 
 def robot_crowd(site, slug: str) -> InThread:
