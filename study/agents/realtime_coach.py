@@ -79,7 +79,7 @@ import numpy as np
 
 from study.agents.feedback import Credit, Press, flush_subnormal
 from study.agents.linear import LinearModel
-from study.agents.softmax import sample, sample_row, softmax
+from study.agents.softmax import grad_log_softmax, sample, sample_row, softmax
 from study.checks import (
     check_choice,
     check_flag,
@@ -321,10 +321,8 @@ class RealtimeCoach:
         X = np.concatenate([k[0] for k in self.kept])
         A = np.concatenate([k[1] for k in self.kept])
         weights = np.concatenate([np.full(len(k[1]), k[2] / len(k[1])) for k in self.kept])
-        rows = np.arange(len(A))
         prefs = X @ self.model.W.T + np.tanh(self.model.theta)
-        coef = -softmax(prefs)
-        coef[rows, A] += 1.0                               # grad log pi(a) = onehot(a) - pi
+        coef = grad_log_softmax(prefs, A)                  # onehot(a) - pi, per decision
         if self.config.rehearse_punish == "bounded" and (weights < 0.0).any():
             minus = weights < 0.0
             others = prefs[minus].copy()

@@ -50,11 +50,11 @@ def one(reading: str, algorithm: str, profile: str, seeds: int, first_seed: int,
     stem = f"{reading}-{algorithm}-{profile}-"
     have: dict[int, list[dict]] = {}
     wall = 0.0
-    configs = json.loads(json.dumps({algorithm: settings_of(pieces(reading))[algorithm]}))  # as a file holds it
-    for path in sorted(out.glob(f"{stem}*-{seconds:g}.json")):
+    settings = json.loads(json.dumps(settings_of(pieces(reading))))  # as a file holds them
+    now = (profile, reading, seconds, {algorithm: settings[algorithm]}, settings["robot"])
+    for path in sorted(out.glob(f"{stem}*-{seconds:g}.json")):  # not a file of the reading before a change of it
         r = json.loads(path.read_text())
-        same = (r["person"], r["reading"], r["seconds"], r["agent_configs"]) == (profile, reading, seconds, configs)
-        if same:  # a file of the reading as it was before a change of its pieces is not taken
+        if (r["person"], r["reading"], r["seconds"], r["agent_configs"], r["robot_config"]) == now:
             wall += r["wall_seconds"]
             for run in r["runs"]:
                 have.setdefault(run["seed"], []).append(run)
